@@ -1,0 +1,330 @@
+"""Configuration: YAML in, a validated and frozen :class:`Config` out (SI units throughout).
+
+Every physical number of the model lives here with its default from the paper (Table I) or
+from ``shared/MODEL.md``, so any of them can be changed, or swept, by dotted key
+(``robot.inertia.roll``, ``sim.timestep`` ...).  YAML is only ever input: it is validated at
+this boundary and nothing downstream reads raw dictionaries.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+Positive = Field(gt=0)
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Links(_Frozen):
+    """Four-bar link lengths (m), paper Table I; l6 is unused by the geometry (see docs)."""
+
+    l1: float = Field(0.0615, gt=0, description="ground link, crank axis to rocker pivot")
+    l2: float = Field(0.0218, gt=0, description="crank")
+    l3: float = Field(0.0748, gt=0, description="coupler, crank pin to rocker pin")
+    l4: float = Field(0.0468, gt=0, description="rocker")
+    l5: float = Field(0.0624, gt=0, description="coupler extension, crank pin to pad centre")
+    l6: float = Field(0.05375, gt=0, description="Table I; used as the default leg_width")
+    l7: float = Field(0.17325, gt=0, description="distance between front and rear crank axes")
+
+    @model_validator(mode="after")
+    def _grashof_crank_rocker(self):
+        # The crank must turn fully: shortest + longest <= sum of the other two, crank shortest.
+        s = sorted([self.l1, self.l2, self.l3, self.l4])
+        if not (self.l2 == s[0] and s[0] + s[3] <= s[1] + s[2]):
+            raise ValueError(
+                f"links l1..l4 = {self.l1}, {self.l2}, {self.l3}, {self.l4} m are not a Grashof "
+                "crank-rocker (l2 shortest and shortest + longest <= sum of the other two)"
+            )
+        return self
+
+
+class Inertia(_Frozen):
+    """Torso principal moments of inertia (kg m^2) about its COM, paper Table I."""
+
+    roll: float = Field(3.99e-5, gt=0)
+    pitch: float = Field(5.31e-4, gt=0)
+    yaw: float = Field(5.32e-4, gt=0)
+
+
+class LinkMass(_Frozen):
+    """Masses (kg) of the moving parts; the paper gives none, MODEL.md asks for ~1-2 g each."""
+
+    crank: float = Field(0.001, gt=0, description="one crank shaft with its two arms")
+    coupler: float = Field(0.0015, gt=0, description="one coupler with its extension")
+    rocker: float = Field(0.001, gt=0, description="one rocker")
+    pad: float = Field(0.0005, gt=0, description="one footpad, at the pad centre")
+
+
+class Robot(_Frozen):
+    mass: float = Field(0.06163, gt=0, description="total mass (kg); the torso gets the rest")
+    inertia: Inertia = Inertia()
+    links: Links = Links()
+    link_mass: LinkMass = LinkMass()
+    length: float = Field(0.30, gt=0, description="body length (m), for the torso geom only")
+    width: float = Field(0.0632, gt=0, description="body width (m), for the torso geom only")
+    l_com: float = Field(0.129, description="COM ahead of the rear crank axis (m)")
+    h_com: float = Field(0.011, description="crank axes below the COM (m)")
+    leg_width: float = Field(0.05375, gt=0, description="W_a: lateral distance between leg planes (m)")
+    crank_armature: float = Field(
+        1e-7, ge=0, description="reflected rotor inertia on each crank (kg m^2); keeps M well conditioned"
+    )
+
+    @model_validator(mode="after")
+    def _mass_budget(self):
+        lm = self.link_mass
+        legs = 2 * lm.crank + 4 * (lm.coupler + lm.rocker + lm.pad)
+        if legs >= self.mass:
+            raise ValueError(f"robot.mass = {self.mass} kg is not more than the leg parts' {legs:.5g} kg")
+        return self
+
+    @property
+    def torso_mass(self) -> float:
+        lm = self.link_mass
+        return self.mass - 2 * lm.crank - 4 * (lm.coupler + lm.rocker + lm.pad)
+
+
+class Gait(_Frozen):
+    """Crank phases (degrees).  Left and right cranks of one motor share a shaft."""
+
+    crank_direction: Literal[1, -1] = Field(
+        1, description="+1: crank pin moves forward at the top (lift and thrust); -1: reversed"
+    )
+    left_right_phase: float = Field(180.0, description="right crank arm ahead of the left (deg)")
+    front_rear_phase: float = Field(
+        0.0, description="rear shaft ahead of the front (deg); 0 = pace (same side together), 180 = trot"
+    )
+    initial_crank_angle: float = Field(0.0, description="front-left crank angle at t = 0 (deg)")
+
+
+class Water(_Frozen):
+    """Water wrench parameters (paper eq. 10-13) and the named footpads."""
+
+    radius: float = Field(0.02, gt=0, description="pad radius r (m)")
+    drag_coefficient: float = Field(0.703, gt=0, description="C_D*")
+    density: float = Field(1000.0, gt=0, description="rho (kg/m^3)")
+    gravity: float = Field(9.81, gt=0, description="g (m/s^2), also the model's gravity")
+    n_strips: int = Field(16, ge=1, le=4096, description="strips across the pad")
+    footpads: dict[str, float] = Field(
+        default_factory=lambda: {"rigid": 1.0, "compliant": 0.25},
+        description="name -> pull-out radius ratio in (0, 1]",
+    )
+
+    @field_validator("footpads")
+    @classmethod
+    def _ratios(cls, v: dict[str, float]):
+        if not v:
+            raise ValueError("at least one footpad is needed")
+        for name, ratio in v.items():
+            if not (0.0 < ratio <= 1.0) or not math.isfinite(ratio):
+                raise ValueError(f"footpad {name!r}: pull-out radius ratio {ratio} is not in (0, 1]")
+        return v
+
+
+class Control(_Frozen):
+    natural_frequency: float = Field(
+        150.0, gt=0, description="omega_n (rad/s) of the critically damped crank error dynamics"
+    )
+    feedforward: bool = Field(True, description="add the inverse-dynamics feedforward torque")
+
+
+class Sim(_Frozen):
+    timestep: float = Field(5e-4, gt=0, le=0.01, description="s")
+    integrator: Literal["euler", "implicitfast", "rk4"] = "euler"
+    solver: Literal["newton", "cg"] = "newton"
+    iterations: int = Field(2, ge=1, le=1000)
+    ls_iterations: int = Field(4, ge=1, le=1000)
+    solref: tuple[float, float] = Field((0.002, 1.0), description="loop closures: timeconst (s), dampratio")
+    solimp: tuple[float, float, float] = Field(
+        (0.99, 0.999, 0.001), description="loop closures: impedance dmin, dmax, width (m)"
+    )
+    exact_loops: bool = Field(
+        True, description="add the -Jdot qdot term MJX's connect rows lack (see rollout)"
+    )
+    precision: Literal["float32", "float64"] = "float32"
+    warmup_cycles: float = Field(1.0, ge=0, description="crank cycles discarded before averaging")
+    average_cycles: int = Field(3, ge=1, description="whole crank cycles averaged over")
+    chunk_size: int | Literal["auto"] = Field("auto", description="simulations per compiled batch")
+
+    @field_validator("solref")
+    @classmethod
+    def _solref(cls, v):
+        if v[0] <= 0 or v[1] <= 0:
+            raise ValueError(f"solref {list(v)} must be two positive numbers (timeconst s, dampratio)")
+        return v
+
+    @field_validator("solimp")
+    @classmethod
+    def _solimp(cls, v):
+        if not (0 < v[0] < 1 and 0 < v[1] < 1 and v[2] > 0):
+            raise ValueError(f"solimp {list(v)} needs 0 < dmin, dmax < 1 and width > 0")
+        return v
+
+    @field_validator("chunk_size")
+    @classmethod
+    def _chunk(cls, v):
+        if v != "auto" and v < 1:
+            raise ValueError(f"chunk_size {v} must be a positive integer or 'auto'")
+        return v
+
+
+class Limits(_Frozen):
+    """Bounds past which a run is flagged invalid (its values become NaN)."""
+
+    max_loop_gap: float = Field(2e-3, gt=0, description="largest loop-closure gap allowed (m)")
+    max_tracking_error: float = Field(0.1, gt=0, description="largest RMS relative crank-speed error")
+
+
+class Run(_Frozen):
+    """The single operating point used for every axis that is not swept."""
+
+    frequency: float = Field(7.0, gt=0, le=100, description="crank frequency (Hz)")
+    height: float = Field(0.05, gt=0, le=1.0, description="COM height above the free surface (m)")
+    footpad: str = "rigid"
+
+
+class Range(_Frozen):
+    start: float
+    stop: float
+    num: int = Field(ge=1)
+
+
+class Config(_Frozen):
+    name: str = "run"
+    experiment: Literal["fixed"] = "fixed"
+    backend: Literal["mjx"] = "mjx"
+    robot: Robot = Robot()
+    gait: Gait = Gait()
+    water: Water = Water()
+    control: Control = Control()
+    sim: Sim = Sim()
+    limits: Limits = Limits()
+    run: Run = Run()
+    sweep: dict[str, list[Any] | Range] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _footpad_known(self):
+        if self.run.footpad not in self.water.footpads:
+            raise ValueError(
+                f"run.footpad = {self.run.footpad!r} is not one of water.footpads {sorted(self.water.footpads)}"
+            )
+        return self
+
+
+class ConfigError(ValueError):
+    """A config that cannot be run; the message names the key, the value and what is allowed."""
+
+
+# Short names for the sweep axes every user wants; anything else is a full dotted key.
+AXIS_ALIASES = {"frequency": "run.frequency", "height": "run.height", "footpad": "run.footpad"}
+
+
+def _format_error(err: ValidationError, data: dict) -> str:
+    lines = []
+    for e in err.errors():
+        loc = ".".join(str(p) for p in e["loc"])
+        if e["type"] == "extra_forbidden":
+            parent = e["loc"][:-1]
+            options = list(_fields_at(parent))
+            hint = difflib.get_close_matches(str(e["loc"][-1]), options, n=1)
+            did = f"; did you mean {'.'.join([*map(str, parent), hint[0]])!r}?" if hint else ""
+            lines.append(f"{loc}: unknown key{did} (allowed: {', '.join(options)})")
+        else:
+            lines.append(f"{loc or '<config>'}: {e['msg']} (got {e.get('input')!r})")
+    return "; ".join(lines)
+
+
+def _fields_at(path) -> list[str]:
+    model: Any = Config
+    for p in path:
+        info = model.model_fields.get(str(p))
+        if info is None or not isinstance(info.annotation, type) or not issubclass(info.annotation, BaseModel):
+            return []
+        model = info.annotation
+    return list(model.model_fields)
+
+
+def from_dict(data: dict, name: str | None = None) -> Config:
+    """Validate a plain mapping into a :class:`Config`; raise :class:`ConfigError` if it is bad."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"<config>: a mapping is required (got {type(data).__name__})")
+    data = dict(data)
+    if name is not None:
+        data.setdefault("name", name)
+    try:
+        cfg = Config.model_validate(data)
+    except ValidationError as err:
+        raise ConfigError(_format_error(err, data)) from None
+    for axis in cfg.sweep:
+        resolve_axis(axis)
+    return cfg
+
+
+def load(path_or_mapping: str | Path | dict | Config) -> Config:
+    """Load a config from a YAML path, a mapping or an existing :class:`Config`."""
+    if isinstance(path_or_mapping, Config):
+        return path_or_mapping
+    if isinstance(path_or_mapping, dict):
+        return from_dict(path_or_mapping)
+    path = Path(path_or_mapping)
+    if not path.is_file():
+        raise ConfigError(f"config file {str(path)!r} does not exist")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path}: not valid YAML ({err})") from None
+    return from_dict(data if data is not None else {}, name=path.stem)
+
+
+def resolve_axis(axis: str) -> str:
+    """Dotted key of a sweep axis; raise if it does not name a scalar setting."""
+    key = AXIS_ALIASES.get(axis, axis)
+    parts = key.split(".")
+    model: Any = Config
+    for i, p in enumerate(parts):
+        fields = model.model_fields
+        if p not in fields or p == "sweep":
+            hint = difflib.get_close_matches(p, list(fields), n=1)
+            did = f"; did you mean {'.'.join(parts[:i] + [hint[0]])!r}?" if hint else ""
+            raise ConfigError(f"sweep.{axis}: no such setting {key!r}{did}")
+        ann = fields[p].annotation
+        if i < len(parts) - 1:
+            if not (isinstance(ann, type) and issubclass(ann, BaseModel)):
+                raise ConfigError(f"sweep.{axis}: {'.'.join(parts[: i + 1])!r} is not a section")
+            model = ann
+        elif isinstance(ann, type) and issubclass(ann, BaseModel):
+            raise ConfigError(f"sweep.{axis}: {key!r} is a section, not a single setting")
+    return key
+
+
+def with_overrides(cfg: Config, overrides: dict[str, Any]) -> Config:
+    """A copy of ``cfg`` with dotted keys set and the whole config validated again."""
+    if not overrides:
+        return cfg
+    data = cfg.model_dump()
+    for key, value in overrides.items():
+        node = data
+        *parents, leaf = resolve_axis(key).split(".")
+        for p in parents:
+            node = node[p]
+        node[leaf] = value
+    data["sweep"] = {}
+    try:
+        return Config.model_validate(data)
+    except ValidationError as err:
+        raise ConfigError(_format_error(err, data)) from None
+
+
+def get(cfg: Config, key: str) -> Any:
+    """Value of a dotted key."""
+    node: Any = cfg
+    for p in resolve_axis(key).split("."):
+        node = getattr(node, p)
+    return node

@@ -1,0 +1,231 @@
+"""Batched execution of a grid: group by compiled shape, stack models, vmap, chunk, time.
+
+Grid points that differ only in traced numbers (frequency, height, footpad, water and control
+constants, gait phase) share one model.  Points whose model parameters differ (e.g.
+``robot.inertia.roll``) get one compiled MjModel each; their MJX models are stacked along the
+batch axis where they differ, so a batch mixes them without recompiling.  Only settings that
+change array shapes or the program (time step, strip count, solver, integrator, precision)
+split the grid into separately compiled groups.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from mujoco import mjx
+
+from . import config as config_mod
+from .config import Config
+from .grid import Axis, index_grid
+from .model import compile_model, links_of
+from .rollout import RunParams, Static, simulate, window
+
+DEFAULT_CHUNK = {"cpu": 128, "gpu": 2048, "tpu": 2048}
+
+
+def chunk_size(cfg: Config) -> int:
+    """Simulations per compiled batch: the config's, or a per-platform default.
+
+    On the 2-core CPU, batches of >= 512 were seen to stall (shared/MODEL.md); 128 is measured
+    to be within a few percent of the best throughput there (benchmarks/).
+    """
+    if cfg.sim.chunk_size != "auto":
+        return int(cfg.sim.chunk_size)
+    return DEFAULT_CHUNK.get(jax.default_backend(), 128)
+
+
+def _dtype(cfg: Config):
+    if cfg.sim.precision == "float64":
+        jax.config.update("jax_enable_x64", True)
+        return jnp.float64
+    return jnp.float32
+
+
+def run_params(cfg: Config, frequency, height, footpad) -> RunParams:
+    """RunParams (numpy, float64) of points sharing ``cfg`` at the given run-axis values."""
+    frequency = np.asarray(frequency, float)
+    n = frequency.shape[0]
+    full = lambda v: np.full(n, float(v))  # noqa: E731
+    g = cfg.gait
+    phase0 = np.radians([g.initial_crank_angle, g.initial_crank_angle + g.front_rear_phase])
+    ratio = np.array([cfg.water.footpads[p] for p in footpad], float)
+    return RunParams(
+        frequency=frequency,
+        height=np.asarray(height, float),
+        pullout_ratio=ratio,
+        radius=full(cfg.water.radius),
+        drag_coefficient=full(cfg.water.drag_coefficient),
+        density=full(cfg.water.density),
+        gravity=full(cfg.water.gravity),
+        phase0=np.tile(phase0, (n, 1)),
+        direction=full(g.crank_direction),
+        natural_frequency=full(cfg.control.natural_frequency),
+        warmup_cycles=full(cfg.sim.warmup_cycles),
+        average_cycles=full(cfg.sim.average_cycles),
+        max_loop_gap=full(cfg.limits.max_loop_gap),
+        max_tracking_error=full(cfg.limits.max_tracking_error),
+    )
+
+
+def _static_key(cfg: Config) -> str:
+    s = cfg.sim
+    # Link lengths and the left/right phase shape the closed-form feedforward: static too.
+    return json.dumps(
+        [s.timestep, s.integrator, s.solver, s.iterations, s.ls_iterations, s.precision,
+         cfg.water.n_strips, cfg.control.feedforward, s.exact_loops, s.chunk_size,
+         cfg.robot.links.model_dump(), cfg.gait.left_right_phase]
+    )
+
+
+def _cast(tree, dtype):
+    return jax.tree.map(lambda x: x.astype(dtype) if jnp.issubdtype(x.dtype, jnp.floating) else x, tree)
+
+
+def stack_models(models: list[mjx.Model]):
+    """Stack MJX models along a new axis where they differ; (stacked model, varying leaf flags)."""
+    leaves = [jax.tree_util.tree_flatten(m) for m in models]
+    treedef = leaves[0][1]
+    if any(t != treedef for _, t in leaves[1:]):
+        raise ValueError("models differ in static structure; they must be compiled separately")
+    out, varying = [], []
+    for i, first in enumerate(leaves[0][0]):
+        column = [lv[i] for lv, _ in leaves]
+        same = all(np.array_equal(np.asarray(first), np.asarray(c)) for c in column[1:])
+        out.append(first if same else jnp.stack(column))
+        varying.append(not same)
+    return jax.tree_util.tree_unflatten(treedef, out), tuple(varying)
+
+
+def select_model(stacked: mjx.Model, varying: tuple[bool, ...], slot) -> mjx.Model:
+    """The model of one slot of a stacked model (``slot`` may be traced)."""
+    leaves, treedef = jax.tree_util.tree_flatten(stacked)
+    return jax.tree_util.tree_unflatten(treedef, [x[slot] if v else x for x, v in zip(leaves, varying)])
+
+
+@dataclass
+class Group:
+    """Grid points that run under one compiled program."""
+
+    cfg: Config  # of the group's first member (static settings are shared)
+    static: Static
+    models: list  # MJX models of the group's distinct model configs
+    points: list = field(default_factory=list)  # grid point indices
+    model_of_point: list = field(default_factory=list)
+    params: list = field(default_factory=list)  # RunParams per distinct config (numpy)
+
+
+@dataclass
+class RunInfo:
+    n_points: int = 0
+    env_steps: int = 0
+    compile_s: float = 0.0
+    run_s: float = 0.0
+    chunks: int = 0
+    chunk_size: int = 0
+    platform: str = ""
+    device_kind: str = ""
+
+    @property
+    def env_steps_per_s(self) -> float:
+        return self.env_steps / self.run_s if self.run_s > 0 else float("nan")
+
+
+def _groups(cfg: Config, ax: list[Axis], idx: np.ndarray) -> list[Group]:
+    run_pos = {a.key: i for i, a in enumerate(ax) if a.is_run}
+    cfg_axes = [i for i, a in enumerate(ax) if not a.is_run]
+    groups: dict[str, Group] = {}
+    combos = list(itertools.product(*[range(len(ax[i].values)) for i in cfg_axes]))
+    for combo in combos:
+        overrides = {ax[i].key: ax[i].values[j] for i, j in zip(cfg_axes, combo)}
+        c = config_mod.with_overrides(cfg, overrides)
+        key = _static_key(c)
+        mj, lay = compile_model(c)
+        m = mjx.put_model(mj)
+        if key not in groups:
+            st = Static(lay, links_of(c), c.water.n_strips, c.control.feedforward, c.sim.integrator,
+                        c.sim.exact_loops)
+            groups[key] = Group(c, st, [])
+        g = groups[key]
+        g.models.append(m)
+        slot = len(g.models) - 1
+        sel = np.all(idx[:, cfg_axes] == np.array(combo, dtype=idx.dtype), axis=1) if cfg_axes else np.ones(len(idx), bool)
+        pts = np.nonzero(sel)[0]
+
+        def run_value(key_, default, pts=pts):
+            i = run_pos.get(key_)
+            return [default] * len(pts) if i is None else [ax[i].values[j] for j in idx[pts, i]]
+
+        p = run_params(c, run_value("run.frequency", c.run.frequency), run_value("run.height", c.run.height),
+                       run_value("run.footpad", c.run.footpad))
+        g.params.append(p)
+        g.points.extend(pts.tolist())
+        g.model_of_point.extend([slot] * len(pts))
+    return list(groups.values())
+
+
+def _log(msg: str, quiet: bool):
+    if not quiet:
+        print(msg, file=sys.stderr, flush=True)
+
+
+def run(cfg: Config, ax: list[Axis], quiet: bool = False) -> tuple[dict[str, np.ndarray], RunInfo]:
+    """Simulate every grid point; return flat per-point results (grid C order) and timings."""
+    dtype = _dtype(cfg)
+    idx = index_grid(ax)
+    n = len(idx)
+    info = RunInfo(n_points=n, platform=jax.default_backend(), device_kind=jax.devices()[0].device_kind)
+    results: dict[str, np.ndarray] = {}
+    for g in _groups(cfg, ax, idx):
+        stacked, varying = stack_models([_cast(m, dtype) for m in g.models])
+        params = jax.tree.map(lambda *cols: np.concatenate(cols), *g.params)
+        points = np.asarray(g.points)
+        slots = np.asarray(g.model_of_point)
+        dt = g.cfg.sim.timestep
+        t_end = window(params)[1]
+        n_steps = np.ceil(t_end / dt - 1e-6).astype(np.int64)
+        order = np.argsort(-n_steps, kind="stable")  # similar horizons share a chunk
+        size = min(chunk_size(g.cfg), len(order))
+        info.chunk_size = size
+        n_chunks = math.ceil(len(order) / size)
+
+        def one(m, p, slot, static=g.static, varying=varying):
+            return simulate(select_model(m, varying, slot), p, static)
+
+        batched = jax.jit(jax.vmap(one, in_axes=(None, 0, 0)))
+        compiled = None
+        for c in range(n_chunks):
+            sel = order[c * size:(c + 1) * size]
+            pad = np.concatenate([sel, np.repeat(sel[-1:], size - len(sel))])
+            p_chunk = jax.tree.map(lambda x: jnp.asarray(x[pad], dtype), params)
+            s_chunk = jnp.asarray(slots[pad])
+            if compiled is None:
+                t = time.perf_counter()
+                compiled = batched.lower(stacked, p_chunk, s_chunk).compile()
+                info.compile_s += time.perf_counter() - t
+                _log(f"compiled a batch of {size} in {time.perf_counter() - t:.1f} s", quiet)
+            t = time.perf_counter()
+            out = jax.block_until_ready(compiled(stacked, p_chunk, s_chunk))
+            elapsed = time.perf_counter() - t
+            info.run_s += elapsed
+            info.env_steps += int(n_steps[sel].sum())
+            info.chunks += 1
+            for k, v in out.items():
+                v = np.asarray(v)[: len(sel)]
+                if k not in results:
+                    results[k] = np.empty((n, *v.shape[1:]), v.dtype)
+                results[k][points[sel]] = v
+            done = info.chunks
+            eta = info.run_s / done * (n_chunks - c - 1)
+            _log(
+                f"chunk {c + 1}/{n_chunks}: {len(sel)} runs in {elapsed:.1f} s, "
+                f"{n_steps[sel].sum() / elapsed:,.0f} env-steps/s, ETA {eta:.0f} s", quiet
+            )
+    return results, info

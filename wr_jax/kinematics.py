@@ -1,0 +1,81 @@
+"""Closed-form kinematics of one four-bar leg (paper Fig. 2, geometry of shared/MODEL.md).
+
+Coordinates are those of the mechanism plane: ``u`` along the body axis pointing from the crank
+axis O to the rocker pivot C (that is, towards the robot's rear), ``z`` up, O at the origin.
+All lengths in metres, angles in radians.  The crank angle ``phi`` is measured from +u towards
++z; increasing ``phi`` moves the crank pin forward at the top of its circle ("car wheel" sense).
+
+These functions are the independent reference for the MJX foot path, and they give the joint
+coordinates (and their derivatives) that the inverse-dynamics feedforward needs.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax.numpy as jnp
+
+
+class Links(NamedTuple):
+    """Link lengths (m) of one leg: ground l1, crank l2, coupler l3, rocker l4, extension l5."""
+
+    l1: float
+    l2: float
+    l3: float
+    l4: float
+    l5: float
+
+
+class LegPose(NamedTuple):
+    """Points (u, z) in m and link angles in rad of one leg at one crank angle."""
+
+    crank_pin: jnp.ndarray  # A, (2,)
+    rocker_pin: jnp.ndarray  # B, (2,)
+    foot: jnp.ndarray  # F, pad centre, (2,)
+    coupler_angle: jnp.ndarray  # theta3, angle of B - A
+    rocker_angle: jnp.ndarray  # theta4, angle of B - C
+
+
+def leg_pose(phi, links: Links) -> LegPose:
+    """Assemble the leg at crank angle ``phi`` on the branch that puts the foot below the crank.
+
+    B is the intersection of the circle of radius l3 about A and of radius l4 about C lying
+    to the left of the ray A -> C (the "upper" branch); the foot F = A - l5 (B - A) / l3 is then
+    below the crank axis for the whole cycle (u in [-7.51, -1.95] cm, z in [-7.50, 0.20] cm
+    for the paper's links).
+    """
+    phi = jnp.asarray(phi)
+    a = links.l2 * jnp.stack([jnp.cos(phi), jnp.sin(phi)], axis=-1)
+    c = jnp.array([links.l1, 0.0])
+    ac = c - a
+    dist = jnp.linalg.norm(ac, axis=-1, keepdims=True)
+    e = ac / dist
+    along = (links.l3**2 - links.l4**2 + dist**2) / (2.0 * dist)
+    # Clamp guards the square root at a (non-Grashof) dead point; the paper's links never reach it.
+    across = jnp.sqrt(jnp.maximum(links.l3**2 - along**2, 0.0))
+    perp = jnp.stack([-e[..., 1], e[..., 0]], axis=-1)
+    b = a + along * e + across * perp
+    foot = a - links.l5 * (b - a) / links.l3
+    theta3 = jnp.arctan2(b[..., 1] - a[..., 1], b[..., 0] - a[..., 0])
+    theta4 = jnp.arctan2(b[..., 1] - c[1], b[..., 0] - c[0])
+    return LegPose(a, b, foot, theta3, theta4)
+
+
+def pad_normal(coupler_angle):
+    """Stroke-face normal n = (sin theta3, -cos theta3) in the (u, z) plane."""
+    return jnp.stack([jnp.sin(coupler_angle), -jnp.cos(coupler_angle)], axis=-1)
+
+
+def leg_joint_angles(phi, phi_ref, links: Links):
+    """Relative joint angles (crank, coupler, rocker) of a leg assembled at ``phi_ref``.
+
+    The MJCF is written at ``phi_ref`` with every joint at zero, so the hinge angles at ``phi``
+    are the changes of the absolute link angles: the crank turns by phi - phi_ref, the coupler
+    relative to the crank by (theta3 - phi) - (theta3_ref - phi_ref), the rocker by
+    theta4 - theta4_ref.  A hinge about +y increases the (u, z) angle, so no sign flips occur.
+    """
+    pose = leg_pose(phi, links)
+    ref = leg_pose(phi_ref, links)
+    coupler = (pose.coupler_angle - phi) - (ref.coupler_angle - phi_ref)
+    rocker = pose.rocker_angle - ref.rocker_angle
+    return jnp.stack([phi - phi_ref, coupler, rocker], axis=-1)

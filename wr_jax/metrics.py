@@ -1,0 +1,104 @@
+"""Running statistics carried through the simulation loop (no trajectories on the sweep path).
+
+Each step contributes with a weight w in [0, 1]: the fraction of the step that lies inside the
+averaging window [t0, t1) of whole crank cycles, so means are over exactly
+``average_cycles`` periods even when the period is not a multiple of the time step.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+# Reason codes of an invalid run, in order of precedence.
+OK, NONFINITE, LOOP_GAP, TRACKING = 0, 1, 2, 3
+REASONS = {OK: "ok", NONFINITE: "non-finite state", LOOP_GAP: "loop gap over limit", TRACKING: "crank tracking lost"}
+
+
+class Acc(NamedTuple):
+    weight: jax.Array
+    lift: jax.Array  # sum of w * total vertical water force
+    thrust: jax.Array
+    leg_lift: jax.Array  # (4,)
+    lift_max: jax.Array
+    lift_min: jax.Array
+    track_sq: jax.Array  # (2,) sum of w * (relative speed error)^2
+    track_max: jax.Array
+    power: jax.Array  # (2,) sum of w * tau * omega
+    roll_moment: jax.Array
+    roll_moment_max: jax.Array
+    loop_gap_max: jax.Array  # over the whole run, warm-up included
+    finite: jax.Array
+
+
+def init(dtype) -> Acc:
+    z = jnp.zeros((), dtype)
+    return Acc(
+        weight=z, lift=z, thrust=z, leg_lift=jnp.zeros(4, dtype), lift_max=jnp.full((), -jnp.inf, dtype),
+        lift_min=jnp.full((), jnp.inf, dtype), track_sq=jnp.zeros(2, dtype), track_max=z,
+        power=jnp.zeros(2, dtype), roll_moment=z, roll_moment_max=z, loop_gap_max=z,
+        finite=jnp.array(True),
+    )
+
+
+def update(acc: Acc, out, w, state_ok) -> Acc:
+    """Fold one step's signals (a ``rollout.StepOut``) into the statistics."""
+    leg_lift = out.pad_force[:, 2]
+    lift = jnp.sum(leg_lift)
+    inside = w > 0
+    rel = (out.shaft_vel - out.omega_ref) / jnp.abs(out.omega_ref)
+    finite = state_ok & jnp.isfinite(out.pad_force).all() & jnp.isfinite(out.torque).all()
+    return Acc(
+        weight=acc.weight + w,
+        lift=acc.lift + w * lift,
+        thrust=acc.thrust + w * jnp.sum(out.pad_force[:, 0]),
+        leg_lift=acc.leg_lift + w * leg_lift,
+        lift_max=jnp.where(inside, jnp.maximum(acc.lift_max, lift), acc.lift_max),
+        lift_min=jnp.where(inside, jnp.minimum(acc.lift_min, lift), acc.lift_min),
+        track_sq=acc.track_sq + w * rel**2,
+        track_max=jnp.where(inside, jnp.maximum(acc.track_max, jnp.max(jnp.abs(rel))), acc.track_max),
+        power=acc.power + w * out.torque * out.shaft_vel,
+        roll_moment=acc.roll_moment + w * out.roll_moment,
+        roll_moment_max=jnp.where(
+            inside, jnp.maximum(acc.roll_moment_max, jnp.abs(out.roll_moment)), acc.roll_moment_max
+        ),
+        loop_gap_max=jnp.maximum(acc.loop_gap_max, jnp.max(out.loop_gap)),
+        finite=acc.finite & finite,
+    )
+
+
+def finalize(acc: Acc, params) -> dict[str, jax.Array]:
+    """Means and extrema of a finished run, with ``valid`` and ``reason``; NaN where invalid."""
+    wsum = jnp.maximum(acc.weight, 1e-30)
+    tracking_rms = jnp.sqrt(jnp.max(acc.track_sq) / wsum)
+    reason = jnp.where(
+        ~acc.finite,
+        NONFINITE,
+        jnp.where(
+            acc.loop_gap_max > params.max_loop_gap,
+            LOOP_GAP,
+            jnp.where(tracking_rms > params.max_tracking_error, TRACKING, OK),
+        ),
+    ).astype(jnp.int32)
+    valid = reason == OK
+    physics = {
+        "lift": acc.lift / wsum,
+        "thrust": acc.thrust / wsum,
+        "leg_lift": acc.leg_lift / wsum,
+        "lift_max": acc.lift_max,
+        "lift_min": acc.lift_min,
+        "motor_power": acc.power / wsum,
+        "roll_moment": acc.roll_moment / wsum,
+        "roll_moment_max": acc.roll_moment_max,
+    }
+    nan = jnp.asarray(jnp.nan, acc.lift.dtype)
+    values = {k: jnp.where(valid, v, nan) for k, v in physics.items()}
+    # The diagnostics that say why a run is invalid stay visible (NaN only if non-finite).
+    values["tracking_error_rms"] = jnp.where(acc.finite, tracking_rms, nan)
+    values["tracking_error_max"] = jnp.where(acc.finite, acc.track_max, nan)
+    values["loop_gap_max"] = jnp.where(acc.finite, acc.loop_gap_max, nan)
+    values["valid"] = valid
+    values["reason"] = reason
+    return values

@@ -1,0 +1,204 @@
+"""The robot as MJCF, generated from a :class:`~wr_jax.config.Config`, and its static layout.
+
+Frames: world and torso x forward, y left, z up; the torso frame sits at the robot's COM.  Each
+leg lives in a vertical plane y = +-W_a/2 whose (u, z) coordinates (see ``kinematics``) map to
+the torso as x = x_O - u, z = -h_com + z, with x_O the crank axis (front: l7 - l_com,
+rear: -l_com).  Every body is written at the reference pose (all cranks at their reference
+angle, every joint zero), so the loop closures hold exactly at qpos = 0.
+
+One motor drives one *shaft* body carrying the left and the right crank arm, which is what
+"double-sided four-bar" means mechanically: one hinge, arms ``gait.left_right_phase`` apart.
+The front/rear phase is not geometry: it enters through the initial state and the controller's
+reference, so gaits can be swept without recompiling.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from .config import Config
+from .kinematics import Links, leg_pose, pad_normal
+
+LEGS = ("front_left", "front_right", "rear_left", "rear_right")
+MOTORS = ("front", "rear")
+
+
+def links_of(cfg: Config) -> Links:
+    k = cfg.robot.links
+    return Links(k.l1, k.l2, k.l3, k.l4, k.l5)
+
+
+def leg_reference_angles(cfg: Config) -> np.ndarray:
+    """Crank angle (rad) of each leg when its shaft joint is zero: left 0, right left_right_phase."""
+    lr = math.radians(cfg.gait.left_right_phase)
+    return np.array([0.0, lr, 0.0, lr])
+
+
+def _crank_axes_x(cfg: Config) -> tuple[float, float]:
+    r = cfg.robot
+    return r.links.l7 - r.l_com, -r.l_com
+
+
+def _xz(p_uz, x0: float = 0.0) -> str:
+    """Mechanism-plane vector (u, z) as a torso-aligned (x, 0, z) offset relative to x0."""
+    u, z = float(p_uz[0]), float(p_uz[1])
+    return f"{-u - x0:.9g} 0 {z:.9g}"
+
+
+def _vec(*v) -> str:
+    return " ".join(f"{float(x):.9g}" for x in v)
+
+
+def build_mjcf(cfg: Config) -> str:
+    """MJCF text of the robot for ``cfg.experiment`` (``fixed``: torso welded to the world)."""
+    r, s, w = cfg.robot, cfg.sim, cfg.water
+    links = links_of(cfg)
+    phi_ref = leg_reference_angles(cfg)
+    x_front, x_rear = _crank_axes_x(cfg)
+    half_w = r.leg_width / 2
+    lm = r.link_mass
+
+    def leg_bodies(leg: int, side_y: float):
+        pose = leg_pose(phi_ref[leg], links)
+        a, b, f = (np.asarray(p) for p in (pose.crank_pin, pose.rocker_pin, pose.foot))
+        n_uz = np.asarray(pad_normal(pose.coupler_angle))
+        n = np.array([-n_uz[0], 0.0, n_uz[1]])
+        lateral = np.array([0.0, 1.0, 0.0])
+        yaxis = np.cross(n, lateral)
+        name = LEGS[leg]
+        coupler = f"""
+          <body name="{name}_coupler" pos="{-a[0]:.9g} {side_y:.9g} {a[1]:.9g}">
+            <joint name="{name}_coupler" type="hinge" axis="0 1 0"/>
+            <geom type="capsule" size="0.002" fromto="{_xz(f - a)} {_xz(b - a)}" mass="{lm.coupler:.9g}"/>
+            <geom type="cylinder" size="{w.radius:.9g} 0.0005" pos="{_xz(f - a)}"
+                  zaxis="{_vec(*n)}" mass="{lm.pad:.9g}" rgba="0.2 0.5 0.9 0.6"/>
+            <site name="{name}_pad" pos="{_xz(f - a)}" xyaxes="{_vec(*lateral)} {_vec(*yaxis)}"/>
+          </body>"""
+        return coupler, a, b
+
+    def mechanism(m: int, x_o: float) -> tuple[str, str, str]:
+        arms, rockers, loops = [], [], []
+        for side, side_y in ((0, half_w), (1, -half_w)):
+            leg = 2 * m + side
+            coupler, a, b = leg_bodies(leg, side_y)
+            arms.append(
+                f'<geom type="capsule" size="0.002" fromto="0 {side_y:.9g} 0 {-a[0]:.9g} {side_y:.9g} {a[1]:.9g}"'
+                f' mass="{lm.crank / 2:.9g}"/>' + coupler
+            )
+            c = np.array([links.l1, 0.0])
+            rockers.append(f"""
+      <body name="{LEGS[leg]}_rocker" pos="{x_o - links.l1:.9g} {side_y:.9g} {-r.h_com:.9g}">
+        <joint name="{LEGS[leg]}_rocker" type="hinge" axis="0 1 0"/>
+        <geom type="capsule" size="0.002" fromto="0 0 0 {_xz(b - c)}" mass="{lm.rocker:.9g}"/>
+      </body>""")
+            loops.append(
+                f'<connect name="{LEGS[leg]}_loop" body1="{LEGS[leg]}_coupler" body2="{LEGS[leg]}_rocker"'
+                f' anchor="{_xz(b - a)}"/>'
+            )
+        shaft = f"""
+      <body name="{MOTORS[m]}_shaft" pos="{x_o:.9g} 0 {-r.h_com:.9g}">
+        <joint name="{MOTORS[m]}_crank" type="hinge" axis="0 1 0" armature="{r.crank_armature:.9g}"/>
+        {"".join(arms)}
+      </body>"""
+        return shaft, "".join(rockers), "\n    ".join(loops)
+
+    front = mechanism(0, x_front)
+    rear = mechanism(1, x_rear)
+    integrator = {"euler": "Euler", "implicitfast": "implicitfast", "rk4": "RK4"}[s.integrator]
+    solver = {"newton": "Newton", "cg": "CG"}[s.solver]
+    i = r.inertia
+    return f"""<mujoco model="water_runner">
+  <compiler angle="radian" inertiafromgeom="true"/>
+  <option timestep="{s.timestep:.9g}" gravity="0 0 {-w.gravity:.9g}" integrator="{integrator}"
+          solver="{solver}" iterations="{s.iterations}" ls_iterations="{s.ls_iterations}">
+    <flag contact="disable"/>
+  </option>
+  <default>
+    <geom contype="0" conaffinity="0" rgba="0.6 0.6 0.6 1"/>
+    <equality solref="{s.solref[0]:.9g} {s.solref[1]:.9g}" solimp="{_vec(*s.solimp)}"/>
+  </default>
+  <worldbody>
+    <light pos="0 0 1"/>
+    <body name="torso" pos="0 0 0">
+      <inertial pos="0 0 0" mass="{r.torso_mass:.9g}" diaginertia="{i.roll:.9g} {i.pitch:.9g} {i.yaw:.9g}"/>
+      <geom type="box" size="{r.length / 2:.9g} {r.width / 2:.9g} 0.005" mass="0" rgba="0.8 0.4 0.2 1"/>
+      {front[0]}{rear[0]}{front[1]}{rear[1]}
+    </body>
+  </worldbody>
+  <equality>
+    {front[2]}
+    {rear[2]}
+  </equality>
+  <actuator>
+    <motor name="front" joint="front_crank"/>
+    <motor name="rear" joint="rear_crank"/>
+  </actuator>
+</mujoco>
+"""
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Static indices into the compiled model (numpy; they key the jit cache, never traced)."""
+
+    crank_dof: np.ndarray  # (2,) dof of each motor's shaft hinge
+    leg_dofs: np.ndarray  # (4, 3) dofs (shaft, coupler, rocker) of each leg
+    leg_motor: np.ndarray  # (4,) motor of each leg
+    leg_phi_ref: np.ndarray  # (4,) crank angle of each leg at qpos = 0 (rad)
+    pad_site: np.ndarray  # (4,) site id of each pad
+    pad_body: np.ndarray  # (4,) coupler body of each pad
+    pad_dof_mask: np.ndarray  # (4, nv) dofs that move each pad
+    loop_bodies: np.ndarray  # (4, 2) coupler, rocker body of each loop closure
+    loop_anchors: np.ndarray  # (4, 2, 3) the closure point in each body's frame
+    nv: int
+
+
+def layout(mj: mujoco.MjModel, cfg: Config) -> Layout:
+    """Indices of the parts wr_jax reads and drives, looked up by name."""
+
+    def jid(name):
+        return mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, name)
+
+    def bid(name):
+        return mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, name)
+
+    crank_dof = np.array([mj.jnt_dofadr[jid(f"{m}_crank")] for m in MOTORS])
+    leg_motor = np.array([0, 0, 1, 1])
+    leg_dofs = np.array(
+        [[crank_dof[leg_motor[k]], mj.jnt_dofadr[jid(f"{n}_coupler")], mj.jnt_dofadr[jid(f"{n}_rocker")]]
+         for k, n in enumerate(LEGS)]
+    )
+    pad_site = np.array([mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_SITE, f"{n}_pad") for n in LEGS])
+    pad_body = mj.site_bodyid[pad_site].copy()
+    mask = np.zeros((4, mj.nv), bool)
+    for k, b in enumerate(pad_body):
+        while b > 0:  # every dof of the body and of its ancestors moves the pad
+            for dof in range(mj.nv):
+                if mj.dof_bodyid[dof] == b:
+                    mask[k, dof] = True
+            b = mj.body_parentid[b]
+    loop_bodies = np.array([[bid(f"{n}_coupler"), bid(f"{n}_rocker")] for n in LEGS])
+    eq = [mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_EQUALITY, f"{n}_loop") for n in LEGS]
+    loop_anchors = np.stack([mj.eq_data[e, :6].reshape(2, 3) for e in eq])
+    return Layout(
+        crank_dof=crank_dof,
+        leg_dofs=leg_dofs,
+        leg_motor=leg_motor,
+        leg_phi_ref=leg_reference_angles(cfg),
+        pad_site=pad_site,
+        pad_body=pad_body,
+        pad_dof_mask=mask,
+        loop_bodies=loop_bodies,
+        loop_anchors=loop_anchors,
+        nv=mj.nv,
+    )
+
+
+def compile_model(cfg: Config) -> tuple[mujoco.MjModel, Layout]:
+    """Compile the MJCF of ``cfg`` with C MuJoCo; return the model and its layout."""
+    mj = mujoco.MjModel.from_xml_string(build_mjcf(cfg))
+    return mj, layout(mj, cfg)

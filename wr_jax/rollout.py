@@ -1,0 +1,217 @@
+"""One simulation of the robot on water under MJX: the step, the loop, the running statistics.
+
+Written for one robot; the engine vmaps it once at the top.  The step uses fresh kinematics:
+the water wrench and the motor torques of step k are computed from the state at t_k and
+applied in the same step (``mjx.step`` would apply forces computed from the previous state).
+
+Boundary condition I (``experiment: fixed``): the torso is welded to the world origin and the
+free surface is placed at z = -height, which is the same as holding the COM at ``height``
+above the water (translation invariance) and lets height be a traced, batched number.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+from mujoco import mjx
+from mujoco.mjx._src.support import jac_dot  # not re-exported by mujoco.mjx
+
+from . import control, metrics
+from .kinematics import Links
+from .model import Layout
+from .water import foot_wrench
+
+
+class RunParams(NamedTuple):
+    """What one simulation of a batch may vary without recompiling (all scalars, SI, rad)."""
+
+    frequency: jax.Array  # Hz
+    height: jax.Array  # COM above the free surface, m
+    pullout_ratio: jax.Array
+    radius: jax.Array
+    drag_coefficient: jax.Array
+    density: jax.Array
+    gravity: jax.Array
+    phase0: jax.Array  # (2,) shaft reference angles at t = 0, rad
+    direction: jax.Array  # +1 / -1
+    natural_frequency: jax.Array  # rad/s
+    warmup_cycles: jax.Array
+    average_cycles: jax.Array
+    max_loop_gap: jax.Array  # m
+    max_tracking_error: jax.Array
+
+
+class Static(NamedTuple):
+    """What shapes the compiled program (hashable: it keys the jit cache)."""
+
+    layout: Layout
+    links: Links
+    n_strips: int
+    feedforward: bool
+    integrator: str
+    exact_loops: bool = True
+
+    def __hash__(self):
+        return hash((id(self.layout), self.links, self.n_strips, self.feedforward, self.integrator, self.exact_loops))
+
+    def __eq__(self, other):
+        return hash(self) == hash(other)
+
+
+class StepOut(NamedTuple):
+    """Per-step signals, taken at the start of the step."""
+
+    pad_force: jax.Array  # (4, 3) N
+    pad_pos: jax.Array  # (4, 3) m, relative to the free surface
+    torque: jax.Array  # (2,) N m
+    shaft: jax.Array  # (2,) rad
+    shaft_vel: jax.Array  # (2,) rad/s
+    omega_ref: jax.Array  # (2,) rad/s
+    loop_gap: jax.Array  # (4,) m
+    roll_moment: jax.Array  # water moment about the COM's x axis, N m
+
+
+def initial_data(m: mjx.Model, params: RunParams, static: Static) -> mjx.Data:
+    """State at t = 0: cranks at their reference phase, already turning at the target speed."""
+    d = mjx.make_data(m)
+    phase0 = params.phase0.astype(d.qpos.dtype)
+    omega = jnp.full_like(phase0, params.direction * 2.0 * jnp.pi * params.frequency)
+    q = control.joint_coordinates(phase0, static.layout, static.links)
+    g, _ = control.kinematic_basis(phase0, omega, static.layout, static.links)
+    return d.replace(qpos=d.qpos.at[: q.shape[0]].set(q), qvel=g @ omega)
+
+
+def _pad_jacobians(d: mjx.Data, layout: Layout, points):
+    """(4, nv, 3) translational and rotational Jacobians of the pad centres."""
+    root = d.subtree_com[1]  # every pad's root body is the torso (body 1)
+    mask = jnp.asarray(layout.pad_dof_mask, d.qpos.dtype)[..., None]
+    cdof = d.cdof
+    jacp = cdof[None, :, 3:] + jnp.cross(cdof[None, :, :3], (points - root)[:, None, :])
+    return jacp * mask, cdof[None, :, :3] * mask
+
+
+def _loop_gaps(d: mjx.Data, layout: Layout):
+    b = jnp.asarray(layout.loop_bodies)
+    anchors = jnp.asarray(layout.loop_anchors, d.qpos.dtype)
+    pts = d.xpos[b] + jnp.einsum("lkij,lkj->lki", d.xmat[b], anchors)
+    return jnp.linalg.norm(pts[:, 0] - pts[:, 1], axis=-1)
+
+
+def _close_loops_exactly(m: mjx.Model, d: mjx.Data, layout: Layout) -> mjx.Data:
+    """Add the velocity-product term -Jdot qdot to the loop-closure rows' reference acceleration.
+
+    MJX's ``connect`` rows ask for J qacc = aref, which holds the anchors together only to
+    first order: the true relative acceleration is J qacc + Jdot qdot, and the missing
+    centripetal term (~ omega^2 l2) opens the loops by ~1 mm at 7 Hz.  C MuJoCo >= 3.7 adds
+    it; we add it here (rows 3i..3i+2 belong to equality i, the only constraints present).
+    """
+    b = layout.loop_bodies
+    anchors = jnp.asarray(layout.loop_anchors, d.qpos.dtype)
+    acc = []
+    for i in range(b.shape[0]):
+        p1 = d.xpos[b[i, 0]] + d.xmat[b[i, 0]] @ anchors[i, 0]
+        p2 = d.xpos[b[i, 1]] + d.xmat[b[i, 1]] @ anchors[i, 1]
+        j1, _ = jac_dot(m, d, p1, b[i, 0])
+        j2, _ = jac_dot(m, d, p2, b[i, 1])
+        acc.append((j1 - j2).T @ d.qvel)
+    aref = d._impl.efc_aref.at[: 3 * b.shape[0]].add(-jnp.concatenate(acc))
+    return d.tree_replace({"_impl.efc_aref": aref})
+
+
+def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static) -> tuple[mjx.Data, StepOut]:
+    """Advance one time step from time ``t`` (s) with fresh water forces and motor torques.
+
+    ``t`` is passed as step index x dt rather than read from ``d.time``, whose float32
+    running sum drifts by ~1e-4 s over a few thousand steps.
+    """
+    layout = static.layout
+    d = mjx.fwd_position(m, d)
+    d = mjx.fwd_velocity(m, d)
+    if static.exact_loops:
+        d = _close_loops_exactly(m, d, layout)
+
+    pos = d.site_xpos[layout.pad_site]
+    rot = d.site_xmat[layout.pad_site]
+    jacp, jacr = _pad_jacobians(d, layout, pos)
+    lin_vel = jnp.einsum("kvi,v->ki", jacp, d.qvel)
+    ang_vel = jnp.einsum("kvi,v->ki", jacr, d.qvel)
+    surface = jnp.array([0.0, 0.0, 1.0], pos.dtype) * params.height  # shift: water at z = 0
+    wrench = jax.vmap(
+        lambda p, r, v, w: foot_wrench(
+            p, r, v, w,
+            radius=params.radius,
+            drag_coefficient=params.drag_coefficient,
+            density=params.density,
+            gravity=params.gravity,
+            pullout_radius_ratio=params.pullout_ratio,
+            n_strips=static.n_strips,
+        )
+    )
+    force, torque = wrench(pos + surface, rot, lin_vel, ang_vel)
+    q_water = jnp.einsum("kvi,ki->v", jacp, force) + jnp.einsum("kvi,ki->v", jacr, torque)
+
+    shaft = d.qpos[layout.crank_dof]
+    shaft_vel = d.qvel[layout.crank_dof]
+    tau = control.motor_torque(
+        mjx.full_m(m, d), d.qfrc_bias, q_water, shaft, shaft_vel, t, params,
+        layout, static.links, static.feedforward,
+    )
+    _, omega_ref = control.reference(t, params.frequency, params.phase0, params.direction)
+
+    com = d.xipos[1]
+    roll = jnp.sum(jnp.cross(pos - com, force)[:, 0] + torque[:, 0])
+    out = StepOut(force, pos + surface, tau, shaft, shaft_vel, omega_ref, _loop_gaps(d, layout), roll)
+
+    d = d.replace(ctrl=tau.astype(d.ctrl.dtype), qfrc_applied=q_water)
+    d = mjx.fwd_actuation(m, d)
+    d = mjx.fwd_acceleration(m, d)
+    d = mjx.solve(m, d)
+    integrate = {"euler": mjx.euler, "implicitfast": mjx.implicit, "rk4": mjx.rungekutta4}
+    return integrate[static.integrator](m, d), out
+
+
+def window(params: RunParams):
+    """Start and end (s) of the averaging window: whole crank cycles after the warm-up."""
+    t0 = params.warmup_cycles / params.frequency
+    return t0, t0 + params.average_cycles / params.frequency
+
+
+def simulate(m: mjx.Model, params: RunParams, static: Static) -> dict[str, jax.Array]:
+    """Run to the end of the averaging window; return the run's statistics (``metrics``).
+
+    A ``while_loop`` rather than a fixed-length scan: each run stops at its own window's end
+    (low frequencies need longer), and a run that goes non-finite stops at once.
+    """
+    dt = m.opt.timestep
+    t0, t1 = window(params)
+    n_end = jnp.ceil(t1 / dt - 1e-6).astype(jnp.int32)
+    d0 = initial_data(m, params, static)
+
+    def cond(carry):
+        _, acc, k = carry
+        return (k < n_end) & acc.finite
+
+    def body(carry):
+        d, acc, k = carry
+        t = k.astype(dt.dtype) * dt
+        d_next, out = step(m, d, t, params, static)
+        w = jnp.clip(jnp.minimum(t + dt, t1) - jnp.maximum(t, t0), 0.0, dt) / dt
+        ok = jnp.isfinite(d_next.qpos).all() & jnp.isfinite(d_next.qvel).all()
+        return d_next, metrics.update(acc, out, w, ok), k + 1
+
+    _, acc, _ = jax.lax.while_loop(cond, body, (d0, metrics.init(d0.qpos.dtype), jnp.int32(0)))
+    return metrics.finalize(acc, params)
+
+
+def trajectory(m: mjx.Model, params: RunParams, static: Static, n_steps: int) -> StepOut:
+    """Per-step signals of one run for ``n_steps`` steps (for figures and tests, not sweeps)."""
+    dt = m.opt.timestep
+    d0 = initial_data(m, params, static)
+
+    def body(d, k):
+        return step(m, d, k * dt, params, static)
+
+    _, out = jax.lax.scan(body, d0, jnp.arange(n_steps, dtype=dt.dtype))
+    return out

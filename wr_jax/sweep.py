@@ -1,0 +1,62 @@
+"""Command line: ``python -m wr_jax.sweep CONFIG.yaml [--out DIR] [--set key=value ...]``."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+from . import config as config_mod
+from .search import grid_search
+
+
+def _parse_set(items: list[str]) -> dict:
+    overrides = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise config_mod.ConfigError(f"--set {item!r}: expected key=value")
+        overrides[key.strip()] = yaml.safe_load(value)
+    return overrides
+
+
+def _check_writable(out: Path) -> None:
+    probe = out
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir() or not os.access(probe, os.W_OK):
+        raise config_mod.ConfigError(f"--out {str(out)!r}: {str(probe)!r} is not a writable directory")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="wr_jax.sweep", description=__doc__)
+    ap.add_argument("config", help="YAML config (see configs/)")
+    ap.add_argument("--out", help="output directory (default sweeps/<config name>/)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a setting by dotted key, e.g. --set sim.timestep=2.5e-4")
+    ap.add_argument("--quiet", action="store_true", help="no progress lines")
+    args = ap.parse_args(argv)
+    try:
+        cfg = config_mod.load(args.config)
+        cfg = config_mod.with_overrides(cfg, _parse_set(args.set)).model_copy(update={"sweep": cfg.sweep})
+        out = Path(args.out) if args.out else Path("sweeps") / cfg.name
+        _check_writable(out)
+        t = time.perf_counter()
+        ds = grid_search(cfg, out=out, quiet=args.quiet)
+    except config_mod.ConfigError as err:
+        print(f"wr_jax.sweep: error: {err}", file=sys.stderr)
+        return 2
+    from .results import summary
+
+    print(f"{summary(ds)}; wall {time.perf_counter() - t:.1f} s (compile {ds.attrs['compile_s']:.1f} s, "
+          f"{ds.attrs['env_steps_per_s']:,.0f} env-steps/s)")
+    print(f"wrote {out / 'results.nc'}" + (f" and {out / 'lift_map.png'}" if "height" in ds.dims else ""))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,121 @@
+"""Water wrench on one footpad (paper eq. 10-13, the self-consistent form of shared/MODEL.md).
+
+World z is up and the undisturbed free surface is z = 0.  The pad is a disc of radius r with
+stroke-face normal n.  It is cut into ``n_strips`` strips of equal width parallel to the water
+line (e_h = unit(n x z)); a strip at in-plane offset y along e_v = n x e_h has half-chord
+w(y) = sqrt(r^2 - y^2).  Each wet part of a strip pushes on the pad with
+
+    dF = -n C_D rho w(y) (v_n |v_n| + 2 g d(y)) dy,
+
+v_n = n . v(y) the normal velocity (> 0 while the face moves into the water) and d(y) the
+depth of the strip's centre line.  This reduces to Glasheen & McMahon's
+F = C_D S rho (u^2 / 2 + g h) for a horizontal pad.
+
+Two choices make the quadrature converge fast and vary smoothly as the pad crosses the surface
+(both are ours; the paper sums midpoint strips):
+  * each strip is clipped at the water line, so only its wet part counts (no jump in force as
+    the surface passes a strip centre);
+  * the strip's area and first moment are integrated exactly (the half-chord's square-root
+    edges), and only v_n and d are taken at the wet part's midpoint.  A pad at uniform depth
+    and velocity is then exact for any strip count.
+
+Compliant pad (paper IV-A): while a strip pulls out (v_n < 0) the flaps fold and the pad's
+effective radius is ``pullout_radius_ratio * r`` (paper: r_R = r / 4).
+"""
+
+from __future__ import annotations
+
+from functools import partial
+
+import jax
+import jax.numpy as jnp
+
+_Z = jnp.array([0.0, 0.0, 1.0])
+
+
+def _half_area(y, r):
+    """Integral of sqrt(r^2 - t^2) dt from -r to y (y clipped to [-r, r])."""
+    y = jnp.clip(y, -r, r)
+    return 0.5 * (y * jnp.sqrt(jnp.maximum(r * r - y * y, 0.0)) + r * r * jnp.arcsin(y / r))
+
+
+def _half_moment(y, r):
+    """Integral of t sqrt(r^2 - t^2) dt from -r to y (y clipped to [-r, r])."""
+    y = jnp.clip(y, -r, r)
+    return -jnp.maximum(r * r - y * y, 0.0) ** 1.5 / 3.0
+
+
+@partial(jax.jit, static_argnames=("n_strips",))
+def foot_wrench(
+    pos,
+    rot,
+    lin_vel,
+    ang_vel,
+    *,
+    radius=0.02,
+    drag_coefficient=0.703,
+    density=1000.0,
+    gravity=9.81,
+    pullout_radius_ratio=1.0,
+    n_strips: int = 16,
+):
+    """Force and torque of the water on one footpad, in the world frame.
+
+    Args:
+      pos: (3,) pad centre (m); the free surface is z = 0, water below.
+      rot: (3, 3) pad axes as columns; ``rot[:, 2]`` is the stroke-face normal n.
+      lin_vel: (3,) velocity of the pad centre (m/s).
+      ang_vel: (3,) angular velocity of the pad (rad/s).
+      radius: pad radius r (m).
+      drag_coefficient: C_D* (dimensionless).
+      density: water density rho (kg/m^3).
+      gravity: g (m/s^2), for the hydrostatic term 2 g d.
+      pullout_radius_ratio: effective radius / r while a strip pulls out (v_n < 0);
+        1.0 is the rigid pad, 0.25 the paper's compliant pad.
+      n_strips: number of strips across the pad (static).
+
+    Returns:
+      ``(force, torque)``: (3,) force on the pad (N) and (3,) torque about ``pos`` (N m).
+      Numpy or jax inputs are accepted; vmap over leading axes freely.
+    """
+    pos, rot, lin_vel, ang_vel = (jnp.asarray(x) for x in (pos, rot, lin_vel, ang_vel))
+    dtype = jnp.result_type(pos, rot, lin_vel, ang_vel, float)
+    pos, rot, lin_vel, ang_vel = (x.astype(dtype) for x in (pos, rot, lin_vel, ang_vel))
+    r = jnp.asarray(radius, dtype)
+    n = rot[:, 2]
+
+    # Water-line direction e_h; for a horizontal pad any in-plane axis will do (depth is uniform).
+    h = jnp.cross(n, _Z.astype(dtype))
+    h_norm = jnp.linalg.norm(h)
+    horizontal = h_norm < 1e-9
+    e_h = jnp.where(horizontal, rot[:, 0], h / jnp.where(horizontal, 1.0, h_norm))
+    e_v = jnp.cross(n, e_h)
+    slope = e_v[2]  # depth(y) = -(pos_z + y * slope)
+
+    # Wet interval of y: where pos_z + y * slope < 0.  Bounds beyond +-r mean "no limit".
+    far = 2.0 * r
+    flat = jnp.abs(slope) < 1e-9
+    y_cut = -pos[2] / jnp.where(flat, 1.0, slope)
+    wet_all = pos[2] < 0.0
+    lo = jnp.where(flat, jnp.where(wet_all, -far, far), jnp.where(slope < 0, y_cut, -far))
+    hi = jnp.where(flat, jnp.where(wet_all, far, -far), jnp.where(slope > 0, y_cut, far))
+
+    edges = jnp.linspace(-r, r, n_strips + 1)
+    a = jnp.maximum(edges[:-1], lo)
+    b = jnp.minimum(edges[1:], hi)
+    wet = b > a
+    b = jnp.where(wet, b, a)
+    y_mid = 0.5 * (a + b)
+
+    v_n = jnp.dot(n, lin_vel) + y_mid * jnp.dot(n, jnp.cross(ang_vel, e_v))
+    r_eff = jnp.where(v_n >= 0.0, r, pullout_radius_ratio * r)
+    area = _half_area(b, r_eff) - _half_area(a, r_eff)  # integral of w dy over the wet part
+    moment = _half_moment(b, r_eff) - _half_moment(a, r_eff)  # integral of y w dy
+    depth = jnp.maximum(-(pos[2] + y_mid * slope), 0.0)
+    pressure = drag_coefficient * density * (v_n * jnp.abs(v_n) + 2.0 * gravity * depth)
+    pressure = jnp.where(wet, pressure, 0.0)
+
+    force = -n * jnp.sum(pressure * area)
+    # Torque of -n p dA at y e_v about the centre: (y e_v) x (-n) = -y e_h.
+    torque = -e_h * jnp.sum(pressure * moment)
+    return force, torque
