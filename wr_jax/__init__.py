@@ -1,6 +1,7 @@
 """wr_jax: JAX/MJX parameter sweeps of a basilisk-lizard-inspired water-running robot."""
 
-from .config import Config, ConfigError, load as load_config
+from .config import Config, ConfigError
+from .config import load as load_config
 from .search import grid_search
 from .water import foot_wrench
 

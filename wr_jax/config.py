@@ -207,7 +207,8 @@ class Config(_Frozen):
     sim: Sim = Sim()
     limits: Limits = Limits()
     run: Run = Run()
-    sweep: dict[str, list[Any] | Range] = Field(default_factory=dict)
+    # axis -> list of values or {start, stop, num}; parsed and checked value by value in grid.axes
+    sweep: dict[str, Any] = Field(default_factory=dict)
 
     @model_validator(mode="after")
     def _footpad_known(self):
@@ -291,7 +292,8 @@ def resolve_axis(axis: str) -> str:
     for i, p in enumerate(parts):
         fields = model.model_fields
         if p not in fields or p == "sweep":
-            hint = difflib.get_close_matches(p, list(fields), n=1)
+            options = list(fields) + (list(AXIS_ALIASES) if i == 0 else [])
+            hint = difflib.get_close_matches(p, options, n=1)
             did = f"; did you mean {'.'.join(parts[:i] + [hint[0]])!r}?" if hint else ""
             raise ConfigError(f"sweep.{axis}: no such setting {key!r}{did}")
         ann = fields[p].annotation

@@ -107,7 +107,7 @@ def stack_models(models: list[mjx.Model]):
 def select_model(stacked: mjx.Model, varying: tuple[bool, ...], slot) -> mjx.Model:
     """The model of one slot of a stacked model (``slot`` may be traced)."""
     leaves, treedef = jax.tree_util.tree_flatten(stacked)
-    return jax.tree_util.tree_unflatten(treedef, [x[slot] if v else x for x, v in zip(leaves, varying)])
+    return jax.tree_util.tree_unflatten(treedef, [x[slot] if v else x for x, v in zip(leaves, varying, strict=True)])
 
 
 @dataclass
@@ -144,7 +144,7 @@ def _groups(cfg: Config, ax: list[Axis], idx: np.ndarray) -> list[Group]:
     groups: dict[str, Group] = {}
     combos = list(itertools.product(*[range(len(ax[i].values)) for i in cfg_axes]))
     for combo in combos:
-        overrides = {ax[i].key: ax[i].values[j] for i, j in zip(cfg_axes, combo)}
+        overrides = {ax[i].key: ax[i].values[j] for i, j in zip(cfg_axes, combo, strict=True)}
         c = config_mod.with_overrides(cfg, overrides)
         key = _static_key(c)
         mj, lay = compile_model(c)
@@ -156,8 +156,7 @@ def _groups(cfg: Config, ax: list[Axis], idx: np.ndarray) -> list[Group]:
         g = groups[key]
         g.models.append(m)
         slot = len(g.models) - 1
-        sel = np.all(idx[:, cfg_axes] == np.array(combo, dtype=idx.dtype), axis=1) if cfg_axes else np.ones(len(idx), bool)
-        pts = np.nonzero(sel)[0]
+        pts = np.nonzero(np.all(idx[:, cfg_axes] == np.array(combo, dtype=idx.dtype), axis=1))[0]
 
         def run_value(key_, default, pts=pts):
             i = run_pos.get(key_)
@@ -203,9 +202,10 @@ def run(cfg: Config, ax: list[Axis], quiet: bool = False) -> tuple[dict[str, np.
         compiled = None
         for c in range(n_chunks):
             sel = order[c * size:(c + 1) * size]
-            pad = np.concatenate([sel, np.repeat(sel[-1:], size - len(sel))])
-            p_chunk = jax.tree.map(lambda x: jnp.asarray(x[pad], dtype), params)
-            s_chunk = jnp.asarray(slots[pad])
+            # Pad the last chunk with copies of its last point: one compiled shape for all chunks.
+            rows = np.concatenate([sel, np.repeat(sel[-1:], size - len(sel))])
+            p_chunk = jax.tree.map(lambda x, rows=rows: jnp.asarray(x[rows], dtype), params)
+            s_chunk = jnp.asarray(slots[rows])
             if compiled is None:
                 t = time.perf_counter()
                 compiled = batched.lower(stacked, p_chunk, s_chunk).compile()

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from pydantic import ValidationError
 
 from .config import AXIS_ALIASES, Config, ConfigError, Range, resolve_axis, with_overrides
 
@@ -26,12 +27,24 @@ class Axis:
 
 
 def _values(name: str, spec) -> list:
+    if isinstance(spec, dict):
+        try:
+            spec = Range.model_validate(spec)
+        except ValidationError as err:
+            e = err.errors()[0]
+            where = ".".join(str(p) for p in e["loc"])
+            raise ConfigError(
+                f"sweep.{name}.{where}: {e['msg']} (got {e.get('input')!r}); a range is {{start, stop, num >= 1}}"
+            ) from None
+    elif not isinstance(spec, list):
+        raise ConfigError(f"sweep.{name}: {spec!r} is neither a list of values nor {{start, stop, num}}")
     if isinstance(spec, Range):
         for field in ("start", "stop"):
             v = getattr(spec, field)
             if not math.isfinite(v):
                 raise ConfigError(f"sweep.{name}.{field}: {v} is not a finite number")
-        return [float(v) for v in np.linspace(spec.start, spec.stop, spec.num)]
+        # 12 significant digits: 0.05, not 0.049999999999999996, so ds.sel(height=0.05) works.
+        return [float(f"{v:.12g}") for v in np.linspace(spec.start, spec.stop, spec.num)]
     if len(spec) == 0:
         raise ConfigError(f"sweep.{name}: the list of values is empty (give at least one value)")
     return list(spec)

@@ -29,9 +29,9 @@ def lift_map(ds: xr.Dataset, path: Path | None = None):
     fig, axes = plt.subplots(1, len(pads), figsize=(5.2 * len(pads), 4.2), sharey=True, squeeze=False)
     colors = plt.cm.viridis(np.linspace(0, 0.95, len(freqs)))
     h_mm = lift["height"].values * 1e3
-    for ax, pad in zip(axes[0], pads):
+    for ax, pad in zip(axes[0], pads, strict=True):
         panel = lift.sel(footpad=pad) if pad is not None else lift
-        for color, f in zip(colors, freqs):
+        for color, f in zip(colors, freqs, strict=True):
             curve = panel.sel(frequency=f) if f is not None else panel
             ax.plot(h_mm, curve.values, "o-", ms=3, color=color, label=f"{f:g} Hz" if f is not None else None)
         ax.axhline(ds.attrs["weight_N"], color="k", ls="--", lw=1, label=f"weight {ds.attrs['weight_N']:.3f} N")

@@ -14,7 +14,8 @@ F = C_D S rho (u^2 / 2 + g h) for a horizontal pad.
 Two choices make the quadrature converge fast and vary smoothly as the pad crosses the surface
 (both are ours; the paper sums midpoint strips):
   * each strip is clipped at the water line, so only its wet part counts (no jump in force as
-    the surface passes a strip centre);
+    the surface passes a strip centre), and split where v_n changes sign (the compliant pad's
+    radius switch and the kink of v_n |v_n| fall on a piece boundary);
   * the strip's area and first moment are integrated exactly (the half-chord's square-root
     edges), and only v_n and d are taken at the wet part's midpoint.  A pad at uniform depth
     and velocity is then exact for any strip count.
@@ -34,15 +35,20 @@ _Z = jnp.array([0.0, 0.0, 1.0])
 
 
 def _half_area(y, r):
-    """Integral of sqrt(r^2 - t^2) dt from -r to y (y clipped to [-r, r])."""
+    """Integral of sqrt(r^2 - t^2) dt from 0 to y (y clipped to [-r, r]); only differences are used.
+
+    atan2(y, sqrt(r^2 - y^2)) rather than arcsin(y / r): under jit XLA may turn y / r into
+    y * (1 / r) = 0.99999994 at the rim, where arcsin's infinite slope costs 1e-4 of the area.
+    """
     y = jnp.clip(y, -r, r)
-    return 0.5 * (y * jnp.sqrt(jnp.maximum(r * r - y * y, 0.0)) + r * r * jnp.arcsin(y / r))
+    c = jnp.sqrt(jnp.maximum((r - y) * (r + y), 0.0))
+    return 0.5 * (y * c + r * r * jnp.arctan2(y, c))
 
 
 def _half_moment(y, r):
     """Integral of t sqrt(r^2 - t^2) dt from -r to y (y clipped to [-r, r])."""
     y = jnp.clip(y, -r, r)
-    return -jnp.maximum(r * r - y * y, 0.0) ** 1.5 / 3.0
+    return -jnp.maximum((r - y) * (r + y), 0.0) ** 1.5 / 3.0
 
 
 @partial(jax.jit, static_argnames=("n_strips",))
@@ -103,13 +109,23 @@ def foot_wrench(
     edges = jnp.linspace(-r, r, n_strips + 1)
     a = jnp.maximum(edges[:-1], lo)
     b = jnp.minimum(edges[1:], hi)
+    b = jnp.maximum(a, b)
+
+    # v_n is linear in y: v_n(y) = vn0 + y * dvn.  Splitting each strip where v_n changes sign
+    # keeps the compliant pad's radius switch (and |v_n|'s kink) on a piece boundary.
+    vn0 = jnp.dot(n, lin_vel)
+    dvn = jnp.dot(n, jnp.cross(ang_vel, e_v))
+    turning = jnp.abs(dvn) > 1e-12
+    y0 = jnp.where(turning, -vn0 / jnp.where(turning, dvn, 1.0), far)
+    mid = jnp.clip(y0, a, b)
+    a = jnp.concatenate([a, mid])
+    b = jnp.concatenate([mid, b])
     wet = b > a
-    b = jnp.where(wet, b, a)
     y_mid = 0.5 * (a + b)
 
-    v_n = jnp.dot(n, lin_vel) + y_mid * jnp.dot(n, jnp.cross(ang_vel, e_v))
+    v_n = vn0 + y_mid * dvn
     r_eff = jnp.where(v_n >= 0.0, r, pullout_radius_ratio * r)
-    area = _half_area(b, r_eff) - _half_area(a, r_eff)  # integral of w dy over the wet part
+    area = _half_area(b, r_eff) - _half_area(a, r_eff)  # integral of w dy over the wet piece
     moment = _half_moment(b, r_eff) - _half_moment(a, r_eff)  # integral of y w dy
     depth = jnp.maximum(-(pos[2] + y_mid * slope), 0.0)
     pressure = drag_coefficient * density * (v_n * jnp.abs(v_n) + 2.0 * gravity * depth)

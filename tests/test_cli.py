@@ -1,0 +1,48 @@
+"""The command line end to end: a tiny sweep writes a dataset that re-opens correctly."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import xarray as xr
+import yaml
+
+
+def _write(tmp_path, data):
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_cli_tiny_sweep_writes_dataset(tmp_path):
+    cfg = {
+        "sim": {"warmup_cycles": 0.5, "average_cycles": 1},
+        "sweep": {"frequency": [8.0], "height": {"start": 0.04, "stop": 0.06, "num": 2}, "footpad": ["rigid"]},
+    }
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "wr_jax.sweep", str(_write(tmp_path, cfg)), "--out", str(out)],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    assert "runs valid" in proc.stdout and "chunk 1/1" in proc.stderr
+    ds = xr.open_dataset(out / "results.nc", engine="h5netcdf")
+    assert dict(ds.sizes) == {"frequency": 1, "height": 2, "footpad": 1, "leg": 4, "motor": 2}
+    np.testing.assert_allclose(ds["height"].values, [0.04, 0.06])
+    assert ds["lift"].attrs["units"] == "N" and ds["height"].attrs["units"] == "m"
+    assert ds["valid"].values.all() and np.isfinite(ds["lift"].values).all()
+    resolved = yaml.safe_load(ds.attrs["config"])
+    assert resolved["sim"]["average_cycles"] == 1 and resolved["robot"]["mass"] == 0.06163
+    assert (out / "lift_map.png").stat().st_size > 1000
+    assert not list(out.glob("*.tmp"))
+
+
+def test_cli_bad_config_exits_2_and_writes_nothing(tmp_path):
+    out = tmp_path / "never"
+    proc = subprocess.run(
+        [sys.executable, "-m", "wr_jax.sweep", str(_write(tmp_path, {"sweep": {"hieght": [0.05]}})), "--out", str(out)],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert proc.returncode == 2
+    assert "sweep.hieght" in proc.stderr and "did you mean 'height'" in proc.stderr
+    assert not out.exists()

@@ -1,0 +1,57 @@
+"""Every shipped config loads and builds; bad configs are refused with the key named."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from wr_jax import config, grid
+from wr_jax.model import compile_model
+
+CONFIGS = sorted((Path(__file__).parents[1] / "configs").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", CONFIGS, ids=[p.name for p in CONFIGS])
+def test_config_loads_and_builds(path):
+    cfg = config.load(path)
+    assert cfg.name == path.stem or cfg.name
+    ax = grid.axes(cfg)
+    assert grid.size(ax) >= 1
+    mj, lay = compile_model(cfg)
+    assert mj.nu == 2
+
+
+def test_there_are_configs():
+    assert any(p.name == "lift.yaml" for p in CONFIGS)
+
+
+@pytest.mark.parametrize(
+    "data, fragment",
+    [
+        ({"robot": {"mas": 0.1}}, "did you mean 'robot.mass'"),
+        ({"robot": {"mass": -1}}, "robot.mass"),
+        ({"water": {"footpads": {"soft": 1.5}}}, "not in (0, 1]"),
+        ({"sim": {"timestep": 0}}, "sim.timestep"),
+        ({"run": {"footpad": "spiky"}}, "run.footpad"),
+        ({"sweep": {"frequncy": [7]}}, "did you mean 'frequency'"),
+        ({"sweep": {"frequency": []}}, "empty"),
+        ({"sweep": {"frequency": {"start": 5, "stop": 6, "num": 0}}}, "sweep.frequency.num"),
+        ({"sweep": {"height": [0.05, -0.01]}}, "sweep.height[1]"),
+        ({"sweep": {"footpad": ["rigid", "spiky"]}}, "sweep.footpad[1]"),
+        ({"sweep": {"robot": [1]}}, "is a section"),
+        ({"experiment": "orbit"}, "experiment"),
+        ({"robot": {"links": {"l2": 0.09}}}, "Grashof"),
+    ],
+)
+def test_bad_configs_are_refused(data, fragment):
+    with pytest.raises(config.ConfigError) as err:
+        grid.axes(config.from_dict(data))
+    assert fragment in str(err.value)
+
+
+def test_overrides_revalidate():
+    cfg = config.from_dict({})
+    assert config.with_overrides(cfg, {"robot.inertia.roll": 1e-3}).robot.inertia.roll == 1e-3
+    with pytest.raises(config.ConfigError, match="water.radius"):
+        config.with_overrides(cfg, {"water.radius": 0})

@@ -1,0 +1,66 @@
+"""The batched engine: vmapped equals looped, stacked models equal separate ones, statistics."""
+
+from __future__ import annotations
+
+import jax
+import numpy as np
+from conftest import fast_config
+from mujoco import mjx
+
+from wr_jax import engine, grid
+from wr_jax.model import compile_model, links_of
+from wr_jax.rollout import Static, simulate
+
+# One run alone vs the same run in a batch: same float32 operations, but XLA may fuse and
+# vectorise a batch differently, so agreement is to rounding, not bit for bit.
+BATCH_RTOL = 2e-4
+
+
+def test_vmapped_equals_looped(tiny_sweep):
+    cfg, ax, flat, _ = tiny_sweep
+    mj, lay = compile_model(cfg)
+    m = mjx.put_model(mj)
+    static = Static(lay, links_of(cfg), cfg.water.n_strips, True, "euler", True)
+    one = jax.jit(lambda p: simulate(m, p, static))
+    idx = grid.index_grid(ax)
+    for i in (0, 3, 6):
+        f, h, pad = (a.values[j] for a, j in zip(ax, idx[i], strict=True))
+        p = jax.tree.map(lambda x: np.float32(x[0]), engine.run_params(cfg, [f], [h], [pad]))
+        alone = one(p)
+        for k in ("lift", "thrust", "lift_max", "lift_min", "loop_gap_max"):
+            np.testing.assert_allclose(float(alone[k]), flat[k][i], rtol=BATCH_RTOL, atol=1e-6, err_msg=k)
+
+
+def test_tiny_sweep_statistics(tiny_sweep):
+    cfg, ax, flat, info = tiny_sweep
+    assert flat["valid"].all()
+    assert info.n_points == 8 and info.env_steps > 0 and info.compile_s > 0
+    # Mean lift lies between the cycle extrema; per-leg means add up to the total.
+    assert np.all(flat["lift_min"] <= flat["lift"]) and np.all(flat["lift"] <= flat["lift_max"])
+    np.testing.assert_allclose(flat["leg_lift"].sum(axis=1), flat["lift"], rtol=1e-4)
+    # Higher frequency, more lift (same height and pad): index order is (f, h, pad), pad fastest.
+    lift = flat["lift"].reshape(2, 2, 2)
+    assert np.all(lift[1] > lift[0])
+    # The compliant pad loses less when pulling out: more lift than rigid everywhere here.
+    assert np.all(lift[..., 1] > lift[..., 0])
+    assert np.all(flat["tracking_error_rms"] < 0.05)
+
+
+def test_stacked_models_equal_separate_compiles():
+    # Roll inertia is a model field: points with different inertia share one batch.
+    base = {"sweep": {"frequency": [9.0], "height": [0.05]}}
+    cfg = fast_config(**{**base, "sweep": {**base["sweep"], "robot.inertia.roll": [4e-5, 1e-3]}})
+    stacked, _ = engine.run(cfg, grid.axes(cfg), quiet=True)
+    cfg_b = fast_config(robot={"inertia": {"roll": 1e-3}}, **base)
+    alone, _ = engine.run(cfg_b, grid.axes(cfg_b), quiet=True)
+    np.testing.assert_allclose(stacked["lift"][1], alone["lift"][0], rtol=BATCH_RTOL)
+
+
+def test_stack_models_marks_only_differing_leaves():
+    a = mjx.put_model(compile_model(fast_config())[0])
+    b = mjx.put_model(compile_model(fast_config(robot={"inertia": {"roll": 1e-3}}))[0])
+    stacked, varying = engine.stack_models([a, b])
+    leaves = jax.tree_util.tree_leaves(stacked)
+    assert 0 < sum(varying) < len(leaves)
+    picked = engine.select_model(stacked, varying, 1)
+    np.testing.assert_allclose(np.asarray(picked.body_inertia), np.asarray(b.body_inertia))

@@ -1,0 +1,86 @@
+"""The MJCF robot under MJX against the closed-form four-bar, and its loop closures."""
+
+from __future__ import annotations
+
+import jax
+import mujoco
+import numpy as np
+import pytest
+from conftest import fast_config
+from mujoco import mjx
+
+from wr_jax import engine, grid
+from wr_jax.kinematics import leg_pose
+from wr_jax.model import LEGS, compile_model, links_of
+from wr_jax.rollout import Static, trajectory
+
+
+def test_closed_form_matches_model_brief():
+    # shared/MODEL.md: F spans u in [-7.51, -1.95] cm, z in [-7.50, 0.20] cm; coupler 18-59.5 deg.
+    links = links_of(fast_config())
+    pose = leg_pose(np.linspace(0, 2 * np.pi, 3601), links)
+    foot = np.asarray(pose.foot) * 100
+    np.testing.assert_allclose([foot[:, 0].min(), foot[:, 0].max()], [-7.51, -1.95], atol=0.006)
+    np.testing.assert_allclose([foot[:, 1].min(), foot[:, 1].max()], [-7.50, 0.20], atol=0.006)
+    theta3 = np.degrees(np.asarray(pose.coupler_angle))
+    np.testing.assert_allclose([theta3.min(), theta3.max()], [18.0, 59.5], atol=0.1)
+
+
+def test_mass_inertia_and_structure():
+    cfg = fast_config()
+    mj, lay = compile_model(cfg)
+    assert mj.nv == 10 and mj.neq == 4 and mj.nu == 2
+    np.testing.assert_allclose(mj.body_mass.sum(), cfg.robot.mass, rtol=1e-12)
+    torso = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, "torso")
+    np.testing.assert_allclose(mj.body_inertia[torso], [3.99e-5, 5.31e-4, 5.32e-4])
+    assert mj.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+
+
+@pytest.fixture(scope="module")
+def cycle():
+    """One crank cycle at 10 Hz, 40 mm, rigid pads: per-step signals."""
+    cfg = fast_config()
+    mj, lay = compile_model(cfg)
+    m = mjx.put_model(mj)
+    static = Static(lay, links_of(cfg), cfg.water.n_strips, True, "euler", True)
+    p = engine.run_params(cfg, [10.0], [0.04], ["rigid"])
+    p = jax.tree.map(lambda x: np.float32(x[0]), p)
+    n = int(round(1 / (10.0 * cfg.sim.timestep)))
+    out = jax.jit(lambda m, p: trajectory(m, p, static, n))(m, p)
+    return cfg, lay, jax.tree.map(np.asarray, out)
+
+
+def test_foot_path_matches_closed_form(cycle):
+    cfg, lay, out = cycle
+    links, r = links_of(cfg), cfg.robot
+    x_axes = {"front": r.links.l7 - r.l_com, "rear": -r.l_com}
+    pos = out.pad_pos - np.array([0, 0, 0.04])  # back to the torso frame
+    for k, name in enumerate(LEGS):
+        phi = lay.leg_phi_ref[k] + out.shaft[:, lay.leg_motor[k]]
+        foot = np.asarray(leg_pose(phi, links).foot)
+        x_o = x_axes[name.split("_")[0]]
+        expected = np.stack([x_o - foot[:, 0], np.full(len(phi), r.leg_width / 2 * (1 if "left" in name else -1)),
+                             -r.h_com + foot[:, 1]], axis=-1)
+        err = np.linalg.norm(pos[:, k] - expected, axis=-1)
+        assert err.max() < 0.5e-3, (name, err.max())
+    # The cycle really is a full turn.
+    assert np.ptp(out.shaft[:, 0]) > 0.95 * 2 * np.pi
+
+
+def test_loop_gap_small_at_default_settings(cycle):
+    _, _, out = cycle
+    assert out.loop_gap.max() < 0.5e-3
+
+
+@pytest.mark.parametrize("direction", [1, -1])
+def test_crank_direction_sign_of_lift(direction):
+    # shared/MODEL.md: with phi increasing the legs make net lift and forward thrust; reversed,
+    # net downforce.  Whole fixed-base runs at 10 Hz, 50 mm.
+    cfg = fast_config(gait={"crank_direction": direction}, sweep={"frequency": [10.0], "height": [0.05]})
+    flat, _ = engine.run(cfg, grid.axes(cfg), quiet=True)
+    lift, thrust = float(flat["lift"][0]), float(flat["thrust"][0])
+    if direction == 1:
+        assert lift > 0.5 and thrust > 0.3
+    else:
+        assert lift < -0.05
+    assert bool(flat["valid"][0])

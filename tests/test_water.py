@@ -1,0 +1,152 @@
+"""foot_wrench against hand integrals of the strip model (shared/MODEL.md)."""
+
+from __future__ import annotations
+
+import math
+
+import jax
+import numpy as np
+import pytest
+from scipy import integrate
+from scipy.spatial.transform import Rotation
+
+from wr_jax.water import foot_wrench
+
+CD, RHO, G, R = 0.703, 1000.0, 9.81, 0.02
+# float32 arithmetic on sums of ~1e2 terms: relative error ~1e-6; 1e-5 leaves margin.
+F32_RTOL = 1e-5
+
+
+def pad_axes(normal):
+    """Rotation with rot[:, 2] = normal (any completion)."""
+    n = np.asarray(normal, float) / np.linalg.norm(normal)
+    a = np.array([0.0, 1.0, 0.0]) if abs(n[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    x = np.cross(a, n)
+    x /= np.linalg.norm(x)
+    return np.stack([x, np.cross(n, x), n], axis=1)
+
+
+def reference(pos, rot, v, w, ratio=1.0):
+    """Adaptive quadrature of the strip model's defining integral (independent of our rule)."""
+    n = rot[:, 2]
+    h = np.cross(n, [0.0, 0.0, 1.0])
+    e_h = rot[:, 0] if np.linalg.norm(h) < 1e-9 else h / np.linalg.norm(h)
+    e_v = np.cross(n, e_h)
+
+    def integrand(y, moment):
+        d = -(pos[2] + y * e_v[2])
+        if d <= 0:
+            return 0.0
+        vn = n @ (v + np.cross(w, y * e_v))
+        r = R if vn >= 0 else ratio * R
+        if abs(y) >= r:
+            return 0.0
+        p = CD * RHO * math.sqrt(r * r - y * y) * (vn * abs(vn) + 2 * G * d)
+        return p * (y if moment else 1.0)
+
+    pts = [0.0, ratio * R, -ratio * R]
+    if abs(e_v[2]) > 1e-12:
+        pts.append(-pos[2] / e_v[2])
+    pts = [p for p in pts if -R < p < R]
+    f = integrate.quad(integrand, -R, R, args=(False,), points=pts, limit=400, epsabs=1e-13)[0]
+    m = integrate.quad(integrand, -R, R, args=(True,), points=pts, limit=400, epsabs=1e-13)[0]
+    return -n * f, -e_h * m
+
+
+def test_horizontal_pad_is_glasheen_mcmahon():
+    # Face down, moving down at u, centre at depth d: F = C_D S rho (u^2/2 + g d), straight up.
+    u, d = 1.3, 0.015
+    f, t = foot_wrench(np.array([0.0, 0.0, -d]), pad_axes([0, 0, -1]), np.array([0.0, 0.0, -u]), np.zeros(3),
+                       n_strips=4)
+    expected = CD * math.pi * R**2 * RHO * (u**2 / 2 + G * d)
+    np.testing.assert_allclose(np.asarray(f), [0, 0, expected], rtol=F32_RTOL, atol=1e-9)
+    np.testing.assert_allclose(np.asarray(t), 0.0, atol=1e-9)
+
+
+@pytest.mark.parametrize("z", [0.0, 0.001, 0.05])
+def test_above_water_is_zero(z):
+    for normal in ([0, 0, -1], [1, 0, 0], [0.3, 0.2, -0.9]):
+        # Centre above the surface by more than r when tilted, or exactly at it when flat.
+        height = z if normal == [0, 0, -1] else R + z
+        f, t = foot_wrench(np.array([0.0, 0.0, height]), pad_axes(normal), np.array([0.0, 0.0, -2.0]),
+                           np.zeros(3))
+        assert np.all(np.asarray(f) == 0) and np.all(np.asarray(t) == 0)
+
+
+def test_half_submerged_vertical_pad():
+    # Normal along +x, centre on the surface, moving at v along +x: the lower half-disc is wet.
+    # F_x = -C_D rho [v^2 pi r^2 / 4 + 2 g r^3 / 3]; the hydrostatic part acts below the centre.
+    v = 0.8
+    f, t = foot_wrench(np.zeros(3), pad_axes([1, 0, 0]), np.array([v, 0, 0]), np.zeros(3), n_strips=256)
+    fx = -CD * RHO * (v**2 * math.pi * R**2 / 4 + 2 * G * R**3 / 3)
+    np.testing.assert_allclose(float(f[0]), fx, rtol=1e-4)
+    np.testing.assert_allclose(np.asarray(f)[1:], 0.0, atol=1e-9)
+    # Torque about the centre: integral of y w (v^2 + 2 g d) over the wet half, d = -y (e_v = -z).
+    my = CD * RHO * (v**2 * R**3 / 3 + 2 * G * math.pi * R**4 / 16)
+    f_ref, t_ref = reference(np.zeros(3), pad_axes([1, 0, 0]), np.array([v, 0, 0]), np.zeros(3))
+    np.testing.assert_allclose(np.linalg.norm(t_ref), my, rtol=1e-6)  # the reference itself
+    np.testing.assert_allclose(np.asarray(t), t_ref, rtol=1e-3, atol=1e-9)
+
+
+def test_compliant_pad_pulling_out():
+    # Face down, moving *up* (v_n < 0): the folded pad has radius ratio * r.
+    u, d, ratio = 0.9, 0.02, 0.25
+    f, _ = foot_wrench(np.array([0.0, 0.0, -d]), pad_axes([0, 0, -1]), np.array([0.0, 0.0, u]), np.zeros(3),
+                       pullout_radius_ratio=ratio)
+    area = math.pi * (ratio * R) ** 2
+    expected = CD * RHO * area / 2 * (-(u**2) + 2 * G * d)  # along -n = +z
+    np.testing.assert_allclose(float(f[2]), expected, rtol=F32_RTOL)
+    rigid, _ = foot_wrench(np.array([0.0, 0.0, -d]), pad_axes([0, 0, -1]), np.array([0.0, 0.0, u]), np.zeros(3))
+    np.testing.assert_allclose(float(rigid[2]), expected / ratio**2, rtol=F32_RTOL)
+
+
+def _random_cases(seed=0, n=12):
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        rot = Rotation.random(random_state=rng).as_matrix()
+        pos = np.array([0.0, 0.0, rng.uniform(-1.5 * R, 1.0 * R)])
+        yield pos, rot, rng.normal(0, 1.0, 3), rng.normal(0, 30.0, 3), rng.choice([1.0, 0.25])
+
+
+def test_tilted_spinning_pads_match_quadrature():
+    jax.config.update("jax_enable_x64", True)
+    try:
+        for pos, rot, v, w, ratio in _random_cases():
+            f, t = foot_wrench(pos, rot, v, w, pullout_radius_ratio=ratio, n_strips=512)
+            f_ref, t_ref = reference(pos, rot, v, w, ratio)
+            scale = max(np.linalg.norm(f_ref), 1e-3)
+            # Midpoint values in each strip: error ~ (2r/N)^2 curvature; 512 strips -> < 1e-4.
+            np.testing.assert_allclose(np.asarray(f), f_ref, atol=1e-4 * scale)
+            np.testing.assert_allclose(np.asarray(t), t_ref, atol=1e-4 * scale * R)
+    finally:
+        jax.config.update("jax_enable_x64", False)
+
+
+def test_strip_convergence_is_second_order():
+    jax.config.update("jax_enable_x64", True)
+    try:
+        pos, rot, v, w = np.array([0, 0, -0.004]), pad_axes([0.5, 0.1, -0.8]), np.array([0.3, 0, -1.2]), np.array(
+            [0, 20.0, 0])
+        f_ref, _ = reference(pos, rot, v, w)
+        errs = [np.linalg.norm(np.asarray(foot_wrench(pos, rot, v, w, n_strips=n)[0]) - f_ref) for n in (8, 16, 32, 64)]
+        orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+        assert np.all(orders > 1.5), (errs, orders)
+    finally:
+        jax.config.update("jax_enable_x64", False)
+
+
+def test_vmap_equals_loop_and_numpy_inputs():
+    cases = list(_random_cases(seed=1, n=8))
+    pos, rot, v, w = (np.stack([c[i] for c in cases]).astype(np.float32) for i in range(4))
+    fv, tv = jax.vmap(lambda *a: foot_wrench(*a))(pos, rot, v, w)
+    for i in range(len(cases)):
+        fl, tl = foot_wrench(pos[i], rot[i], v[i], w[i])
+        np.testing.assert_allclose(np.asarray(fv[i]), np.asarray(fl), rtol=1e-6, atol=1e-9)
+        np.testing.assert_allclose(np.asarray(tv[i]), np.asarray(tl), rtol=1e-6, atol=1e-11)
+
+
+def test_edge_cases_are_finite():
+    for normal in ([0, 0, -1], [0, 0, 1], [1, 0, 0], [0, 1, 0]):
+        for z in (0.0, -R, R, -1e-9):
+            f, t = foot_wrench(np.array([0, 0, z]), pad_axes(normal), np.zeros(3), np.zeros(3))
+            assert np.isfinite(np.asarray(f)).all() and np.isfinite(np.asarray(t)).all()
