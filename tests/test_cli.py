@@ -25,7 +25,7 @@ def test_cli_tiny_sweep_writes_dataset(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "wr_jax.sweep", str(_write(tmp_path, cfg)), "--out", str(out)],
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
-    assert "runs valid" in proc.stdout and "chunk 1/1" in proc.stderr
+    assert "2 runs: 2 ok" in proc.stdout and "chunk 1/1" in proc.stderr
     ds = xr.open_dataset(out / "results.nc", engine="h5netcdf")
     assert dict(ds.sizes) == {"frequency": 1, "height": 2, "footpad": 1, "leg": 4, "motor": 2}
     np.testing.assert_allclose(ds["height"].values, [0.04, 0.06])

@@ -186,8 +186,28 @@ class Run(_Frozen):
     """The single operating point used for every axis that is not swept."""
 
     frequency: float = Field(7.0, gt=0, le=100, description="crank frequency (Hz)")
-    height: float = Field(0.05, gt=0, le=1.0, description="COM height above the free surface (m)")
+    height: float = Field(
+        0.05, gt=0, le=1.0, description="COM height above the free surface (m); the initial one if the body moves"
+    )
+    velocity: float = Field(0.0, ge=-10, le=10, description="initial vertical COM velocity (m/s), free body only")
     footpad: str = "rigid"
+
+
+class Vertical(_Frozen):
+    """Boundary condition II: the steady-state detector and the run's end (paper §V-B)."""
+
+    max_time: float = Field(4.0, gt=0, le=60, description="longest simulated time (s)")
+    settle_tolerance: float = Field(
+        0.5e-3, gt=0, description="largest change of the cycle-mean height between cycles when settled (m)"
+    )
+    settle_cycles: int = Field(3, ge=1, description="successive cycle-to-cycle changes that must be within tolerance")
+    sink_height: float = Field(
+        0.005, gt=0, description="COM height at which the body reaches the water: sank (m)"
+    )
+    trajectories: list[dict[str, Any]] = Field(
+        default_factory=list,
+        description="run points (frequency, height, velocity, footpad) whose height vs time is saved",
+    )
 
 
 class Range(_Frozen):
@@ -198,7 +218,7 @@ class Range(_Frozen):
 
 class Config(_Frozen):
     name: str = "run"
-    experiment: Literal["fixed"] = "fixed"
+    experiment: Literal["fixed", "vertical"] = "fixed"
     backend: Literal["mjx"] = "mjx"
     robot: Robot = Robot()
     gait: Gait = Gait()
@@ -207,6 +227,7 @@ class Config(_Frozen):
     sim: Sim = Sim()
     limits: Limits = Limits()
     run: Run = Run()
+    vertical: Vertical = Vertical()
     # axis -> list of values or {start, stop, num}; parsed and checked value by value in grid.axes
     sweep: dict[str, Any] = Field(default_factory=dict)
 
@@ -224,7 +245,12 @@ class ConfigError(ValueError):
 
 
 # Short names for the sweep axes every user wants; anything else is a full dotted key.
-AXIS_ALIASES = {"frequency": "run.frequency", "height": "run.height", "footpad": "run.footpad"}
+AXIS_ALIASES = {
+    "frequency": "run.frequency",
+    "height": "run.height",
+    "velocity": "run.velocity",
+    "footpad": "run.footpad",
+}
 
 
 def _format_error(err: ValidationError, data: dict) -> str:

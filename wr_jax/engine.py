@@ -26,7 +26,8 @@ from . import config as config_mod
 from .config import Config
 from .grid import Axis, index_grid
 from .model import compile_model, links_of
-from .rollout import RunParams, Static, simulate, window
+from .model import reach as model_reach
+from .rollout import EXPERIMENTS, RunParams, Static, simulate, trajectory
 
 DEFAULT_CHUNK = {"cpu": 128, "gpu": 2048, "tpu": 2048}
 
@@ -49,17 +50,20 @@ def _dtype(cfg: Config):
     return jnp.float32
 
 
-def run_params(cfg: Config, frequency, height, footpad) -> RunParams:
+def run_params(cfg: Config, frequency, height, footpad, velocity=None) -> RunParams:
     """RunParams (numpy, float64) of points sharing ``cfg`` at the given run-axis values."""
     frequency = np.asarray(frequency, float)
     n = frequency.shape[0]
     full = lambda v: np.full(n, float(v))  # noqa: E731
+    velocity = full(cfg.run.velocity) if velocity is None else velocity
+    v = cfg.vertical
     g = cfg.gait
     phase0 = np.radians([g.initial_crank_angle, g.initial_crank_angle + g.front_rear_phase])
     ratio = np.array([cfg.water.footpads[p] for p in footpad], float)
     return RunParams(
         frequency=frequency,
         height=np.asarray(height, float),
+        velocity=np.asarray(velocity, float),
         pullout_ratio=ratio,
         radius=full(cfg.water.radius),
         drag_coefficient=full(cfg.water.drag_coefficient),
@@ -72,6 +76,11 @@ def run_params(cfg: Config, frequency, height, footpad) -> RunParams:
         average_cycles=full(cfg.sim.average_cycles),
         max_loop_gap=full(cfg.limits.max_loop_gap),
         max_tracking_error=full(cfg.limits.max_tracking_error),
+        max_time=full(v.max_time),
+        settle_tolerance=full(v.settle_tolerance),
+        settle_cycles=full(v.settle_cycles),
+        sink_height=full(v.sink_height),
+        reach=full(model_reach(cfg)),
     )
 
 
@@ -151,7 +160,7 @@ def _groups(cfg: Config, ax: list[Axis], idx: np.ndarray) -> list[Group]:
         m = mjx.put_model(mj)
         if key not in groups:
             st = Static(lay, links_of(c), c.water.n_strips, c.control.feedforward, c.sim.integrator,
-                        c.sim.exact_loops)
+                        c.sim.exact_loops, c.experiment)
             groups[key] = Group(c, st, [])
         g = groups[key]
         g.models.append(m)
@@ -163,11 +172,31 @@ def _groups(cfg: Config, ax: list[Axis], idx: np.ndarray) -> list[Group]:
             return [default] * len(pts) if i is None else [ax[i].values[j] for j in idx[pts, i]]
 
         p = run_params(c, run_value("run.frequency", c.run.frequency), run_value("run.height", c.run.height),
-                       run_value("run.footpad", c.run.footpad))
+                       run_value("run.footpad", c.run.footpad), run_value("run.velocity", c.run.velocity))
         g.params.append(p)
         g.points.extend(pts.tolist())
         g.model_of_point.extend([slot] * len(pts))
     return list(groups.values())
+
+
+_COMPILED: dict = {}
+
+
+def _batched_simulate(static: Static, varying: tuple[bool, ...]):
+    def one(m, p, slot):
+        return simulate(select_model(m, varying, slot), p, static)
+
+    return jax.jit(jax.vmap(one, in_axes=(None, 0, 0)))
+
+
+def _compiled(static: Static, varying, *args):
+    """Ahead-of-time compiled batch program, cached by everything that shapes it."""
+    shapes = tuple((x.shape, str(x.dtype)) for x in jax.tree_util.tree_leaves(args))
+    key = (static, varying, jax.tree_util.tree_structure(args), shapes)
+    if key not in _COMPILED:
+        _COMPILED[key] = _batched_simulate(static, varying).lower(*args).compile()
+        return _COMPILED[key], True
+    return _COMPILED[key], False
 
 
 def _log(msg: str, quiet: bool):
@@ -188,17 +217,12 @@ def run(cfg: Config, ax: list[Axis], quiet: bool = False) -> tuple[dict[str, np.
         points = np.asarray(g.points)
         slots = np.asarray(g.model_of_point)
         dt = g.cfg.sim.timestep
-        t_end = window(params)[1]
-        n_steps = np.ceil(t_end / dt - 1e-6).astype(np.int64)
+        n_steps = np.ceil(EXPERIMENTS[g.cfg.experiment].horizon(params) / dt - 1e-6).astype(np.int64)
         order = np.argsort(-n_steps, kind="stable")  # similar horizons share a chunk
         size = min(chunk_size(g.cfg), len(order))
         info.chunk_size = size
         n_chunks = math.ceil(len(order) / size)
 
-        def one(m, p, slot, static=g.static, varying=varying):
-            return simulate(select_model(m, varying, slot), p, static)
-
-        batched = jax.jit(jax.vmap(one, in_axes=(None, 0, 0)))
         compiled = None
         for c in range(n_chunks):
             sel = order[c * size:(c + 1) * size]
@@ -208,14 +232,16 @@ def run(cfg: Config, ax: list[Axis], quiet: bool = False) -> tuple[dict[str, np.
             s_chunk = jnp.asarray(slots[rows])
             if compiled is None:
                 t = time.perf_counter()
-                compiled = batched.lower(stacked, p_chunk, s_chunk).compile()
+                compiled, fresh = _compiled(g.static, varying, stacked, p_chunk, s_chunk)
                 info.compile_s += time.perf_counter() - t
-                _log(f"compiled a batch of {size} in {time.perf_counter() - t:.1f} s", quiet)
+                if fresh:
+                    _log(f"compiled a batch of {size} in {time.perf_counter() - t:.1f} s", quiet)
             t = time.perf_counter()
             out = jax.block_until_ready(compiled(stacked, p_chunk, s_chunk))
             elapsed = time.perf_counter() - t
             info.run_s += elapsed
-            info.env_steps += int(n_steps[sel].sum())
+            steps_done = int(np.asarray(out["steps"])[: len(sel)].sum())
+            info.env_steps += steps_done
             info.chunks += 1
             for k, v in out.items():
                 v = np.asarray(v)[: len(sel)]
@@ -226,6 +252,44 @@ def run(cfg: Config, ax: list[Axis], quiet: bool = False) -> tuple[dict[str, np.
             eta = info.run_s / done * (n_chunks - c - 1)
             _log(
                 f"chunk {c + 1}/{n_chunks}: {len(sel)} runs in {elapsed:.1f} s, "
-                f"{n_steps[sel].sum() / elapsed:,.0f} env-steps/s, ETA {eta:.0f} s", quiet
+                f"{steps_done / elapsed:,.0f} env-steps/s, ETA {eta:.0f} s", quiet
             )
     return results, info
+
+
+def trajectories(cfg: Config, cases: list[dict]) -> dict[str, np.ndarray]:
+    """Per-step COM height and total lift of a few runs (for figures; not the sweep path).
+
+    Each case sets run keys (``frequency``, ``height``, ``velocity``, ``footpad``); the others
+    come from ``cfg.run``.  Returns arrays of shape (n_cases, n_steps) and the time axis.
+    """
+    allowed = {"frequency", "height", "velocity", "footpad"}
+    resolved = []
+    for i, case in enumerate(cases):
+        unknown = set(case) - allowed
+        if unknown:
+            raise config_mod.ConfigError(
+                f"vertical.trajectories[{i}]: unknown keys {sorted(unknown)} (allowed: {sorted(allowed)})"
+            )
+        try:
+            resolved.append(config_mod.with_overrides(cfg, {f"run.{k}": v for k, v in case.items()}).run)
+        except config_mod.ConfigError as err:
+            raise config_mod.ConfigError(f"vertical.trajectories[{i}]: {err}") from None
+    dtype = _dtype(cfg)
+    mj, lay = compile_model(cfg)
+    m = _cast(mjx.put_model(mj), dtype)
+    static = Static(lay, links_of(cfg), cfg.water.n_strips, cfg.control.feedforward, cfg.sim.integrator,
+                    cfg.sim.exact_loops, cfg.experiment)
+    p = run_params(cfg, [r.frequency for r in resolved], [r.height for r in resolved],
+                   [r.footpad for r in resolved], [r.velocity for r in resolved])
+    horizon = EXPERIMENTS[cfg.experiment].horizon(p).max()
+    n_steps = int(np.ceil(horizon / cfg.sim.timestep))
+    p = jax.tree.map(lambda x: jnp.asarray(x, dtype), p)
+    out = jax.jit(jax.vmap(lambda p: trajectory(m, p, static, n_steps)))(p)
+    labels = [", ".join(f"{k} {v}" for k, v in case.items()) for case in cases]
+    return {
+        "time": np.arange(n_steps) * cfg.sim.timestep,
+        "height": np.asarray(out.height),
+        "lift": np.asarray(out.pad_force[..., 2].sum(-1)),
+        "label": np.array(labels),
+    }

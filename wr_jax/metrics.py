@@ -17,6 +17,23 @@ OK, NONFINITE, LOOP_GAP, TRACKING = 0, 1, 2, 3
 REASONS = {OK: "ok", NONFINITE: "non-finite state", LOOP_GAP: "loop gap over limit", TRACKING: "crank tracking lost"}
 
 
+VARIABLES = {
+    "lift": ("N", "mean total vertical water force over whole crank cycles"),
+    "thrust": ("N", "mean total forward (+x) water force"),
+    "lift_max": ("N", "cycle maximum of the total lift"),
+    "lift_min": ("N", "cycle minimum of the total lift"),
+    "leg_lift": ("N", "mean vertical water force on each leg"),
+    "tracking_error_rms": ("1", "RMS crank-speed error relative to the commanded speed (worse motor)"),
+    "tracking_error_max": ("1", "largest relative crank-speed error in the averaging window"),
+    "motor_power": ("W", "mean mechanical power of each motor"),
+    "roll_moment": ("N m", "mean water moment about the COM's roll (x) axis"),
+    "roll_moment_max": ("N m", "largest |water roll moment| in the averaging window"),
+    "loop_gap_max": ("m", "largest loop-closure gap over the whole run"),
+    "valid": ("1", "run finished finite, loops closed and cranks tracked within limits"),
+    "reason": ("1", "0 ok, 1 non-finite state, 2 loop gap over limit, 3 crank tracking lost"),
+}
+
+
 class Acc(NamedTuple):
     weight: jax.Array
     lift: jax.Array  # sum of w * total vertical water force
@@ -43,8 +60,26 @@ def init(dtype) -> Acc:
     )
 
 
-def update(acc: Acc, out, w, state_ok) -> Acc:
-    """Fold one step's signals (a ``rollout.StepOut``) into the statistics."""
+def window(params):
+    """Start and end (s) of the averaging window: whole crank cycles after the warm-up."""
+    t0 = params.warmup_cycles / params.frequency
+    return t0, t0 + params.average_cycles / params.frequency
+
+
+def horizon(params):
+    """Simulated time (s) a run needs."""
+    return window(params)[1]
+
+
+def done(acc: Acc, t, params):
+    """The run ends with the averaging window."""
+    return t >= window(params)[1]
+
+
+def update(acc: Acc, out, t, dt, params, state_ok) -> Acc:
+    """Fold the signals of the step [t, t + dt) (a ``rollout.StepOut``) into the statistics."""
+    t0, t1 = window(params)
+    w = jnp.clip(jnp.minimum(t + dt, t1) - jnp.maximum(t, t0), 0.0, dt) / dt
     leg_lift = out.pad_force[:, 2]
     lift = jnp.sum(leg_lift)
     inside = w > 0

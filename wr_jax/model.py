@@ -23,6 +23,10 @@ import numpy as np
 from .config import Config
 from .kinematics import Links, leg_pose, pad_normal
 
+TORSO_JOINTS = {
+    "fixed": "",
+    "vertical": '\n      <joint name="torso_z" type="slide" axis="0 0 1"/>',
+}
 LEGS = ("front_left", "front_right", "rear_left", "rear_right")
 MOTORS = ("front", "rear")
 
@@ -54,7 +58,11 @@ def _vec(*v) -> str:
 
 
 def build_mjcf(cfg: Config) -> str:
-    """MJCF text of the robot for ``cfg.experiment`` (``fixed``: torso welded to the world)."""
+    """MJCF text of the robot for ``cfg.experiment``.
+
+    ``fixed``: the torso is welded to the world (boundary condition I); ``vertical``: it slides
+    on a vertical prismatic joint whose coordinate is the COM height (boundary condition II).
+    """
     r, s, w = cfg.robot, cfg.sim, cfg.water
     links = links_of(cfg)
     phi_ref = leg_reference_angles(cfg)
@@ -123,7 +131,7 @@ def build_mjcf(cfg: Config) -> str:
   </default>
   <worldbody>
     <light pos="0 0 1"/>
-    <body name="torso" pos="0 0 0">
+    <body name="torso" pos="0 0 0">{TORSO_JOINTS[cfg.experiment]}
       <inertial pos="0 0 0" mass="{r.torso_mass:.9g}" diaginertia="{i.roll:.9g} {i.pitch:.9g} {i.yaw:.9g}"/>
       <geom type="box" size="{r.length / 2:.9g} {r.width / 2:.9g} 0.005" mass="0" rgba="0.8 0.4 0.2 1"/>
       {front[0]}{rear[0]}{front[1]}{rear[1]}
@@ -154,7 +162,18 @@ class Layout:
     pad_dof_mask: np.ndarray  # (4, nv) dofs that move each pad
     loop_bodies: np.ndarray  # (4, 2) coupler, rocker body of each loop closure
     loop_anchors: np.ndarray  # (4, 2, 3) the closure point in each body's frame
+    torso_z_dof: int  # dof of the torso's vertical slide, -1 when the torso is fixed
     nv: int
+
+    def _key(self):
+        return tuple(v.tobytes() + str(v.shape).encode() if isinstance(v, np.ndarray) else v
+                     for v in self.__dict__.values())
+
+    def __hash__(self):  # by content, so equal layouts share compiled programs
+        return hash(self._key())
+
+    def __eq__(self, other):
+        return isinstance(other, Layout) and self._key() == other._key()
 
 
 def layout(mj: mujoco.MjModel, cfg: Config) -> Layout:
@@ -194,8 +213,15 @@ def layout(mj: mujoco.MjModel, cfg: Config) -> Layout:
         pad_dof_mask=mask,
         loop_bodies=loop_bodies,
         loop_anchors=loop_anchors,
+        torso_z_dof=int(mj.jnt_dofadr[jid("torso_z")]) if jid("torso_z") >= 0 else -1,
         nv=mj.nv,
     )
+
+
+def reach(cfg: Config) -> float:
+    """COM height at which the lowest pad point just touches the surface (torso level)."""
+    foot = np.asarray(leg_pose(np.linspace(0, 2 * np.pi, 721), links_of(cfg)).foot)
+    return float(cfg.robot.h_com - foot[:, 1].min() + cfg.water.radius)
 
 
 def compile_model(cfg: Config) -> tuple[mujoco.MjModel, Layout]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import matplotlib.patches
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -43,6 +44,94 @@ def lift_map(ds: xr.Dataset, path: Path | None = None):
     if note:
         fig.suptitle(note, fontsize=9)
     fig.tight_layout()
+    return _save(fig, path)
+
+
+def steady_height(ds: xr.Dataset, path: Path | None = None, min_initial: float = 0.06):
+    """Paper Fig. 7: steady-state COM height vs frequency, per footpad.
+
+    Runs started at or above ``min_initial`` (above the best-lift height, as in the paper) with
+    zero initial velocity; the line is their mean, the band their range.
+    """
+    sh = ds["steady_height"]
+    if "velocity" in sh.dims:
+        sh = sh.sel(velocity=0.0) if 0.0 in sh["velocity"].values else sh.isel(velocity=0)
+    if "height" in sh.dims:
+        sh = sh.sel(height=sh["height"] >= min_initial - 1e-12)
+    sh, note = _first_of_other_axes(sh, {"frequency", "footpad", "height"})
+    pads = list(sh["footpad"].values) if "footpad" in sh.dims else [None]
+    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    for pad, marker in zip(pads, "os^v", strict=False):
+        s = (sh.sel(footpad=pad) if pad is not None else sh) * 1e3
+        mean = s.mean("height") if "height" in s.dims else s
+        f = s["frequency"].values
+        line = ax.plot(f, mean.values, marker + "-", label=f"{pad} footpad" if pad else None)
+        if "height" in s.dims:
+            ax.fill_between(f, s.min("height").values, s.max("height").values, alpha=0.2, color=line[0].get_color())
+    ax.set_xlabel("running frequency (Hz)")
+    ax.set_ylabel("steady-state COM height (mm)")
+    ax.set_title(f"steady state from initial heights >= {min_initial * 1e3:.0f} mm" + (f"\n{note}" if note else ""),
+                 fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def basin_map(ds: xr.Dataset, path: Path | None = None):
+    """Outcome class over (initial height x frequency), a panel per footpad (and initial velocity)."""
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+
+    from .settle import OUTCOMES
+
+    out = ds["outcome"]
+    out, note = _first_of_other_axes(out, {"frequency", "height", "footpad", "velocity"})
+    pads = list(out["footpad"].values) if "footpad" in out.dims else [None]
+    vels = list(out["velocity"].values) if "velocity" in out.dims else [None]
+    colors = ["#2a9d8f", "#264653", "#e9c46a", "#e76f51", "#aaaaaa"]
+    cmap, norm = ListedColormap(colors), BoundaryNorm(np.arange(-0.5, len(OUTCOMES)), len(OUTCOMES))
+    fig, axes = plt.subplots(len(vels), len(pads), figsize=(4.6 * len(pads), 3.8 * len(vels)), squeeze=False)
+    for i, v in enumerate(vels):
+        for j, pad in enumerate(pads):
+            sel = {k: val for k, val in (("footpad", pad), ("velocity", v)) if val is not None}
+            o = out.sel(sel).transpose("height", "frequency")
+            f, h = o["frequency"].values, o["height"].values * 1e3
+            ax = axes[i][j]
+            ax.pcolormesh(_edges(f), _edges(h), o.values, cmap=cmap, norm=norm)
+            ax.set_xlabel("running frequency (Hz)")
+            ax.set_ylabel("initial COM height (mm)")
+            title = f"{pad} footpad" if pad is not None else ""
+            ax.set_title(title + (f", initial velocity {v:g} m/s" if v is not None else ""), fontsize=9)
+    handles = [matplotlib.patches.Patch(color=c, label=n) for c, n in zip(colors, OUTCOMES.values(), strict=True)]
+    fig.legend(handles=handles, loc="lower center", ncol=len(OUTCOMES), fontsize=8)
+    if note:
+        fig.suptitle(note, fontsize=9)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    return _save(fig, path)
+
+
+def height_trajectories(tr: xr.Dataset, path: Path | None = None):
+    """COM height vs time of the chosen runs."""
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    for c in range(tr.sizes["case"]):
+        ax.plot(tr["time"].values, tr["height"].isel(case=c).values * 1e3, lw=1, label=str(tr["label"].values[c]))
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("COM height (mm)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _edges(x):
+    x = np.asarray(x, float)
+    if len(x) == 1:
+        return np.array([x[0] - 0.5, x[0] + 0.5])
+    mid = (x[1:] + x[:-1]) / 2
+    return np.concatenate([[2 * x[0] - mid[0]], mid, [2 * x[-1] - mid[-1]]])
+
+
+def _save(fig, path):
     if path is not None:
         fig.savefig(path, dpi=120)
         plt.close(fig)

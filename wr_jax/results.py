@@ -10,30 +10,16 @@ import numpy as np
 import xarray as xr
 import yaml
 
+from . import metrics, settle
 from .config import Config
 from .engine import RunInfo
 from .grid import Axis
-from .metrics import REASONS
+from .rollout import EXPERIMENTS
 
-# name -> (units, description); extra dims of vector-valued variables.
-VARIABLES = {
-    "lift": ("N", "mean total vertical water force over whole crank cycles"),
-    "thrust": ("N", "mean total forward (+x) water force"),
-    "lift_max": ("N", "cycle maximum of the total lift"),
-    "lift_min": ("N", "cycle minimum of the total lift"),
-    "leg_lift": ("N", "mean vertical water force on each leg"),
-    "tracking_error_rms": ("1", "RMS crank-speed error relative to the commanded speed (worse motor)"),
-    "tracking_error_max": ("1", "largest relative crank-speed error in the averaging window"),
-    "motor_power": ("W", "mean mechanical power of each motor"),
-    "roll_moment": ("N m", "mean water moment about the COM's roll (x) axis"),
-    "roll_moment_max": ("N m", "largest |water roll moment| in the averaging window"),
-    "loop_gap_max": ("m", "largest loop-closure gap over the whole run"),
-    "valid": ("1", "run finished finite, loops closed and cranks tracked within limits"),
-    "reason": ("1", "0 ok, 1 non-finite state, 2 loop gap over limit, 3 crank tracking lost"),
-}
+# Extra dims of vector-valued variables.
 EXTRA_DIMS = {"leg_lift": ("leg", ["front_left", "front_right", "rear_left", "rear_right"]),
               "motor_power": ("motor", ["front", "rear"])}
-COORD_UNITS = {"frequency": "Hz", "height": "m", "footpad": ""}
+COORD_UNITS = {"frequency": "Hz", "height": "m", "velocity": "m/s", "footpad": ""}
 
 
 def _package_version() -> str:
@@ -49,7 +35,7 @@ def to_dataset(cfg: Config, ax: list[Axis], flat: dict[str, np.ndarray], info: R
     shape = [len(a.values) for a in ax]
     coords = {a.name: (a.name, list(a.values), {"units": COORD_UNITS.get(a.name, ""), "key": a.key}) for a in ax}
     data_vars = {}
-    for name, (units, desc) in VARIABLES.items():
+    for name, (units, desc) in EXPERIMENTS[cfg.experiment].VARIABLES.items():
         v = flat[name]
         extra = EXTRA_DIMS.get(name)
         vdims = dims + ([extra[0]] if extra else [])
@@ -71,7 +57,6 @@ def to_dataset(cfg: Config, ax: list[Axis], flat: dict[str, np.ndarray], info: R
         "run_s": info.run_s,
         "env_steps_per_s": info.env_steps_per_s,
         "chunk_size": info.chunk_size,
-        "reason_codes": "; ".join(f"{k} {v}" for k, v in REASONS.items()),
     }
     return xr.Dataset(data_vars, coords=coords, attrs=attrs)
 
@@ -86,11 +71,22 @@ def write(ds: xr.Dataset, path: Path) -> None:
 
 
 def summary(ds: xr.Dataset) -> str:
-    """One line: how many runs were invalid, by reason."""
-    reason = ds["reason"].values.ravel()
-    bad = {REASONS[k]: int((reason == k).sum()) for k in REASONS if k != 0 and (reason == k).any()}
-    if not bad:
-        return f"all {reason.size} runs valid"
-    return f"{reason.size - sum(bad.values())}/{reason.size} runs valid; invalid: " + ", ".join(
-        f"{n} {why}" for why, n in bad.items()
+    """One line: how many runs were invalid (by reason) or, for a free body, each outcome."""
+    if "outcome" in ds:
+        codes, names = ds["outcome"].values.ravel(), settle.OUTCOMES
+    else:
+        codes, names = ds["reason"].values.ravel(), metrics.REASONS
+    counts = {names[k]: int((codes == k).sum()) for k in names if (codes == k).any()}
+    return f"{codes.size} runs: " + ", ".join(f"{n} {why}" for why, n in counts.items())
+
+
+def trajectory_dataset(cfg: Config, tr: dict[str, np.ndarray]) -> xr.Dataset:
+    """Trajectories of chosen runs as a Dataset (case x time)."""
+    return xr.Dataset(
+        {
+            "height": (("case", "time"), tr["height"], {"units": "m", "long_name": "COM height above the water"}),
+            "lift": (("case", "time"), tr["lift"], {"units": "N", "long_name": "total vertical water force"}),
+        },
+        coords={"time": ("time", tr["time"], {"units": "s"}), "label": ("case", tr["label"])},
+        attrs={"config": yaml.safe_dump(cfg.model_dump(mode="json"), sort_keys=False)},
     )

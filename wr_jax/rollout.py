@@ -18,17 +18,20 @@ import jax.numpy as jnp
 from mujoco import mjx
 from mujoco.mjx._src.support import jac_dot  # not re-exported by mujoco.mjx
 
-from . import control, metrics
+from . import control, metrics, settle
 from .kinematics import Links
 from .model import Layout
 from .water import foot_wrench
+
+EXPERIMENTS = {"fixed": metrics, "vertical": settle}
 
 
 class RunParams(NamedTuple):
     """What one simulation of a batch may vary without recompiling (all scalars, SI, rad)."""
 
     frequency: jax.Array  # Hz
-    height: jax.Array  # COM above the free surface, m
+    height: jax.Array  # COM above the free surface (initial, if the body moves), m
+    velocity: jax.Array  # initial vertical COM velocity, m/s (free body only)
     pullout_ratio: jax.Array
     radius: jax.Array
     drag_coefficient: jax.Array
@@ -41,6 +44,11 @@ class RunParams(NamedTuple):
     average_cycles: jax.Array
     max_loop_gap: jax.Array  # m
     max_tracking_error: jax.Array
+    max_time: jax.Array  # s, free body: longest run
+    settle_tolerance: jax.Array  # m
+    settle_cycles: jax.Array
+    sink_height: jax.Array  # m
+    reach: jax.Array  # m, COM height above which no pad reaches the water
 
 
 class Static(NamedTuple):
@@ -52,12 +60,7 @@ class Static(NamedTuple):
     feedforward: bool
     integrator: str
     exact_loops: bool = True
-
-    def __hash__(self):
-        return hash((id(self.layout), self.links, self.n_strips, self.feedforward, self.integrator, self.exact_loops))
-
-    def __eq__(self, other):
-        return hash(self) == hash(other)
+    experiment: str = "fixed"
 
 
 class StepOut(NamedTuple):
@@ -71,6 +74,7 @@ class StepOut(NamedTuple):
     omega_ref: jax.Array  # (2,) rad/s
     loop_gap: jax.Array  # (4,) m
     roll_moment: jax.Array  # water moment about the COM's x axis, N m
+    height: jax.Array  # COM height above the free surface, m
 
 
 def initial_data(m: mjx.Model, params: RunParams, static: Static) -> mjx.Data:
@@ -80,7 +84,12 @@ def initial_data(m: mjx.Model, params: RunParams, static: Static) -> mjx.Data:
     omega = jnp.full_like(phase0, params.direction * 2.0 * jnp.pi * params.frequency)
     q = control.joint_coordinates(phase0, static.layout, static.links)
     g, _ = control.kinematic_basis(phase0, omega, static.layout, static.links)
-    return d.replace(qpos=d.qpos.at[: q.shape[0]].set(q), qvel=g @ omega)
+    qvel = g @ omega
+    z = static.layout.torso_z_dof
+    if z >= 0:  # free body: the slide's coordinate is the COM height (all joints 1-dof: qpos ~ dofs)
+        q = q.at[z].set(params.height)
+        qvel = qvel.at[z].set(params.velocity)
+    return d.replace(qpos=d.qpos.at[: q.shape[0]].set(q.astype(d.qpos.dtype)), qvel=qvel.astype(d.qvel.dtype))
 
 
 def _pad_jacobians(d: mjx.Data, layout: Layout, points):
@@ -137,7 +146,10 @@ def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static) -> tup
     jacp, jacr = _pad_jacobians(d, layout, pos)
     lin_vel = jnp.einsum("kvi,v->ki", jacp, d.qvel)
     ang_vel = jnp.einsum("kvi,v->ki", jacr, d.qvel)
-    surface = jnp.array([0.0, 0.0, 1.0], pos.dtype) * params.height  # shift: water at z = 0
+    # Fixed torso at the origin: shift by the height so the water is at z = 0.  Free body: the
+    # slide's coordinate already is the height.
+    shift = params.height if layout.torso_z_dof < 0 else 0.0
+    surface = jnp.array([0.0, 0.0, 1.0], pos.dtype) * shift
     wrench = jax.vmap(
         lambda p, r, v, w: foot_wrench(
             p, r, v, w,
@@ -162,7 +174,8 @@ def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static) -> tup
 
     com = d.xipos[1]
     roll = jnp.sum(jnp.cross(pos - com, force)[:, 0] + torque[:, 0])
-    out = StepOut(force, pos + surface, tau, shaft, shaft_vel, omega_ref, _loop_gaps(d, layout), roll)
+    out = StepOut(force, pos + surface, tau, shaft, shaft_vel, omega_ref, _loop_gaps(d, layout), roll,
+                  com[2] + shift)
 
     d = d.replace(ctrl=tau.astype(d.ctrl.dtype), qfrc_applied=q_water)
     d = mjx.fwd_actuation(m, d)
@@ -172,37 +185,30 @@ def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static) -> tup
     return integrate[static.integrator](m, d), out
 
 
-def window(params: RunParams):
-    """Start and end (s) of the averaging window: whole crank cycles after the warm-up."""
-    t0 = params.warmup_cycles / params.frequency
-    return t0, t0 + params.average_cycles / params.frequency
-
-
 def simulate(m: mjx.Model, params: RunParams, static: Static) -> dict[str, jax.Array]:
-    """Run to the end of the averaging window; return the run's statistics (``metrics``).
+    """Run one simulation to its experiment's end; return the run's statistics.
 
-    A ``while_loop`` rather than a fixed-length scan: each run stops at its own window's end
-    (low frequencies need longer), and a run that goes non-finite stops at once.
+    A ``while_loop`` rather than a fixed-length scan: each run stops when its experiment says
+    (the averaging window's end, a settled or sunk body), and a run that goes non-finite stops
+    at once.  Under vmap the batch runs until its last member is done.
     """
+    exp = EXPERIMENTS[static.experiment]
     dt = m.opt.timestep
-    t0, t1 = window(params)
-    n_end = jnp.ceil(t1 / dt - 1e-6).astype(jnp.int32)
     d0 = initial_data(m, params, static)
 
     def cond(carry):
         _, acc, k = carry
-        return (k < n_end) & acc.finite
+        return ~exp.done(acc, k.astype(dt.dtype) * dt, params) & acc.finite
 
     def body(carry):
         d, acc, k = carry
         t = k.astype(dt.dtype) * dt
         d_next, out = step(m, d, t, params, static)
-        w = jnp.clip(jnp.minimum(t + dt, t1) - jnp.maximum(t, t0), 0.0, dt) / dt
         ok = jnp.isfinite(d_next.qpos).all() & jnp.isfinite(d_next.qvel).all()
-        return d_next, metrics.update(acc, out, w, ok), k + 1
+        return d_next, exp.update(acc, out, t, dt, params, ok), k + 1
 
-    _, acc, _ = jax.lax.while_loop(cond, body, (d0, metrics.init(d0.qpos.dtype), jnp.int32(0)))
-    return metrics.finalize(acc, params)
+    _, acc, k = jax.lax.while_loop(cond, body, (d0, exp.init(d0.qpos.dtype), jnp.int32(0)))
+    return {**exp.finalize(acc, params), "steps": k}
 
 
 def trajectory(m: mjx.Model, params: RunParams, static: Static, n_steps: int) -> StepOut:

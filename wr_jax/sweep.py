@@ -11,7 +11,8 @@ from pathlib import Path
 import yaml
 
 from . import config as config_mod
-from .search import grid_search
+from .results import summary
+from .search import grid_search, written_figures
 
 
 def _parse_set(items: list[str]) -> dict:
@@ -50,11 +51,9 @@ def main(argv: list[str] | None = None) -> int:
     except config_mod.ConfigError as err:
         print(f"wr_jax.sweep: error: {err}", file=sys.stderr)
         return 2
-    from .results import summary
-
     print(f"{summary(ds)}; wall {time.perf_counter() - t:.1f} s (compile {ds.attrs['compile_s']:.1f} s, "
           f"{ds.attrs['env_steps_per_s']:,.0f} env-steps/s)")
-    print(f"wrote {out / 'results.nc'}" + (f" and {out / 'lift_map.png'}" if "height" in ds.dims else ""))
+    print(f"wrote {out}/: " + ", ".join(["results.nc", *written_figures(ds)]))
     return 0
 
 

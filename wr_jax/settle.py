@@ -1,0 +1,159 @@
+"""Boundary condition II (paper §V-B): where a body free to move vertically settles, if it does.
+
+The COM height is averaged over each crank cycle j (period 1/f) to give m_j; the in-cycle
+oscillation is the gait's own and never dies out, so steady state is judged on cycle means.
+The run is **settled** at the end of cycle j when the last ``settle_cycles`` changes
+|m_i - m_(i-1)| are all below ``settle_tolerance``: the cycle-averaged height has stopped
+drifting.  Defaults: 3 changes under 0.5 mm, i.e. four cycle means within 0.5 mm steps of one
+another, small next to the 5-20 mm spread of steady heights over frequency and the
+~2-6 mm in-cycle oscillation.  Time to settle is the start of the first of those cycles.
+
+Outcome classes (checked every step, first match wins):
+  diverged - non-finite state (the run stops);
+  sank     - the COM came within ``sink_height`` of the surface: the body is in the water;
+  settled  - the criterion above (the run stops);
+  flew     - at some time the COM rose above the water's reach (no pad could touch the
+             water) and the run neither settled nor sank afterwards;
+  unsettled - none of these within ``max_time``.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+SETTLED, SANK, FLEW, DIVERGED, UNSETTLED = 0, 1, 2, 3, 4
+OUTCOMES = {SETTLED: "settled", SANK: "sank", FLEW: "flew", DIVERGED: "diverged", UNSETTLED: "unsettled"}
+
+VARIABLES = {
+    "outcome": ("1", "0 settled, 1 sank, 2 flew, 3 diverged, 4 unsettled"),
+    "steady_height": ("m", "cycle-mean COM height once settled"),
+    "oscillation": ("m", "half the peak-to-peak COM height within the last cycle"),
+    "settle_time": ("s", "start of the first cycle of the settled run"),
+    "min_height": ("m", "lowest COM height reached"),
+    "max_height": ("m", "highest COM height reached"),
+    "final_height": ("m", "cycle-mean COM height of the last whole cycle"),
+    "tracking_error_rms": ("1", "RMS crank-speed error relative to the command (worse motor), whole run"),
+    "loop_gap_max": ("m", "largest loop-closure gap over the whole run"),
+    "sim_time": ("s", "simulated time when the run ended"),
+    "valid": ("1", "outcome is not 'diverged'"),
+}
+
+
+class Acc(NamedTuple):
+    cycle: jax.Array  # index of the cycle being accumulated
+    cycle_sum: jax.Array
+    cycle_n: jax.Array
+    cycle_max: jax.Array
+    cycle_min: jax.Array
+    last_mean: jax.Array  # mean of the last finished cycle (nan before the first)
+    last_amp: jax.Array
+    stable: jax.Array  # successive finished-cycle changes within tolerance
+    settled: jax.Array
+    settle_time: jax.Array
+    min_height: jax.Array
+    max_height: jax.Array
+    flew: jax.Array
+    sank: jax.Array
+    track_sq: jax.Array
+    weight: jax.Array
+    loop_gap_max: jax.Array
+    t_end: jax.Array
+    finite: jax.Array
+
+
+def init(dtype) -> Acc:
+    z = jnp.zeros((), dtype)
+    nan = jnp.full((), jnp.nan, dtype)
+    f = jnp.array(False)
+    return Acc(
+        cycle=jnp.int32(0), cycle_sum=z, cycle_n=z, cycle_max=jnp.full((), -jnp.inf, dtype),
+        cycle_min=jnp.full((), jnp.inf, dtype), last_mean=nan, last_amp=nan, stable=jnp.int32(0),
+        settled=f, settle_time=nan, min_height=jnp.full((), jnp.inf, dtype),
+        max_height=jnp.full((), -jnp.inf, dtype), flew=f, sank=f, track_sq=jnp.zeros(2, dtype), weight=z,
+        loop_gap_max=z, t_end=z, finite=jnp.array(True),
+    )
+
+
+def horizon(params):
+    """Longest simulated time (s)."""
+    return params.max_time
+
+
+def done(acc: Acc, t, params):
+    return acc.settled | acc.sank | (t >= params.max_time)
+
+
+def observe(acc: Acc, height, t, frequency, tolerance, n_stable, sink, reach) -> Acc:
+    """Fold one sample of the COM height at time t into the detector (pure; testable alone)."""
+    cycle = jnp.floor(t * frequency).astype(jnp.int32)
+    new_cycle = cycle > acc.cycle
+    # Close the finished cycle when the first sample of the next one arrives.
+    mean = acc.cycle_sum / jnp.maximum(acc.cycle_n, 1.0)
+    amp = 0.5 * (acc.cycle_max - acc.cycle_min)
+    change_ok = jnp.abs(mean - acc.last_mean) < tolerance  # False while last_mean is nan
+    stable = jnp.where(new_cycle, jnp.where(change_ok, acc.stable + 1, 0), acc.stable)
+    settled_now = new_cycle & (stable >= n_stable) & ~acc.sank & ~acc.settled
+    # The stable run is cycles (cycle - 1 - stable) .. (cycle - 1); it starts at the first.
+    start = (cycle - 1 - stable).astype(height.dtype) / frequency
+    acc = acc._replace(
+        settled=acc.settled | settled_now,
+        settle_time=jnp.where(settled_now, start, acc.settle_time),
+        stable=stable,
+        last_mean=jnp.where(new_cycle, mean, acc.last_mean),
+        last_amp=jnp.where(new_cycle, amp, acc.last_amp),
+        cycle=cycle,
+        cycle_sum=jnp.where(new_cycle, 0.0, acc.cycle_sum) + height,
+        cycle_n=jnp.where(new_cycle, 0.0, acc.cycle_n) + 1.0,
+        cycle_max=jnp.maximum(jnp.where(new_cycle, -jnp.inf, acc.cycle_max), height),
+        cycle_min=jnp.minimum(jnp.where(new_cycle, jnp.inf, acc.cycle_min), height),
+        min_height=jnp.minimum(acc.min_height, height),
+        max_height=jnp.maximum(acc.max_height, height),
+        flew=acc.flew | (height > reach),
+        sank=acc.sank | ((height < sink) & ~acc.settled),
+    )
+    return acc
+
+
+def update(acc: Acc, out, t, dt, params, state_ok) -> Acc:
+    """Fold the step [t, t + dt) (a ``rollout.StepOut``) into the statistics."""
+    acc = observe(acc, out.height, t, params.frequency, params.settle_tolerance,
+                  params.settle_cycles.astype(jnp.int32), params.sink_height, params.reach)
+    rel = (out.shaft_vel - out.omega_ref) / jnp.abs(out.omega_ref)
+    finite = state_ok & jnp.isfinite(out.pad_force).all() & jnp.isfinite(out.height)
+    return acc._replace(
+        track_sq=acc.track_sq + rel**2,
+        weight=acc.weight + 1.0,
+        loop_gap_max=jnp.maximum(acc.loop_gap_max, jnp.max(out.loop_gap)),
+        t_end=t + dt,
+        finite=acc.finite & finite,
+    )
+
+
+def classify(acc: Acc):
+    return jnp.where(
+        ~acc.finite, DIVERGED,
+        jnp.where(acc.sank, SANK, jnp.where(acc.settled, SETTLED, jnp.where(acc.flew, FLEW, UNSETTLED))),
+    ).astype(jnp.int32)
+
+
+def finalize(acc: Acc, params) -> dict[str, jax.Array]:
+    outcome = classify(acc)
+    nan = jnp.asarray(jnp.nan, acc.cycle_sum.dtype)
+    settled = outcome == SETTLED
+    return {
+        "outcome": outcome,
+        "steady_height": jnp.where(settled, acc.last_mean, nan),
+        "oscillation": jnp.where(settled, acc.last_amp, nan),
+        "settle_time": jnp.where(settled, acc.settle_time, nan),
+        "min_height": jnp.where(acc.finite, acc.min_height, nan),
+        "max_height": jnp.where(acc.finite, acc.max_height, nan),
+        "final_height": jnp.where(acc.finite, acc.last_mean, nan),
+        "tracking_error_rms": jnp.where(acc.finite, jnp.sqrt(jnp.max(acc.track_sq) / jnp.maximum(acc.weight, 1.0)),
+                                        nan),
+        "loop_gap_max": jnp.where(acc.finite, acc.loop_gap_max, nan),
+        "sim_time": acc.t_end,
+        "valid": outcome != DIVERGED,
+    }
