@@ -27,7 +27,7 @@ def test_cli_tiny_sweep_writes_dataset(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "2 runs: 2 ok" in proc.stdout and "chunk 1/1" in proc.stderr
     ds = xr.open_dataset(out / "results.nc", engine="h5netcdf")
-    assert dict(ds.sizes) == {"frequency": 1, "height": 2, "footpad": 1, "leg": 4, "motor": 2}
+    assert dict(ds.sizes) == {"frequency": 1, "height": 2, "footpad": 1, "leg": 4, "motor": 2, "side": 2}
     np.testing.assert_allclose(ds["height"].values, [0.04, 0.06])
     assert ds["lift"].attrs["units"] == "N" and ds["height"].attrs["units"] == "m"
     assert ds["valid"].values.all() and np.isfinite(ds["lift"].values).all()

@@ -46,12 +46,35 @@ class Links(_Frozen):
         return self
 
 
+TABLE_ROLL_INERTIA = 3.99e-5
+
+
 class Inertia(_Frozen):
     """Torso principal moments of inertia (kg m^2) about its COM, paper Table I."""
 
     roll: float = Field(3.99e-5, gt=0)
     pitch: float = Field(5.31e-4, gt=0)
     yaw: float = Field(5.32e-4, gt=0)
+    roll_ballast: bool = Field(
+        True,
+        description="roll inertia above Table I's is lateral ballast, which adds the same amount to yaw "
+        "(I_xx and I_zz both hold the sum of m y^2)",
+    )
+
+    @property
+    def effective_yaw(self) -> float:
+        extra = max(0.0, self.roll - TABLE_ROLL_INERTIA) if self.roll_ballast else 0.0
+        return self.yaw + extra
+
+    @model_validator(mode="after")
+    def _triangle(self):
+        a, b, c = self.roll, self.pitch, self.effective_yaw
+        if a + b < c or b + c < a or a + c < b:
+            raise ValueError(
+                f"roll, pitch, yaw (effective) = {a:g}, {b:g}, {c:g} kg m^2 break the triangle inequality "
+                "of a rigid body's principal moments; set roll_ballast: true or raise the others"
+            )
+        return self
 
 
 class LinkMass(_Frozen):
@@ -91,6 +114,9 @@ class Robot(_Frozen):
         return self.mass - 2 * lm.crank - 4 * (lm.coupler + lm.rocker + lm.pad)
 
 
+GAITS = {"pace": 0.0, "trot": 180.0}
+
+
 class Gait(_Frozen):
     """Crank phases (degrees).  Left and right cranks of one motor share a shaft."""
 
@@ -99,9 +125,18 @@ class Gait(_Frozen):
     )
     left_right_phase: float = Field(180.0, description="right crank arm ahead of the left (deg)")
     front_rear_phase: float = Field(
-        0.0, description="rear shaft ahead of the front (deg); 0 = pace (same side together), 180 = trot"
+        0.0, description="rear shaft ahead of the front (deg), or 'pace' (0: same side together) / 'trot' (180)"
     )
     initial_crank_angle: float = Field(0.0, description="front-left crank angle at t = 0 (deg)")
+
+    @field_validator("front_rear_phase", mode="before")
+    @classmethod
+    def _named_gait(cls, v):
+        if isinstance(v, str):
+            if v not in GAITS:
+                raise ValueError(f"unknown gait {v!r} (allowed: {', '.join(GAITS)} or a phase in degrees)")
+            return GAITS[v]
+        return v
 
 
 class Water(_Frozen):
@@ -190,7 +225,33 @@ class Run(_Frozen):
         0.05, gt=0, le=1.0, description="COM height above the free surface (m); the initial one if the body moves"
     )
     velocity: float = Field(0.0, ge=-10, le=10, description="initial vertical COM velocity (m/s), free body only")
+    roll: float = Field(0.0, ge=-90, le=90, description="initial roll angle (deg), roll experiment only")
     footpad: str = "rigid"
+
+
+class Roll(_Frozen):
+    """Roll analysis (paper §VI): the eq. 14-15 pendulum and the 3-D roll simulation."""
+
+    theta_max: float = Field(30.0, gt=0, lt=90, description="pendulum release angle (deg)")
+    l0: float = Field(0.04672, gt=0, description="largest foot penetration depth (m)")
+    f_max_source: Literal["total", "side"] = Field(
+        "total", description="f_max from the total lift of four legs or from one side's two legs"
+    )
+    pivot_height: float = Field(0.05, gt=0, le=1.0, description="fixed-base height at which f_max is taken (m)")
+    inertia_range: tuple[float, float] = Field((1e-5, 1e-2), description="inertia axis of the Fig. 9 curves")
+    max_time: float = Field(3.0, gt=0, le=60, description="simulated time of a 3-D roll run (s)")
+    transient: float = Field(1.0, ge=0, description="time discarded before roll statistics (s)")
+    capsize_angle: float = Field(60.0, gt=0, le=180, description="|roll| past which the robot has capsized (deg)")
+    trajectories: list[dict[str, Any]] = Field(
+        default_factory=list, description="points (any swept keys) whose roll vs time is saved"
+    )
+
+    @field_validator("inertia_range")
+    @classmethod
+    def _range(cls, v):
+        if not (0 < v[0] < v[1]):
+            raise ValueError(f"inertia_range {list(v)} must be two increasing positive inertias (kg m^2)")
+        return v
 
 
 class Vertical(_Frozen):
@@ -218,7 +279,7 @@ class Range(_Frozen):
 
 class Config(_Frozen):
     name: str = "run"
-    experiment: Literal["fixed", "vertical"] = "fixed"
+    experiment: Literal["fixed", "vertical", "roll"] = "fixed"
     backend: Literal["mjx"] = "mjx"
     robot: Robot = Robot()
     gait: Gait = Gait()
@@ -228,6 +289,7 @@ class Config(_Frozen):
     limits: Limits = Limits()
     run: Run = Run()
     vertical: Vertical = Vertical()
+    roll: Roll = Roll()
     # axis -> list of values or {start, stop, num}; parsed and checked value by value in grid.axes
     sweep: dict[str, Any] = Field(default_factory=dict)
 
@@ -249,6 +311,9 @@ AXIS_ALIASES = {
     "frequency": "run.frequency",
     "height": "run.height",
     "velocity": "run.velocity",
+    "roll": "run.roll",
+    "gait": "gait.front_rear_phase",
+    "inertia": "robot.inertia.roll",
     "footpad": "run.footpad",
 }
 

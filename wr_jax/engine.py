@@ -50,12 +50,13 @@ def _dtype(cfg: Config):
     return jnp.float32
 
 
-def run_params(cfg: Config, frequency, height, footpad, velocity=None) -> RunParams:
+def run_params(cfg: Config, frequency, height, footpad, velocity=None, roll=None) -> RunParams:
     """RunParams (numpy, float64) of points sharing ``cfg`` at the given run-axis values."""
     frequency = np.asarray(frequency, float)
     n = frequency.shape[0]
     full = lambda v: np.full(n, float(v))  # noqa: E731
     velocity = full(cfg.run.velocity) if velocity is None else velocity
+    roll = full(cfg.run.roll) if roll is None else roll
     v = cfg.vertical
     g = cfg.gait
     phase0 = np.radians([g.initial_crank_angle, g.initial_crank_angle + g.front_rear_phase])
@@ -64,6 +65,7 @@ def run_params(cfg: Config, frequency, height, footpad, velocity=None) -> RunPar
         frequency=frequency,
         height=np.asarray(height, float),
         velocity=np.asarray(velocity, float),
+        roll0=np.radians(np.asarray(roll, float)),
         pullout_ratio=ratio,
         radius=full(cfg.water.radius),
         drag_coefficient=full(cfg.water.drag_coefficient),
@@ -76,7 +78,9 @@ def run_params(cfg: Config, frequency, height, footpad, velocity=None) -> RunPar
         average_cycles=full(cfg.sim.average_cycles),
         max_loop_gap=full(cfg.limits.max_loop_gap),
         max_tracking_error=full(cfg.limits.max_tracking_error),
-        max_time=full(v.max_time),
+        max_time=full(cfg.roll.max_time if cfg.experiment == "roll" else v.max_time),
+        transient=full(cfg.roll.transient),
+        capsize_angle=full(np.radians(cfg.roll.capsize_angle)),
         settle_tolerance=full(v.settle_tolerance),
         settle_cycles=full(v.settle_cycles),
         sink_height=full(v.sink_height),
@@ -172,7 +176,8 @@ def _groups(cfg: Config, ax: list[Axis], idx: np.ndarray) -> list[Group]:
             return [default] * len(pts) if i is None else [ax[i].values[j] for j in idx[pts, i]]
 
         p = run_params(c, run_value("run.frequency", c.run.frequency), run_value("run.height", c.run.height),
-                       run_value("run.footpad", c.run.footpad), run_value("run.velocity", c.run.velocity))
+                       run_value("run.footpad", c.run.footpad), run_value("run.velocity", c.run.velocity),
+                       run_value("run.roll", c.run.roll))
         g.params.append(p)
         g.points.extend(pts.tolist())
         g.model_of_point.extend([slot] * len(pts))
@@ -257,39 +262,45 @@ def run(cfg: Config, ax: list[Axis], quiet: bool = False) -> tuple[dict[str, np.
     return results, info
 
 
-def trajectories(cfg: Config, cases: list[dict]) -> dict[str, np.ndarray]:
-    """Per-step COM height and total lift of a few runs (for figures; not the sweep path).
+_TRAJECTORY: dict = {}
 
-    Each case sets run keys (``frequency``, ``height``, ``velocity``, ``footpad``); the others
-    come from ``cfg.run``.  Returns arrays of shape (n_cases, n_steps) and the time axis.
+
+def trajectories(cfg: Config, cases: list[dict]) -> dict[str, np.ndarray]:
+    """Per-step COM height, roll angle and total lift of a few runs (figures; not the sweep path).
+
+    Each case sets any sweepable keys (``frequency``, ``height``, ``robot.inertia.roll`` ...);
+    the rest come from ``cfg``.  Arrays have shape (n_cases, n_steps), with the time axis.
     """
-    allowed = {"frequency", "height", "velocity", "footpad"}
-    resolved = []
+    runs = []
     for i, case in enumerate(cases):
-        unknown = set(case) - allowed
-        if unknown:
-            raise config_mod.ConfigError(
-                f"vertical.trajectories[{i}]: unknown keys {sorted(unknown)} (allowed: {sorted(allowed)})"
-            )
         try:
-            resolved.append(config_mod.with_overrides(cfg, {f"run.{k}": v for k, v in case.items()}).run)
+            runs.append(config_mod.with_overrides(cfg, dict(case)))
         except config_mod.ConfigError as err:
-            raise config_mod.ConfigError(f"vertical.trajectories[{i}]: {err}") from None
+            raise config_mod.ConfigError(f"{cfg.experiment}.trajectories[{i}]: {err}") from None
     dtype = _dtype(cfg)
-    mj, lay = compile_model(cfg)
-    m = _cast(mjx.put_model(mj), dtype)
-    static = Static(lay, links_of(cfg), cfg.water.n_strips, cfg.control.feedforward, cfg.sim.integrator,
-                    cfg.sim.exact_loops, cfg.experiment)
-    p = run_params(cfg, [r.frequency for r in resolved], [r.height for r in resolved],
-                   [r.footpad for r in resolved], [r.velocity for r in resolved])
-    horizon = EXPERIMENTS[cfg.experiment].horizon(p).max()
+    horizon = max(float(EXPERIMENTS[c.experiment].horizon(run_params(c, [c.run.frequency], [0], [c.run.footpad]))[0])
+                  for c in runs)
     n_steps = int(np.ceil(horizon / cfg.sim.timestep))
-    p = jax.tree.map(lambda x: jnp.asarray(x, dtype), p)
-    out = jax.jit(jax.vmap(lambda p: trajectory(m, p, static, n_steps)))(p)
-    labels = [", ".join(f"{k} {v}" for k, v in case.items()) for case in cases]
+    height, roll, lift = [], [], []
+    for c in runs:
+        mj, lay = compile_model(c)
+        m = _cast(mjx.put_model(mj), dtype)
+        static = Static(lay, links_of(c), c.water.n_strips, c.control.feedforward, c.sim.integrator,
+                        c.sim.exact_loops, c.experiment)
+        r = c.run
+        p = run_params(c, [r.frequency], [r.height], [r.footpad], [r.velocity], [r.roll])
+        p = jax.tree.map(lambda x: jnp.asarray(x[0], dtype), p)
+        key = (static, n_steps)
+        if key not in _TRAJECTORY:
+            _TRAJECTORY[key] = jax.jit(lambda m, p, static=static: trajectory(m, p, static, n_steps))
+        out = _TRAJECTORY[key](m, p)
+        height.append(np.asarray(out.height))
+        roll.append(np.asarray(out.roll_angle))
+        lift.append(np.asarray(out.pad_force[..., 2].sum(-1)))
     return {
         "time": np.arange(n_steps) * cfg.sim.timestep,
-        "height": np.asarray(out.height),
-        "lift": np.asarray(out.pad_force[..., 2].sum(-1)),
-        "label": np.array(labels),
+        "height": np.stack(height),
+        "roll": np.stack(roll),
+        "lift": np.stack(lift),
+        "label": np.array([", ".join(f"{k} {v}" for k, v in case.items()) for case in cases]),
     }

@@ -12,7 +12,7 @@ from pydantic import ValidationError
 from .config import AXIS_ALIASES, Config, ConfigError, Range, resolve_axis, with_overrides
 
 # Axes that enter a batch as traced numbers; every other axis rebuilds the model.
-RUN_KEYS = {"run.frequency", "run.height", "run.velocity", "run.footpad"}
+RUN_KEYS = {"run.frequency", "run.height", "run.velocity", "run.roll", "run.footpad"}
 
 
 @dataclass(frozen=True)

@@ -28,6 +28,9 @@ VARIABLES = {
     "motor_power": ("W", "mean mechanical power of each motor"),
     "roll_moment": ("N m", "mean water moment about the COM's roll (x) axis"),
     "roll_moment_max": ("N m", "largest |water roll moment| in the averaging window"),
+    "roll_moment_abs_mean": ("N m", "mean |water roll moment|"),
+    "side_lift_max": ("N", "cycle maximum of each side's (two legs') vertical water force"),
+    "side_lift_min": ("N", "cycle minimum of each side's vertical water force"),
     "loop_gap_max": ("m", "largest loop-closure gap over the whole run"),
     "valid": ("1", "run finished finite, loops closed and cranks tracked within limits"),
     "reason": ("1", "0 ok, 1 non-finite state, 2 loop gap over limit, 3 crank tracking lost"),
@@ -46,6 +49,9 @@ class Acc(NamedTuple):
     power: jax.Array  # (2,) sum of w * tau * omega
     roll_moment: jax.Array
     roll_moment_max: jax.Array
+    roll_moment_abs: jax.Array
+    side_max: jax.Array  # (2,) left, right
+    side_min: jax.Array
     loop_gap_max: jax.Array  # over the whole run, warm-up included
     finite: jax.Array
 
@@ -55,7 +61,8 @@ def init(dtype) -> Acc:
     return Acc(
         weight=z, lift=z, thrust=z, leg_lift=jnp.zeros(4, dtype), lift_max=jnp.full((), -jnp.inf, dtype),
         lift_min=jnp.full((), jnp.inf, dtype), track_sq=jnp.zeros(2, dtype), track_max=z,
-        power=jnp.zeros(2, dtype), roll_moment=z, roll_moment_max=z, loop_gap_max=z,
+        power=jnp.zeros(2, dtype), roll_moment=z, roll_moment_max=z, roll_moment_abs=z,
+        side_max=jnp.full(2, -jnp.inf, dtype), side_min=jnp.full(2, jnp.inf, dtype), loop_gap_max=z,
         finite=jnp.array(True),
     )
 
@@ -82,6 +89,7 @@ def update(acc: Acc, out, t, dt, params, state_ok) -> Acc:
     w = jnp.clip(jnp.minimum(t + dt, t1) - jnp.maximum(t, t0), 0.0, dt) / dt
     leg_lift = out.pad_force[:, 2]
     lift = jnp.sum(leg_lift)
+    side = jnp.stack([leg_lift[0] + leg_lift[2], leg_lift[1] + leg_lift[3]])  # left, right
     inside = w > 0
     rel = (out.shaft_vel - out.omega_ref) / jnp.abs(out.omega_ref)
     finite = state_ok & jnp.isfinite(out.pad_force).all() & jnp.isfinite(out.torque).all()
@@ -99,6 +107,9 @@ def update(acc: Acc, out, t, dt, params, state_ok) -> Acc:
         roll_moment_max=jnp.where(
             inside, jnp.maximum(acc.roll_moment_max, jnp.abs(out.roll_moment)), acc.roll_moment_max
         ),
+        roll_moment_abs=acc.roll_moment_abs + w * jnp.abs(out.roll_moment),
+        side_max=jnp.where(inside, jnp.maximum(acc.side_max, side), acc.side_max),
+        side_min=jnp.where(inside, jnp.minimum(acc.side_min, side), acc.side_min),
         loop_gap_max=jnp.maximum(acc.loop_gap_max, jnp.max(out.loop_gap)),
         finite=acc.finite & finite,
     )
@@ -127,6 +138,9 @@ def finalize(acc: Acc, params) -> dict[str, jax.Array]:
         "motor_power": acc.power / wsum,
         "roll_moment": acc.roll_moment / wsum,
         "roll_moment_max": acc.roll_moment_max,
+        "roll_moment_abs_mean": acc.roll_moment_abs / wsum,
+        "side_lift_max": acc.side_max,
+        "side_lift_min": acc.side_min,
     }
     nan = jnp.asarray(jnp.nan, acc.lift.dtype)
     values = {k: jnp.where(valid, v, nan) for k, v in physics.items()}

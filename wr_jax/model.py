@@ -26,6 +26,8 @@ from .kinematics import Links, leg_pose, pad_normal
 TORSO_JOINTS = {
     "fixed": "",
     "vertical": '\n      <joint name="torso_z" type="slide" axis="0 0 1"/>',
+    "roll": '\n      <joint name="torso_z" type="slide" axis="0 0 1"/>'
+            '\n      <joint name="torso_roll" type="hinge" axis="1 0 0"/>',
 }
 LEGS = ("front_left", "front_right", "rear_left", "rear_right")
 MOTORS = ("front", "rear")
@@ -61,7 +63,8 @@ def build_mjcf(cfg: Config) -> str:
     """MJCF text of the robot for ``cfg.experiment``.
 
     ``fixed``: the torso is welded to the world (boundary condition I); ``vertical``: it slides
-    on a vertical prismatic joint whose coordinate is the COM height (boundary condition II).
+    on a vertical prismatic joint whose coordinate is the COM height (boundary condition II);
+    ``roll``: it also rolls about the body's x axis through the COM.
     """
     r, s, w = cfg.robot, cfg.sim, cfg.water
     links = links_of(cfg)
@@ -132,7 +135,7 @@ def build_mjcf(cfg: Config) -> str:
   <worldbody>
     <light pos="0 0 1"/>
     <body name="torso" pos="0 0 0">{TORSO_JOINTS[cfg.experiment]}
-      <inertial pos="0 0 0" mass="{r.torso_mass:.9g}" diaginertia="{i.roll:.9g} {i.pitch:.9g} {i.yaw:.9g}"/>
+      <inertial pos="0 0 0" mass="{r.torso_mass:.9g}" diaginertia="{i.roll:.9g} {i.pitch:.9g} {i.effective_yaw:.9g}"/>
       <geom type="box" size="{r.length / 2:.9g} {r.width / 2:.9g} 0.005" mass="0" rgba="0.8 0.4 0.2 1"/>
       {front[0]}{rear[0]}{front[1]}{rear[1]}
     </body>
@@ -163,6 +166,7 @@ class Layout:
     loop_bodies: np.ndarray  # (4, 2) coupler, rocker body of each loop closure
     loop_anchors: np.ndarray  # (4, 2, 3) the closure point in each body's frame
     torso_z_dof: int  # dof of the torso's vertical slide, -1 when the torso is fixed
+    torso_roll_dof: int  # dof of the torso's roll hinge, -1 when it cannot roll
     nv: int
 
     def _key(self):
@@ -214,6 +218,7 @@ def layout(mj: mujoco.MjModel, cfg: Config) -> Layout:
         loop_bodies=loop_bodies,
         loop_anchors=loop_anchors,
         torso_z_dof=int(mj.jnt_dofadr[jid("torso_z")]) if jid("torso_z") >= 0 else -1,
+        torso_roll_dof=int(mj.jnt_dofadr[jid("torso_roll")]) if jid("torso_roll") >= 0 else -1,
         nv=mj.nv,
     )
 

@@ -136,3 +136,69 @@ def _save(fig, path):
         fig.savefig(path, dpi=120)
         plt.close(fig)
     return fig
+
+
+def pendulum(ds: xr.Dataset, path: Path | None = None):
+    """Paper Fig. 9: pendulum roll frequency vs roll inertia, the running frequencies drawn."""
+    fig, ax = plt.subplots(figsize=(6, 4.4))
+    freqs = ds["f_max"]["frequency"].values
+    colors = plt.cm.plasma(np.linspace(0, 0.85, len(freqs)))
+    inertia = ds["pendulum_inertia"].values
+    for color, f in zip(colors, freqs, strict=True):
+        curve = ds["pendulum_frequency"].sel(frequency=f).values
+        i_min = float(ds["min_inertia"].sel(frequency=f))
+        ax.loglog(inertia, curve, color=color, label=f"{f:g} Hz: f_max {float(ds['f_max'].sel(frequency=f)):.2f} N")
+        ax.axhline(f, color=color, ls="--", lw=0.8)
+        ax.plot([i_min], [f], "o", color=color)
+    ax.axvline(3.99e-5, color="k", ls=":", lw=1)
+    ax.axvline(1.2e-3, color="gray", ls=":", lw=1)
+    ax.text(3.99e-5, ax.get_ylim()[0] * 1.1, " prototype", fontsize=8, rotation=90, va="bottom")
+    ax.text(1.2e-3, ax.get_ylim()[0] * 1.1, " paper's bound", fontsize=8, rotation=90, va="bottom", color="gray")
+    ax.set_xlabel("roll moment of inertia (kg m$^2$)")
+    ax.set_ylabel("pendulum roll frequency (Hz)")
+    ax.set_title("roll stable where the curve is below its running frequency (dashed)", fontsize=9)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def roll_map(ds: xr.Dataset, path: Path | None = None):
+    """3-D roll amplitude (deg) over (roll inertia x frequency), a panel per gait; x = capsized."""
+    inertia_dim = "inertia" if "inertia" in ds["roll_amplitude"].dims else "robot.inertia.roll"
+    amp, note = _first_of_other_axes(ds["roll_amplitude"], {inertia_dim, "frequency", "gait"})
+    cap = ds["capsized"].sel({d: amp[d].values for d in amp.dims if d in ds["capsized"].dims})
+    gaits = list(amp["gait"].values) if "gait" in amp.dims else [None]
+    fig, axes = plt.subplots(1, len(gaits), figsize=(5 * len(gaits), 4), squeeze=False, sharey=True)
+    vmax = float(np.nanmax(np.degrees(amp.values))) if np.isfinite(amp.values).any() else 1.0
+    for ax, g in zip(axes[0], gaits, strict=True):
+        a = (amp.sel(gait=g) if g is not None else amp).transpose("frequency", inertia_dim)
+        c = (cap.sel(gait=g) if g is not None else cap).transpose("frequency", inertia_dim)
+        x, y = a[inertia_dim].values, a["frequency"].values
+        mesh = ax.pcolormesh(_edges(np.log10(x)), _edges(y), np.degrees(a.values), cmap="magma_r", vmin=0, vmax=vmax)
+        yy, xx = np.nonzero(c.values)
+        ax.plot(np.log10(x)[xx], y[yy], "x", color="tab:blue", ms=9, mew=2, label="capsized")
+        ax.set_xlabel("log10 roll inertia (kg m$^2$)")
+        ax.set_title(f"gait {g}" if g is not None else "", fontsize=9)
+    axes[0][0].set_ylabel("running frequency (Hz)")
+    fig.colorbar(mesh, ax=axes[0].tolist(), label="roll amplitude after transient (deg)")
+    if len(yy):
+        axes[0][-1].legend(fontsize=8, loc="upper right")
+    if note:
+        fig.suptitle(note, fontsize=9)
+    return _save(fig, path)
+
+
+def roll_trajectories(tr: xr.Dataset, path: Path | None = None):
+    """Paper Fig. 10: roll angle vs time of the chosen runs."""
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    for c in range(tr.sizes["case"]):
+        ax.plot(tr["time"].values, np.degrees(tr["roll"].isel(case=c).values), lw=1, label=str(tr["label"].values[c]))
+    for s in (-6, 6):
+        ax.axhline(s, color="gray", ls=":", lw=1)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("roll angle (deg)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)

@@ -10,7 +10,6 @@ import numpy as np
 import xarray as xr
 import yaml
 
-from . import metrics, settle
 from .config import Config
 from .engine import RunInfo
 from .grid import Axis
@@ -18,8 +17,10 @@ from .rollout import EXPERIMENTS
 
 # Extra dims of vector-valued variables.
 EXTRA_DIMS = {"leg_lift": ("leg", ["front_left", "front_right", "rear_left", "rear_right"]),
-              "motor_power": ("motor", ["front", "rear"])}
-COORD_UNITS = {"frequency": "Hz", "height": "m", "velocity": "m/s", "footpad": ""}
+              "motor_power": ("motor", ["front", "rear"]),
+              "side_lift_max": ("side", ["left", "right"]), "side_lift_min": ("side", ["left", "right"])}
+COORD_UNITS = {"frequency": "Hz", "height": "m", "velocity": "m/s", "roll": "deg", "footpad": "",
+               "inertia": "kg m^2", "robot.inertia.roll": "kg m^2", "gait": "deg or name", "robot.mass": "kg"}
 
 
 def _package_version() -> str:
@@ -40,8 +41,9 @@ def to_dataset(cfg: Config, ax: list[Axis], flat: dict[str, np.ndarray], info: R
         extra = EXTRA_DIMS.get(name)
         vdims = dims + ([extra[0]] if extra else [])
         data_vars[name] = (vdims, v.reshape(shape + list(v.shape[1:])), {"units": units, "long_name": desc})
-    for extra_dim, labels in EXTRA_DIMS.values():
-        coords[extra_dim] = (extra_dim, labels)
+    for name, (extra_dim, labels) in EXTRA_DIMS.items():
+        if name in data_vars:
+            coords[extra_dim] = (extra_dim, labels)
     weight = cfg.robot.mass * cfg.water.gravity
     attrs = {
         "title": f"wr_jax {cfg.experiment} sweep '{cfg.name}'",
@@ -72,10 +74,11 @@ def write(ds: xr.Dataset, path: Path) -> None:
 
 def summary(ds: xr.Dataset) -> str:
     """One line: how many runs were invalid (by reason) or, for a free body, each outcome."""
+    exp = EXPERIMENTS[ds.attrs["experiment"]]
     if "outcome" in ds:
-        codes, names = ds["outcome"].values.ravel(), settle.OUTCOMES
+        codes, names = ds["outcome"].values.ravel(), exp.OUTCOMES
     else:
-        codes, names = ds["reason"].values.ravel(), metrics.REASONS
+        codes, names = ds["reason"].values.ravel(), exp.REASONS
     counts = {names[k]: int((codes == k).sum()) for k in names if (codes == k).any()}
     return f"{codes.size} runs: " + ", ".join(f"{n} {why}" for why, n in counts.items())
 
@@ -86,6 +89,7 @@ def trajectory_dataset(cfg: Config, tr: dict[str, np.ndarray]) -> xr.Dataset:
         {
             "height": (("case", "time"), tr["height"], {"units": "m", "long_name": "COM height above the water"}),
             "lift": (("case", "time"), tr["lift"], {"units": "N", "long_name": "total vertical water force"}),
+            "roll": (("case", "time"), tr["roll"], {"units": "rad", "long_name": "torso roll angle"}),
         },
         coords={"time": ("time", tr["time"], {"units": "s"}), "label": ("case", tr["label"])},
         attrs={"config": yaml.safe_dump(cfg.model_dump(mode="json"), sort_keys=False)},

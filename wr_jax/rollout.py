@@ -18,12 +18,12 @@ import jax.numpy as jnp
 from mujoco import mjx
 from mujoco.mjx._src.support import jac_dot  # not re-exported by mujoco.mjx
 
-from . import control, metrics, settle
+from . import capsize, control, metrics, settle
 from .kinematics import Links
 from .model import Layout
 from .water import foot_wrench
 
-EXPERIMENTS = {"fixed": metrics, "vertical": settle}
+EXPERIMENTS = {"fixed": metrics, "vertical": settle, "roll": capsize}
 
 
 class RunParams(NamedTuple):
@@ -32,6 +32,7 @@ class RunParams(NamedTuple):
     frequency: jax.Array  # Hz
     height: jax.Array  # COM above the free surface (initial, if the body moves), m
     velocity: jax.Array  # initial vertical COM velocity, m/s (free body only)
+    roll0: jax.Array  # initial roll angle, rad (roll experiment only)
     pullout_ratio: jax.Array
     radius: jax.Array
     drag_coefficient: jax.Array
@@ -45,6 +46,8 @@ class RunParams(NamedTuple):
     max_loop_gap: jax.Array  # m
     max_tracking_error: jax.Array
     max_time: jax.Array  # s, free body: longest run
+    transient: jax.Array  # s, roll: time before statistics
+    capsize_angle: jax.Array  # rad
     settle_tolerance: jax.Array  # m
     settle_cycles: jax.Array
     sink_height: jax.Array  # m
@@ -75,6 +78,7 @@ class StepOut(NamedTuple):
     loop_gap: jax.Array  # (4,) m
     roll_moment: jax.Array  # water moment about the COM's x axis, N m
     height: jax.Array  # COM height above the free surface, m
+    roll_angle: jax.Array  # torso roll, rad (0 when the torso cannot roll)
 
 
 def initial_data(m: mjx.Model, params: RunParams, static: Static) -> mjx.Data:
@@ -89,6 +93,8 @@ def initial_data(m: mjx.Model, params: RunParams, static: Static) -> mjx.Data:
     if z >= 0:  # free body: the slide's coordinate is the COM height (all joints 1-dof: qpos ~ dofs)
         q = q.at[z].set(params.height)
         qvel = qvel.at[z].set(params.velocity)
+    if static.layout.torso_roll_dof >= 0:
+        q = q.at[static.layout.torso_roll_dof].set(params.roll0)
     return d.replace(qpos=d.qpos.at[: q.shape[0]].set(q.astype(d.qpos.dtype)), qvel=qvel.astype(d.qvel.dtype))
 
 
@@ -174,8 +180,9 @@ def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static) -> tup
 
     com = d.xipos[1]
     roll = jnp.sum(jnp.cross(pos - com, force)[:, 0] + torque[:, 0])
+    roll_angle = d.qpos[layout.torso_roll_dof] if layout.torso_roll_dof >= 0 else jnp.zeros((), pos.dtype)
     out = StepOut(force, pos + surface, tau, shaft, shaft_vel, omega_ref, _loop_gaps(d, layout), roll,
-                  com[2] + shift)
+                  com[2] + shift, roll_angle)
 
     d = d.replace(ctrl=tau.astype(d.ctrl.dtype), qfrc_applied=q_water)
     d = mjx.fwd_actuation(m, d)

@@ -1,0 +1,107 @@
+"""Roll: the eq. 15 pendulum against closed forms and ODE integration; gait symmetry; capsizing."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from conftest import fast_config
+from scipy.integrate import solve_ivp
+from scipy.special import ellipk
+
+from wr_jax import capsize, engine, grid, roll
+
+W_A, F_MAX, L0 = 0.05375, 4.97, 0.04672
+
+
+def test_small_release_angle_is_a_simple_pendulum():
+    # theta_max -> 0: the second term dominates; in psi = pi theta / (2 theta_max) the motion is
+    # psi'' = -w0^2 sin(psi) released at psi = 90 deg, period 4 K(m = 1/2) / w0.
+    tm, inertia = 1e-4, 1.2e-3
+    a = 2 * F_MAX / (W_A * math.sin(tm) + 2 * L0 * math.cos(tm))
+    w0 = math.sqrt(math.pi / (2 * tm) * a * L0 * W_A / (2 * inertia))
+    expected = w0 / (4 * ellipk(0.5))
+    got = float(roll.pendulum_frequency(inertia, F_MAX, W_A, L0, tm))
+    # The first term is O(W_a theta_max / l0) ~ 1e-4 of the second here.
+    assert abs(got / expected - 1) < 2e-4
+
+
+@pytest.mark.parametrize("inertia", [3.99e-5, 1.2e-3])
+def test_matches_high_accuracy_integration_at_30_degrees(inertia):
+    jax.config.update("jax_enable_x64", True)
+    try:
+        tm = math.radians(30)
+
+        def rhs(t, y):
+            return [y[1], float(roll.acceleration(y[0], inertia, F_MAX, W_A, L0, tm))]
+
+        def crossing(t, y):
+            return y[0]
+
+        crossing.direction = -1
+        sol = solve_ivp(rhs, [0, 5], [tm, 0.0], method="DOP853", rtol=1e-12, atol=1e-14, events=crossing)
+        reference = 1.0 / (4.0 * sol.t_events[0][0])  # symmetric: a quarter period to theta = 0
+        got = float(roll.pendulum_frequency(inertia, F_MAX, W_A))
+        assert abs(got / reference - 1) < 1e-6
+    finally:
+        jax.config.update("jax_enable_x64", False)
+
+
+def test_vmapped_and_float32_agree_with_loop():
+    inertia = np.geomspace(1e-5, 1e-2, 7)
+    fmax = np.linspace(3, 15, 7)
+    batched = np.asarray(jax.vmap(roll.pendulum_frequency, in_axes=(0, 0, None))(inertia, fmax, W_A))
+    looped = np.array([float(roll.pendulum_frequency(i, f, W_A)) for i, f in zip(inertia, fmax, strict=True)])
+    np.testing.assert_allclose(batched, looped, rtol=1e-6)
+    # Frequency scales as I^-1/2 and f_max^1/2 (theta'' is linear in A / I).
+    np.testing.assert_allclose(float(roll.pendulum_frequency(4e-4, 8.0, W_A)),
+                               float(roll.pendulum_frequency(1e-4, 2.0, W_A)), rtol=1e-6)
+
+
+def test_minimum_inertia_is_where_roll_meets_running_frequency():
+    f_run = np.array([7.0, 12.0])
+    i_min = np.asarray(roll.minimum_inertia(f_run, F_MAX, W_A))
+    np.testing.assert_allclose(np.asarray(roll.pendulum_frequency(i_min, F_MAX, W_A)), f_run, rtol=1e-6)
+
+
+def test_trot_cancels_the_roll_moment_and_pace_does_not():
+    cfg = fast_config(sweep={"gait": ["pace", "trot"], "frequency": [9.0], "height": [0.05]})
+    flat, _ = engine.run(cfg, grid.axes(cfg), quiet=True)
+    pace, trot = flat["roll_moment_abs_mean"]
+    assert pace > 0.01  # N m: same-side legs strike together
+    # Trot: diagonal legs mirror each other about the body axis, moment cancels to rounding.
+    assert trot < 1e-4 * pace and abs(flat["roll_moment"][1]) < 1e-4 * pace
+
+
+def _fake_step(roll_angle, height=0.06):
+    z2 = jnp.zeros(2)
+    return SimpleNamespace(roll_angle=jnp.asarray(roll_angle), height=jnp.asarray(height), shaft_vel=z2 + 1.0,
+                           omega_ref=z2 + 1.0, loop_gap=jnp.zeros(4), pad_force=jnp.zeros((4, 3)))
+
+
+def test_capsize_flag_on_constructed_signals():
+    params = SimpleNamespace(transient=0.5, capsize_angle=math.radians(60), sink_height=0.005, max_time=2.0)
+    acc = capsize.init(jnp.float32)
+    t = np.arange(0, 2.0, 1e-3)
+    growing = 0.01 * np.exp(3 * t) * np.sin(2 * np.pi * 3 * t)  # passes 60 deg (1.047 rad) near 1.52 s
+    for tk, r in zip(t, growing, strict=True):
+        acc = capsize.update(acc, _fake_step(r), tk, 1e-3, params, jnp.array(True))
+        if capsize.done(acc, tk, params):
+            break
+    first = t[np.argmax(np.abs(growing) > math.radians(60))]
+    assert bool(acc.capsized) and abs(float(acc.capsize_time) - first) < 1e-6
+    assert int(capsize.finalize(acc, params)["outcome"]) == capsize.CAPSIZED
+
+
+def test_prototype_capsizes_and_heavy_roll_inertia_is_stable():
+    # 3-D roll sim at 7 Hz, pace: the prototype's 3.99e-5 kg m^2 capsizes (paper §VI);
+    # 1.2e-3 kg m^2 stays within the paper's ~ +-6 deg (Fig. 10), here < 8 deg.
+    cfg = fast_config(experiment="roll", run={"frequency": 7.0, "height": 0.06, "roll": 2.0},
+                      roll={"max_time": 2.0, "transient": 1.0}, sweep={"inertia": [3.99e-5, 1.2e-3]})
+    flat, _ = engine.run(cfg, grid.axes(cfg), quiet=True)
+    assert list(flat["outcome"]) == [capsize.CAPSIZED, capsize.STABLE]
+    assert math.degrees(flat["roll_amplitude"][1]) < 8.0 and np.isnan(flat["roll_amplitude"][0])

@@ -1,0 +1,111 @@
+"""3-D roll simulation statistics (paper §VI, Fig. 10): torso free to heave and roll.
+
+After ``roll.transient`` seconds the roll angle's mean and half peak-to-peak (``amplitude``)
+are accumulated.  A run **capsizes** when |roll| passes ``roll.capsize_angle`` (60 deg by
+default: well past the 30 deg design limit of the pendulum model, and far enough that the
+legs on the high side have left the water and cannot right the body); it **sinks** when the
+COM comes within ``vertical.sink_height`` of the surface.  Either stops the run.
+Outcome: 0 stable, 1 capsized, 2 sank, 3 diverged.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+STABLE, CAPSIZED, SANK, DIVERGED = 0, 1, 2, 3
+OUTCOMES = {STABLE: "stable", CAPSIZED: "capsized", SANK: "sank", DIVERGED: "diverged"}
+
+VARIABLES = {
+    "outcome": ("1", "0 stable, 1 capsized, 2 sank, 3 diverged"),
+    "capsized": ("1", "|roll| passed roll.capsize_angle"),
+    "roll_amplitude": ("rad", "half peak-to-peak roll after the transient"),
+    "roll_mean": ("rad", "mean roll after the transient"),
+    "roll_max": ("rad", "largest |roll| over the run"),
+    "height_mean": ("m", "mean COM height after the transient"),
+    "capsize_time": ("s", "time |roll| first passed the capsize angle"),
+    "tracking_error_rms": ("1", "RMS crank-speed error relative to the command (worse motor), whole run"),
+    "loop_gap_max": ("m", "largest loop-closure gap over the whole run"),
+    "sim_time": ("s", "simulated time when the run ended"),
+    "valid": ("1", "outcome is not 'diverged'"),
+}
+
+
+class Acc(NamedTuple):
+    n: jax.Array
+    roll_sum: jax.Array
+    roll_hi: jax.Array
+    roll_lo: jax.Array
+    roll_max: jax.Array
+    height_sum: jax.Array
+    capsized: jax.Array
+    capsize_time: jax.Array
+    sank: jax.Array
+    track_sq: jax.Array
+    steps: jax.Array
+    loop_gap_max: jax.Array
+    t_end: jax.Array
+    finite: jax.Array
+
+
+def init(dtype) -> Acc:
+    z = jnp.zeros((), dtype)
+    f = jnp.array(False)
+    return Acc(n=z, roll_sum=z, roll_hi=jnp.full((), -jnp.inf, dtype), roll_lo=jnp.full((), jnp.inf, dtype),
+               roll_max=z, height_sum=z, capsized=f, capsize_time=jnp.full((), jnp.nan, dtype), sank=f,
+               track_sq=jnp.zeros(2, dtype), steps=z, loop_gap_max=z, t_end=z, finite=jnp.array(True))
+
+
+def horizon(params):
+    return params.max_time
+
+
+def done(acc: Acc, t, params):
+    return acc.capsized | acc.sank | (t >= params.max_time)
+
+
+def update(acc: Acc, out, t, dt, params, state_ok) -> Acc:
+    roll = out.roll_angle
+    after = t >= params.transient
+    over = jnp.abs(roll) > params.capsize_angle
+    rel = (out.shaft_vel - out.omega_ref) / jnp.abs(out.omega_ref)
+    return Acc(
+        n=acc.n + after,
+        roll_sum=acc.roll_sum + jnp.where(after, roll, 0.0),
+        roll_hi=jnp.where(after, jnp.maximum(acc.roll_hi, roll), acc.roll_hi),
+        roll_lo=jnp.where(after, jnp.minimum(acc.roll_lo, roll), acc.roll_lo),
+        roll_max=jnp.maximum(acc.roll_max, jnp.abs(roll)),
+        height_sum=acc.height_sum + jnp.where(after, out.height, 0.0),
+        capsized=acc.capsized | over,
+        capsize_time=jnp.where(over & ~acc.capsized, t, acc.capsize_time),
+        sank=acc.sank | (out.height < params.sink_height),
+        track_sq=acc.track_sq + rel**2,
+        steps=acc.steps + 1.0,
+        loop_gap_max=jnp.maximum(acc.loop_gap_max, jnp.max(out.loop_gap)),
+        t_end=t + dt,
+        finite=acc.finite & state_ok & jnp.isfinite(out.pad_force).all() & jnp.isfinite(roll),
+    )
+
+
+def finalize(acc: Acc, params) -> dict[str, jax.Array]:
+    outcome = jnp.where(~acc.finite, DIVERGED,
+                        jnp.where(acc.capsized, CAPSIZED, jnp.where(acc.sank, SANK, STABLE))).astype(jnp.int32)
+    nan = jnp.asarray(jnp.nan, acc.roll_sum.dtype)
+    stable = outcome == STABLE
+    n = jnp.maximum(acc.n, 1.0)
+    return {
+        "outcome": outcome,
+        "capsized": acc.capsized,
+        "roll_amplitude": jnp.where(stable, 0.5 * (acc.roll_hi - acc.roll_lo), nan),
+        "roll_mean": jnp.where(stable, acc.roll_sum / n, nan),
+        "roll_max": jnp.where(acc.finite, acc.roll_max, nan),
+        "height_mean": jnp.where(stable, acc.height_sum / n, nan),
+        "capsize_time": acc.capsize_time,
+        "tracking_error_rms": jnp.where(acc.finite, jnp.sqrt(jnp.max(acc.track_sq) / jnp.maximum(acc.steps, 1.0)),
+                                        nan),
+        "loop_gap_max": jnp.where(acc.finite, acc.loop_gap_max, nan),
+        "sim_time": acc.t_end,
+        "valid": outcome != DIVERGED,
+    }
