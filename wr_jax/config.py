@@ -371,12 +371,18 @@ def load(path_or_mapping: str | Path | dict | Config) -> Config:
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: not valid YAML ({err})") from None
+        mark = getattr(err, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(err, "problem", None) or type(err).__name__
+        raise ConfigError(f"{path}: not valid YAML{where} ({problem})") from None
     return from_dict(data if data is not None else {}, name=path.stem)
 
 
-def resolve_axis(axis: str) -> str:
-    """Dotted key of a sweep axis; raise if it does not name a scalar setting."""
+def resolve_axis(axis: str, where: str = "sweep.") -> str:
+    """Dotted key of a sweep axis; raise if it does not name a scalar setting.
+
+    ``where`` prefixes the key in messages ("sweep." for a sweep axis, "--set " on the CLI).
+    """
     key = AXIS_ALIASES.get(axis, axis)
     parts = key.split(".")
     model: Any = Config
@@ -386,14 +392,14 @@ def resolve_axis(axis: str) -> str:
             options = list(fields) + (list(AXIS_ALIASES) if i == 0 else [])
             hint = difflib.get_close_matches(p, options, n=1)
             did = f"; did you mean {'.'.join(parts[:i] + [hint[0]])!r}?" if hint else ""
-            raise ConfigError(f"sweep.{axis}: no such setting {key!r}{did}")
+            raise ConfigError(f"{where}{axis}: no such setting {key!r}{did}")
         ann = fields[p].annotation
         if i < len(parts) - 1:
             if not (isinstance(ann, type) and issubclass(ann, BaseModel)):
-                raise ConfigError(f"sweep.{axis}: {'.'.join(parts[: i + 1])!r} is not a section")
+                raise ConfigError(f"{where}{axis}: {'.'.join(parts[: i + 1])!r} is not a section")
             model = ann
         elif isinstance(ann, type) and issubclass(ann, BaseModel):
-            raise ConfigError(f"sweep.{axis}: {key!r} is a section, not a single setting")
+            raise ConfigError(f"{where}{axis}: {key!r} is a section, not a single setting")
     return key
 
 

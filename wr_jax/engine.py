@@ -43,6 +43,13 @@ def chunk_size(cfg: Config) -> int:
     return DEFAULT_CHUNK.get(jax.default_backend(), 128)
 
 
+def _chunk_len(cfg: Config, n_points: int) -> int:
+    """Batch length of a group: an explicit chunk size is kept even for a small grid (padded),
+    so a point's result does not depend on how many others share its run; 'auto' shrinks to
+    the grid."""
+    return chunk_size(cfg) if cfg.sim.chunk_size != "auto" else min(chunk_size(cfg), n_points)
+
+
 def _dtype(cfg: Config):
     if cfg.sim.precision == "float64":
         jax.config.update("jax_enable_x64", True)
@@ -209,6 +216,31 @@ def _log(msg: str, quiet: bool):
         print(msg, file=sys.stderr, flush=True)
 
 
+# Measured on the 2-core CPU (benchmarks/): used only for --dry-run's estimate.
+CPU_ENV_STEPS_PER_S, CPU_COMPILE_S = 25_000.0, 20.0
+
+
+def plan(cfg: Config, ax: list[Axis]) -> dict:
+    """What ``run`` would do, without simulating: sizes, chunking, an estimate of the time."""
+    idx = index_grid(ax)
+    groups = _groups(cfg, ax, idx)
+    chunks, steps = 0, 0
+    for g in groups:
+        params = jax.tree.map(lambda *cols: np.concatenate(cols), *g.params)
+        n_steps = np.ceil(EXPERIMENTS[g.cfg.experiment].horizon(params) / g.cfg.sim.timestep)
+        chunks += math.ceil(len(g.points) / _chunk_len(g.cfg, len(g.points)))
+        steps += int(n_steps.sum())
+    return {
+        "points": len(idx),
+        "compiled_groups": len(groups),
+        "models": sum(len(g.models) for g in groups),
+        "chunk_size": chunk_size(cfg),
+        "chunks": chunks,
+        "env_steps_max": steps,
+        "estimate_s": len(groups) * CPU_COMPILE_S + steps / CPU_ENV_STEPS_PER_S,
+    }
+
+
 def run(cfg: Config, ax: list[Axis], quiet: bool = False) -> tuple[dict[str, np.ndarray], RunInfo]:
     """Simulate every grid point; return flat per-point results (grid C order) and timings."""
     dtype = _dtype(cfg)
@@ -224,7 +256,7 @@ def run(cfg: Config, ax: list[Axis], quiet: bool = False) -> tuple[dict[str, np.
         dt = g.cfg.sim.timestep
         n_steps = np.ceil(EXPERIMENTS[g.cfg.experiment].horizon(params) / dt - 1e-6).astype(np.int64)
         order = np.argsort(-n_steps, kind="stable")  # similar horizons share a chunk
-        size = min(chunk_size(g.cfg), len(order))
+        size = _chunk_len(g.cfg, len(order))
         info.chunk_size = size
         n_chunks = math.ceil(len(order) / size)
 

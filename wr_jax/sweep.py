@@ -11,8 +11,12 @@ from pathlib import Path
 import yaml
 
 from . import config as config_mod
+from . import engine, grid
 from .results import summary
 from .search import grid_search, written_figures
+
+# Larger grids need --yes: a typo in a range can ask for days of simulation.
+MAX_POINTS = 100_000
 
 
 def _parse_set(items: list[str]) -> dict:
@@ -21,6 +25,7 @@ def _parse_set(items: list[str]) -> dict:
         key, sep, value = item.partition("=")
         if not sep:
             raise config_mod.ConfigError(f"--set {item!r}: expected key=value")
+        config_mod.resolve_axis(key.strip(), where="--set ")
         overrides[key.strip()] = yaml.safe_load(value)
     return overrides
 
@@ -40,12 +45,27 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a setting by dotted key, e.g. --set sim.timestep=2.5e-4")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
+    ap.add_argument("--dry-run", action="store_true", help="validate, print the grid size, chunking and an estimate")
+    ap.add_argument("--yes", action="store_true", help=f"run grids larger than {MAX_POINTS:,} points")
     args = ap.parse_args(argv)
     try:
         cfg = config_mod.load(args.config)
         cfg = config_mod.with_overrides(cfg, _parse_set(args.set)).model_copy(update={"sweep": cfg.sweep})
+        ax = grid.axes(cfg)
+        n = grid.size(ax)
+        if n > MAX_POINTS and not args.yes:
+            raise config_mod.ConfigError(
+                f"sweep: the grid has {n:,} points, more than the limit of {MAX_POINTS:,}; pass --yes to run it"
+            )
         out = Path(args.out) if args.out else Path("sweeps") / cfg.name
         _check_writable(out)
+        if args.dry_run:
+            p = engine.plan(cfg, ax)
+            print(f"{cfg.name}: {p['points']:,} points over {', '.join(f'{a.name} ({len(a.values)})' for a in ax)}; "
+                  f"{p['compiled_groups']} compiled program(s), {p['models']} model(s); "
+                  f"{p['chunks']} chunk(s) of up to {p['chunk_size']}; at most {p['env_steps_max']:,} env-steps; "
+                  f"estimate {p['estimate_s']:.0f} s on the 2-core CPU; output {out}/")
+            return 0
         t = time.perf_counter()
         ds = grid_search(cfg, out=out, quiet=args.quiet)
     except config_mod.ConfigError as err:

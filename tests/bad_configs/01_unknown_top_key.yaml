@@ -1,0 +1,2 @@
+# expect: did you mean 'robot'
+robto: {mass: 0.1}

@@ -1,0 +1,2 @@
+# expect: did you mean 'robot.mass'
+robot: {mas: 0.1}

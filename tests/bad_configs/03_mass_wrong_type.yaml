@@ -1,0 +1,2 @@
+# expect: robot.mass
+robot: {mass: heavy}

@@ -1,0 +1,2 @@
+# expect: water.radius
+water: {radius: 0}

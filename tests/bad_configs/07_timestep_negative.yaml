@@ -1,0 +1,2 @@
+# expect: sim.timestep
+sim: {timestep: -0.001}

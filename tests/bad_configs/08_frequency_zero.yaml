@@ -1,0 +1,2 @@
+# expect: run.frequency
+run: {frequency: 0}

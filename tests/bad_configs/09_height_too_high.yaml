@@ -1,0 +1,2 @@
+# expect: run.height
+run: {height: 2.0}

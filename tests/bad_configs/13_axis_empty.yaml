@@ -1,0 +1,2 @@
+# expect: the list of values is empty
+sweep: {frequency: []}

@@ -1,0 +1,2 @@
+# expect: sweep.frequency[1]
+sweep: {frequency: [7, .nan]}

@@ -1,0 +1,2 @@
+# expect: sweep.frequency.start
+sweep: {frequency: {start: .inf, stop: 9, num: 3}}

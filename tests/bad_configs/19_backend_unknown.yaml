@@ -1,0 +1,2 @@
+# expect: backend
+backend: quantum

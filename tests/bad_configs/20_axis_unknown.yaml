@@ -1,0 +1,2 @@
+# expect: did you mean 'frequency'
+sweep: {frequncy: [7]}

@@ -1,0 +1,2 @@
+# expect: is a section
+sweep: {robot: [1]}

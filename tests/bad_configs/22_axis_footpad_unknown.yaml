@@ -1,0 +1,2 @@
+# expect: sweep.footpad[1]
+sweep: {footpad: [rigid, spiky]}

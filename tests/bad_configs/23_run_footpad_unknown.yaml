@@ -1,0 +1,2 @@
+# expect: run.footpad
+run: {footpad: spiky}

@@ -1,0 +1,2 @@
+# expect: unknown gait 'gallop'
+gait: {front_rear_phase: gallop}

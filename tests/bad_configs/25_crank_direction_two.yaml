@@ -1,0 +1,2 @@
+# expect: gait.crank_direction
+gait: {crank_direction: 2}

@@ -1,0 +1,2 @@
+# expect: Grashof
+robot: {links: {l2: 0.09}}

@@ -1,0 +1,2 @@
+# expect: triangle inequality
+robot: {inertia: {roll: 2.0e-3, roll_ballast: false}}

@@ -1,0 +1,2 @@
+# expect: sim.iterations
+sim: {iterations: 0}

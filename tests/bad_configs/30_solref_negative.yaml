@@ -1,0 +1,2 @@
+# expect: solref
+sim: {solref: [-0.002, 1]}

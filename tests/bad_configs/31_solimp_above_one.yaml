@@ -1,0 +1,2 @@
+# expect: solimp
+sim: {solimp: [0.99, 1.5, 0.001]}

@@ -1,0 +1,2 @@
+# expect: chunk_size
+sim: {chunk_size: 0}

@@ -1,0 +1,2 @@
+# expect: sim.integrator
+sim: {integrator: verlet}

@@ -1,0 +1,3 @@
+# expect: a mapping is required
+- frequency
+- height

@@ -1,0 +1,2 @@
+# expect: not valid YAML
+sweep: {frequency: [7, 8}

@@ -1,0 +1,2 @@
+# expect: sweep.frequency[0]
+sweep: {frequency: [fast]}

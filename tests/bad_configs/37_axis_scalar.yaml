@@ -1,0 +1,2 @@
+# expect: neither a list of values
+sweep: {frequency: 7}

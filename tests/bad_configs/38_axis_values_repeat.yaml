@@ -1,0 +1,2 @@
+# expect: repeat
+sweep: {frequency: [7, 7]}

@@ -1,0 +1,2 @@
+# expect: given twice
+sweep: {frequency: [7], run.frequency: [8]}

@@ -1,0 +1,2 @@
+# expect: vertical.settle_cycles
+vertical: {settle_cycles: 0}

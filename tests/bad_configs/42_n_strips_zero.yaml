@@ -1,0 +1,2 @@
+# expect: water.n_strips
+water: {n_strips: 0}

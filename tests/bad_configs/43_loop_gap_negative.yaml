@@ -1,0 +1,2 @@
+# expect: limits.max_loop_gap
+limits: {max_loop_gap: -1}

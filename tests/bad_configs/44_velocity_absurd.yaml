@@ -1,0 +1,2 @@
+# expect: run.velocity
+run: {velocity: 100}

@@ -1,0 +1,2 @@
+# expect: sweep.robot.mass[1]
+sweep: {robot.mass: [0.06, -1]}

@@ -1,0 +1,2 @@
+# expect: sweep.water.density[0]
+sweep: {water.density: [0]}

@@ -1,0 +1,145 @@
+"""Bad input gets one clear message; diverging runs never spoil a batch; numerics are guarded."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import fast_config
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
+
+from wr_jax import config, engine, grid
+from wr_jax.metrics import LOOP_GAP, NONFINITE, OK, TRACKING
+from wr_jax.water import foot_wrench
+
+CORPUS = sorted((Path(__file__).parent / "bad_configs").glob("*.yaml"))
+
+
+def test_corpus_is_large_enough():
+    assert len(CORPUS) >= 30
+
+
+@pytest.mark.parametrize("path", CORPUS, ids=[p.stem for p in CORPUS])
+def test_malformed_config_is_refused_with_a_clear_message(path):
+    expected = path.read_text().splitlines()[0].removeprefix("# expect: ").strip()
+    with pytest.raises(config.ConfigError) as err:
+        grid.axes(config.load(path))
+    message = str(err.value)
+    assert expected in message
+    assert "\n" not in message  # one message, one line
+
+
+def test_cli_refuses_bad_config_exit_2_and_writes_nothing(tmp_path):
+    out = tmp_path / "out"
+    for path in CORPUS[:3]:
+        proc = subprocess.run([sys.executable, "-m", "wr_jax.sweep", str(path), "--out", str(out)],
+                              capture_output=True, text=True, timeout=120)
+        assert proc.returncode == 2, proc.stderr
+        assert proc.stderr.startswith("wr_jax.sweep: error: ") and "Traceback" not in proc.stderr
+    assert not out.exists()
+
+
+def test_cli_limits_dry_run_and_unwritable_output(tmp_path):
+    big = tmp_path / "big.yaml"
+    big.write_text("sweep:\n  frequency: {start: 5, stop: 13, num: 1000}\n"
+                   "  height: {start: 0.02, stop: 0.09, num: 1000}\n")
+    proc = subprocess.run([sys.executable, "-m", "wr_jax.sweep", str(big), "--out", str(tmp_path / "o")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "pass --yes" in proc.stderr and not (tmp_path / "o").exists()
+    lift = Path(__file__).parents[1] / "configs" / "lift.yaml"
+    proc = subprocess.run([sys.executable, "-m", "wr_jax.sweep", str(lift), "--dry-run", "--out", str(tmp_path / "d")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0 and "270 points" in proc.stdout and "estimate" in proc.stdout
+    assert not (tmp_path / "d").exists()
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    proc = subprocess.run([sys.executable, "-m", "wr_jax.sweep", str(lift), "--out", str(blocker / "x")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "not a writable directory" in proc.stderr
+
+
+def test_diverging_points_leave_the_rest_bit_identical():
+    # density 1e5 loses crank tracking, 1e9 goes non-finite, solref 0.2 s opens the loops;
+    # the good points share their chunk with them and must match a run of the good points alone.
+    common = {"sim": {"chunk_size": 8}}
+    bad = fast_config(**common, sweep={"water.density": [1000.0, 1e5, 1e9], "frequency": [7.0, 9.0]})
+    flat, _ = engine.run(bad, grid.axes(bad), quiet=True)
+    reason = flat["reason"].reshape(3, 2)
+    assert np.all(reason[0] == OK) and np.all(reason[1] == TRACKING) and np.all(reason[2] == NONFINITE)
+    assert np.all(np.isnan(flat["lift"].reshape(3, 2)[1:])) and not flat["valid"].reshape(3, 2)[1:].any()
+    good = fast_config(**common, sweep={"water.density": [1000.0], "frequency": [7.0, 9.0]})
+    alone, _ = engine.run(good, grid.axes(good), quiet=True)
+    for k in ("lift", "thrust", "lift_max", "leg_lift", "loop_gap_max"):
+        rest = flat[k].shape[1:]
+        np.testing.assert_array_equal(flat[k].reshape(3, 2, *rest)[0], alone[k].reshape(2, *rest))
+    soft = fast_config(**common, sweep={"sim.solref": [[0.002, 1.0], [0.2, 1.0]], "frequency": [9.0]})
+    flat, _ = engine.run(soft, grid.axes(soft), quiet=True)
+    assert list(flat["reason"]) == [OK, LOOP_GAP]
+
+
+def test_float64_runs(tmp_path):
+    # In a subprocess: float64 switches on jax_enable_x64 for the whole process.
+    code = (
+        "from wr_jax import config, grid, engine;"
+        "c = config.from_dict({'sim': {'precision': 'float64', 'warmup_cycles': 0.5, 'average_cycles': 1},"
+        " 'sweep': {'frequency': [7.0]}});"
+        "f, _ = engine.run(c, grid.axes(c), quiet=True);"
+        "print(f['lift'].dtype, float(f['lift'][0]))"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    dtype, lift = proc.stdout.strip().splitlines()[-1].split()
+    assert dtype == "float64" and abs(float(lift) - 0.598) < 0.01
+
+
+# --- property-based tests -------------------------------------------------------------------
+
+_values = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-5, 5), st.text(max_size=5),
+                    st.booleans(), st.none(), st.lists(st.floats(-1, 1), max_size=3))
+_keys = st.sampled_from(["robot.mass", "robot.inertia.roll", "water.radius", "water.n_strips", "sim.timestep",
+                         "run.frequency", "run.height", "gait.front_rear_phase", "sim.solref", "robot.masss",
+                         "experiment", "sweep.frequency"])
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.dictionaries(_keys, _values, max_size=4))
+def test_config_loader_accepts_or_refuses_cleanly(flat):
+    data: dict = {}
+    for key, value in flat.items():
+        node = data
+        *parents, leaf = key.split(".")
+        for p in parents:
+            node = node.setdefault(p, {})
+        node[leaf] = value
+    try:
+        cfg = config.from_dict(data)
+        grid.axes(cfg)
+    except config.ConfigError as err:
+        assert str(err) and "\n" not in str(err)
+        return
+    assert cfg.robot.mass > 0 and cfg.water.radius > 0 and cfg.sim.timestep > 0
+    assert math.isfinite(cfg.run.frequency) and 0 < cfg.run.height <= 1
+
+
+_vec = st.lists(st.floats(-5, 5), min_size=3, max_size=3).map(np.array)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.floats(-0.1, 0.1), _vec, _vec.map(lambda w: 20 * w),
+       st.sampled_from([1.0, 0.56, 0.25]))
+def test_foot_wrench_properties(seed, z, v, w, ratio):
+    rot = Rotation.random(random_state=seed).as_matrix()
+    f, t = foot_wrench(np.array([0.0, 0.0, z]), rot, v, w, pullout_radius_ratio=ratio)
+    f, t = np.asarray(f, float), np.asarray(t, float)
+    assert np.isfinite(f).all() and np.isfinite(t).all()
+    if z > 0.02:  # the whole disc is above the water
+        assert not f.any() and not t.any()
+    n = rot[:, 2]
+    # Pressure acts along the normal only: no tangential force (float32 rounding aside).
+    assert np.linalg.norm(np.cross(f, n)) <= 1e-5 * (1 + np.linalg.norm(f))
