@@ -7,7 +7,7 @@ import numpy as np
 from conftest import fast_config
 from mujoco import mjx
 
-from wr_jax import engine, grid
+from wr_jax import config, engine, grid
 from wr_jax.model import compile_model, links_of
 from wr_jax.rollout import Static, simulate
 
@@ -64,3 +64,20 @@ def test_stack_models_marks_only_differing_leaves():
     assert 0 < sum(varying) < len(leaves)
     picked = engine.select_model(stacked, varying, 1)
     np.testing.assert_allclose(np.asarray(picked.body_inertia), np.asarray(b.body_inertia))
+
+
+def test_native_backend_matches_mjx(tiny_sweep):
+    """C MuJoCo on all cores (mujoco.batch) against MJX: same model, wrench, controller, metrics.
+
+    Tolerance 2e-3 relative: MJX runs float32 and closes loops with its own -Jdot qdot fix
+    (shared/MODEL.md: its connect rows lack the term), C MuJoCo float64 with its native rows; the
+    loop gaps and solver softness differ slightly, so lift agrees to ~1e-4, not to rounding.
+    """
+    cfg, ax, flat, _ = tiny_sweep
+    native_cfg = config.with_overrides(cfg, {"backend": "native"}).model_copy(update={"sweep": cfg.sweep})
+    nat, _ = engine.run(native_cfg, grid.axes(native_cfg), quiet=True)
+    assert nat["valid"].all()
+    scale = np.abs(flat["lift"]).max()
+    for k in ("lift", "thrust", "lift_max", "lift_min"):
+        np.testing.assert_allclose(nat[k], flat[k], atol=2e-3 * scale, err_msg=k)
+    assert nat["loop_gap_max"].max() < 0.5e-3

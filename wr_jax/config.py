@@ -174,8 +174,10 @@ class Sim(_Frozen):
     timestep: float = Field(5e-4, gt=0, le=0.01, description="s")
     integrator: Literal["euler", "implicitfast", "rk4"] = "euler"
     solver: Literal["newton", "cg"] = "newton"
-    iterations: int = Field(2, ge=1, le=1000)
-    ls_iterations: int = Field(4, ge=1, le=1000)
+    # Newton converges in one iteration without contacts; 1/2 measured 1.3x faster than 2/4 with
+    # lift equal to 5e-7 (benchmarks/README.md).
+    iterations: int = Field(1, ge=1, le=1000)
+    ls_iterations: int = Field(2, ge=1, le=1000)
     solref: tuple[float, float] = Field((0.002, 1.0), description="loop closures: timeconst (s), dampratio")
     solimp: tuple[float, float, float] = Field(
         (0.99, 0.999, 0.001), description="loop closures: impedance dmin, dmax, width (m)"
@@ -280,7 +282,9 @@ class Range(_Frozen):
 class Config(_Frozen):
     name: str = "run"
     experiment: Literal["fixed", "vertical", "roll"] = "fixed"
-    backend: Literal["mjx"] = "mjx"
+    backend: Literal["mjx", "native"] = Field(
+        "mjx", description="mjx: JAX/MJX, jit + vmap; native: C MuJoCo on all cores (mujoco.batch)"
+    )
     robot: Robot = Robot()
     gait: Gait = Gait()
     water: Water = Water()

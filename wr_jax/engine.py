@@ -23,6 +23,7 @@ import numpy as np
 from mujoco import mjx
 
 from . import config as config_mod
+from . import native
 from .config import Config
 from .grid import Axis, index_grid
 from .model import compile_model, links_of
@@ -137,6 +138,7 @@ class Group:
     cfg: Config  # of the group's first member (static settings are shared)
     static: Static
     models: list  # MJX models of the group's distinct model configs
+    mj_models: list = field(default_factory=list)  # the same, compiled by C MuJoCo
     points: list = field(default_factory=list)  # grid point indices
     model_of_point: list = field(default_factory=list)
     params: list = field(default_factory=list)  # RunParams per distinct config (numpy)
@@ -175,6 +177,7 @@ def _groups(cfg: Config, ax: list[Axis], idx: np.ndarray) -> list[Group]:
             groups[key] = Group(c, st, [])
         g = groups[key]
         g.models.append(m)
+        g.mj_models.append(mj)
         slot = len(g.models) - 1
         pts = np.nonzero(np.all(idx[:, cfg_axes] == np.array(combo, dtype=idx.dtype), axis=1))[0]
 
@@ -265,16 +268,22 @@ def run(cfg: Config, ax: list[Axis], quiet: bool = False) -> tuple[dict[str, np.
             sel = order[c * size:(c + 1) * size]
             # Pad the last chunk with copies of its last point: one compiled shape for all chunks.
             rows = np.concatenate([sel, np.repeat(sel[-1:], size - len(sel))])
-            p_chunk = jax.tree.map(lambda x, rows=rows: jnp.asarray(x[rows], dtype), params)
-            s_chunk = jnp.asarray(slots[rows])
-            if compiled is None:
+            if g.cfg.backend == "native":
                 t = time.perf_counter()
-                compiled, fresh = _compiled(g.static, varying, stacked, p_chunk, s_chunk)
-                info.compile_s += time.perf_counter() - t
-                if fresh:
-                    _log(f"compiled a batch of {size} in {time.perf_counter() - t:.1f} s", quiet)
-            t = time.perf_counter()
-            out = jax.block_until_ready(compiled(stacked, p_chunk, s_chunk))
+                p_chunk = jax.tree.map(lambda x, rows=rows: np.asarray(x[rows]), params)
+                out = native.run_chunk([g.mj_models[i] for i in slots[rows]], p_chunk, g.static,
+                                       int(n_steps[sel].max()), dtype)
+            else:
+                p_chunk = jax.tree.map(lambda x, rows=rows: jnp.asarray(x[rows], dtype), params)
+                s_chunk = jnp.asarray(slots[rows])
+                if compiled is None:
+                    t = time.perf_counter()
+                    compiled, fresh = _compiled(g.static, varying, stacked, p_chunk, s_chunk)
+                    info.compile_s += time.perf_counter() - t
+                    if fresh:
+                        _log(f"compiled a batch of {size} in {time.perf_counter() - t:.1f} s", quiet)
+                t = time.perf_counter()
+                out = jax.block_until_ready(compiled(stacked, p_chunk, s_chunk))
             elapsed = time.perf_counter() - t
             info.run_s += elapsed
             steps_done = int(np.asarray(out["steps"])[: len(sel)].sum())

@@ -84,7 +84,13 @@ class StepOut(NamedTuple):
 def initial_data(m: mjx.Model, params: RunParams, static: Static) -> mjx.Data:
     """State at t = 0: cranks at their reference phase, already turning at the target speed."""
     d = mjx.make_data(m)
-    phase0 = params.phase0.astype(d.qpos.dtype)
+    q, qvel = initial_state(params, static, d.qpos.dtype)
+    return d.replace(qpos=d.qpos.at[: q.shape[0]].set(q), qvel=qvel.astype(d.qvel.dtype))
+
+
+def initial_state(params: RunParams, static: Static, dtype) -> tuple[jax.Array, jax.Array]:
+    """(qpos, qvel) at t = 0 (all joints are 1-dof, so qpos and qvel are both (nv,))."""
+    phase0 = params.phase0.astype(dtype)
     omega = jnp.full_like(phase0, params.direction * 2.0 * jnp.pi * params.frequency)
     q = control.joint_coordinates(phase0, static.layout, static.links)
     g, _ = control.kinematic_basis(phase0, omega, static.layout, static.links)
@@ -95,7 +101,7 @@ def initial_data(m: mjx.Model, params: RunParams, static: Static) -> mjx.Data:
         qvel = qvel.at[z].set(params.velocity)
     if static.layout.torso_roll_dof >= 0:
         q = q.at[static.layout.torso_roll_dof].set(params.roll0)
-    return d.replace(qpos=d.qpos.at[: q.shape[0]].set(q.astype(d.qpos.dtype)), qvel=qvel.astype(d.qvel.dtype))
+    return q.astype(dtype), qvel.astype(dtype)
 
 
 def _pad_jacobians(d: mjx.Data, layout: Layout, points):
@@ -135,18 +141,14 @@ def _close_loops_exactly(m: mjx.Model, d: mjx.Data, layout: Layout) -> mjx.Data:
     return d.tree_replace({"_impl.efc_aref": aref})
 
 
-def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static) -> tuple[mjx.Data, StepOut]:
-    """Advance one time step from time ``t`` (s) with fresh water forces and motor torques.
+def forces(d, mass_matrix, t, params: RunParams, static: Static) -> tuple[jax.Array, jax.Array, StepOut]:
+    """Motor torques, generalized water force and the step's signals from the current state.
 
-    ``t`` is passed as step index x dt rather than read from ``d.time``, whose float32
-    running sum drifts by ~1e-4 s over a few thousand steps.
+    ``d`` needs the position- and velocity-stage fields (site_xpos, site_xmat, cdof,
+    subtree_com, xpos, xmat, xipos, qpos, qvel, qfrc_bias): an ``mjx.Data`` after
+    ``fwd_velocity``, or the native backend's view of C MuJoCo's data.
     """
     layout = static.layout
-    d = mjx.fwd_position(m, d)
-    d = mjx.fwd_velocity(m, d)
-    if static.exact_loops:
-        d = _close_loops_exactly(m, d, layout)
-
     pos = d.site_xpos[layout.pad_site]
     rot = d.site_xmat[layout.pad_site]
     jacp, jacr = _pad_jacobians(d, layout, pos)
@@ -173,7 +175,7 @@ def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static) -> tup
     shaft = d.qpos[layout.crank_dof]
     shaft_vel = d.qvel[layout.crank_dof]
     tau = control.motor_torque(
-        mjx.full_m(m, d), d.qfrc_bias, q_water, shaft, shaft_vel, t, params,
+        mass_matrix, d.qfrc_bias, q_water, shaft, shaft_vel, t, params,
         layout, static.links, static.feedforward,
     )
     _, omega_ref = control.reference(t, params.frequency, params.phase0, params.direction)
@@ -183,6 +185,23 @@ def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static) -> tup
     roll_angle = d.qpos[layout.torso_roll_dof] if layout.torso_roll_dof >= 0 else jnp.zeros((), pos.dtype)
     out = StepOut(force, pos + surface, tau, shaft, shaft_vel, omega_ref, _loop_gaps(d, layout), roll,
                   com[2] + shift, roll_angle)
+
+    return tau, q_water, out
+
+
+def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static) -> tuple[mjx.Data, StepOut]:
+    """Advance one time step from time ``t`` (s) with fresh water forces and motor torques.
+
+    ``t`` is passed as step index x dt rather than read from ``d.time``, whose float32
+    running sum drifts by ~1e-4 s over a few thousand steps.
+    """
+    layout = static.layout
+    d = mjx.fwd_position(m, d)
+    d = mjx.fwd_velocity(m, d)
+    if static.exact_loops:
+        d = _close_loops_exactly(m, d, layout)
+
+    tau, q_water, out = forces(d, mjx.full_m(m, d), t, params, static)
 
     d = d.replace(ctrl=tau.astype(d.ctrl.dtype), qfrc_applied=q_water)
     d = mjx.fwd_actuation(m, d)

@@ -30,25 +30,24 @@ from functools import partial
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
-_Z = jnp.array([0.0, 0.0, 1.0])
 
-
-def _half_area(y, r):
+def _half_area(y, r, xp=jnp):
     """Integral of sqrt(r^2 - t^2) dt from 0 to y (y clipped to [-r, r]); only differences are used.
 
     atan2(y, sqrt(r^2 - y^2)) rather than arcsin(y / r): under jit XLA may turn y / r into
     y * (1 / r) = 0.99999994 at the rim, where arcsin's infinite slope costs 1e-4 of the area.
     """
-    y = jnp.clip(y, -r, r)
-    c = jnp.sqrt(jnp.maximum((r - y) * (r + y), 0.0))
-    return 0.5 * (y * c + r * r * jnp.arctan2(y, c))
+    y = xp.clip(y, -r, r)
+    c = xp.sqrt(xp.maximum((r - y) * (r + y), 0.0))
+    return 0.5 * (y * c + r * r * xp.arctan2(y, c))
 
 
-def _half_moment(y, r):
+def _half_moment(y, r, xp=jnp):
     """Integral of t sqrt(r^2 - t^2) dt from -r to y (y clipped to [-r, r])."""
-    y = jnp.clip(y, -r, r)
-    return -jnp.maximum((r - y) * (r + y), 0.0) ** 1.5 / 3.0
+    y = xp.clip(y, -r, r)
+    return -xp.maximum((r - y) * (r + y), 0.0) ** 1.5 / 3.0
 
 
 @partial(jax.jit, static_argnames=("n_strips",))
@@ -84,54 +83,68 @@ def foot_wrench(
       ``(force, torque)``: (3,) force on the pad (N) and (3,) torque about ``pos`` (N m).
       Numpy or jax inputs are accepted; vmap over leading axes freely.
     """
-    pos, rot, lin_vel, ang_vel = (jnp.asarray(x) for x in (pos, rot, lin_vel, ang_vel))
-    dtype = jnp.result_type(pos, rot, lin_vel, ang_vel, float)
+    return _wrench(jnp, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, gravity,
+                   pullout_radius_ratio, n_strips)
+
+
+def foot_wrench_numpy(pos, rot, lin_vel, ang_vel, *, radius=0.02, drag_coefficient=0.703, density=1000.0,
+                      gravity=9.81, pullout_radius_ratio=1.0, n_strips: int = 16):
+    """``foot_wrench`` evaluated with numpy (float64), the same code: for per-step Python loops."""
+    return _wrench(np, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, gravity,
+                   pullout_radius_ratio, n_strips)
+
+
+def _wrench(xp, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, gravity, pullout_radius_ratio,
+            n_strips):
+    """The strip integral, written once for any numpy-like array namespace ``xp``."""
+    pos, rot, lin_vel, ang_vel = (xp.asarray(x) for x in (pos, rot, lin_vel, ang_vel))
+    dtype = xp.result_type(pos, rot, lin_vel, ang_vel, float)
     pos, rot, lin_vel, ang_vel = (x.astype(dtype) for x in (pos, rot, lin_vel, ang_vel))
-    r = jnp.asarray(radius, dtype)
+    r = xp.asarray(radius, dtype)
     n = rot[:, 2]
 
     # Water-line direction e_h; for a horizontal pad any in-plane axis will do (depth is uniform).
-    h = jnp.cross(n, _Z.astype(dtype))
-    h_norm = jnp.linalg.norm(h)
+    h = xp.cross(n, xp.asarray([0.0, 0.0, 1.0], dtype))
+    h_norm = xp.linalg.norm(h)
     horizontal = h_norm < 1e-9
-    e_h = jnp.where(horizontal, rot[:, 0], h / jnp.where(horizontal, 1.0, h_norm))
-    e_v = jnp.cross(n, e_h)
+    e_h = xp.where(horizontal, rot[:, 0], h / xp.where(horizontal, 1.0, h_norm))
+    e_v = xp.cross(n, e_h)
     slope = e_v[2]  # depth(y) = -(pos_z + y * slope)
 
     # Wet interval of y: where pos_z + y * slope < 0.  Bounds beyond +-r mean "no limit".
     far = 2.0 * r
-    flat = jnp.abs(slope) < 1e-9
-    y_cut = -pos[2] / jnp.where(flat, 1.0, slope)
+    flat = xp.abs(slope) < 1e-9
+    y_cut = -pos[2] / xp.where(flat, 1.0, slope)
     wet_all = pos[2] < 0.0
-    lo = jnp.where(flat, jnp.where(wet_all, -far, far), jnp.where(slope < 0, y_cut, -far))
-    hi = jnp.where(flat, jnp.where(wet_all, far, -far), jnp.where(slope > 0, y_cut, far))
+    lo = xp.where(flat, xp.where(wet_all, -far, far), xp.where(slope < 0, y_cut, -far))
+    hi = xp.where(flat, xp.where(wet_all, far, -far), xp.where(slope > 0, y_cut, far))
 
-    edges = jnp.linspace(-r, r, n_strips + 1)
-    a = jnp.maximum(edges[:-1], lo)
-    b = jnp.minimum(edges[1:], hi)
-    b = jnp.maximum(a, b)
+    edges = xp.linspace(-r, r, n_strips + 1)
+    a = xp.maximum(edges[:-1], lo)
+    b = xp.minimum(edges[1:], hi)
+    b = xp.maximum(a, b)
 
     # v_n is linear in y: v_n(y) = vn0 + y * dvn.  Splitting each strip where v_n changes sign
     # keeps the compliant pad's radius switch (and |v_n|'s kink) on a piece boundary.
-    vn0 = jnp.dot(n, lin_vel)
-    dvn = jnp.dot(n, jnp.cross(ang_vel, e_v))
-    turning = jnp.abs(dvn) > 1e-12
-    y0 = jnp.where(turning, -vn0 / jnp.where(turning, dvn, 1.0), far)
-    mid = jnp.clip(y0, a, b)
-    a = jnp.concatenate([a, mid])
-    b = jnp.concatenate([mid, b])
+    vn0 = xp.dot(n, lin_vel)
+    dvn = xp.dot(n, xp.cross(ang_vel, e_v))
+    turning = xp.abs(dvn) > 1e-12
+    y0 = xp.where(turning, -vn0 / xp.where(turning, dvn, 1.0), far)
+    mid = xp.clip(y0, a, b)
+    a = xp.concatenate([a, mid])
+    b = xp.concatenate([mid, b])
     wet = b > a
     y_mid = 0.5 * (a + b)
 
     v_n = vn0 + y_mid * dvn
-    r_eff = jnp.where(v_n >= 0.0, r, pullout_radius_ratio * r)
-    area = _half_area(b, r_eff) - _half_area(a, r_eff)  # integral of w dy over the wet piece
-    moment = _half_moment(b, r_eff) - _half_moment(a, r_eff)  # integral of y w dy
-    depth = jnp.maximum(-(pos[2] + y_mid * slope), 0.0)
-    pressure = drag_coefficient * density * (v_n * jnp.abs(v_n) + 2.0 * gravity * depth)
-    pressure = jnp.where(wet, pressure, 0.0)
+    r_eff = xp.where(v_n >= 0.0, r, pullout_radius_ratio * r)
+    area = _half_area(b, r_eff, xp) - _half_area(a, r_eff, xp)  # integral of w dy over the wet piece
+    moment = _half_moment(b, r_eff, xp) - _half_moment(a, r_eff, xp)  # integral of y w dy
+    depth = xp.maximum(-(pos[2] + y_mid * slope), 0.0)
+    pressure = drag_coefficient * density * (v_n * xp.abs(v_n) + 2.0 * gravity * depth)
+    pressure = xp.where(wet, pressure, 0.0)
 
-    force = -n * jnp.sum(pressure * area)
+    force = -n * xp.sum(pressure * area)
     # Torque of -n p dA at y e_v about the centre: (y e_v) x (-n) = -y e_h.
-    torque = -e_h * jnp.sum(pressure * moment)
+    torque = -e_h * xp.sum(pressure * moment)
     return force, torque

@@ -1,0 +1,1 @@
+"""wr_jax benchmark suite: ``python -m benchmarks [--quick] [--gpu] [--out FILE]``."""

@@ -1,0 +1,31 @@
+"""``python -m benchmarks [--quick] [--gpu] [--batches 1024 4096 ...] [--out FILE]``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from .suite import run_suite
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="benchmarks", description=__doc__)
+    ap.add_argument("--quick", action="store_true", help="small sizes: a few minutes on a 2-core CPU")
+    ap.add_argument("--gpu", action="store_true", help="only the MJX part, at GPU batch sizes")
+    ap.add_argument("--batches", type=int, nargs="*", help="MJX batch sizes to measure")
+    ap.add_argument("--out", help="JSON file (default benchmarks/results/<platform>-<time>.json)")
+    args = ap.parse_args(argv)
+    res = run_suite(quick=args.quick, gpu=args.gpu, batches=args.batches,
+                    log=lambda m: print(m, file=sys.stderr, flush=True))
+    out = Path(args.out) if args.out else Path("benchmarks/results") / f"{res['platform']}-{time.strftime('%Y%m%d-%H%M%S')}.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(res, indent=1))
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,22 @@
+"""The benchmark suite's code paths on a tiny size, so they cannot rot (timings are not asserted)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from benchmarks import baseline, suite
+from wr_jax import config
+
+
+def test_baseline_loop_runs_and_lifts():
+    r = baseline.run(config.from_dict({}), 10.0, 0.05, "rigid", 200)
+    assert r["env_steps_per_s"] > 0 and 0.3 < r["lift"] < 3.0
+    assert baseline.mj_step_rate(config.from_dict({}), 50) > 0
+
+
+def test_measure_mjx_and_native_tiny():
+    mjx = suite.measure(2, 200, repeats=1)
+    nat = suite.measure(2, 200, backend="native", repeats=1)
+    assert mjx["valid"] and nat["valid"] and mjx["env_steps_per_s"] > 0 and nat["env_steps_per_s"] > 0
+    assert suite.accuracy(nat, mjx) < 2e-3
+    assert np.isfinite(mjx["compile_s"])
