@@ -20,7 +20,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     res = run_suite(quick=args.quick, gpu=args.gpu, batches=args.batches,
                     log=lambda m: print(m, file=sys.stderr, flush=True))
-    out = Path(args.out) if args.out else Path("benchmarks/results") / f"{res['platform']}-{time.strftime('%Y%m%d-%H%M%S')}.json"
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    out = Path(args.out) if args.out else Path("benchmarks/results") / f"{res['platform']}-{stamp}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(res, indent=1))
     print(f"wrote {out}")

@@ -282,6 +282,10 @@ class Range(_Frozen):
 class Config(_Frozen):
     name: str = "run"
     experiment: Literal["fixed", "vertical", "roll"] = "fixed"
+    model: Literal["full", "reduced"] = Field(
+        "full", description="full: the 3-D robot under MJX or C MuJoCo; reduced: closed-form legs at ideal "
+        "crank speed (wr_jax.reduced), fixed or vertical experiments"
+    )
     backend: Literal["mjx", "native"] = Field(
         "mjx", description="mjx: JAX/MJX, jit + vmap; native: C MuJoCo on all cores (mujoco.batch)"
     )

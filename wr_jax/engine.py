@@ -30,14 +30,14 @@ from .model import compile_model, links_of
 from .model import reach as model_reach
 from .rollout import EXPERIMENTS, RunParams, Static, simulate, trajectory
 
-DEFAULT_CHUNK = {"cpu": 128, "gpu": 2048, "tpu": 2048}
+DEFAULT_CHUNK = {"cpu": 256, "gpu": 8192, "tpu": 8192}
 
 
 def chunk_size(cfg: Config) -> int:
     """Simulations per compiled batch: the config's, or a per-platform default.
 
-    On the 2-core CPU, batches of >= 512 were seen to stall (shared/MODEL.md); 128 is measured
-    to be within a few percent of the best throughput there (benchmarks/).
+    On the 2-core CPU, batches of >= 512 were seen to stall (shared/MODEL.md); 256 gave the best
+    throughput measured there.  On a GPU throughput grows up to ~8k-32k (benchmarks/README.md).
     """
     if cfg.sim.chunk_size != "auto":
         return int(cfg.sim.chunk_size)
@@ -45,10 +45,15 @@ def chunk_size(cfg: Config) -> int:
 
 
 def _chunk_len(cfg: Config, n_points: int) -> int:
-    """Batch length of a group: an explicit chunk size is kept even for a small grid (padded),
-    so a point's result does not depend on how many others share its run; 'auto' shrinks to
-    the grid."""
-    return chunk_size(cfg) if cfg.sim.chunk_size != "auto" else min(chunk_size(cfg), n_points)
+    """Batch length of a group.
+
+    An explicit ``sim.chunk_size`` is kept even for a small grid (padded), so a point's result
+    does not depend on how many others share its run.  'auto' splits the grid into equal chunks
+    no larger than the platform's size (270 points on CPU: 2 x 135, not 256 + 14 padded to 256).
+    """
+    if cfg.sim.chunk_size != "auto":
+        return chunk_size(cfg)
+    return math.ceil(n_points / math.ceil(n_points / chunk_size(cfg)))
 
 
 def _dtype(cfg: Config):

@@ -37,6 +37,8 @@ def to_dataset(cfg: Config, ax: list[Axis], flat: dict[str, np.ndarray], info: R
     coords = {a.name: (a.name, list(a.values), {"units": COORD_UNITS.get(a.name, ""), "key": a.key}) for a in ax}
     data_vars = {}
     for name, (units, desc) in EXPERIMENTS[cfg.experiment].VARIABLES.items():
+        if name not in flat:  # the reduced model gives a subset
+            continue
         v = flat[name]
         extra = EXTRA_DIMS.get(name)
         vdims = dims + ([extra[0]] if extra else [])
@@ -48,6 +50,7 @@ def to_dataset(cfg: Config, ax: list[Axis], flat: dict[str, np.ndarray], info: R
     attrs = {
         "title": f"wr_jax {cfg.experiment} sweep '{cfg.name}'",
         "experiment": cfg.experiment,
+        "model": cfg.model,
         "config": yaml.safe_dump(cfg.model_dump(mode="json"), sort_keys=False),
         "weight_N": weight,
         "wr_jax_version": _package_version(),
@@ -77,8 +80,10 @@ def summary(ds: xr.Dataset) -> str:
     exp = EXPERIMENTS[ds.attrs["experiment"]]
     if "outcome" in ds:
         codes, names = ds["outcome"].values.ravel(), exp.OUTCOMES
-    else:
+    elif "reason" in ds:
         codes, names = ds["reason"].values.ravel(), exp.REASONS
+    else:
+        return f"{ds['valid'].size} runs: {int(ds['valid'].values.sum())} valid"
     counts = {names[k]: int((codes == k).sum()) for k in names if (codes == k).any()}
     return f"{codes.size} runs: " + ", ".join(f"{n} {why}" for why, n in counts.items())
 

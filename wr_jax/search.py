@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import xarray as xr
 
-from . import boundary, engine, grid, plots, results
+from . import boundary, engine, grid, plots, reduced, results
 from . import config as config_mod
 
 # Figures each experiment draws, with the variables or axes they need.
@@ -35,9 +36,14 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool = 
     """
     cfg = config_mod.load(config_or_path)
     ax = grid.axes(cfg)
-    flat, info = engine.run(cfg, ax, quiet=quiet)
+    if cfg.model == "reduced":
+        t = time.perf_counter()
+        flat = reduced.run_grid(cfg, ax)
+        info = engine.RunInfo(n_points=grid.size(ax), run_s=time.perf_counter() - t, platform="reduced")
+    else:
+        flat, info = engine.run(cfg, ax, quiet=quiet)
     ds = results.to_dataset(cfg, ax, flat, info)
-    if cfg.experiment == "roll":
+    if cfg.experiment == "roll" and cfg.model == "full":
         freqs = ds["frequency"].values if "frequency" in ds.dims else [cfg.run.frequency]
         ds = ds.merge(boundary.pendulum_dataset(cfg, freqs), combine_attrs="override")
     cases = getattr(cfg, cfg.experiment).trajectories if cfg.experiment in TRAJECTORY_FIGURES else []

@@ -71,8 +71,9 @@ def main(argv: list[str] | None = None) -> int:
     except config_mod.ConfigError as err:
         print(f"wr_jax.sweep: error: {err}", file=sys.stderr)
         return 2
-    print(f"{summary(ds)}; wall {time.perf_counter() - t:.1f} s (compile {ds.attrs['compile_s']:.1f} s, "
-          f"{ds.attrs['env_steps_per_s']:,.0f} env-steps/s)")
+    speed = (f" (compile {ds.attrs['compile_s']:.1f} s, {ds.attrs['env_steps_per_s']:,.0f} env-steps/s)"
+             if ds.attrs["model"] == "full" else " (reduced model)")
+    print(f"{summary(ds)}; wall {time.perf_counter() - t:.1f} s{speed}")
     print(f"wrote {out}/: " + ", ".join(["results.nc", *written_figures(ds)]))
     return 0
 

@@ -1,0 +1,192 @@
+"""Reduced-order model (``model: reduced``): closed-form legs at an ideal crank speed.
+
+An independent cross-check of the 3-D MJX model.  Each leg's pad follows the closed-form
+four-bar (``kinematics``) with the crank turning at exactly 2 pi f; its velocity and the pad's
+angular velocity come from the derivative of the closed form (``jax.jvp``), the water wrench is
+the same ``foot_wrench``, and cycle means are quadratures over ``n_samples`` crank angles.
+No controller, no leg inertia, no loop compliance: where the MJX model differs, those are
+the causes (docs/validation.md).
+
+Fixed base: every leg sweeps the same closed path, only phases differ, so one leg's force over
+a cycle, shifted by each leg's phase (rounded to a whole sample: exact for pace and trot), gives
+the four legs' total, its mean and its extrema.  Vertical: a 1-D ODE of the
+body on the same instantaneous lift (pads' velocity plus the body's), integrated by
+semi-implicit Euler at the config's time step and judged by the same steady-state detector.
+"""
+
+from __future__ import annotations
+
+from functools import partial
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from . import settle
+from .config import Config
+from .kinematics import Links, leg_pose, pad_normal
+from .model import links_of
+from .water import foot_wrench
+
+
+def _pad_state(phi, links: Links, x_o: float, h_com: float):
+    """Pad centre (3,), axes (3, 3), d(centre)/d(phi) (3,) and d(theta3)/d(phi) in the torso frame."""
+
+    def geom(p):
+        pose = leg_pose(p, links)
+        centre = jnp.array([x_o - pose.foot[0], 0.0, -h_com + pose.foot[1]])
+        return centre, pose.coupler_angle
+
+    (centre, theta3), (dcentre, dtheta3) = jax.jvp(geom, (phi,), (jnp.ones_like(phi),))
+    n_uz = pad_normal(theta3)
+    n = jnp.array([-n_uz[0], 0.0, n_uz[1]])
+    lateral = jnp.array([0.0, 1.0, 0.0])
+    rot = jnp.stack([lateral, jnp.cross(n, lateral), n], axis=1)
+    return centre, rot, dcentre, dtheta3
+
+
+def leg_force(phi, omega, height, body_velocity, ratio, cfg_tuple, n_strips):
+    """Water force (3,) on one pad at crank angle phi, crank speed omega (rad/s), COM height (m)."""
+    links, x_o, h_com, radius, cd, rho, g = cfg_tuple
+    centre, rot, dcentre, dtheta3 = _pad_state(phi, links, x_o, h_com)
+    pos = centre + jnp.array([0.0, 0.0, 1.0]) * height
+    vel = dcentre * omega + jnp.array([0.0, 0.0, 1.0]) * body_velocity
+    # A hinge about +y increases the (u, z) angle, so the pad's angular velocity is +y dtheta3/dt.
+    ang = jnp.array([0.0, 1.0, 0.0]) * dtheta3 * omega
+    f, _ = foot_wrench(pos, rot, vel, ang, radius=radius, drag_coefficient=cd, density=rho, gravity=g,
+                       pullout_radius_ratio=ratio, n_strips=n_strips)
+    return f
+
+
+def _cfg_tuple(cfg: Config):
+    r, w = cfg.robot, cfg.water
+    return (links_of(cfg), r.links.l7 - r.l_com, r.h_com, w.radius, w.drag_coefficient, w.density, w.gravity)
+
+
+def leg_phases(cfg: Config) -> np.ndarray:
+    g = cfg.gait
+    lr, fr = np.radians(g.left_right_phase), np.radians(g.front_rear_phase)
+    return np.array([0.0, lr, fr, fr + lr]) + np.radians(g.initial_crank_angle)
+
+
+def _wrench_at(centre, rot, dcentre, dtheta3, omega, height, body_velocity, ratio, cfg_tuple, n_strips):
+    """Water force (3,) on a pad with precomputed kinematics (per unit crank speed)."""
+    _, _, _, radius, cd, rho, g = cfg_tuple
+    up = jnp.array([0.0, 0.0, 1.0])
+    f, _ = foot_wrench(centre + up * height, rot, dcentre * omega + up * body_velocity,
+                       jnp.array([0.0, 1.0, 0.0]) * dtheta3 * omega, radius=radius, drag_coefficient=cd, density=rho,
+                       gravity=g, pullout_radius_ratio=ratio, n_strips=n_strips)
+    return f
+
+
+@partial(jax.jit, static_argnames=("n_samples", "n_strips", "cfg_key", "shifts", "batch"))
+def _fixed(frequency, height, ratio, direction, cfg_key, shifts, n_samples, n_strips, batch):
+    cfg_tuple = cfg_key
+    links, x_o, h_com = cfg_tuple[:3]
+    phi = direction * jnp.arange(n_samples) * (2 * jnp.pi / n_samples)
+    # The leg's path is the same for every point: its kinematics are computed once.
+    kin = jax.vmap(lambda a: _pad_state(a, links, x_o, h_com))(phi)
+
+    def one(x):
+        f, h, q = x
+        omega = direction * 2 * jnp.pi * f
+        series = jax.vmap(lambda *k: _wrench_at(*k, omega, h, 0.0, q, cfg_tuple, n_strips))(*kin)
+        # The other legs are the same series shifted by their phases.
+        total = sum(jnp.roll(series, -s, axis=0) for s in shifts)  # (n_samples, 3), four legs
+        return total[:, 2].mean(), total[:, 0].mean(), total[:, 2].max(), total[:, 2].min()
+
+    return jax.lax.map(one, (frequency, height, ratio), batch_size=batch)
+
+
+def _ratios(cfg: Config, footpad: np.ndarray) -> np.ndarray:
+    """Pull-out radius ratio of each point's footpad name."""
+    names, inverse = np.unique(footpad, return_inverse=True)
+    return np.array([cfg.water.footpads[str(n)] for n in names], float)[inverse].reshape(footpad.shape)
+
+
+def fixed_base(cfg: Config, frequency, height, footpad, n_samples: int = 128) -> dict[str, np.ndarray]:
+    """Cycle-mean lift and thrust (N) and lift extrema of the four legs, vectorised over points."""
+    frequency, height, footpad = np.broadcast_arrays(np.asarray(frequency, float), np.asarray(height, float),
+                                                     np.asarray(footpad))
+    ratio = _ratios(cfg, footpad)
+    # Leg phases as whole sample shifts (exact for pace and trot with an even n_samples).
+    shifts = tuple(int(s) for s in np.round(leg_phases(cfg) / (2 * np.pi) * n_samples).astype(int) % n_samples)
+    lift, thrust, lmax, lmin = _fixed(jnp.asarray(frequency.ravel(), jnp.float32), jnp.asarray(height.ravel()),
+                                      jnp.asarray(ratio.ravel()), float(cfg.gait.crank_direction), _cfg_tuple(cfg),
+                                      shifts, n_samples, cfg.water.n_strips, min(1024, frequency.size))
+    shape = frequency.shape
+    return {k: np.asarray(v).reshape(shape) for k, v in
+            (("lift", lift), ("thrust", thrust), ("lift_max", lmax), ("lift_min", lmin))}
+
+
+@partial(jax.jit, static_argnames=("n_steps", "n_strips", "cfg_key", "detector"))
+def _vertical(frequency, height0, velocity0, ratio, phases, direction, mass, dt, detector, cfg_key, n_steps,
+              n_strips):
+    cfg_tuple = cfg_key
+    g = cfg_tuple[-1]
+    tol, n_stable, sink, reach = detector
+
+    def one(f, h0, v0, q):
+        omega = direction * 2 * jnp.pi * f
+
+        def body(carry, k):
+            h, v, acc = carry
+            t = k * dt
+            angles = phases + omega * t
+            fz = jax.vmap(lambda a: leg_force(a, omega, h, v, q, cfg_tuple, n_strips))(angles)[:, 2].sum()
+            acc = settle.observe(acc, h, t, f, tol, n_stable, sink, reach)
+            v = v + dt * (fz / mass - g)
+            return (h + dt * v, v, acc), None
+
+        (_, _, acc), _ = jax.lax.scan(body, (h0, v0, settle.init(jnp.float32)), jnp.arange(n_steps, dtype=jnp.float32))
+        return settle.classify(acc), jnp.where(acc.settled, acc.last_mean, jnp.nan)
+
+    return jax.vmap(one)(frequency, height0, velocity0, ratio)
+
+
+def vertical(cfg: Config, frequency, height, footpad, velocity=0.0) -> dict[str, np.ndarray]:
+    """1-D body on a vertical slide: outcome and steady height (m) per point (no early stop)."""
+    from .model import reach
+
+    frequency, height, velocity, footpad = np.broadcast_arrays(
+        *(np.asarray(x, float) for x in (frequency, height, velocity)), np.asarray(footpad))
+    ratio = _ratios(cfg, footpad)
+    v = cfg.vertical
+    n_steps = int(np.ceil(v.max_time / cfg.sim.timestep))
+    outcome, steady = _vertical(
+        jnp.asarray(frequency.ravel(), jnp.float32), jnp.asarray(height.ravel(), jnp.float32),
+        jnp.asarray(velocity.ravel(), jnp.float32), jnp.asarray(ratio.ravel(), jnp.float32),
+        jnp.asarray(leg_phases(cfg), jnp.float32), float(cfg.gait.crank_direction), float(cfg.robot.mass),
+        float(cfg.sim.timestep), (v.settle_tolerance, v.settle_cycles, v.sink_height, reach(cfg)),
+        _cfg_tuple(cfg), n_steps, cfg.water.n_strips)
+    return {"outcome": np.asarray(outcome).reshape(frequency.shape),
+            "steady_height": np.asarray(steady).reshape(frequency.shape)}
+
+
+def run_grid(cfg: Config, ax) -> dict[str, np.ndarray]:
+    """Flat per-point results (grid C order) of ``model: reduced`` over the run axes of the sweep."""
+    from .config import ConfigError
+    from .grid import index_grid
+
+    allowed = {"run.frequency", "run.height", "run.footpad", "run.velocity"}
+    other = [a.name for a in ax if a.key not in allowed]
+    if other:
+        raise ConfigError(f"model: reduced sweeps only frequency, height, footpad, velocity (got {other})")
+    if cfg.experiment not in ("fixed", "vertical"):
+        raise ConfigError(f"model: reduced has no experiment {cfg.experiment!r} (allowed: fixed, vertical)")
+    idx = index_grid(ax)
+    cols = {a.key: np.asarray(a.values, dtype=object)[idx[:, i]] for i, a in enumerate(ax)}
+
+    def col(key, default):
+        return cols[key] if key in cols else np.full(len(idx), default, dtype=object)
+
+    f = col("run.frequency", cfg.run.frequency).astype(float)
+    h = col("run.height", cfg.run.height).astype(float)
+    pad = col("run.footpad", cfg.run.footpad).astype(str)
+    if cfg.experiment == "fixed":
+        out = fixed_base(cfg, f, h, pad)
+        out["valid"] = np.isfinite(out["lift"])
+    else:
+        out = vertical(cfg, f, h, pad, col("run.velocity", cfg.run.velocity).astype(float))
+        out["valid"] = out["outcome"] != settle.DIVERGED
+    return out
