@@ -150,3 +150,14 @@ def test_edge_cases_are_finite():
         for z in (0.0, -R, R, -1e-9):
             f, t = foot_wrench(np.array([0, 0, z]), pad_axes(normal), np.zeros(3), np.zeros(3))
             assert np.isfinite(np.asarray(f)).all() and np.isfinite(np.asarray(t)).all()
+
+
+def test_numpy_evaluation_is_the_same_integral():
+    from wr_jax.water import foot_wrench_numpy
+
+    for pos, rot, v, w, ratio in _random_cases(seed=2, n=8):
+        f, t = foot_wrench(pos, rot, v, w, pullout_radius_ratio=ratio)
+        fn, tn = foot_wrench_numpy(pos, rot, v, w, pullout_radius_ratio=ratio)
+        scale = max(np.linalg.norm(fn), 1e-6)
+        np.testing.assert_allclose(np.asarray(f), fn, atol=1e-5 * scale)  # float32 vs float64
+        np.testing.assert_allclose(np.asarray(t), tn, atol=1e-5 * scale * R)

@@ -30,14 +30,15 @@ from .model import compile_model, links_of
 from .model import reach as model_reach
 from .rollout import EXPERIMENTS, RunParams, Static, simulate, trajectory
 
-DEFAULT_CHUNK = {"cpu": 256, "gpu": 8192, "tpu": 8192}
+DEFAULT_CHUNK = {"cpu": 256, "gpu": 32768, "tpu": 8192}
 
 
 def chunk_size(cfg: Config) -> int:
     """Simulations per compiled batch: the config's, or a per-platform default.
 
     On the 2-core CPU, batches of >= 512 were seen to stall (shared/MODEL.md); 256 gave the best
-    throughput measured there.  On a GPU throughput grows up to ~8k-32k (benchmarks/README.md).
+    throughput measured there.  On an H200 throughput grows to ~32k and then flattens
+    (benchmarks/README.md); smaller grids are split evenly, so they are not padded to it.
     """
     if cfg.sim.chunk_size != "auto":
         return int(cfg.sim.chunk_size)
