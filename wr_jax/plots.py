@@ -112,15 +112,7 @@ def basin_map(ds: xr.Dataset, path: Path | None = None):
 
 def height_trajectories(tr: xr.Dataset, path: Path | None = None):
     """COM height vs time of the chosen runs."""
-    fig, ax = plt.subplots(figsize=(6.5, 4))
-    for c in range(tr.sizes["case"]):
-        ax.plot(tr["time"].values, tr["height"].isel(case=c).values * 1e3, lw=1, label=str(tr["label"].values[c]))
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("COM height (mm)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    return _save(fig, path)
+    return _trajectories(tr, "height", 1e3, "COM height (mm)", (), path)
 
 
 def _edges(x):
@@ -190,14 +182,18 @@ def roll_map(ds: xr.Dataset, path: Path | None = None):
 
 
 def roll_trajectories(tr: xr.Dataset, path: Path | None = None):
-    """Paper Fig. 10: roll angle vs time of the chosen runs."""
+    """Paper Fig. 10: roll angle vs time of the chosen runs, the paper's +-6 deg dotted."""
+    return _trajectories(tr, "roll", 180 / np.pi, "roll angle (deg)", (-6, 6), path)
+
+
+def _trajectories(tr: xr.Dataset, var: str, scale: float, ylabel: str, marks, path):
     fig, ax = plt.subplots(figsize=(6.5, 4))
     for c in range(tr.sizes["case"]):
-        ax.plot(tr["time"].values, np.degrees(tr["roll"].isel(case=c).values), lw=1, label=str(tr["label"].values[c]))
-    for s in (-6, 6):
-        ax.axhline(s, color="gray", ls=":", lw=1)
+        ax.plot(tr["time"].values, tr[var].isel(case=c).values * scale, lw=1, label=str(tr["label"].values[c]))
+    for m in marks:
+        ax.axhline(m, color="gray", ls=":", lw=1)
     ax.set_xlabel("time (s)")
-    ax.set_ylabel("roll angle (deg)")
+    ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
