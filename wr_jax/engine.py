@@ -52,9 +52,11 @@ def _chunk_len(cfg: Config, n_points: int) -> int:
     does not depend on how many others share its run.  'auto' splits the grid into equal chunks
     no larger than the platform's size (270 points on CPU: 2 x 135, not 256 + 14 padded to 256).
     """
+    n_dev = jax.local_device_count()  # a sharded batch splits evenly over the local devices
     if cfg.sim.chunk_size != "auto":
-        return chunk_size(cfg)
-    return math.ceil(n_points / math.ceil(n_points / chunk_size(cfg)))
+        return math.ceil(chunk_size(cfg) / n_dev) * n_dev
+    size = math.ceil(n_points / math.ceil(n_points / chunk_size(cfg)))
+    return math.ceil(size / n_dev) * n_dev
 
 
 def _dtype(cfg: Config):
@@ -204,10 +206,30 @@ _COMPILED: dict = {}
 
 
 def _batched_simulate(static: Static, varying: tuple[bool, ...]):
+    """jit(vmap(simulate)); with several local devices the batch axis is sharded over a 1-D mesh."""
+
     def one(m, p, slot):
         return simulate(select_model(m, varying, slot), p, static)
 
-    return jax.jit(jax.vmap(one, in_axes=(None, 0, 0)))
+    if jax.local_device_count() == 1:
+        return jax.jit(jax.vmap(one, in_axes=(None, 0, 0)))
+    whole, batch = _shardings()
+    return jax.jit(jax.vmap(one, in_axes=(None, 0, 0)), in_shardings=(whole, batch, batch), out_shardings=batch)
+
+
+def _shardings():
+    """(replicated, batch-sharded) placements over a 1-D mesh of all local devices."""
+    mesh = jax.sharding.Mesh(np.array(jax.local_devices()), ("batch",))
+    return (jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec()),
+            jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("batch")))
+
+
+def _place(stacked, p_chunk, s_chunk):
+    """Put a chunk's arguments where the sharded program expects them (no-op on one device)."""
+    if jax.local_device_count() == 1:
+        return stacked, p_chunk, s_chunk
+    whole, batch = _shardings()
+    return jax.device_put(stacked, whole), jax.device_put(p_chunk, batch), jax.device_put(s_chunk, batch)
 
 
 def _compiled(static: Static, varying, *args):
@@ -281,7 +303,7 @@ def run(cfg: Config, ax: list[Axis], quiet: bool = False) -> tuple[dict[str, np.
                                        int(n_steps[sel].max()), dtype)
             else:
                 p_chunk = jax.tree.map(lambda x, rows=rows: jnp.asarray(x[rows], dtype), params)
-                s_chunk = jnp.asarray(slots[rows])
+                stacked, p_chunk, s_chunk = _place(stacked, p_chunk, jnp.asarray(slots[rows]))
                 if compiled is None:
                     t = time.perf_counter()
                     compiled, fresh = _compiled(g.static, varying, stacked, p_chunk, s_chunk)
