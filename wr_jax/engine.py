@@ -21,6 +21,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from mujoco import mjx
+from tqdm import tqdm
 
 from . import config as config_mod
 from . import native
@@ -279,7 +280,11 @@ def run(cfg: Config, ax: list[Axis], quiet: bool = False) -> tuple[dict[str, np.
     n = len(idx)
     info = RunInfo(n_points=n, platform=jax.default_backend(), device_kind=jax.devices()[0].device_kind)
     results: dict[str, np.ndarray] = {}
-    for g in _groups(cfg, ax, idx):
+    groups = _groups(cfg, ax, idx)
+    total = sum(math.ceil(len(g.points) / _chunk_len(g.cfg, len(g.points))) for g in groups)
+    # A progress bar on a terminal; plain log lines otherwise (CI logs, pipes); nothing if quiet.
+    bar = tqdm(total=total, unit="chunk", file=sys.stderr, disable=quiet or not sys.stderr.isatty(), ncols=100)
+    for g in groups:
         stacked, varying = stack_models([_cast(m, dtype) for m in g.models])
         params = jax.tree.map(lambda *cols: np.concatenate(cols), *g.params)
         points = np.asarray(g.points)
@@ -308,8 +313,8 @@ def run(cfg: Config, ax: list[Axis], quiet: bool = False) -> tuple[dict[str, np.
                     t = time.perf_counter()
                     compiled, fresh = _compiled(g.static, varying, stacked, p_chunk, s_chunk)
                     info.compile_s += time.perf_counter() - t
-                    if fresh:
-                        _log(f"compiled a batch of {size} in {time.perf_counter() - t:.1f} s", quiet)
+                    if fresh and not quiet:
+                        bar.write(f"compiled a batch of {size} in {time.perf_counter() - t:.1f} s", file=sys.stderr)
                 t = time.perf_counter()
                 out = jax.block_until_ready(compiled(stacked, p_chunk, s_chunk))
             elapsed = time.perf_counter() - t
@@ -322,12 +327,13 @@ def run(cfg: Config, ax: list[Axis], quiet: bool = False) -> tuple[dict[str, np.
                 if k not in results:
                     results[k] = np.empty((n, *v.shape[1:]), v.dtype)
                 results[k][points[sel]] = v
-            done = info.chunks
-            eta = info.run_s / done * (n_chunks - c - 1)
-            _log(
-                f"chunk {c + 1}/{n_chunks}: {len(sel)} runs in {elapsed:.1f} s, "
-                f"{steps_done / elapsed:,.0f} env-steps/s, ETA {eta:.0f} s", quiet
-            )
+            bar.update(1)
+            bar.set_postfix_str(f"{info.env_steps / info.run_s:,.0f} env-steps/s")
+            if bar.disable:
+                eta = info.run_s / info.chunks * (total - info.chunks)
+                _log(f"chunk {info.chunks}/{total}: {len(sel)} runs in {elapsed:.1f} s, "
+                     f"{steps_done / elapsed:,.0f} env-steps/s, ETA {eta:.0f} s", quiet)
+    bar.close()
     return results, info
 
 
