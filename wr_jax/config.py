@@ -428,10 +428,3 @@ def with_overrides(cfg: Config, overrides: dict[str, Any]) -> Config:
     except ValidationError as err:
         raise ConfigError(_format_error(err, data)) from None
 
-
-def get(cfg: Config, key: str) -> Any:
-    """Value of a dotted key."""
-    node: Any = cfg
-    for p in resolve_axis(key).split("."):
-        node = getattr(node, p)
-    return node
