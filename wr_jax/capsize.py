@@ -15,6 +15,8 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
+from . import metrics
+
 STABLE, CAPSIZED, SANK, DIVERGED = 0, 1, 2, 3
 OUTCOMES = {STABLE: "stable", CAPSIZED: "capsized", SANK: "sank", DIVERGED: "diverged"}
 
@@ -70,7 +72,7 @@ def update(acc: Acc, out, t, dt, params, state_ok) -> Acc:
     roll = out.roll_angle
     after = t >= params.transient
     over = jnp.abs(roll) > params.capsize_angle
-    rel = (out.shaft_vel - out.omega_ref) / jnp.abs(out.omega_ref)
+    rel = metrics.speed_error(out)
     return Acc(
         n=acc.n + after,
         roll_sum=acc.roll_sum + jnp.where(after, roll, 0.0),

@@ -67,6 +67,11 @@ def init(dtype) -> Acc:
     )
 
 
+def speed_error(out):
+    """(2,) crank-speed error of each motor relative to its command (shared by all experiments)."""
+    return (out.shaft_vel - out.omega_ref) / jnp.abs(out.omega_ref)
+
+
 def window(params):
     """Start and end (s) of the averaging window: whole crank cycles after the warm-up."""
     t0 = params.warmup_cycles / params.frequency
@@ -91,7 +96,7 @@ def update(acc: Acc, out, t, dt, params, state_ok) -> Acc:
     lift = jnp.sum(leg_lift)
     side = jnp.stack([leg_lift[0] + leg_lift[2], leg_lift[1] + leg_lift[3]])  # left, right
     inside = w > 0
-    rel = (out.shaft_vel - out.omega_ref) / jnp.abs(out.omega_ref)
+    rel = speed_error(out)
     finite = state_ok & jnp.isfinite(out.pad_force).all() & jnp.isfinite(out.torque).all()
     return Acc(
         weight=acc.weight + w,

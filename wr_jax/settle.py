@@ -24,6 +24,8 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
+from . import metrics
+
 SETTLED, SANK, FLEW, DIVERGED, UNSETTLED = 0, 1, 2, 3, 4
 OUTCOMES = {SETTLED: "settled", SANK: "sank", FLEW: "flew", DIVERGED: "diverged", UNSETTLED: "unsettled"}
 
@@ -121,7 +123,7 @@ def update(acc: Acc, out, t, dt, params, state_ok) -> Acc:
     """Fold the step [t, t + dt) (a ``rollout.StepOut``) into the statistics."""
     acc = observe(acc, out.height, t, params.frequency, params.settle_tolerance,
                   params.settle_cycles.astype(jnp.int32), params.sink_height, params.reach)
-    rel = (out.shaft_vel - out.omega_ref) / jnp.abs(out.omega_ref)
+    rel = metrics.speed_error(out)
     finite = state_ok & jnp.isfinite(out.pad_force).all() & jnp.isfinite(out.height)
     return acc._replace(
         track_sq=acc.track_sq + rel**2,
