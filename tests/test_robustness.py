@@ -29,7 +29,7 @@ def test_corpus_is_large_enough():
 def test_malformed_config_is_refused_with_a_clear_message(path):
     expected = path.read_text().splitlines()[0].removeprefix("# expect: ").strip()
     with pytest.raises(config.ConfigError) as err:
-        grid.axes(config.load(path))
+        grid.design(config.load(path))
     message = str(err.value)
     assert expected in message
     assert "\n" not in message  # one message, one line
@@ -55,7 +55,7 @@ def test_cli_limits_dry_run_and_unwritable_output(tmp_path):
     lift = Path(__file__).parents[1] / "configs" / "lift.yaml"
     proc = subprocess.run([sys.executable, "-m", "wr_jax.sweep", str(lift), "--dry-run", "--out", str(tmp_path / "d")],
                           capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0 and "270 points" in proc.stdout and "estimate" in proc.stdout
+    assert proc.returncode == 0 and "270 grid points" in proc.stdout and "estimate" in proc.stdout
     assert not (tmp_path / "d").exists()
     blocker = tmp_path / "file"
     blocker.write_text("")

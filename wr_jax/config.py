@@ -189,6 +189,10 @@ class Sim(_Frozen):
     warmup_cycles: float = Field(1.0, ge=0, description="crank cycles discarded before averaging")
     average_cycles: int = Field(3, ge=1, description="whole crank cycles averaged over")
     chunk_size: int | Literal["auto"] = Field("auto", description="simulations per compiled batch")
+    memory_budget_mb: float | Literal["auto"] = Field(
+        "auto", description="device memory one chunk's simulations may use (MB); auto: half the "
+        "accelerator's memory, or a quarter of the host's RAM on a CPU (wr_jax.engine.memory_budget)"
+    )
 
     @field_validator("solref")
     @classmethod
@@ -209,6 +213,13 @@ class Sim(_Frozen):
     def _chunk(cls, v):
         if v != "auto" and v < 1:
             raise ValueError(f"chunk_size {v} must be a positive integer or 'auto'")
+        return v
+
+    @field_validator("memory_budget_mb")
+    @classmethod
+    def _budget(cls, v):
+        if v != "auto" and not (math.isfinite(v) and v > 0):
+            raise ValueError(f"memory_budget_mb {v} must be a positive number of MB or 'auto'")
         return v
 
 
@@ -276,7 +287,32 @@ class Vertical(_Frozen):
 class Range(_Frozen):
     start: float
     stop: float
-    num: int = Field(ge=1)
+    num: int | None = Field(None, ge=1, description="points of a full grid; unused when sampling")
+
+
+class Sampling(_Frozen):
+    """How the points are drawn from the sweep axes.
+
+    ``grid``: every combination (the default).  ``random``, ``sobol``, ``lhs``: ``samples``
+    points; a range axis is drawn uniformly on [start, stop], a list axis picks one of its values
+    with equal weight; Sobol (scrambled) and Latin-hypercube points come from scipy.stats.qmc.
+    """
+
+    method: Literal["grid", "random", "sobol", "lhs"] = "grid"
+    samples: int | None = Field(None, ge=1, description="number of points (random, sobol, lhs)")
+    seed: int = Field(0, ge=0, description="seed of the random, Sobol scrambling or LHS draw")
+
+    @model_validator(mode="after")
+    def _samples(self):
+        if self.method == "grid" and self.samples is not None:
+            raise ValueError(f"samples = {self.samples} is only used by method random, sobol or lhs "
+                             "(method is grid: every combination of the axes)")
+        if self.method != "grid" and self.samples is None:
+            raise ValueError(f"samples is required for method {self.method!r} (e.g. samples: 1024)")
+        if self.method == "sobol" and self.samples & (self.samples - 1):
+            raise ValueError(f"samples = {self.samples}: Sobol points are balanced only in powers of two "
+                             f"(e.g. {1 << self.samples.bit_length()})")
+        return self
 
 
 class Config(_Frozen):
@@ -300,6 +336,7 @@ class Config(_Frozen):
     roll: Roll = Roll()
     # axis -> list of values or {start, stop, num}; parsed and checked value by value in grid.axes
     sweep: dict[str, Any] = Field(default_factory=dict)
+    sampling: Sampling = Sampling()
 
     @model_validator(mode="after")
     def _footpad_known(self):
@@ -396,7 +433,8 @@ def resolve_axis(axis: str, where: str = "sweep.") -> str:
     model: Any = Config
     for i, p in enumerate(parts):
         fields = model.model_fields
-        if p not in fields or p == "sweep":
+        # The sweep and its sampling describe the points; they are not themselves sweepable.
+        if p not in fields or p == "sweep" or (p == "sampling" and where == "sweep."):
             options = list(fields) + (list(AXIS_ALIASES) if i == 0 else [])
             hint = difflib.get_close_matches(p, options, n=1)
             did = f"; did you mean {'.'.join(parts[:i] + [hint[0]])!r}?" if hint else ""

@@ -10,9 +10,9 @@ split the grid into separately compiled groups.
 
 from __future__ import annotations
 
-import itertools
 import json
 import math
+import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -20,43 +20,73 @@ from dataclasses import dataclass, field
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.experimental import multihost_utils
 from mujoco import mjx
 from tqdm import tqdm
 
 from . import config as config_mod
 from . import native
 from .config import Config
-from .grid import Axis, index_grid
+from .grid import Axis, Design, as_design
 from .model import compile_model, links_of
 from .model import reach as model_reach
 from .rollout import EXPERIMENTS, RunParams, Static, simulate, trajectory
 
 DEFAULT_CHUNK = {"cpu": 256, "gpu": 32768, "tpu": 8192}
+# A simulation's working memory as a multiple of its mjx.Data: the compiled lift-map batch
+# needed 1.4x (XLA's memory_analysis on the 2-core CPU, tests/test_scale.py checks <= this).
+DATA_FACTOR = 4.0
+# Each distinct model config is compiled by C MuJoCo and stacked; more than this is a mistake
+# (e.g. sampling a continuous model setting): sample such an axis from a list of values.
+MAX_MODELS = 4096
 
 
 def chunk_size(cfg: Config) -> int:
-    """Simulations per compiled batch: the config's, or a per-platform default.
+    """Largest batch the platform runs well: the config's, or a per-platform default.
 
     On the 2-core CPU, batches of >= 512 were seen to stall (shared/MODEL.md); 256 gave the best
     throughput measured there.  On an H200 throughput grows to ~32k and then flattens
-    (benchmarks/README.md); smaller grids are split evenly, so they are not padded to it.
+    (benchmarks/README.md).
     """
     if cfg.sim.chunk_size != "auto":
         return int(cfg.sim.chunk_size)
     return DEFAULT_CHUNK.get(jax.default_backend(), 128)
 
 
-def _chunk_len(cfg: Config, n_points: int) -> int:
-    """Batch length of a group.
+def memory_budget(cfg: Config) -> int:
+    """Bytes one chunk's simulations may use over all local devices.
+
+    'auto': half of each accelerator's memory (XLA keeps the rest for itself and for the
+    compiled program), or a quarter of the host's RAM on a CPU, where the host runs everything.
+    """
+    if cfg.sim.memory_budget_mb != "auto":
+        return int(cfg.sim.memory_budget_mb * 2**20)
+    devices = jax.local_devices()
+    limits = [(d.memory_stats() or {}).get("bytes_limit") for d in devices if d.platform != "cpu"]
+    if limits and all(limits):
+        return sum(limits) // 2
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 4
+
+
+def sim_bytes(model: mjx.Model, dtype) -> int:
+    """Estimated working memory of one simulation (DATA_FACTOR x its mjx.Data)."""
+    data = _cast(mjx.make_data(model, device=jax.local_devices()[0]), dtype)
+    return int(DATA_FACTOR * sum(x.nbytes for x in jax.tree_util.tree_leaves(data)))
+
+
+def _chunk_len(cfg: Config, n_points: int, per_sim: int) -> int:
+    """Batch length of a group: the platform's size, capped by the memory budget.
 
     An explicit ``sim.chunk_size`` is kept even for a small grid (padded), so a point's result
     does not depend on how many others share its run.  'auto' splits the grid into equal chunks
-    no larger than the platform's size (270 points on CPU: 2 x 135, not 256 + 14 padded to 256).
+    no larger than the platform's size and the budget (270 points on CPU: 2 x 135, not 256 + 14
+    padded to 256).  Chunks are multiples of the local device count: a sharded batch splits evenly.
     """
-    n_dev = jax.local_device_count()  # a sharded batch splits evenly over the local devices
+    n_dev = jax.local_device_count()
     if cfg.sim.chunk_size != "auto":
         return math.ceil(chunk_size(cfg) / n_dev) * n_dev
-    size = math.ceil(n_points / math.ceil(n_points / chunk_size(cfg)))
+    cap = max(n_dev, min(chunk_size(cfg), memory_budget(cfg) // max(per_sim, 1)))
+    size = math.ceil(n_points / math.ceil(n_points / cap))
     return math.ceil(size / n_dev) * n_dev
 
 
@@ -142,25 +172,38 @@ def select_model(stacked: mjx.Model, varying: tuple[bool, ...], slot) -> mjx.Mod
 
 @dataclass
 class Group:
-    """Grid points that run under one compiled program."""
+    """Grid points that run under one compiled program, in chunk order (longest horizon first)."""
 
     cfg: Config  # of the group's first member (static settings are shared)
     static: Static
-    models: list  # MJX models of the group's distinct model configs
+    cfgs: list = field(default_factory=list)  # config of each model slot
+    models: list = field(default_factory=list)  # MJX model of each slot
     mj_models: list = field(default_factory=list)  # the same, compiled by C MuJoCo
-    points: list = field(default_factory=list)  # grid point indices
-    model_of_point: list = field(default_factory=list)
-    params: list = field(default_factory=list)  # RunParams per distinct config (numpy)
+    points: np.ndarray = None  # design point indices
+    slots: np.ndarray = None  # model slot of each point
+    n_steps: np.ndarray = None  # steps each point needs
+    size: int = 0  # chunk length
+
+    @property
+    def n_chunks(self) -> int:
+        return math.ceil(len(self.points) / self.size)
+
+    def chunk(self, c: int) -> np.ndarray:
+        """Positions (into ``points``) of chunk ``c``."""
+        return np.arange(c * self.size, min((c + 1) * self.size, len(self.points)))
 
 
 @dataclass
 class RunInfo:
     n_points: int = 0
-    env_steps: int = 0
+    env_steps: int = 0  # simulated by this process in this call
     compile_s: float = 0.0
     run_s: float = 0.0
-    chunks: int = 0
+    chunks: int = 0  # computed by this process in this call
+    chunks_loaded: int = 0  # read back: finished earlier (--resume) or by other processes
     chunk_size: int = 0
+    bytes_per_sim: float = 0.0  # XLA's memory analysis of the compiled batch, per simulation
+    processes: int = 1
     platform: str = ""
     device_kind: str = ""
 
@@ -169,38 +212,75 @@ class RunInfo:
         return self.env_steps / self.run_s if self.run_s > 0 else float("nan")
 
 
-def _groups(cfg: Config, ax: list[Axis], idx: np.ndarray) -> list[Group]:
-    run_pos = {a.key: i for i, a in enumerate(ax) if a.is_run}
-    cfg_axes = [i for i, a in enumerate(ax) if not a.is_run]
+def _groups(cfg: Config, design: Design, dtype) -> list[Group]:
+    """Split the design into compiled groups, each with its model slots and chunk plan."""
+    ax, idx = design.axes, design.index
+    cfg_cols = [i for i, a in enumerate(ax) if not a.is_run]
+    if cfg_cols:  # one model config per distinct combination that occurs (grid or samples)
+        combos, inverse = np.unique(idx[:, cfg_cols], axis=0, return_inverse=True)
+        inverse = inverse.reshape(-1)
+    else:
+        combos, inverse = np.zeros((1, 0), np.int64), np.zeros(len(idx), np.int64)
+    if len(combos) > MAX_MODELS:
+        names = ", ".join(ax[i].name for i in cfg_cols)
+        raise config_mod.ConfigError(
+            f"sweep: {len(combos):,} distinct model settings ({names}), more than {MAX_MODELS:,}; each builds "
+            "its own MuJoCo model: sample such an axis from a list of values"
+        )
+    members = np.split(np.argsort(inverse, kind="stable"), np.cumsum(np.bincount(inverse))[:-1])
     groups: dict[str, Group] = {}
-    combos = list(itertools.product(*[range(len(ax[i].values)) for i in cfg_axes]))
-    for combo in combos:
-        overrides = {ax[i].key: ax[i].values[j] for i, j in zip(cfg_axes, combo, strict=True)}
-        c = config_mod.with_overrides(cfg, overrides)
+    parts: dict[str, tuple[list, list]] = {}
+    for combo, pts in zip(combos, members, strict=True):
+        c = config_mod.with_overrides(cfg, {ax[i].key: ax[i].values[j] for i, j in zip(cfg_cols, combo, strict=True)})
         key = _static_key(c)
         mj, lay = compile_model(c)
-        m = mjx.put_model(mj)
         if key not in groups:
             st = Static(lay, links_of(c), c.water.n_strips, c.control.feedforward, c.sim.integrator,
                         c.sim.exact_loops, c.experiment)
-            groups[key] = Group(c, st, [])
+            groups[key], parts[key] = Group(c, st), ([], [])
         g = groups[key]
-        g.models.append(m)
+        parts[key][0].append(pts)
+        parts[key][1].append(np.full(len(pts), len(g.models)))
+        g.cfgs.append(c)
+        g.models.append(mjx.put_model(mj, device=jax.local_devices()[0]))
         g.mj_models.append(mj)
-        slot = len(g.models) - 1
-        pts = np.nonzero(np.all(idx[:, cfg_axes] == np.array(combo, dtype=idx.dtype), axis=1))[0]
-
-        def run_value(key_, default, pts=pts):
-            i = run_pos.get(key_)
-            return [default] * len(pts) if i is None else [ax[i].values[j] for j in idx[pts, i]]
-
-        p = run_params(c, run_value("run.frequency", c.run.frequency), run_value("run.height", c.run.height),
-                       run_value("run.footpad", c.run.footpad), run_value("run.velocity", c.run.velocity),
-                       run_value("run.roll", c.run.roll))
-        g.params.append(p)
-        g.points.extend(pts.tolist())
-        g.model_of_point.extend([slot] * len(pts))
+    for key, g in groups.items():
+        g.points, g.slots = np.concatenate(parts[key][0]), np.concatenate(parts[key][1])
+        # Steps per point, in blocks: the per-point parameters are only ever built chunk-sized.
+        block = 65536
+        horizon = np.concatenate([
+            EXPERIMENTS[g.cfg.experiment].horizon(_params(g, design, np.arange(b, min(b + block, len(g.points)))))
+            for b in range(0, len(g.points), block)])
+        n_steps = np.ceil(horizon / g.cfg.sim.timestep - 1e-6).astype(np.int64)
+        order = np.argsort(-n_steps, kind="stable")  # similar horizons share a chunk
+        g.points, g.slots, g.n_steps = g.points[order], g.slots[order], n_steps[order]
+        g.size = _chunk_len(g.cfg, len(g.points), sim_bytes(g.models[0], dtype))
     return list(groups.values())
+
+
+def _params(g: Group, design: Design, pos: np.ndarray) -> RunParams:
+    """RunParams (numpy) of the points at positions ``pos`` of a group."""
+    col = {a.key: i for i, a in enumerate(design.axes) if a.is_run}
+    pts, slots = g.points[pos], g.slots[pos]
+    out = None
+    for s in np.unique(slots):
+        here = np.nonzero(slots == s)[0]
+        c = g.cfgs[s]
+
+        def value(key, default, here=here):
+            i = col.get(key)
+            if i is None:
+                return [default] * len(here)
+            return np.asarray(design.axes[i].values)[design.index[pts[here], i]]
+
+        r = c.run
+        p = run_params(c, value("run.frequency", r.frequency), value("run.height", r.height),
+                       value("run.footpad", r.footpad), value("run.velocity", r.velocity), value("run.roll", r.roll))
+        if out is None:
+            out = jax.tree.map(lambda x: np.empty((len(pos), *x.shape[1:]), x.dtype), p)
+        for dst, src in zip(jax.tree_util.tree_leaves(out), jax.tree_util.tree_leaves(p), strict=True):
+            dst[here] = src
+    return out
 
 
 _COMPILED: dict = {}
@@ -250,91 +330,127 @@ def _log(msg: str, quiet: bool):
 
 # Measured on the 2-core CPU (benchmarks/): used only for --dry-run's estimate.
 CPU_ENV_STEPS_PER_S, CPU_COMPILE_S = 25_000.0, 20.0
+RESULT_BYTES_PER_POINT = 96  # the fixed experiment's statistics (float32); the others fewer
 
 
-def plan(cfg: Config, ax: list[Axis]) -> dict:
-    """What ``run`` would do, without simulating: sizes, chunking, an estimate of the time."""
-    idx = index_grid(ax)
-    groups = _groups(cfg, ax, idx)
-    chunks, steps = 0, 0
-    for g in groups:
-        params = jax.tree.map(lambda *cols: np.concatenate(cols), *g.params)
-        n_steps = np.ceil(EXPERIMENTS[g.cfg.experiment].horizon(params) / g.cfg.sim.timestep)
-        chunks += math.ceil(len(g.points) / _chunk_len(g.cfg, len(g.points)))
-        steps += int(n_steps.sum())
+def plan(cfg: Config, design: Design | list[Axis]) -> dict:
+    """What ``run`` would do, without simulating: sizes, chunking, memory, an estimate of the time."""
+    design = as_design(design)
+    groups = _groups(cfg, design, _dtype(cfg))
+    steps = sum(int(g.n_steps.sum()) for g in groups)
     return {
-        "points": len(idx),
+        "points": design.n_points,
         "compiled_groups": len(groups),
         "models": sum(len(g.models) for g in groups),
-        "chunk_size": chunk_size(cfg),
-        "chunks": chunks,
+        "chunk_size": max(g.size for g in groups),
+        "chunks": sum(g.n_chunks for g in groups),
+        "chunk_memory_mb": max(g.size * sim_bytes(g.models[0], _dtype(cfg)) for g in groups) / 2**20,
+        "result_memory_mb": design.n_points * RESULT_BYTES_PER_POINT / 2**20,
         "env_steps_max": steps,
         "estimate_s": len(groups) * CPU_COMPILE_S + steps / CPU_ENV_STEPS_PER_S,
     }
 
 
-def run(cfg: Config, ax: list[Axis], quiet: bool = False) -> tuple[dict[str, np.ndarray], RunInfo]:
-    """Simulate every grid point; return flat per-point results (grid C order) and timings."""
-    dtype = _dtype(cfg)
-    idx = index_grid(ax)
-    n = len(idx)
-    info = RunInfo(n_points=n, platform=jax.default_backend(), device_kind=jax.devices()[0].device_kind)
-    results: dict[str, np.ndarray] = {}
-    groups = _groups(cfg, ax, idx)
-    total = sum(math.ceil(len(g.points) / _chunk_len(g.cfg, len(g.points))) for g in groups)
-    # A progress bar on a terminal; plain log lines otherwise (CI logs, pipes); nothing if quiet.
-    bar = tqdm(total=total, unit="chunk", file=sys.stderr, disable=quiet or not sys.stderr.isatty(), ncols=100)
-    for g in groups:
-        stacked, varying = stack_models([_cast(m, dtype) for m in g.models])
-        params = jax.tree.map(lambda *cols: np.concatenate(cols), *g.params)
-        points = np.asarray(g.points)
-        slots = np.asarray(g.model_of_point)
-        dt = g.cfg.sim.timestep
-        n_steps = np.ceil(EXPERIMENTS[g.cfg.experiment].horizon(params) / dt - 1e-6).astype(np.int64)
-        order = np.argsort(-n_steps, kind="stable")  # similar horizons share a chunk
-        size = _chunk_len(g.cfg, len(order))
-        info.chunk_size = size
-        n_chunks = math.ceil(len(order) / size)
+def chunk_plan(groups: list[Group]) -> list[list[int]]:
+    """[points, chunk length] per group: what a resumed run must match."""
+    return [[len(g.points), g.size] for g in groups]
 
-        compiled = None
-        for c in range(n_chunks):
-            sel = order[c * size:(c + 1) * size]
-            # Pad the last chunk with copies of its last point: one compiled shape for all chunks.
-            rows = np.concatenate([sel, np.repeat(sel[-1:], size - len(sel))])
-            if g.cfg.backend == "native":
-                t = time.perf_counter()
-                p_chunk = jax.tree.map(lambda x, rows=rows: np.asarray(x[rows]), params)
-                out = native.run_chunk([g.mj_models[i] for i in slots[rows]], p_chunk, g.static,
-                                       int(n_steps[sel].max()), dtype)
-            else:
-                p_chunk = jax.tree.map(lambda x, rows=rows: jnp.asarray(x[rows], dtype), params)
-                stacked, p_chunk, s_chunk = _place(stacked, p_chunk, jnp.asarray(slots[rows]))
-                if compiled is None:
-                    t = time.perf_counter()
-                    compiled, fresh = _compiled(g.static, varying, stacked, p_chunk, s_chunk)
-                    info.compile_s += time.perf_counter() - t
-                    if fresh and not quiet:
-                        bar.write(f"compiled a batch of {size} in {time.perf_counter() - t:.1f} s", file=sys.stderr)
-                t = time.perf_counter()
-                out = jax.block_until_ready(compiled(stacked, p_chunk, s_chunk))
-            elapsed = time.perf_counter() - t
-            info.run_s += elapsed
-            steps_done = int(np.asarray(out["steps"])[: len(sel)].sum())
-            info.env_steps += steps_done
-            info.chunks += 1
-            for k, v in out.items():
-                v = np.asarray(v)[: len(sel)]
-                if k not in results:
-                    results[k] = np.empty((n, *v.shape[1:]), v.dtype)
-                results[k][points[sel]] = v
-            bar.update(1)
-            bar.set_postfix_str(f"{info.env_steps / info.run_s:,.0f} env-steps/s")
-            if bar.disable:
-                eta = info.run_s / info.chunks * (total - info.chunks)
-                _log(f"chunk {info.chunks}/{total}: {len(sel)} runs in {elapsed:.1f} s, "
-                     f"{steps_done / elapsed:,.0f} env-steps/s, ETA {eta:.0f} s", quiet)
+
+def run(cfg: Config, design: Design | list[Axis], quiet: bool = False,
+        store=None) -> tuple[dict[str, np.ndarray], RunInfo]:
+    """Simulate every point of ``design``; return flat per-point results (design order) and timings.
+
+    With a :class:`wr_jax.store.ChunkStore`, every finished chunk is saved before the next
+    starts and chunks it already holds are read back instead of simulated.  Under
+    ``jax.distributed`` each process simulates every P-th chunk; all then read the others'
+    chunks from the shared store, so each returns the whole result.
+    """
+    design = as_design(design)
+    dtype = _dtype(cfg)
+    n, pid, nproc = design.n_points, jax.process_index(), jax.process_count()
+    if nproc > 1 and store is None:
+        raise config_mod.ConfigError(
+            f"a run over {nproc} processes needs an output directory all of them share (--out / out=)")
+    info = RunInfo(n_points=n, processes=nproc, platform=jax.default_backend(),
+                   device_kind=jax.local_devices()[0].device_kind)
+    groups = _groups(cfg, design, dtype)
+    info.chunk_size = max(g.size for g in groups)
+    tasks = [(gi, c) for gi, g in enumerate(groups) for c in range(g.n_chunks)]
+    if store is not None:
+        store.open(chunk_plan(groups))
+    mine = [t for k, t in enumerate(tasks) if k % nproc == pid and not (store and store.has(*t))]
+    results: dict[str, np.ndarray] = {}
+    # A progress bar on a terminal; plain log lines otherwise (CI logs, pipes); nothing if quiet.
+    who = f"process {pid}/{nproc}: " if nproc > 1 else ""
+    bar = tqdm(total=len(mine), unit="chunk", file=sys.stderr, disable=quiet or not sys.stderr.isatty(),
+               ncols=100, desc=who.rstrip(": ") or None)
+    if store is not None and len(mine) < len(tasks[pid::nproc]) and not quiet:
+        bar.write(f"{who}resuming: {len(tasks[pid::nproc]) - len(mine)} chunk(s) already done", file=sys.stderr)
+    for gi, g in enumerate(groups):
+        todo = [c for gj, c in mine if gj == gi]
+        if todo:
+            _run_group(gi, g, design, todo, dtype, info, results, store, bar, who, len(mine), quiet)
     bar.close()
+    if nproc > 1:
+        multihost_utils.sync_global_devices("wr_jax: every chunk is stored")
+    for gi, c in tasks:  # what other processes, or an earlier run, simulated
+        if (gi, c) not in mine:
+            _scatter(results, n, *store.load(gi, c))
+            info.chunks_loaded += 1
     return results, info
+
+
+def _run_group(gi: int, g: Group, design: Design, todo: list[int], dtype, info: RunInfo, results: dict, store,
+               bar, who: str, total: int, quiet: bool) -> None:
+    """Simulate chunks ``todo`` of one group, storing and scattering each as it finishes."""
+    stacked, varying = stack_models([_cast(m, dtype) for m in g.models])
+    compiled = None
+    for c in todo:
+        pos = g.chunk(c)
+        # Pad the last chunk with copies of its last point: one compiled shape for all chunks.
+        rows = np.concatenate([pos, np.repeat(pos[-1:], g.size - len(pos))])
+        params = _params(g, design, rows)
+        if g.cfg.backend == "native":
+            t = time.perf_counter()
+            out = native.run_chunk([g.mj_models[i] for i in g.slots[rows]], params, g.static,
+                                   int(g.n_steps[pos].max()), dtype)
+        else:
+            p_chunk = jax.tree.map(lambda x: jnp.asarray(x, dtype), params)
+            stacked, p_chunk, s_chunk = _place(stacked, p_chunk, jnp.asarray(g.slots[rows]))
+            if compiled is None:
+                t = time.perf_counter()
+                compiled, fresh = _compiled(g.static, varying, stacked, p_chunk, s_chunk)
+                info.compile_s += time.perf_counter() - t
+                mem = compiled.memory_analysis()
+                if mem is not None:
+                    used = mem.temp_size_in_bytes + mem.argument_size_in_bytes + mem.output_size_in_bytes
+                    info.bytes_per_sim = max(info.bytes_per_sim, used / g.size)
+                if fresh and not quiet:
+                    bar.write(f"{who}compiled a batch of {g.size} in {time.perf_counter() - t:.1f} s", file=sys.stderr)
+            t = time.perf_counter()
+            out = jax.block_until_ready(compiled(stacked, p_chunk, s_chunk))
+        elapsed = time.perf_counter() - t
+        out = {k: np.asarray(v)[: len(pos)] for k, v in out.items()}
+        if store is not None:  # on disk before the next chunk starts: a kill loses at most this one
+            store.save(gi, c, g.points[pos], out)
+        info.run_s += elapsed
+        steps_done = int(out["steps"].sum())
+        info.env_steps += steps_done
+        info.chunks += 1
+        _scatter(results, design.n_points, g.points[pos], out)
+        bar.update(1)
+        bar.set_postfix_str(f"{info.env_steps / info.run_s:,.0f} env-steps/s")
+        if bar.disable:
+            eta = info.run_s / info.chunks * (total - info.chunks)
+            _log(f"{who}chunk {info.chunks}/{total}: {len(pos)} runs in {elapsed:.1f} s, "
+                 f"{steps_done / elapsed:,.0f} env-steps/s, ETA {eta:.0f} s", quiet)
+
+
+def _scatter(results: dict, n: int, points: np.ndarray, out: dict) -> None:
+    for k, v in out.items():
+        if k not in results:
+            results[k] = np.empty((n, *v.shape[1:]), v.dtype)
+        results[k][points] = v
 
 
 _TRAJECTORY: dict = {}
@@ -359,7 +475,7 @@ def trajectories(cfg: Config, cases: list[dict]) -> dict[str, np.ndarray]:
     height, roll, lift = [], [], []
     for c in runs:
         mj, lay = compile_model(c)
-        m = _cast(mjx.put_model(mj), dtype)
+        m = _cast(mjx.put_model(mj, device=jax.local_devices()[0]), dtype)
         static = Static(lay, links_of(c), c.water.n_strips, c.control.feedforward, c.sim.integrator,
                         c.sim.exact_loops, c.experiment)
         r = c.run

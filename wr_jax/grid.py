@@ -1,4 +1,10 @@
-"""Sweep axes from the config's ``sweep:`` mapping, and the full grid over them."""
+"""Sweep axes from the config's ``sweep:`` mapping, and the points drawn from them.
+
+A :class:`Design` is the axes plus an integer table ``index`` (one row per point, one column
+per axis) into each axis's values.  A full grid has every combination (C order, last axis
+fastest); a sampled design (``sampling.method`` random / sobol / lhs) has one row per sample,
+where a range axis holds the drawn values themselves and a list axis its listed values.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +14,7 @@ from typing import Any
 
 import numpy as np
 from pydantic import ValidationError
+from scipy.stats import qmc
 
 from .config import AXIS_ALIASES, Config, ConfigError, Range, resolve_axis, with_overrides
 
@@ -26,7 +33,8 @@ class Axis:
         return self.key in RUN_KEYS
 
 
-def _values(name: str, spec) -> list:
+def _values(name: str, spec, sampled: bool = False) -> list | Range:
+    """Checked values of a list axis, or the Range itself when points are sampled from it."""
     if isinstance(spec, dict):
         try:
             spec = Range.model_validate(spec)
@@ -43,6 +51,11 @@ def _values(name: str, spec) -> list:
             v = getattr(spec, field)
             if not math.isfinite(v):
                 raise ConfigError(f"sweep.{name}.{field}: {v} is not a finite number")
+        if sampled:
+            return spec
+        if spec.num is None:
+            raise ConfigError(f"sweep.{name}.num: Field required for a full grid (sampling.method: grid); "
+                              "a range is {start, stop, num >= 1}")
         # 12 significant digits: 0.05, not 0.049999999999999996, so ds.sel(height=0.05) works.
         return [float(f"{v:.12g}") for v in np.linspace(spec.start, spec.stop, spec.num)]
     if len(spec) == 0:
@@ -51,22 +64,31 @@ def _values(name: str, spec) -> list:
 
 
 def axes(cfg: Config) -> list[Axis]:
-    """The sweep axes of ``cfg``, each value validated against the config schema."""
+    """The sweep axes of a full grid over ``cfg``, each value validated against the config schema."""
+    return [a for a, _ in _checked_axes(cfg, sampled=False)]
+
+
+def _checked_axes(cfg: Config, sampled: bool) -> list[tuple[Axis, Range | None]]:
+    """(axis, its range when sampled) pairs; a sampled range is checked at both ends."""
     out = []
     for name, spec in cfg.sweep.items():
         key = resolve_axis(name)
-        vals = _values(name, spec)
+        vals = _values(name, spec, sampled)
+        rng = vals if isinstance(vals, Range) else None
+        if rng is not None:
+            vals = [rng.start, rng.stop]
         for i, v in enumerate(vals):
+            where = f"sweep.{name}.{('start', 'stop')[i]}" if rng else f"sweep.{name}[{i}]"
             if isinstance(v, float) and not math.isfinite(v):
-                raise ConfigError(f"sweep.{name}[{i}]: {v} is not a finite number")
+                raise ConfigError(f"{where}: {v} is not a finite number")
             try:
                 with_overrides(cfg, {key: v})
             except ConfigError as err:
-                raise ConfigError(f"sweep.{name}[{i}] = {v!r}: {err}") from None
-        if len(set(map(repr, vals))) != len(vals):
+                raise ConfigError(f"{where} = {v!r}: {err}") from None
+        if rng is None and len(set(map(repr, vals))) != len(vals):
             raise ConfigError(f"sweep.{name}: values {vals} repeat; each value may appear once")
-        out.append(Axis(name, key, tuple(vals)))
-    names = [AXIS_ALIASES.get(a.name, a.name) for a in out]
+        out.append((Axis(name, key, tuple(vals)), rng))
+    names = [AXIS_ALIASES.get(a.name, a.name) for a, _ in out]
     if len(set(names)) != len(names):
         raise ConfigError(f"sweep: an axis is given twice (as an alias and as its dotted key): {names}")
     return out
@@ -82,3 +104,63 @@ def index_grid(ax: list[Axis]) -> np.ndarray:
     if not shape:
         return np.zeros((1, 0), np.int64)
     return np.stack(np.unravel_index(np.arange(size(ax)), shape), axis=-1)
+
+
+@dataclass(frozen=True)
+class Design:
+    """The points of a sweep: axes, and per point the index of its value on each axis."""
+
+    axes: list[Axis]
+    index: np.ndarray  # (n_points, n_axes) integers
+    sampled: bool = False
+
+    @property
+    def n_points(self) -> int:
+        return len(self.index)
+
+
+def as_design(design: Design | list[Axis]) -> Design:
+    """A Design; a plain list of axes stands for the full grid over them."""
+    return design if isinstance(design, Design) else Design(list(design), index_grid(design))
+
+
+def design(cfg: Config) -> Design:
+    """The points ``cfg`` asks for: the full grid, or ``sampling.samples`` drawn points."""
+    s = cfg.sampling
+    if s.method == "grid":
+        ax = axes(cfg)
+        return Design(ax, index_grid(ax))
+    pairs = _checked_axes(cfg, sampled=True)
+    if not pairs:
+        raise ConfigError(f"sampling.method {s.method!r}: the sweep has no axes to sample")
+    u = unit_samples(s.method, s.samples, len(pairs), s.seed)
+    ax, cols = [], []
+    for j, (a, rng) in enumerate(pairs):
+        if rng is None:  # a list: each value an equal share of [0, 1)
+            cols.append(np.minimum((u[:, j] * len(a.values)).astype(np.int64), len(a.values) - 1))
+            ax.append(a)
+        else:  # a range: the drawn values are the axis, one per sample
+            if _is_int_setting(cfg, a.key):
+                raise ConfigError(f"sweep.{a.name}: {a.key} takes whole numbers; sample it from a list of values")
+            vals = rng.start + u[:, j] * (rng.stop - rng.start)
+            cols.append(np.arange(s.samples))
+            ax.append(Axis(a.name, a.key, tuple(vals.tolist())))
+    return Design(ax, np.stack(cols, axis=-1), sampled=True)
+
+
+def _is_int_setting(cfg: Config, key: str) -> bool:
+    node: Any = cfg
+    for p in key.split("."):
+        node = getattr(node, p)
+    return isinstance(node, int) and not isinstance(node, bool)
+
+
+def unit_samples(method: str, n: int, d: int, seed: int) -> np.ndarray:
+    """(n, d) points in the unit cube: uniform random, scrambled Sobol or Latin hypercube."""
+    if method == "random":
+        return np.random.default_rng(seed).random((n, d))
+    if method == "sobol":
+        return qmc.Sobol(d, scramble=True, rng=np.random.default_rng(seed)).random(n)
+    if method == "lhs":
+        return qmc.LatinHypercube(d, rng=np.random.default_rng(seed)).random(n)
+    raise ValueError(f"unknown sampling method {method!r}")

@@ -163,18 +163,19 @@ def vertical(cfg: Config, frequency, height, footpad, velocity=0.0) -> dict[str,
             "steady_height": np.asarray(steady).reshape(frequency.shape)}
 
 
-def run_grid(cfg: Config, ax) -> dict[str, np.ndarray]:
-    """Flat per-point results (grid C order) of ``model: reduced`` over the run axes of the sweep."""
+def run_grid(cfg: Config, design) -> dict[str, np.ndarray]:
+    """Flat per-point results (design order) of ``model: reduced`` over the run axes of the sweep."""
     from .config import ConfigError
-    from .grid import index_grid
+    from .grid import as_design
 
+    design = as_design(design)
+    ax, idx = design.axes, design.index
     allowed = {"run.frequency", "run.height", "run.footpad", "run.velocity"}
     other = [a.name for a in ax if a.key not in allowed]
     if other:
         raise ConfigError(f"model: reduced sweeps only frequency, height, footpad, velocity (got {other})")
     if cfg.experiment not in ("fixed", "vertical"):
         raise ConfigError(f"model: reduced has no experiment {cfg.experiment!r} (allowed: fixed, vertical)")
-    idx = index_grid(ax)
     cols = {a.key: np.asarray(a.values, dtype=object)[idx[:, i]] for i, a in enumerate(ax)}
 
     def col(key, default):

@@ -12,7 +12,7 @@ import yaml
 
 from .config import Config
 from .engine import RunInfo
-from .grid import Axis
+from .grid import Axis, Design, as_design
 from .rollout import EXPERIMENTS
 
 # Extra dims of vector-valued variables.
@@ -30,11 +30,23 @@ def _package_version() -> str:
         return "unknown"
 
 
-def to_dataset(cfg: Config, ax: list[Axis], flat: dict[str, np.ndarray], info: RunInfo) -> xr.Dataset:
-    """Reshape flat per-point arrays (grid C order) into a Dataset with one dim per axis."""
-    dims = [a.name for a in ax]
-    shape = [len(a.values) for a in ax]
-    coords = {a.name: (a.name, list(a.values), {"units": COORD_UNITS.get(a.name, ""), "key": a.key}) for a in ax}
+def _coords(design: Design) -> tuple[list[str], list[int], dict]:
+    """Dims, shape and coordinates: one dim per axis for a grid, one ``sample`` dim otherwise."""
+    ax = design.axes
+    attrs = {a.name: {"units": COORD_UNITS.get(a.name, ""), "key": a.key} for a in ax}
+    if not design.sampled:
+        return ([a.name for a in ax], [len(a.values) for a in ax],
+                {a.name: (a.name, list(a.values), attrs[a.name]) for a in ax})
+    coords = {"sample": ("sample", np.arange(design.n_points))}
+    for i, a in enumerate(ax):
+        coords[a.name] = ("sample", np.asarray(a.values)[design.index[:, i]], attrs[a.name])
+    return ["sample"], [design.n_points], coords
+
+
+def to_dataset(cfg: Config, design: Design | list[Axis], flat: dict[str, np.ndarray], info: RunInfo) -> xr.Dataset:
+    """Per-point arrays (design order) as a Dataset: one dim per grid axis, or ``sample``."""
+    design = as_design(design)
+    dims, shape, coords = _coords(design)
     data_vars = {}
     for name, (units, desc) in EXPERIMENTS[cfg.experiment].VARIABLES.items():
         if name not in flat:  # the reduced model gives a subset
@@ -62,6 +74,9 @@ def to_dataset(cfg: Config, ax: list[Axis], flat: dict[str, np.ndarray], info: R
         "run_s": info.run_s,
         "env_steps_per_s": info.env_steps_per_s,
         "chunk_size": info.chunk_size,
+        "bytes_per_sim": info.bytes_per_sim,
+        "processes": info.processes,
+        "sampling": cfg.sampling.method,
     }
     return xr.Dataset(data_vars, coords=coords, attrs=attrs)
 

@@ -5,10 +5,12 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+import jax
 import xarray as xr
 
 from . import boundary, engine, grid, plots, reduced, results
 from . import config as config_mod
+from .store import ChunkStore
 
 # Figures each experiment draws, with the variables or axes they need.
 FIGURES = {
@@ -26,29 +28,40 @@ TRAJECTORY_FIGURES = {"vertical": ("height_vs_time.png", plots.height_trajectori
                       "roll": ("roll_vs_time.png", plots.roll_trajectories)}
 
 
-def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool = True) -> xr.Dataset:
+def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool = True,
+                resume: bool = False) -> xr.Dataset:
     """Run the sweep of a config (YAML path, mapping or Config) and return its Dataset.
 
-    ``roll`` experiments also carry the pendulum analysis (f_max, min_inertia, the Fig. 9
-    curves).  With ``out``, write ``out/results.nc`` and the experiment's figures; configured
-    trajectories go to ``out/trajectories.nc`` and a figure.  Nothing is written unless the
-    whole sweep finished.
+    The points are the full grid of the ``sweep`` axes (a dim per axis), or, with
+    ``sampling.method`` random / sobol / lhs, ``sampling.samples`` drawn points (a ``sample``
+    dim, the axes as coordinates along it).  ``roll`` experiments also carry the pendulum
+    analysis (f_max, min_inertia, the Fig. 9 curves).
+
+    With ``out``, every finished chunk is kept under ``out/chunks/`` until the sweep is done
+    (``resume=True`` continues a killed run there); then ``out/results.nc`` and the
+    experiment's figures are written, configured trajectories to ``out/trajectories.nc`` and a
+    figure.  Nothing but chunks is written unless the whole sweep finished.  Under
+    ``jax.distributed`` (see ``wr_jax.distributed``) every process runs its share of the chunks
+    and returns the whole Dataset; process 0 writes the files.
     """
     cfg = config_mod.load(config_or_path)
-    ax = grid.axes(cfg)
+    design = grid.design(cfg)
     if cfg.model == "reduced":
         t = time.perf_counter()
-        flat = reduced.run_grid(cfg, ax)
-        info = engine.RunInfo(n_points=grid.size(ax), run_s=time.perf_counter() - t, platform="reduced")
+        flat = reduced.run_grid(cfg, design)
+        info = engine.RunInfo(n_points=design.n_points, run_s=time.perf_counter() - t, platform="reduced")
+        chunks = None
     else:
-        flat, info = engine.run(cfg, ax, quiet=quiet)
-    ds = results.to_dataset(cfg, ax, flat, info)
+        chunks = ChunkStore(out, cfg, resume) if out is not None else None
+        flat, info = engine.run(cfg, design, quiet=quiet, store=chunks)
+    ds = results.to_dataset(cfg, design, flat, info)
     if cfg.experiment == "roll" and cfg.model == "full":
         freqs = ds["frequency"].values if "frequency" in ds.dims else [cfg.run.frequency]
         ds = ds.merge(boundary.pendulum_dataset(cfg, freqs), combine_attrs="override")
+    writer = out is not None and jax.process_index() == 0
     cases = getattr(cfg, cfg.experiment).trajectories if cfg.experiment in TRAJECTORY_FIGURES else []
-    tr = results.trajectory_dataset(cfg, engine.trajectories(cfg, cases)) if cases else None
-    if out is not None:
+    tr = results.trajectory_dataset(cfg, engine.trajectories(cfg, cases)) if cases and writer else None
+    if writer:
         out = Path(out)
         results.write(ds, out / "results.nc")
         figures = dict((n, f) for n, f, _ in FIGURES[cfg.experiment])
@@ -58,6 +71,8 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool = 
             results.write(tr, out / "trajectories.nc")
             name, draw = TRAJECTORY_FIGURES[cfg.experiment]
             draw(tr, out / name)
+    if chunks is not None:
+        chunks.finish()
     return ds
 
 

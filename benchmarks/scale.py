@@ -1,0 +1,114 @@
+"""Scale benchmarks: a 1e6-point sweep's time and peak memory; sharded vs one device; two processes.
+
+``python -m benchmarks.scale [--skip-million] [--config configs/lift.yaml] [--out FILE]``
+
+Every case runs the real command line (``python -m wr_jax.sweep``) in a child process, so its
+peak resident memory is the child's own (``wait4``'s rusage) and nothing of this process counts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+
+def sweep(config: str, out: Path, *args: str, env: dict | None = None) -> dict:
+    """Run the sweep CLI once; wall time, the child's peak RSS and its dataset's attributes."""
+    t = time.perf_counter()
+    proc = subprocess.Popen([sys.executable, "-m", "wr_jax.sweep", config, "--out", str(out), "--quiet", *args],
+                            env={**os.environ, **(env or {})}, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - t
+    stdout, stderr = proc.stdout.read().decode(), proc.stderr.read().decode()
+    if os.waitstatus_to_exitcode(status) != 0:
+        raise RuntimeError(f"{config} {args} failed:\n{stderr[-3000:]}")
+    return {"wall_s": wall, "peak_rss_mb": usage.ru_maxrss / 1024, "stdout": stdout.strip().splitlines()[-2:]}
+
+
+def _dataset(out: Path) -> xr.Dataset:
+    return xr.load_dataset(out / "results.nc", engine="h5netcdf")
+
+
+def million(config: str, work: Path) -> dict:
+    r = sweep(config, work / "million", "--yes")
+    ds = _dataset(work / "million")
+    r.update(points=int(ds["lift"].size), env_steps=int(ds.attrs["env_steps"]),
+             env_steps_per_s=float(ds.attrs["env_steps_per_s"]), compile_s=float(ds.attrs["compile_s"]),
+             chunk_size=int(ds.attrs["chunk_size"]), bytes_per_sim=float(ds.attrs["bytes_per_sim"]),
+             valid_fraction=float(ds["valid"].mean()), results_mb=ds.nbytes / 2**20)
+    return r
+
+
+def _lift_difference(a: xr.Dataset, b: xr.Dataset) -> float:
+    return float(np.nanmax(np.abs(a["lift"].values - b["lift"].values)) / np.nanmax(np.abs(b["lift"].values)))
+
+
+def sharded(config: str, work: Path, devices: int) -> dict:
+    """One device vs ``devices`` forced host devices (a 1-D mesh over the batch), same sweep."""
+    runs = {}
+    for n in (1, devices):
+        out = work / f"devices{n}"
+        runs[n] = sweep(config, out, env={"XLA_FLAGS": f"--xla_force_host_platform_device_count={n}"})
+        ds = _dataset(out)
+        runs[n].update(env_steps_per_s=float(ds.attrs["env_steps_per_s"]), compile_s=float(ds.attrs["compile_s"]))
+    return {"runs": runs, "lift_rel_difference": _lift_difference(_dataset(work / f"devices{devices}"),
+                                                                  _dataset(work / "devices1"))}
+
+
+def processes(config: str, work: Path) -> dict:
+    """One process vs two on localhost (jax.distributed), same sweep, same output layout."""
+    one = sweep(config, work / "proc1")
+    with socket.socket() as s:
+        s.bind(("localhost", 0))
+        port = s.getsockname()[1]
+    out = work / "proc2"
+    t = time.perf_counter()
+    children = [subprocess.Popen([sys.executable, "-m", "wr_jax.sweep", config, "--out", str(out), "--quiet",
+                                  "--coordinator", f"localhost:{port}", "--num-processes", "2", "--process-id", str(i)],
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE) for i in (0, 1)]
+    for c in children:
+        if c.wait() != 0:
+            raise RuntimeError(c.stderr.read().decode()[-3000:])
+    two = {"wall_s": time.perf_counter() - t}
+    a, b = _dataset(out), _dataset(work / "proc1")
+    same = all(np.array_equal(a[k].values, b[k].values, equal_nan=a[k].dtype.kind == "f") for k in b.data_vars)
+    return {"one": one, "two": two, "bit_identical": same}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="benchmarks.scale", description=__doc__)
+    ap.add_argument("--million", default="configs/million.yaml", help="the 1e6-point config")
+    ap.add_argument("--skip-million", action="store_true", help="only the device and process comparisons")
+    ap.add_argument("--config", default="configs/lift.yaml", help="sweep for the device and process comparisons")
+    ap.add_argument("--devices", type=int, default=2, help="forced host devices to compare with one")
+    ap.add_argument("--out", help="JSON file (default benchmarks/results/scale-<time>.json)")
+    args = ap.parse_args(argv)
+    res: dict = {"config": args.config}
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        if not args.skip_million:
+            res["million"] = million(args.million, work)
+            print("million:", json.dumps(res["million"]), file=sys.stderr, flush=True)
+        res["sharded"] = sharded(args.config, work, args.devices)
+        print("sharded:", json.dumps(res["sharded"]), file=sys.stderr, flush=True)
+        res["processes"] = processes(args.config, work)
+        print("processes:", json.dumps(res["processes"]), file=sys.stderr, flush=True)
+    out = Path(args.out) if args.out else Path("benchmarks/results") / f"scale-{time.strftime('%Y%m%d-%H%M%S')}.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(res, indent=1))
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,2 @@
+# expect: sweep.sampling.seed: no such setting 'sampling.seed'
+sweep: {sampling.seed: [1, 2]}

@@ -1,0 +1,74 @@
+"""Many hosts: JAX's own distributed runtime, set up from flags or the environment.
+
+Every process runs the same command; ``jax.distributed.initialize`` connects them through the
+coordinator (process 0's ``host:port``).  The engine then gives each process every P-th
+chunk, and the chunks meet in the shared output directory (``wr_jax.store``).
+
+Where the three numbers come from, first found wins:
+
+- flags ``--coordinator HOST:PORT --num-processes P --process-id I``;
+- the environment: ``JAX_COORDINATOR_ADDRESS`` (read by JAX itself), ``JAX_NUM_PROCESSES`` and
+  ``JAX_PROCESS_ID`` (read here, named after it);
+- with ``--cluster``, JAX's cluster detection (SLURM, Open MPI, Kubernetes ...) fills in
+  whatever is still unset.
+
+With none of them the run is a single process and nothing is initialised.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+import jax
+
+from .config import ConfigError
+
+
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    g = ap.add_argument_group("many hosts (jax.distributed)")
+    g.add_argument("--coordinator", metavar="HOST:PORT", help="process 0's address (or JAX_COORDINATOR_ADDRESS)")
+    g.add_argument("--num-processes", type=int, metavar="P", help="processes in the run (or JAX_NUM_PROCESSES)")
+    g.add_argument("--process-id", type=int, metavar="I", help="this process, 0..P-1 (or JAX_PROCESS_ID)")
+    g.add_argument("--cluster", action="store_true", help="let JAX detect the rest from SLURM, Open MPI, ...")
+
+
+def _env_int(name: str) -> int | None:
+    raw = os.environ.get(name)
+    if raw is None:
+        return None
+    try:
+        return int(raw)
+    except ValueError:
+        raise ConfigError(f"environment {name}={raw!r}: expected a whole number") from None
+
+
+def settings(args: argparse.Namespace) -> dict | None:
+    """Keyword arguments for ``jax.distributed.initialize``, or None for a single process."""
+    coordinator = args.coordinator or os.environ.get("JAX_COORDINATOR_ADDRESS")
+    num = args.num_processes if args.num_processes is not None else _env_int("JAX_NUM_PROCESSES")
+    pid = args.process_id if args.process_id is not None else _env_int("JAX_PROCESS_ID")
+    given = {"--coordinator": coordinator, "--num-processes": num, "--process-id": pid}
+    if not args.cluster:
+        if all(v is None for v in given.values()) or num == 1:
+            return None
+        missing = [k for k, v in given.items() if v is None]
+        if missing:
+            raise ConfigError(f"{', '.join(missing)}: required for a run over several processes "
+                              f"(or pass --cluster to detect them from SLURM / Open MPI)")
+    if num is not None and num < 1:
+        raise ConfigError(f"--num-processes {num}: must be at least 1")
+    if pid is not None and num is not None and not 0 <= pid < num:
+        raise ConfigError(f"--process-id {pid}: must be in 0..{num - 1} for --num-processes {num}")
+    if coordinator is not None:
+        host, _, port = coordinator.rpartition(":")
+        if not host or not port.isdigit() or not 0 < int(port) < 65536:
+            raise ConfigError(f"--coordinator {coordinator!r}: expected HOST:PORT, e.g. node0:12355")
+    return {"coordinator_address": coordinator, "num_processes": num, "process_id": pid}
+
+
+def initialize(args: argparse.Namespace) -> None:
+    """Join the run the flags or the environment describe (before JAX touches a device)."""
+    kwargs = settings(args)
+    if kwargs is not None:
+        jax.distributed.initialize(**kwargs)

@@ -1,0 +1,128 @@
+"""Every finished chunk on disk, so a killed sweep resumes where it stopped.
+
+Layout of ``OUT/chunks/`` while a sweep runs (removed once ``results.nc`` is written):
+
+- ``manifest.json``: the resolved config (sweep and sampling included), the chunk plan
+  ([points, chunk length] per compiled group) and the package version;
+- ``GGG-CCCCCC.npz``: chunk ``C`` of group ``G``, its design point indices and its results,
+  written to a hidden temporary file and renamed, so a chunk file is either whole or absent.
+
+A run finds an existing manifest only if an earlier one did not finish: without ``resume``
+it refuses to overwrite it; with ``resume`` the config and the chunk plan must equal the old
+ones, and the chunks on disk are read back instead of simulated.  Chunks are pure functions
+of the config and the chunk plan, so the resumed dataset equals an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+from pathlib import Path
+
+import jax
+import numpy as np
+from jax.experimental import multihost_utils
+
+from .config import Config, ConfigError
+
+FORMAT = 1
+_NAME = re.compile(r"^(\d{3})-(\d{6})\.npz$")
+
+
+def _flat(tree, prefix: str = "") -> dict:
+    if isinstance(tree, dict):
+        out = {}
+        for k, v in tree.items():
+            out.update(_flat(v, f"{prefix}{k}."))
+        return out
+    return {prefix[:-1]: tree}
+
+
+def differences(old: dict, new: dict) -> list[str]:
+    """'key: old -> new' for every setting that differs between two config dumps."""
+    a, b = _flat(old), _flat(new)
+    return [f"{k}: {a.get(k, '<unset>')!r} -> {b.get(k, '<unset>')!r}"
+            for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
+
+
+def _sync(name: str) -> None:
+    if jax.process_count() > 1:
+        multihost_utils.sync_global_devices(name)
+
+
+class ChunkStore:
+    """Chunk files of one sweep under ``out/chunks`` (shared by all processes of a run)."""
+
+    def __init__(self, out: str | Path, cfg: Config, resume: bool = False):
+        self.out = Path(out)
+        self.dir = self.out / "chunks"
+        self.config = cfg.model_dump(mode="json")
+        self.resume = resume
+        self.done: set[tuple[int, int]] = set()
+
+    @property
+    def manifest(self) -> Path:
+        return self.dir / "manifest.json"
+
+    def open(self, plan: list[list[int]]) -> None:
+        """Check an earlier unfinished run against this one; note its finished chunks."""
+        n_chunks = sum(-(-points // size) for points, size in plan)
+        if self.manifest.exists():
+            old = json.loads(self.manifest.read_text())
+            found = self._found()
+            if not self.resume:
+                raise ConfigError(
+                    f"--out {str(self.out)!r} holds an unfinished run ({len(found)} chunk(s) done); pass --resume "
+                    f"to continue it, or delete {str(self.dir)!r} to start again")
+            diff = differences(old["config"], self.config)
+            if diff:
+                more = f" and {len(diff) - 5} more" if len(diff) > 5 else ""
+                raise ConfigError(
+                    f"--resume: {str(self.out)!r} holds a run of a different config ({'; '.join(diff[:5])}{more}); "
+                    f"use another --out, or delete {str(self.dir)!r} to start again")
+            if old["chunk_plan"] != plan:
+                raise ConfigError(
+                    f"--resume: {str(self.out)!r} was chunked as {old['chunk_plan']} ([points, chunk length] per "
+                    f"compiled group), this machine would chunk it as {plan}; set sim.chunk_size to "
+                    f"{old['chunk_plan'][0][1]} (and the same device count) to resume it")
+            self.done = found
+        _sync("wr_jax: store checked")  # every process has looked before the manifest is written
+        if jax.process_index() == 0 and not self.manifest.exists():
+            self.dir.mkdir(parents=True, exist_ok=True)
+            manifest = {"format": FORMAT, "config": self.config, "chunk_plan": plan, "chunks": n_chunks,
+                        "processes": jax.process_count()}
+            _atomic(self.manifest, lambda f: f.write(json.dumps(manifest, indent=1).encode()))
+        _sync("wr_jax: store open")
+        self.dir.mkdir(parents=True, exist_ok=True)
+
+    def _found(self) -> set[tuple[int, int]]:
+        return {(int(m[1]), int(m[2])) for p in self.dir.iterdir() if (m := _NAME.match(p.name))}
+
+    def has(self, group: int, chunk: int) -> bool:
+        return (group, chunk) in self.done
+
+    def save(self, group: int, chunk: int, points: np.ndarray, out: dict[str, np.ndarray]) -> None:
+        _atomic(self.dir / f"{group:03d}-{chunk:06d}.npz", lambda f: np.savez(f, __points__=points, **out))
+
+    def load(self, group: int, chunk: int) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        with np.load(self.dir / f"{group:03d}-{chunk:06d}.npz") as z:
+            out = {k: z[k] for k in z.files}
+        return out.pop("__points__"), out
+
+    def finish(self) -> None:
+        """Remove the chunks once every process has read them (the dataset is written)."""
+        _sync("wr_jax: dataset written")
+        if jax.process_index() == 0:
+            shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def _atomic(path: Path, write) -> None:
+    """Write through a hidden temporary file, flushed to disk, then renamed over ``path``."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "wb") as f:
+        write(f)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
