@@ -3,12 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-import time
-from pathlib import Path
 
-from .suite import run_suite
+from .suite import run_suite, write_result
 
 
 def main(argv=None) -> int:
@@ -20,11 +17,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     res = run_suite(quick=args.quick, gpu=args.gpu, batches=args.batches,
                     log=lambda m: print(m, file=sys.stderr, flush=True))
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    out = Path(args.out) if args.out else Path("benchmarks/results") / f"{res['platform']}-{stamp}.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(res, indent=1))
-    print(f"wrote {out}")
+    write_result(res, args.out, res["platform"])
     return 0
 
 

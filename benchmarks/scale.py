@@ -21,16 +21,21 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from .suite import write_result
+
 
 def sweep(config: str, out: Path, *args: str, env: dict | None = None) -> dict:
     """Run the sweep CLI once; wall time, the child's peak RSS and its dataset's attributes."""
     t = time.perf_counter()
-    proc = subprocess.Popen([sys.executable, "-m", "wr_jax.sweep", config, "--out", str(out), "--quiet", *args],
-                            env={**os.environ, **(env or {})}, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    _, status, usage = os.wait4(proc.pid, 0)
-    wall = time.perf_counter() - t
-    stdout, stderr = proc.stdout.read().decode(), proc.stderr.read().decode()
-    if os.waitstatus_to_exitcode(status) != 0:
+    with tempfile.TemporaryFile() as so, tempfile.TemporaryFile() as se:  # files: a full pipe cannot block
+        proc = subprocess.Popen([sys.executable, "-m", "wr_jax.sweep", config, "--out", str(out), "--quiet", *args],
+                                env={**os.environ, **(env or {})}, stdout=so, stderr=se)
+        _, status, usage = os.wait4(proc.pid, 0)
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        wall = time.perf_counter() - t
+        so.seek(0), se.seek(0)
+        stdout, stderr = so.read().decode(), se.read().decode()
+    if proc.returncode != 0:
         raise RuntimeError(f"{config} {args} failed:\n{stderr[-3000:]}")
     return {"wall_s": wall, "peak_rss_mb": usage.ru_maxrss / 1024, "stdout": stdout.strip().splitlines()[-2:]}
 
@@ -77,8 +82,9 @@ def processes(config: str, work: Path) -> dict:
                                   "--coordinator", f"localhost:{port}", "--num-processes", "2", "--process-id", str(i)],
                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE) for i in (0, 1)]
     for c in children:
-        if c.wait() != 0:
-            raise RuntimeError(c.stderr.read().decode()[-3000:])
+        _, err = c.communicate()
+        if c.returncode != 0:
+            raise RuntimeError(err.decode()[-3000:])
     two = {"wall_s": time.perf_counter() - t}
     a, b = _dataset(out), _dataset(work / "proc1")
     same = all(np.array_equal(a[k].values, b[k].values, equal_nan=a[k].dtype.kind == "f") for k in b.data_vars)
@@ -103,10 +109,7 @@ def main(argv=None) -> int:
         print("sharded:", json.dumps(res["sharded"]), file=sys.stderr, flush=True)
         res["processes"] = processes(args.config, work)
         print("processes:", json.dumps(res["processes"]), file=sys.stderr, flush=True)
-    out = Path(args.out) if args.out else Path("benchmarks/results") / f"scale-{time.strftime('%Y%m%d-%H%M%S')}.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(res, indent=1))
-    print(f"wrote {out}")
+    write_result(res, args.out, "scale")
     return 0
 
 

@@ -20,3 +20,13 @@ def test_measure_mjx_and_native_tiny():
     assert mjx["valid"] and nat["valid"] and mjx["env_steps_per_s"] > 0 and nat["env_steps_per_s"] > 0
     assert suite.accuracy(nat, mjx) < 2e-3
     assert np.isfinite(mjx["compile_s"])
+
+
+def test_scale_benchmark_measures_a_child_sweep(tmp_path):
+    from benchmarks import scale
+
+    cfg = tmp_path / "one.yaml"
+    cfg.write_text("sim: {warmup_cycles: 0.5, average_cycles: 1}\nsweep: {frequency: [9.0]}\n")
+    r = scale.sweep(str(cfg), tmp_path / "out")
+    assert r["wall_s"] > 0 and 100 < r["peak_rss_mb"] < 4096  # the child's own resident set
+    assert "1 runs: 1 ok" in r["stdout"][0] and (tmp_path / "out" / "results.nc").exists()

@@ -19,7 +19,7 @@ import yaml
 from conftest import fast_config
 from mujoco import mjx
 
-from wr_jax import config, engine, grid, search
+from wr_jax import chunking, config, engine, grid, search
 from wr_jax.grid import unit_samples
 from wr_jax.model import compile_model
 from wr_jax.store import ChunkStore
@@ -110,7 +110,7 @@ def test_sampled_sweep_gives_a_dataset_by_sample_equal_to_grid_runs():
 
 def test_memory_budget_caps_the_chunk_and_the_estimate_is_conservative(tiny_sweep):
     cfg, ax, _, info = tiny_sweep
-    per_sim = engine.sim_bytes(mjx.put_model(compile_model(cfg)[0]), np.float32)
+    per_sim = chunking.sim_bytes(mjx.put_model(compile_model(cfg)[0]), np.float32)
     # XLA's own account of the compiled batch stays within the estimate chunks are sized by.
     assert 0 < info.bytes_per_sim <= per_sim, (info.bytes_per_sim, per_sim)
     # A budget of 40 simulations splits 1000 points into 25 chunks of 40.

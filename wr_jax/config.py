@@ -191,7 +191,7 @@ class Sim(_Frozen):
     chunk_size: int | Literal["auto"] = Field("auto", description="simulations per compiled batch")
     memory_budget_mb: float | Literal["auto"] = Field(
         "auto", description="device memory one chunk's simulations may use (MB); auto: half the "
-        "accelerator's memory, or a quarter of the host's RAM on a CPU (wr_jax.engine.memory_budget)"
+        "accelerator's memory, or a quarter of the host's RAM on a CPU (wr_jax.chunking.memory_budget)"
     )
 
     @field_validator("solref")

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -26,68 +25,16 @@ from tqdm import tqdm
 
 from . import config as config_mod
 from . import native
+from .chunking import chunk_len, sim_bytes
 from .config import Config
 from .grid import Axis, Design, as_design
 from .model import compile_model, links_of
 from .model import reach as model_reach
 from .rollout import EXPERIMENTS, RunParams, Static, simulate, trajectory
 
-DEFAULT_CHUNK = {"cpu": 256, "gpu": 32768, "tpu": 8192}
-# A simulation's working memory as a multiple of its mjx.Data: the compiled lift-map batch
-# needed 1.4x (XLA's memory_analysis on the 2-core CPU, tests/test_scale.py checks <= this).
-DATA_FACTOR = 4.0
 # Each distinct model config is compiled by C MuJoCo and stacked; more than this is a mistake
 # (e.g. sampling a continuous model setting): sample such an axis from a list of values.
 MAX_MODELS = 4096
-
-
-def chunk_size(cfg: Config) -> int:
-    """Largest batch the platform runs well: the config's, or a per-platform default.
-
-    On the 2-core CPU, batches of >= 512 were seen to stall (shared/MODEL.md); 256 gave the best
-    throughput measured there.  On an H200 throughput grows to ~32k and then flattens
-    (benchmarks/README.md).
-    """
-    if cfg.sim.chunk_size != "auto":
-        return int(cfg.sim.chunk_size)
-    return DEFAULT_CHUNK.get(jax.default_backend(), 128)
-
-
-def memory_budget(cfg: Config) -> int:
-    """Bytes one chunk's simulations may use over all local devices.
-
-    'auto': half of each accelerator's memory (XLA keeps the rest for itself and for the
-    compiled program), or a quarter of the host's RAM on a CPU, where the host runs everything.
-    """
-    if cfg.sim.memory_budget_mb != "auto":
-        return int(cfg.sim.memory_budget_mb * 2**20)
-    devices = jax.local_devices()
-    limits = [(d.memory_stats() or {}).get("bytes_limit") for d in devices if d.platform != "cpu"]
-    if limits and all(limits):
-        return sum(limits) // 2
-    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 4
-
-
-def sim_bytes(model: mjx.Model, dtype) -> int:
-    """Estimated working memory of one simulation (DATA_FACTOR x its mjx.Data)."""
-    data = _cast(mjx.make_data(model, device=jax.local_devices()[0]), dtype)
-    return int(DATA_FACTOR * sum(x.nbytes for x in jax.tree_util.tree_leaves(data)))
-
-
-def _chunk_len(cfg: Config, n_points: int, per_sim: int) -> int:
-    """Batch length of a group: the platform's size, capped by the memory budget.
-
-    An explicit ``sim.chunk_size`` is kept even for a small grid (padded), so a point's result
-    does not depend on how many others share its run.  'auto' splits the grid into equal chunks
-    no larger than the platform's size and the budget (270 points on CPU: 2 x 135, not 256 + 14
-    padded to 256).  Chunks are multiples of the local device count: a sharded batch splits evenly.
-    """
-    n_dev = jax.local_device_count()
-    if cfg.sim.chunk_size != "auto":
-        return math.ceil(chunk_size(cfg) / n_dev) * n_dev
-    cap = max(n_dev, min(chunk_size(cfg), memory_budget(cfg) // max(per_sim, 1)))
-    size = math.ceil(n_points / math.ceil(n_points / cap))
-    return math.ceil(size / n_dev) * n_dev
 
 
 def _dtype(cfg: Config):
@@ -254,7 +201,7 @@ def _groups(cfg: Config, design: Design, dtype) -> list[Group]:
         n_steps = np.ceil(horizon / g.cfg.sim.timestep - 1e-6).astype(np.int64)
         order = np.argsort(-n_steps, kind="stable")  # similar horizons share a chunk
         g.points, g.slots, g.n_steps = g.points[order], g.slots[order], n_steps[order]
-        g.size = _chunk_len(g.cfg, len(g.points), sim_bytes(g.models[0], dtype))
+        g.size = chunk_len(g.cfg, len(g.points), sim_bytes(g.models[0], dtype))
     return list(groups.values())
 
 
