@@ -16,8 +16,7 @@ CONFIGS = sorted((Path(__file__).parents[1] / "configs").glob("*.yaml"))
 def test_config_loads_and_builds(path):
     cfg = config.load(path)
     assert cfg.name == path.stem or cfg.name
-    ax = grid.axes(cfg)
-    assert grid.size(ax) >= 1
+    assert grid.design(cfg).n_points >= 1
     mj, lay = compile_model(cfg)
     assert mj.nu == 2
 

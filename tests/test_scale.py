@@ -89,13 +89,14 @@ def test_sampled_design_maps_ranges_and_lists():
     np.testing.assert_array_equal(d.index, grid.design(cfg).index)
 
 
-def test_sampled_sweep_gives_a_dataset_by_sample_equal_to_grid_runs():
+def test_sampled_sweep_gives_a_dataset_by_sample_equal_to_grid_runs(tmp_path):
     common = {"sim": {"chunk_size": 8}}
     cfg = fast_config(**common, sampling={"method": "sobol", "samples": 8, "seed": 1},
                       sweep={"frequency": {"start": 6, "stop": 12}, "height": {"start": 0.04, "stop": 0.07},
                              "footpad": ["rigid", "compliant"]})
-    ds = search.grid_search(cfg)
+    ds = search.grid_search(cfg, out=tmp_path)
     assert dict(ds["lift"].sizes) == {"sample": 8} and ds.attrs["sampling"] == "sobol"
+    assert (tmp_path / "lift_samples.png").stat().st_size > 1000 and not (tmp_path / "lift_map.png").exists()
     assert ds["frequency"].dims == ("sample",) and ds["footpad"].dims == ("sample",)
     # Independent check: the same points as a plain list of runs, one grid axis each.
     for i in (0, 5):

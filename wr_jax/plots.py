@@ -47,6 +47,44 @@ def lift_map(ds: xr.Dataset, path: Path | None = None):
     return _save(fig, path)
 
 
+def lift_samples(ds: xr.Dataset, path: Path | None = None):
+    """A sampled lift study: each sample at its (COM height, frequency), coloured by mean lift.
+
+    One panel per footpad when footpads were sampled; with only one of the two axes sampled,
+    lift against it.  Invalid runs are drawn as grey crosses.
+    """
+    if "sample" not in ds.dims:
+        raise ValueError("lift_samples needs a sampled dataset (a 'sample' dim)")
+    pads = list(dict.fromkeys(ds["footpad"].values)) if "footpad" in ds.coords else [None]
+    fig, axes = plt.subplots(1, len(pads), figsize=(5.2 * len(pads), 4.2), sharey=True, squeeze=False)
+    lift = ds["lift"].values
+    norm = plt.Normalize(np.nanmin(lift), np.nanmax(lift)) if np.isfinite(lift).any() else None
+    for ax, pad in zip(axes[0], pads, strict=True):
+        here = ds["footpad"].values == pad if pad is not None else np.ones(lift.shape, bool)
+        ok = here & ds["valid"].values
+        bad = here & ~ds["valid"].values
+        if "height" in ds.coords and "frequency" in ds.coords:
+            x, y = ds["height"].values * 1e3, ds["frequency"].values
+            sc = ax.scatter(x[ok], y[ok], c=lift[ok], s=9, cmap="viridis", norm=norm)
+            ax.set_ylabel("crank frequency (Hz)")
+        else:
+            name = "height" if "height" in ds.coords else "frequency"
+            x = ds[name].values * (1e3 if name == "height" else 1.0)
+            y = lift
+            sc = None
+            ax.scatter(x[ok], y[ok], s=9)
+            ax.set_ylabel("mean lift, four legs (N)")
+        ax.scatter(x[bad], y[bad], marker="x", color="0.6", s=12, label="invalid" if bad.any() else None)
+        ax.set_xlabel("COM height above the water (mm)" if "height" in ds.coords else "crank frequency (Hz)")
+        ax.set_title(f"{pad} footpad" if pad is not None else f"{ds.attrs.get('sampling', '')} samples")
+        ax.grid(alpha=0.3)
+    if sc is not None:
+        fig.colorbar(sc, ax=axes[0].tolist(), label="mean lift, four legs (N)")
+    else:
+        fig.tight_layout()
+    return _save(fig, path)
+
+
 def steady_height(ds: xr.Dataset, path: Path | None = None, min_initial: float = 0.06):
     """Paper Fig. 7: steady-state COM height vs frequency, per footpad.
 

@@ -14,7 +14,7 @@ from .store import ChunkStore
 
 # Figures each experiment draws, with the variables or axes they need.
 FIGURES = {
-    "fixed": [("lift_map.png", plots.lift_map, {"height"})],
+    "fixed": [("lift_map.png", plots.lift_map, {"height"}), ("lift_samples.png", plots.lift_samples, {"sample"})],
     "vertical": [
         ("steady_height.png", plots.steady_height, {"frequency"}),
         ("basin_map.png", plots.basin_map, {"frequency", "height"}),
