@@ -96,6 +96,12 @@ class ChunkStore:
             _atomic(self.manifest, lambda f: f.write(json.dumps(manifest, indent=1).encode()))
         _sync("wr_jax: store open")
         self.dir.mkdir(parents=True, exist_ok=True)
+        ours = json.loads(self.manifest.read_text())["chunk_plan"]
+        if ours != plan:  # hosts that chunk differently would take wrong shares of the work
+            raise ConfigError(
+                f"process {jax.process_index()} chunks the sweep as {plan}, the run's manifest as {ours} "
+                "([points, chunk length] per compiled group); every host needs the same platform and local "
+                "device count, or set sim.chunk_size explicitly")
 
     def _found(self) -> set[tuple[int, int]]:
         return {(int(m[1]), int(m[2])) for p in self.dir.iterdir() if (m := _NAME.match(p.name))}
