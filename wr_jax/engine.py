@@ -340,8 +340,9 @@ def run(cfg: Config, design: Design | list[Axis], quiet: bool = False,
     bar.close()
     if nproc > 1:
         multihost_utils.sync_global_devices("wr_jax: every chunk is stored")
+    simulated = set(mine)
     for gi, c in tasks:  # what other processes, or an earlier run, simulated
-        if (gi, c) not in mine:
+        if (gi, c) not in simulated:
             _scatter(results, n, *store.load(gi, c))
             info.chunks_loaded += 1
     return results, info
