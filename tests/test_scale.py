@@ -11,6 +11,7 @@ import socket
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -87,6 +88,15 @@ def test_sampled_design_maps_ranges_and_lists():
     assert ((f >= 6) & (f <= 12)).all() and len(set(f)) == 40
     assert set(d.index[:, 1]) == {0, 1} and (d.index[:, 1] == 0).sum() == 20  # LHS: equal shares
     np.testing.assert_array_equal(d.index, grid.design(cfg).index)
+
+
+def test_a_grid_config_turns_into_a_sample_by_override():
+    cfg = config.load(Path(__file__).parents[1] / "configs" / "lift.yaml")  # num is unused once sampled
+    sampled = config.with_overrides(cfg, {"sampling.method": "random", "sampling.samples": 5})
+    d = grid.design(sampled.model_copy(update={"sweep": cfg.sweep}))
+    assert d.sampled and d.n_points == 5 and grid.design(cfg).n_points == 270
+    with pytest.raises(config.ConfigError, match="samples is required for method 'lhs'"):
+        config.with_overrides(cfg, {"sampling.method": "lhs"})
 
 
 def test_sampled_sweep_gives_a_dataset_by_sample_equal_to_grid_runs(tmp_path):

@@ -433,8 +433,7 @@ def resolve_axis(axis: str, where: str = "sweep.") -> str:
     model: Any = Config
     for i, p in enumerate(parts):
         fields = model.model_fields
-        # The sweep and its sampling describe the points; they are not themselves sweepable.
-        if p not in fields or p == "sweep" or (p == "sampling" and where == "sweep."):
+        if p not in fields or p == "sweep":
             options = list(fields) + (list(AXIS_ALIASES) if i == 0 else [])
             hint = difflib.get_close_matches(p, options, n=1)
             did = f"; did you mean {'.'.join(parts[:i] + [hint[0]])!r}?" if hint else ""

@@ -73,6 +73,8 @@ def _checked_axes(cfg: Config, sampled: bool) -> list[tuple[Axis, Range | None]]
     out = []
     for name, spec in cfg.sweep.items():
         key = resolve_axis(name)
+        if key.startswith("sampling."):
+            raise ConfigError(f"sweep.{name}: the sampling settings choose the points; they cannot be swept")
         vals = _values(name, spec, sampled)
         rng = vals if isinstance(vals, Range) else None
         if rng is not None:

@@ -78,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{cfg.name}: {p['points']:,} {how} over {over}; "
                   f"{p['compiled_groups']} compiled program(s), {p['models']} model(s); "
                   f"{p['chunks']} chunk(s) of up to {p['chunk_size']} (~{p['chunk_memory_mb']:.0f} MB each); "
-                  f"results ~{p['result_memory_mb']:.0f} MB; at most {p['env_steps_max']:,} env-steps; "
+                  f"results ~{p['result_memory_mb']:.1f} MB; at most {p['env_steps_max']:,} env-steps; "
                   f"estimate {p['estimate_s']:.0f} s on the 2-core CPU; output {out}/")
             return 0
     except config_mod.ConfigError as err:

@@ -1,2 +1,2 @@
-# expect: sweep.sampling.seed: no such setting 'sampling.seed'
+# expect: sweep.sampling.seed: the sampling settings choose the points; they cannot be swept
 sweep: {sampling.seed: [1, 2]}
