@@ -67,8 +67,6 @@ def settings(args: argparse.Namespace) -> dict | None:
     return {"coordinator_address": coordinator, "num_processes": num, "process_id": pid}
 
 
-def initialize(args: argparse.Namespace) -> None:
-    """Join the run the flags or the environment describe (before JAX touches a device)."""
-    kwargs = settings(args)
-    if kwargs is not None:
-        jax.distributed.initialize(**kwargs)
+def initialize(kwargs: dict) -> None:
+    """Join the run ``settings`` described (before JAX touches a device)."""
+    jax.distributed.initialize(**kwargs)

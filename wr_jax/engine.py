@@ -218,7 +218,7 @@ def _params(g: Group, design: Design, pos: np.ndarray) -> RunParams:
             i = col.get(key)
             if i is None:
                 return [default] * len(here)
-            return np.asarray(design.axes[i].values)[design.index[pts[here], i]]
+            return design.arrays[i][design.index[pts[here], i]]
 
         r = c.run
         p = run_params(c, value("run.frequency", r.frequency), value("run.height", r.height),

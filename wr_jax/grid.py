@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -119,6 +120,11 @@ class Design:
     @property
     def n_points(self) -> int:
         return len(self.index)
+
+    @cached_property
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """Each axis's values as an array, made once (a sampled axis has a value per sample)."""
+        return tuple(np.asarray(a.values) for a in self.axes)
 
 
 def as_design(design: Design | list[Axis]) -> Design:

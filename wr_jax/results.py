@@ -39,7 +39,7 @@ def _coords(design: Design) -> tuple[list[str], list[int], dict]:
                 {a.name: (a.name, list(a.values), attrs[a.name]) for a in ax})
     coords = {"sample": ("sample", np.arange(design.n_points))}
     for i, a in enumerate(ax):
-        coords[a.name] = ("sample", np.asarray(a.values)[design.index[:, i]], attrs[a.name])
+        coords[a.name] = ("sample", design.arrays[i][design.index[:, i]], attrs[a.name])
     return ["sample"], [design.n_points], coords
 
 

@@ -86,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if dist is not None:
         try:
-            distributed.initialize(args)
+            distributed.initialize(dist)
         except Exception as err:  # the runtime's own errors: unreachable coordinator, port in use ...
             print(f"wr_jax.sweep: error: jax.distributed.initialize({dist}) failed: {err}", file=sys.stderr)
             return 1
