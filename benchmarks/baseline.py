@@ -15,19 +15,20 @@ import jax
 import mujoco
 import numpy as np
 
-from wr_jax import engine
 from wr_jax.config import Config
 from wr_jax.control import kinematic_basis
 from wr_jax.model import compile_model, links_of
-from wr_jax.rollout import Static, initial_state
+from wr_jax.params import run_params, static_of
+from wr_jax.rollout import initial_state
 from wr_jax.water import foot_wrench_numpy
 
 
 def run(cfg: Config, frequency: float, height: float, footpad: str, n_steps: int) -> dict:
     """One run for ``n_steps``; mean total lift over the last half and the loop's speed."""
     mj, lay = compile_model(cfg)
-    static = Static(lay, links_of(cfg), cfg.water.n_strips, False, cfg.sim.integrator, False, cfg.experiment)
-    p = jax.tree.map(lambda x: np.float32(x[0]), engine.run_params(cfg, [frequency], [height], [footpad]))
+    static = static_of(cfg, lay)._replace(feedforward=False, exact_loops=False)
+    cols = {"run.frequency": [frequency], "run.height": [height], "run.footpad": [footpad]}
+    p = jax.tree.map(lambda x: np.float32(x[0]), run_params(cfg, cols))
     q0, v0 = (np.asarray(x, float) for x in initial_state(p, static, np.float32))
     d = mujoco.MjData(mj)
     d.qpos[:], d.qvel[:] = q0, v0

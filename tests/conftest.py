@@ -2,9 +2,17 @@
 
 from __future__ import annotations
 
+import os
+
+import jax
 import pytest
+from hypothesis import settings
 
 from wr_jax import config, engine, grid
+
+# Under CI the property tests draw the same examples every run (a red CI is then reproducible).
+settings.register_profile("ci", derandomize=True, print_blob=True)
+settings.load_profile("ci" if os.environ.get("CI") else "default")
 
 # Short windows keep each simulation ~0.25 s of model time; the physics is the default's.
 FAST = {"sim": {"warmup_cycles": 0.5, "average_cycles": 1}}
@@ -19,6 +27,13 @@ def fast_config(**sections) -> config.Config:
         else:
             data[k] = v
     return config.from_dict(data)
+
+
+@pytest.fixture
+def x64():
+    """64-bit JAX for one test (a context: nothing global is flipped)."""
+    with jax.enable_x64(True):
+        yield
 
 
 @pytest.fixture(scope="session")

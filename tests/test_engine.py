@@ -7,9 +7,10 @@ import numpy as np
 from conftest import fast_config
 from mujoco import mjx
 
-from wr_jax import config, engine, grid
-from wr_jax.model import compile_model, links_of
-from wr_jax.rollout import Static, simulate
+from wr_jax import batch, config, engine, grid
+from wr_jax.model import compile_model
+from wr_jax.params import run_params, static_of
+from wr_jax.rollout import simulate
 
 # One run alone vs the same run in a batch: same float32 operations, but XLA may fuse and
 # vectorise a batch differently, so agreement is to rounding, not bit for bit.
@@ -20,12 +21,13 @@ def test_vmapped_equals_looped(tiny_sweep):
     cfg, ax, flat, _ = tiny_sweep
     mj, lay = compile_model(cfg)
     m = mjx.put_model(mj)
-    static = Static(lay, links_of(cfg), cfg.water.n_strips, True, "euler", True)
+    static = static_of(cfg, lay)
     one = jax.jit(lambda p: simulate(m, p, static))
     idx = grid.index_grid(ax)
     for i in (0, 3, 6):
         f, h, pad = (a.values[j] for a, j in zip(ax, idx[i], strict=True))
-        p = jax.tree.map(lambda x: np.float32(x[0]), engine.run_params(cfg, [f], [h], [pad]))
+        cols = {"run.frequency": [f], "run.height": [h], "run.footpad": [pad]}
+        p = jax.tree.map(lambda x: np.float32(x[0]), run_params(cfg, cols))
         alone = one(p)
         for k in ("lift", "thrust", "lift_max", "lift_min", "loop_gap_max"):
             np.testing.assert_allclose(float(alone[k]), flat[k][i], rtol=BATCH_RTOL, atol=1e-6, err_msg=k)
@@ -59,10 +61,10 @@ def test_stacked_models_equal_separate_compiles():
 def test_stack_models_marks_only_differing_leaves():
     a = mjx.put_model(compile_model(fast_config())[0])
     b = mjx.put_model(compile_model(fast_config(robot={"inertia": {"roll": 1e-3}}))[0])
-    stacked, varying = engine.stack_models([a, b])
+    stacked, varying = batch.stack_models([a, b])
     leaves = jax.tree_util.tree_leaves(stacked)
     assert 0 < sum(varying) < len(leaves)
-    picked = engine.select_model(stacked, varying, 1)
+    picked = batch.select_model(stacked, varying, 1)
     np.testing.assert_allclose(np.asarray(picked.body_inertia), np.asarray(b.body_inertia))
 
 
@@ -74,7 +76,7 @@ def test_native_backend_matches_mjx(tiny_sweep):
     loop gaps and solver softness differ slightly, so lift agrees to ~1e-4, not to rounding.
     """
     cfg, ax, flat, _ = tiny_sweep
-    native_cfg = config.with_overrides(cfg, {"backend": "native"}).model_copy(update={"sweep": cfg.sweep})
+    native_cfg = config.with_overrides(cfg, {"backend": "native"})
     nat, _ = engine.run(native_cfg, grid.axes(native_cfg), quiet=True)
     assert nat["valid"].all()
     scale = np.abs(flat["lift"]).max()

@@ -12,7 +12,8 @@ from mujoco import mjx
 from wr_jax import engine, grid
 from wr_jax.kinematics import leg_pose
 from wr_jax.model import LEGS, compile_model, links_of
-from wr_jax.rollout import Static, trajectory
+from wr_jax.params import run_params, static_of
+from wr_jax.rollout import trajectory
 
 
 def test_closed_form_matches_model_brief():
@@ -42,8 +43,8 @@ def cycle():
     cfg = fast_config()
     mj, lay = compile_model(cfg)
     m = mjx.put_model(mj)
-    static = Static(lay, links_of(cfg), cfg.water.n_strips, True, "euler", True)
-    p = engine.run_params(cfg, [10.0], [0.04], ["rigid"])
+    static = static_of(cfg, lay)
+    p = run_params(cfg, {"run.frequency": [10.0], "run.height": [0.04], "run.footpad": ["rigid"]})
     p = jax.tree.map(lambda x: np.float32(x[0]), p)
     n = int(round(1 / (10.0 * cfg.sim.timestep)))
     out = jax.jit(lambda m, p: trajectory(m, p, static, n))(m, p)

@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from wr_jax import config, engine, grid
-from wr_jax.metrics import LOOP_GAP, NONFINITE, OK, TRACKING
+from wr_jax.experiments.common import LOOP_GAP, NONFINITE, OK, TRACKING
 from wr_jax.water import foot_wrench
 
 CORPUS = sorted((Path(__file__).parent / "bad_configs").glob("*.yaml"))

@@ -13,7 +13,9 @@ from conftest import fast_config
 from scipy.integrate import solve_ivp
 from scipy.special import ellipk
 
-from wr_jax import capsize, engine, grid, roll
+from wr_jax import engine, grid
+from wr_jax import pendulum as roll
+from wr_jax.experiments import roll as capsize
 
 W_A, F_MAX, L0 = 0.05375, 4.97, 0.04672
 
@@ -30,25 +32,34 @@ def test_small_release_angle_is_a_simple_pendulum():
     assert abs(got / expected - 1) < 2e-4
 
 
-@pytest.mark.parametrize("inertia", [3.99e-5, 1.2e-3])
-def test_matches_high_accuracy_integration_at_30_degrees(inertia):
-    jax.config.update("jax_enable_x64", True)
-    try:
-        tm = math.radians(30)
+def _eq15_written_out(theta, inertia, f_max, w_a, l0, theta_max):
+    """Paper eq. 14-15 typed in again from the text (A restored in the second term), numpy."""
+    a = 2 * f_max / (w_a * np.sin(theta_max) + 2 * l0 * np.cos(theta_max))
+    return (-a * w_a**2 * np.sin(2 * theta) / (8 * inertia)
+            - a * l0 * w_a * np.sin(2 * np.pi * theta / (4 * theta_max)) * np.cos(theta) ** 2 / (2 * inertia))
 
-        def rhs(t, y):
-            return [y[1], float(roll.acceleration(y[0], inertia, F_MAX, W_A, L0, tm))]
 
-        def crossing(t, y):
-            return y[0]
+@pytest.mark.parametrize("inertia, theta_deg", [(3.99e-5, 30.0), (1.2e-3, 30.0), (1e-4, 70.0)])
+def test_matches_an_independent_integration_of_eq15(inertia, theta_deg, x64):
+    # The reference integrates the right-hand side written out above, not the module's, so an
+    # error in either term (e.g. /(4 I) for /(8 I)) fails; at 70 deg the first term, which grows
+    # with the amplitude, is a third of the restoring moment.
+    tm = math.radians(theta_deg)
 
-        crossing.direction = -1
-        sol = solve_ivp(rhs, [0, 5], [tm, 0.0], method="DOP853", rtol=1e-12, atol=1e-14, events=crossing)
-        reference = 1.0 / (4.0 * sol.t_events[0][0])  # symmetric: a quarter period to theta = 0
-        got = float(roll.pendulum_frequency(inertia, F_MAX, W_A))
-        assert abs(got / reference - 1) < 1e-6
-    finally:
-        jax.config.update("jax_enable_x64", False)
+    def rhs(t, y):
+        return [y[1], _eq15_written_out(y[0], inertia, F_MAX, W_A, L0, tm)]
+
+    def crossing(t, y):
+        return y[0]
+
+    crossing.direction = -1
+    sol = solve_ivp(rhs, [0, 5], [tm, 0.0], method="DOP853", rtol=1e-12, atol=1e-14, events=crossing)
+    reference = 1.0 / (4.0 * sol.t_events[0][0])  # symmetric: a quarter period to theta = 0
+    got = float(roll.pendulum_frequency(inertia, F_MAX, W_A, L0, tm))
+    # The module claims ~1e-10 (64-point Gauss-Legendre); 1e-8 leaves room for the ODE's tolerance.
+    assert abs(got / reference - 1) < 1e-8
+    np.testing.assert_allclose(float(roll.acceleration(0.3 * tm, inertia, F_MAX, W_A, L0, tm)),
+                               _eq15_written_out(0.3 * tm, inertia, F_MAX, W_A, L0, tm), rtol=1e-12)
 
 
 def test_vmapped_and_float32_agree_with_loop():

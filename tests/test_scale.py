@@ -6,6 +6,7 @@ The subprocess tests run the real command line on one small sweep (192 points in
 
 from __future__ import annotations
 
+import json
 import signal
 import socket
 import subprocess
@@ -20,7 +21,7 @@ import yaml
 from conftest import fast_config
 from mujoco import mjx
 
-from wr_jax import chunking, config, engine, grid, search
+from wr_jax import chunking, config, engine, grid, search, store
 from wr_jax.grid import unit_samples
 from wr_jax.model import compile_model
 from wr_jax.store import ChunkStore
@@ -175,7 +176,7 @@ def test_a_changed_config_never_mixes_into_old_chunks(tmp_path):
     store = ChunkStore(tmp_path, cfg)
     store.open([[2, 32]])
     store.save(0, 0, np.array([0, 1]), {"lift": np.array([1.0, 2.0], np.float32)})
-    other = config.with_overrides(cfg, {"robot.mass": 0.07}).model_copy(update={"sweep": cfg.sweep})
+    other = config.with_overrides(cfg, {"robot.mass": 0.07})
     with pytest.raises(config.ConfigError, match=r"robot\.mass: 0\.06163 -> 0\.07"):
         ChunkStore(tmp_path, other, resume=True).open([[2, 32]])
     with pytest.raises(config.ConfigError, match="chunked as"):
@@ -221,3 +222,15 @@ def test_distributed_flags_are_checked(sweep_file, tmp_path):
                               timeout=120)
         assert proc.returncode == 2 and message in proc.stderr, proc.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_resume_refuses_chunks_of_other_code(tmp_path):
+    cfg = config.from_dict({**SWEEP, "sweep": {"frequency": [7.0, 9.0]}})
+    ChunkStore(tmp_path, cfg).open([[2, 32]])
+    manifest = tmp_path / "chunks" / "manifest.json"
+    data = json.loads(manifest.read_text())
+    assert data["code_hash"] == store.code_hash() and data["wr_jax_version"] == store.package_version()
+    ChunkStore(tmp_path, cfg, resume=True).open([[2, 32]])  # the same code resumes
+    manifest.write_text(json.dumps({**data, "code_hash": "0123456789abcdef"}))
+    with pytest.raises(config.ConfigError, match="computed by other code .*source 0123456789abcdef"):
+        ChunkStore(tmp_path, cfg, resume=True).open([[2, 32]])

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from conftest import fast_config
 
-from wr_jax import config, engine, grid, settle
+from wr_jax import config, engine, grid, traces
+from wr_jax.experiments import vertical as settle
 
 
 def _cycle_means(t, h, f):
@@ -24,44 +25,36 @@ def _run_detector(t, h, f, tol, n_stable, sink=0.005, reach=0.2):
     return acc
 
 
-def test_detector_on_decaying_oscillation():
-    jax.config.update("jax_enable_x64", True)
-    try:
-        f, dt, tol, n_stable = 8.0, 5e-4, 0.5e-3, 3
-        t = np.arange(0, 4.0, dt)
-        h_ss, a0, tau, amp = 0.07, 0.02, 0.25, 0.003
-        h = h_ss + a0 * np.exp(-t / tau) + amp * np.sin(2 * np.pi * f * t)
-        # Reference: first cycle j whose mean and the next n_stable means change by < tol each.
-        m = _cycle_means(t, h, f)
-        ok = np.abs(np.diff(m)) < tol  # ok[i]: change from cycle i to i + 1
-        j = next(i for i in range(len(ok)) if ok[i:i + n_stable].all() and len(ok[i:i + n_stable]) == n_stable)
-        # Detector settles when the first sample of cycle j + n_stable + 1 arrives; stop there.
-        t_stop = (j + n_stable + 1) / f
-        keep = t <= t_stop + dt / 2
-        acc = _run_detector(t[keep], h[keep], f, tol, n_stable)
-        assert bool(acc.settled) and not bool(acc.sank)
-        np.testing.assert_allclose(float(acc.settle_time), j / f, atol=1e-9)
-        np.testing.assert_allclose(float(acc.last_mean), m[j + n_stable], rtol=1e-12)
-        # Cycle-mean height is h_ss plus the decayed transient; in-cycle amplitude is amp.
-        assert abs(float(acc.last_mean) - h_ss) < tol
-        np.testing.assert_allclose(float(acc.last_amp), amp, rtol=0.05)
-        np.testing.assert_allclose(float(acc.min_height), h[keep].min(), rtol=1e-12)
-    finally:
-        jax.config.update("jax_enable_x64", False)
+def test_detector_on_decaying_oscillation(x64):
+    f, dt, tol, n_stable = 8.0, 5e-4, 0.5e-3, 3
+    t = np.arange(0, 4.0, dt)
+    h_ss, a0, tau, amp = 0.07, 0.02, 0.25, 0.003
+    h = h_ss + a0 * np.exp(-t / tau) + amp * np.sin(2 * np.pi * f * t)
+    # Reference: first cycle j whose mean and the next n_stable means change by < tol each.
+    m = _cycle_means(t, h, f)
+    ok = np.abs(np.diff(m)) < tol  # ok[i]: change from cycle i to i + 1
+    j = next(i for i in range(len(ok)) if ok[i:i + n_stable].all() and len(ok[i:i + n_stable]) == n_stable)
+    # Detector settles when the first sample of cycle j + n_stable + 1 arrives; stop there.
+    t_stop = (j + n_stable + 1) / f
+    keep = t <= t_stop + dt / 2
+    acc = _run_detector(t[keep], h[keep], f, tol, n_stable)
+    assert bool(acc.settled) and not bool(acc.sank)
+    np.testing.assert_allclose(float(acc.settle_time), j / f, atol=1e-9)
+    np.testing.assert_allclose(float(acc.last_mean), m[j + n_stable], rtol=1e-12)
+    # Cycle-mean height is h_ss plus the decayed transient; in-cycle amplitude is amp.
+    assert abs(float(acc.last_mean) - h_ss) < tol
+    np.testing.assert_allclose(float(acc.last_amp), amp, rtol=0.05)
+    np.testing.assert_allclose(float(acc.min_height), h[keep].min(), rtol=1e-12)
 
 
-def test_detector_flags_sinking_and_flying():
-    jax.config.update("jax_enable_x64", True)
-    try:
-        t = np.arange(0, 1.0, 1e-3)
-        sinking = 0.05 - 0.06 * t  # crosses the 5 mm sink level at t = 0.75 s
-        acc = _run_detector(t, sinking, 8.0, 0.5e-3, 3)
-        assert bool(acc.sank) and int(settle.classify(acc._replace(finite=jnp.array(True)))) == settle.SANK
-        flying = 0.3 - 0.1 * t  # above the 0.2 m reach throughout
-        acc = _run_detector(t, flying, 8.0, 0.5e-3, 3)
-        assert int(settle.classify(acc)) == settle.FLEW
-    finally:
-        jax.config.update("jax_enable_x64", False)
+def test_detector_flags_sinking_and_flying(x64):
+    t = np.arange(0, 1.0, 1e-3)
+    sinking = 0.05 - 0.06 * t  # crosses the 5 mm sink level at t = 0.75 s
+    acc = _run_detector(t, sinking, 8.0, 0.5e-3, 3)
+    assert bool(acc.sank) and int(settle.classify(acc)) == settle.SANK
+    flying = 0.3 - 0.1 * t  # above the 0.2 m reach throughout
+    acc = _run_detector(t, flying, 8.0, 0.5e-3, 3)
+    assert int(settle.classify(acc)) == settle.FLEW
 
 
 def _vertical(**kw):
@@ -127,7 +120,7 @@ def test_settled_height_matches_fixed_base_lift_map(settled_11hz):
 def test_settled_cycle_mean_is_stable(settled_11hz):
     cfg, flat = settled_11hz
     run = config.with_overrides(cfg, {"vertical.max_time": 3.0})
-    tr = engine.trajectories(run, [{"footpad": "rigid"}])
+    tr = traces.trajectories(run, [{"footpad": "rigid"}])
     t, h = tr["time"], tr["height"][0]
     m = _cycle_means(t, h, 11.0)
     after = m[int(np.ceil(flat["settle_time"][0] * 11.0)):]

@@ -108,31 +108,23 @@ def _random_cases(seed=0, n=12):
         yield pos, rot, rng.normal(0, 1.0, 3), rng.normal(0, 30.0, 3), rng.choice([1.0, 0.25])
 
 
-def test_tilted_spinning_pads_match_quadrature():
-    jax.config.update("jax_enable_x64", True)
-    try:
-        for pos, rot, v, w, ratio in _random_cases():
-            f, t = foot_wrench(pos, rot, v, w, pullout_radius_ratio=ratio, n_strips=512)
-            f_ref, t_ref = reference(pos, rot, v, w, ratio)
-            scale = max(np.linalg.norm(f_ref), 1e-3)
-            # Midpoint values in each strip: error ~ (2r/N)^2 curvature; 512 strips -> < 1e-4.
-            np.testing.assert_allclose(np.asarray(f), f_ref, atol=1e-4 * scale)
-            np.testing.assert_allclose(np.asarray(t), t_ref, atol=1e-4 * scale * R)
-    finally:
-        jax.config.update("jax_enable_x64", False)
+def test_tilted_spinning_pads_match_quadrature(x64):
+    for pos, rot, v, w, ratio in _random_cases():
+        f, t = foot_wrench(pos, rot, v, w, pullout_radius_ratio=ratio, n_strips=512)
+        f_ref, t_ref = reference(pos, rot, v, w, ratio)
+        scale = max(np.linalg.norm(f_ref), 1e-3)
+        # Midpoint values in each strip: error ~ (2r/N)^2 curvature; 512 strips -> < 1e-4.
+        np.testing.assert_allclose(np.asarray(f), f_ref, atol=1e-4 * scale)
+        np.testing.assert_allclose(np.asarray(t), t_ref, atol=1e-4 * scale * R)
 
 
-def test_strip_convergence_is_second_order():
-    jax.config.update("jax_enable_x64", True)
-    try:
-        pos, rot, v, w = np.array([0, 0, -0.004]), pad_axes([0.5, 0.1, -0.8]), np.array([0.3, 0, -1.2]), np.array(
-            [0, 20.0, 0])
-        f_ref, _ = reference(pos, rot, v, w)
-        errs = [np.linalg.norm(np.asarray(foot_wrench(pos, rot, v, w, n_strips=n)[0]) - f_ref) for n in (8, 16, 32, 64)]
-        orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
-        assert np.all(orders > 1.5), (errs, orders)
-    finally:
-        jax.config.update("jax_enable_x64", False)
+def test_strip_convergence_is_second_order(x64):
+    pos, rot, v, w = np.array([0, 0, -0.004]), pad_axes([0.5, 0.1, -0.8]), np.array([0.3, 0, -1.2]), np.array(
+        [0, 20.0, 0])
+    f_ref, _ = reference(pos, rot, v, w)
+    errs = [np.linalg.norm(np.asarray(foot_wrench(pos, rot, v, w, n_strips=n)[0]) - f_ref) for n in (8, 16, 32, 64)]
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(orders > 1.5), (errs, orders)
 
 
 def test_vmap_equals_loop_and_numpy_inputs():

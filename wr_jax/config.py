@@ -13,10 +13,13 @@ import math
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 Positive = Field(gt=0)
+# Settings that choose how a run executes, not what it simulates: never a sweep axis.
+NOT_SWEPT = {"sweepable": False}
 
 
 class _Frozen(BaseModel):
@@ -152,6 +155,11 @@ class Water(_Frozen):
         description="name -> pull-out radius ratio in (0, 1]",
     )
 
+    def pullout_ratio(self, footpads) -> np.ndarray:
+        """Pull-out radius ratio of each footpad name in ``footpads`` (any shape)."""
+        names, inverse = np.unique(np.asarray(footpads, dtype=str), return_inverse=True)
+        return np.array([self.footpads[str(n)] for n in names], float)[inverse].reshape(np.shape(footpads))
+
     @field_validator("footpads")
     @classmethod
     def _ratios(cls, v: dict[str, float]):
@@ -172,7 +180,8 @@ class Control(_Frozen):
 
 class Sim(_Frozen):
     timestep: float = Field(5e-4, gt=0, le=0.01, description="s")
-    integrator: Literal["euler", "implicitfast", "rk4"] = "euler"
+    # No RK4: its inner stages would run without the water wrench and loop correction of each stage.
+    integrator: Literal["euler", "implicitfast"] = "euler"
     solver: Literal["newton", "cg"] = "newton"
     # Newton converges in one iteration without contacts; 1/2 measured 1.3x faster than 2/4 with
     # lift equal to 5e-7 (benchmarks/README.md).
@@ -185,13 +194,15 @@ class Sim(_Frozen):
     exact_loops: bool = Field(
         True, description="add the -Jdot qdot term MJX's connect rows lack (see rollout)"
     )
-    precision: Literal["float32", "float64"] = "float32"
+    precision: Literal["float32", "float64"] = Field("float32", json_schema_extra=NOT_SWEPT)
     warmup_cycles: float = Field(1.0, ge=0, description="crank cycles discarded before averaging")
     average_cycles: int = Field(3, ge=1, description="whole crank cycles averaged over")
-    chunk_size: int | Literal["auto"] = Field("auto", description="simulations per compiled batch")
+    chunk_size: int | Literal["auto"] = Field("auto", description="simulations per compiled batch",
+                                              json_schema_extra=NOT_SWEPT)
     memory_budget_mb: float | Literal["auto"] = Field(
         "auto", description="device memory one chunk's simulations may use (MB); auto: half the "
-        "accelerator's memory, or a quarter of the host's RAM on a CPU (wr_jax.chunking.memory_budget)"
+        "accelerator's memory, or a quarter of the host's RAM on a CPU (wr_jax.chunking.memory_budget)",
+        json_schema_extra=NOT_SWEPT,
     )
 
     @field_validator("solref")
@@ -316,14 +327,15 @@ class Sampling(_Frozen):
 
 
 class Config(_Frozen):
-    name: str = "run"
-    experiment: Literal["fixed", "vertical", "roll"] = "fixed"
+    name: str = Field("run", json_schema_extra=NOT_SWEPT)
+    experiment: Literal["fixed", "vertical", "roll"] = Field("fixed", json_schema_extra=NOT_SWEPT)
     model: Literal["full", "reduced"] = Field(
         "full", description="full: the 3-D robot under MJX or C MuJoCo; reduced: closed-form legs at ideal "
-        "crank speed (wr_jax.reduced), fixed or vertical experiments"
+        "crank speed (wr_jax.reduced), fixed or vertical experiments", json_schema_extra=NOT_SWEPT
     )
     backend: Literal["mjx", "native"] = Field(
-        "mjx", description="mjx: JAX/MJX, jit + vmap; native: C MuJoCo on all cores (mujoco.batch)"
+        "mjx", description="mjx: JAX/MJX, jit + vmap; native: C MuJoCo on all cores (mujoco.batch)",
+        json_schema_extra=NOT_SWEPT
     )
     robot: Robot = Robot()
     gait: Gait = Gait()
@@ -336,7 +348,7 @@ class Config(_Frozen):
     roll: Roll = Roll()
     # axis -> list of values or {start, stop, num}; parsed and checked value by value in grid.axes
     sweep: dict[str, Any] = Field(default_factory=dict)
-    sampling: Sampling = Sampling()
+    sampling: Sampling = Field(Sampling(), json_schema_extra=NOT_SWEPT)
 
     @model_validator(mode="after")
     def _footpad_known(self):
@@ -448,10 +460,32 @@ def resolve_axis(axis: str, where: str = "sweep.") -> str:
     return key
 
 
-def with_overrides(cfg: Config, overrides: dict[str, Any]) -> Config:
-    """A copy of ``cfg`` with dotted keys set and the whole config validated again."""
+def is_sweepable(key: str) -> bool:
+    """False for the settings (or sections) marked NOT_SWEPT along the dotted ``key``'s path."""
+    model: Any = Config
+    for p in key.split("."):
+        info = model.model_fields[p]
+        if (info.json_schema_extra or {}).get("sweepable") is False:
+            return False
+        model = info.annotation
+    return True
+
+
+def get(cfg: Config, key: str) -> Any:
+    """The value of a dotted key (``"robot.inertia.roll"``)."""
+    node: Any = cfg
+    for p in key.split("."):
+        node = getattr(node, p)
+    return node
+
+
+def with_overrides(cfg: Config, overrides: dict[str, Any], keep_sweep: bool = True) -> Config:
+    """A copy of ``cfg`` with dotted keys set and the whole config validated again.
+
+    ``keep_sweep=False`` drops the ``sweep`` (the config of one point of a sweep).
+    """
     if not overrides:
-        return cfg
+        return cfg if keep_sweep else cfg.model_copy(update={"sweep": {}})
     data = cfg.model_dump()
     for key, value in overrides.items():
         node = data
@@ -459,7 +493,8 @@ def with_overrides(cfg: Config, overrides: dict[str, Any]) -> Config:
         for p in parents:
             node = node[p]
         node[leaf] = value
-    data["sweep"] = {}
+    if not keep_sweep:
+        data["sweep"] = {}
     try:
         return Config.model_validate(data)
     except ValidationError as err:

@@ -23,11 +23,11 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from .kinematics import Links, leg_joint_angles
+from .kinematics import LinkLengths, leg_joint_angles
 from .model import Layout
 
 
-def joint_coordinates(shaft, layout: Layout, links: Links):
+def joint_coordinates(shaft, layout: Layout, links: LinkLengths):
     """(nv,) joint coordinates of the mechanism dofs at shaft angles ``shaft`` (2,); others 0."""
     phi_ref = jnp.asarray(layout.leg_phi_ref, shaft.dtype)
     q = jnp.zeros(layout.nv, shaft.dtype)
@@ -37,7 +37,7 @@ def joint_coordinates(shaft, layout: Layout, links: Links):
     return q
 
 
-def kinematic_basis(shaft, shaft_vel, layout: Layout, links: Links):
+def kinematic_basis(shaft, shaft_vel, layout: Layout, links: LinkLengths):
     """G = dq/dphi (nv, 2) and the velocity-product acceleration dG/dt omega (nv,)."""
 
     def qdot(s):
@@ -63,7 +63,7 @@ def motor_torque(mass_matrix, bias, q_water, shaft, shaft_vel, t, params, layout
       q_water: (nv,) generalized water force of this step.
       shaft, shaft_vel: (2,) measured shaft angles (rad) and speeds (rad/s).
       t: time (s).
-      params: the run's :class:`~wr_jax.rollout.RunParams`.
+      params: the run's :class:`~wr_jax.params.RunParams`.
       feedforward: if False, only the inertia-scaled feedback G^T M G a_cmd is applied.
     """
     phi_d, omega_d = reference(t, params.frequency, params.phase0, params.direction)

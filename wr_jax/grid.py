@@ -17,10 +17,7 @@ import numpy as np
 from pydantic import ValidationError
 from scipy.stats import qmc
 
-from .config import AXIS_ALIASES, Config, ConfigError, Range, resolve_axis, with_overrides
-
-# Axes that enter a batch as traced numbers; every other axis rebuilds the model.
-RUN_KEYS = {"run.frequency", "run.height", "run.velocity", "run.roll", "run.footpad"}
+from .config import AXIS_ALIASES, Config, ConfigError, Range, get, is_sweepable, resolve_axis, with_overrides
 
 
 @dataclass(frozen=True)
@@ -28,10 +25,6 @@ class Axis:
     name: str  # as written in the config ("frequency", "robot.mass")
     key: str  # full dotted key ("run.frequency")
     values: tuple[Any, ...]
-
-    @property
-    def is_run(self) -> bool:
-        return self.key in RUN_KEYS
 
 
 def _values(name: str, spec, sampled: bool = False) -> list | Range:
@@ -76,6 +69,9 @@ def _checked_axes(cfg: Config, sampled: bool) -> list[tuple[Axis, Range | None]]
         key = resolve_axis(name)
         if key.startswith("sampling."):
             raise ConfigError(f"sweep.{name}: the sampling settings choose the points; they cannot be swept")
+        if not is_sweepable(key):
+            raise ConfigError(f"sweep.{name}: {key} chooses how the sweep runs, not what it simulates; "
+                              "it cannot be swept (run one config per value)")
         vals = _values(name, spec, sampled)
         rng = vals if isinstance(vals, Range) else None
         if rng is not None:
@@ -157,9 +153,7 @@ def design(cfg: Config) -> Design:
 
 
 def _is_int_setting(cfg: Config, key: str) -> bool:
-    node: Any = cfg
-    for p in key.split("."):
-        node = getattr(node, p)
+    node = get(cfg, key)
     return isinstance(node, int) and not isinstance(node, bool)
 
 

@@ -16,7 +16,7 @@ from typing import NamedTuple
 import jax.numpy as jnp
 
 
-class Links(NamedTuple):
+class LinkLengths(NamedTuple):
     """Link lengths (m) of one leg: ground l1, crank l2, coupler l3, rocker l4, extension l5."""
 
     l1: float
@@ -36,7 +36,7 @@ class LegPose(NamedTuple):
     rocker_angle: jnp.ndarray  # theta4, angle of B - C
 
 
-def leg_pose(phi, links: Links) -> LegPose:
+def leg_pose(phi, links: LinkLengths) -> LegPose:
     """Assemble the leg at crank angle ``phi`` on the branch that puts the foot below the crank.
 
     B is the intersection of the circle of radius l3 about A and of radius l4 about C lying
@@ -66,7 +66,25 @@ def pad_normal(coupler_angle):
     return jnp.stack([jnp.sin(coupler_angle), -jnp.cos(coupler_angle)], axis=-1)
 
 
-def leg_joint_angles(phi, phi_ref, links: Links):
+def pad_axes_torso(coupler_angle):
+    """Pad axes (..., 3, 3) in the torso frame: columns lateral (+y), in-plane, stroke-face normal.
+
+    The mechanism plane's (u, z) maps to the torso's (x, z) as x = x_O - u (u points rearward),
+    so the normal (n_u, n_z) becomes (-n_u, 0, n_z).
+    """
+    n_uz = pad_normal(coupler_angle)
+    n = jnp.stack([-n_uz[..., 0], jnp.zeros_like(n_uz[..., 0]), n_uz[..., 1]], axis=-1)
+    lateral = jnp.broadcast_to(jnp.array([0.0, 1.0, 0.0], n.dtype), n.shape)
+    return jnp.stack([lateral, jnp.cross(n, lateral), n], axis=-1)
+
+
+def to_torso(p_uz, x_o, h_com):
+    """Mechanism-plane points (..., 2) as torso-frame (x, 0, z) of a leg whose crank axis is at x_O."""
+    p_uz = jnp.asarray(p_uz)
+    return jnp.stack([x_o - p_uz[..., 0], jnp.zeros_like(p_uz[..., 0]), -h_com + p_uz[..., 1]], axis=-1)
+
+
+def leg_joint_angles(phi, phi_ref, links: LinkLengths):
     """Relative joint angles (crank, coupler, rocker) of a leg assembled at ``phi_ref``.
 
     The MJCF is written at ``phi_ref`` with every joint at zero, so the hinge angles at ``phi``

@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from .config import Config
-from .kinematics import Links, leg_pose, pad_normal
+from .kinematics import LinkLengths, leg_pose, pad_axes_torso
 
 TORSO_JOINTS = {
     "fixed": "",
@@ -31,17 +31,31 @@ TORSO_JOINTS = {
 }
 LEGS = ("front_left", "front_right", "rear_left", "rear_right")
 MOTORS = ("front", "rear")
+LEG_MOTOR = np.array([0, 0, 1, 1])  # the shaft (motor) that drives each leg
 
 
-def links_of(cfg: Config) -> Links:
+def links_of(cfg: Config) -> LinkLengths:
     k = cfg.robot.links
-    return Links(k.l1, k.l2, k.l3, k.l4, k.l5)
+    return LinkLengths(k.l1, k.l2, k.l3, k.l4, k.l5)
 
 
-def leg_reference_angles(cfg: Config) -> np.ndarray:
-    """Crank angle (rad) of each leg when its shaft joint is zero: left 0, right left_right_phase."""
-    lr = math.radians(cfg.gait.left_right_phase)
+# The gait, written once: a leg's crank angle = its shaft's angle + its arm's offset on the shaft.
+def leg_reference_angles(left_right_phase) -> np.ndarray:
+    """Crank angle (rad) of each leg when its shaft joint is zero: left 0, right ``left_right_phase`` (deg)."""
+    lr = math.radians(left_right_phase)
     return np.array([0.0, lr, 0.0, lr])
+
+
+def shaft_phases(initial_crank_angle, front_rear_phase) -> np.ndarray:
+    """Shaft angles (..., 2) in rad at t = 0: front at the initial angle, rear ``front_rear_phase`` ahead (deg)."""
+    initial, fr = np.broadcast_arrays(np.asarray(initial_crank_angle, float), np.asarray(front_rear_phase, float))
+    return np.radians(np.stack([initial, initial + fr], axis=-1))
+
+
+def leg_phases(gait) -> np.ndarray:
+    """Crank angle (rad) of each leg at t = 0 for a ``config.Gait``."""
+    shafts = shaft_phases(gait.initial_crank_angle, gait.front_rear_phase)
+    return shafts[LEG_MOTOR] + leg_reference_angles(gait.left_right_phase)
 
 
 def _crank_axes_x(cfg: Config) -> tuple[float, float]:
@@ -68,7 +82,7 @@ def build_mjcf(cfg: Config) -> str:
     """
     r, s, w = cfg.robot, cfg.sim, cfg.water
     links = links_of(cfg)
-    phi_ref = leg_reference_angles(cfg)
+    phi_ref = leg_reference_angles(cfg.gait.left_right_phase)
     x_front, x_rear = _crank_axes_x(cfg)
     half_w = r.leg_width / 2
     lm = r.link_mass
@@ -76,10 +90,7 @@ def build_mjcf(cfg: Config) -> str:
     def leg_bodies(leg: int, side_y: float):
         pose = leg_pose(phi_ref[leg], links)
         a, b, f = (np.asarray(p) for p in (pose.crank_pin, pose.rocker_pin, pose.foot))
-        n_uz = np.asarray(pad_normal(pose.coupler_angle))
-        n = np.array([-n_uz[0], 0.0, n_uz[1]])
-        lateral = np.array([0.0, 1.0, 0.0])
-        yaxis = np.cross(n, lateral)
+        lateral, yaxis, n = np.asarray(pad_axes_torso(pose.coupler_angle)).T
         name = LEGS[leg]
         coupler = f"""
           <body name="{name}_coupler" pos="{-a[0]:.9g} {side_y:.9g} {a[1]:.9g}">
@@ -119,7 +130,7 @@ def build_mjcf(cfg: Config) -> str:
 
     front = mechanism(0, x_front)
     rear = mechanism(1, x_rear)
-    integrator = {"euler": "Euler", "implicitfast": "implicitfast", "rk4": "RK4"}[s.integrator]
+    integrator = {"euler": "Euler", "implicitfast": "implicitfast"}[s.integrator]
     solver = {"newton": "Newton", "cg": "CG"}[s.solver]
     i = r.inertia
     return f"""<mujoco model="water_runner">
@@ -190,7 +201,7 @@ def layout(mj: mujoco.MjModel, cfg: Config) -> Layout:
         return mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, name)
 
     crank_dof = np.array([mj.jnt_dofadr[jid(f"{m}_crank")] for m in MOTORS])
-    leg_motor = np.array([0, 0, 1, 1])
+    leg_motor = LEG_MOTOR
     leg_dofs = np.array(
         [[crank_dof[leg_motor[k]], mj.jnt_dofadr[jid(f"{n}_coupler")], mj.jnt_dofadr[jid(f"{n}_rocker")]]
          for k, n in enumerate(LEGS)]
@@ -211,7 +222,7 @@ def layout(mj: mujoco.MjModel, cfg: Config) -> Layout:
         crank_dof=crank_dof,
         leg_dofs=leg_dofs,
         leg_motor=leg_motor,
-        leg_phi_ref=leg_reference_angles(cfg),
+        leg_phi_ref=leg_reference_angles(cfg.gait.left_right_phase),
         pad_site=pad_site,
         pad_body=pad_body,
         pad_dof_mask=mask,

@@ -25,7 +25,9 @@ import mujoco
 import numpy as np
 from mujoco import batch as mj_batch
 
-from .rollout import EXPERIMENTS, RunParams, Static, forces, initial_state
+from . import experiments
+from .params import RunParams, Static
+from .rollout import forces, initial_state
 
 FIELDS = ("site_xpos", "site_xmat", "cdof", "subtree_com", "xpos", "xmat", "xipos", "qpos", "qvel", "qfrc_bias")
 
@@ -53,14 +55,14 @@ def _dense_index(mj: mujoco.MjModel):
 
 @partial(jax.jit, static_argnames=("static", "nv"))
 def _step(state: State, m_vals, rows, cols, acc, t, dt, params: RunParams, failed, static: Static, nv: int):
-    exp = EXPERIMENTS[static.experiment]
+    exp = experiments.get(static.experiment)
     lower = jnp.zeros((m_vals.shape[0], nv, nv), m_vals.dtype).at[:, rows, cols].set(m_vals)
     mass = lower + jnp.swapaxes(lower, 1, 2) - jnp.eye(nv, dtype=m_vals.dtype) * lower  # symmetric fill
 
     def one(s, m, a, p, bad):
         tau, q_water, out = forces(s, m, t, p, static)
         ok = jnp.isfinite(s.qpos).all() & jnp.isfinite(s.qvel).all() & ~bad
-        frozen = exp.done(a, t, p) | ~a.finite
+        frozen = exp.done(a, t, p) | ~a.health.finite
         new = exp.update(a, out, t, dt, p, ok)
         a = jax.tree.map(lambda old, nw: jnp.where(frozen, old, nw), a, new)
         return tau, q_water, a, frozen
@@ -82,7 +84,7 @@ def run_chunk(models: list[mujoco.MjModel], params: RunParams, static: Static, n
     ``dtype``, as the MJX path does.
     """
     params = jax.tree.map(lambda x: jnp.asarray(x, dtype), params)
-    exp = EXPERIMENTS[static.experiment]
+    exp = experiments.get(static.experiment)
     n = len(models)
     mj = models[0]
     b = mj_batch.Batch(mj, n, nthread=nthread if nthread is not None else os.cpu_count() or 1, persistent=True)

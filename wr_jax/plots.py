@@ -12,6 +12,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
+from .experiments.vertical import OUTCOMES  # noqa: E402
+
 
 def _first_of_other_axes(da: xr.DataArray, keep: set[str]) -> tuple[xr.DataArray, str]:
     """Select the first value of every dim not in ``keep``; say which in a note."""
@@ -120,7 +122,6 @@ def basin_map(ds: xr.Dataset, path: Path | None = None):
     """Outcome class over (initial height x frequency), a panel per footpad (and initial velocity)."""
     from matplotlib.colors import BoundaryNorm, ListedColormap
 
-    from .settle import OUTCOMES
 
     out = ds["outcome"]
     out, note = _first_of_other_axes(out, {"frequency", "height", "footpad", "velocity"})

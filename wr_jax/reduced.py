@@ -22,27 +22,22 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import settle
 from .config import Config
-from .kinematics import Links, leg_pose, pad_normal
-from .model import links_of
+from .experiments import vertical as settle
+from .kinematics import LinkLengths, leg_pose, pad_axes_torso, to_torso
+from .model import leg_phases, links_of
 from .water import foot_wrench
 
 
-def _pad_state(phi, links: Links, x_o: float, h_com: float):
+def _pad_state(phi, links: LinkLengths, x_o: float, h_com: float):
     """Pad centre (3,), axes (3, 3), d(centre)/d(phi) (3,) and d(theta3)/d(phi) in the torso frame."""
 
     def geom(p):
         pose = leg_pose(p, links)
-        centre = jnp.array([x_o - pose.foot[0], 0.0, -h_com + pose.foot[1]])
-        return centre, pose.coupler_angle
+        return to_torso(pose.foot, x_o, h_com), pose.coupler_angle
 
     (centre, theta3), (dcentre, dtheta3) = jax.jvp(geom, (phi,), (jnp.ones_like(phi),))
-    n_uz = pad_normal(theta3)
-    n = jnp.array([-n_uz[0], 0.0, n_uz[1]])
-    lateral = jnp.array([0.0, 1.0, 0.0])
-    rot = jnp.stack([lateral, jnp.cross(n, lateral), n], axis=1)
-    return centre, rot, dcentre, dtheta3
+    return centre, pad_axes_torso(theta3), dcentre, dtheta3
 
 
 def leg_force(phi, omega, height, body_velocity, ratio, cfg_tuple, n_strips):
@@ -61,12 +56,6 @@ def leg_force(phi, omega, height, body_velocity, ratio, cfg_tuple, n_strips):
 def _cfg_tuple(cfg: Config):
     r, w = cfg.robot, cfg.water
     return (links_of(cfg), r.links.l7 - r.l_com, r.h_com, w.radius, w.drag_coefficient, w.density, w.gravity)
-
-
-def leg_phases(cfg: Config) -> np.ndarray:
-    g = cfg.gait
-    lr, fr = np.radians(g.left_right_phase), np.radians(g.front_rear_phase)
-    return np.array([0.0, lr, fr, fr + lr]) + np.radians(g.initial_crank_angle)
 
 
 def _wrench_at(centre, rot, dcentre, dtheta3, omega, height, body_velocity, ratio, cfg_tuple, n_strips):
@@ -98,19 +87,13 @@ def _fixed(frequency, height, ratio, direction, cfg_key, shifts, n_samples, n_st
     return jax.lax.map(one, (frequency, height, ratio), batch_size=batch)
 
 
-def _ratios(cfg: Config, footpad: np.ndarray) -> np.ndarray:
-    """Pull-out radius ratio of each point's footpad name."""
-    names, inverse = np.unique(footpad, return_inverse=True)
-    return np.array([cfg.water.footpads[str(n)] for n in names], float)[inverse].reshape(footpad.shape)
-
-
 def fixed_base(cfg: Config, frequency, height, footpad, n_samples: int = 128) -> dict[str, np.ndarray]:
     """Cycle-mean lift and thrust (N) and lift extrema of the four legs, vectorised over points."""
     frequency, height, footpad = np.broadcast_arrays(np.asarray(frequency, float), np.asarray(height, float),
                                                      np.asarray(footpad))
-    ratio = _ratios(cfg, footpad)
+    ratio = cfg.water.pullout_ratio(footpad)
     # Leg phases as whole sample shifts (exact for pace and trot with an even n_samples).
-    shifts = tuple(int(s) for s in np.round(leg_phases(cfg) / (2 * np.pi) * n_samples).astype(int) % n_samples)
+    shifts = tuple(int(s) for s in np.round(leg_phases(cfg.gait) / (2 * np.pi) * n_samples).astype(int) % n_samples)
     lift, thrust, lmax, lmin = _fixed(jnp.asarray(frequency.ravel(), jnp.float32), jnp.asarray(height.ravel()),
                                       jnp.asarray(ratio.ravel()), float(cfg.gait.crank_direction), _cfg_tuple(cfg),
                                       shifts, n_samples, cfg.water.n_strips, min(1024, frequency.size))
@@ -150,13 +133,13 @@ def vertical(cfg: Config, frequency, height, footpad, velocity=0.0) -> dict[str,
 
     frequency, height, velocity, footpad = np.broadcast_arrays(
         *(np.asarray(x, float) for x in (frequency, height, velocity)), np.asarray(footpad))
-    ratio = _ratios(cfg, footpad)
+    ratio = cfg.water.pullout_ratio(footpad)
     v = cfg.vertical
     n_steps = int(np.ceil(v.max_time / cfg.sim.timestep))
     outcome, steady = _vertical(
         jnp.asarray(frequency.ravel(), jnp.float32), jnp.asarray(height.ravel(), jnp.float32),
         jnp.asarray(velocity.ravel(), jnp.float32), jnp.asarray(ratio.ravel(), jnp.float32),
-        jnp.asarray(leg_phases(cfg), jnp.float32), float(cfg.gait.crank_direction), float(cfg.robot.mass),
+        jnp.asarray(leg_phases(cfg.gait), jnp.float32), float(cfg.gait.crank_direction), float(cfg.robot.mass),
         float(cfg.sim.timestep), (v.settle_tolerance, v.settle_cycles, v.sink_height, reach(cfg)),
         _cfg_tuple(cfg), n_steps, cfg.water.n_strips)
     return {"outcome": np.asarray(outcome).reshape(frequency.shape),

@@ -22,7 +22,7 @@ import xarray as xr  # noqa: E402
 
 from . import config as config_mod  # noqa: E402
 from . import convergence, reduced  # noqa: E402
-from .kinematics import leg_pose, pad_normal  # noqa: E402
+from .kinematics import leg_pose, pad_axes_torso  # noqa: E402
 from .model import links_of  # noqa: E402
 from .search import grid_search  # noqa: E402
 
@@ -32,7 +32,7 @@ PADS = {"rigid": 1.0, "compliant": 0.25, "compliant_text": 0.56}
 
 def _configs(quick: bool) -> dict[str, config_mod.Config]:
     lift_file = config_mod.load("configs/lift.yaml")
-    lift = config_mod.with_overrides(lift_file, {"water.footpads": PADS})  # (overrides drop the sweep)
+    lift = config_mod.with_overrides(lift_file, {"water.footpads": PADS})
     height = config_mod.load("configs/height.yaml")
     roll = config_mod.load("configs/roll.yaml")
     conv_dt = config_mod.load("configs/convergence_dt.yaml")
@@ -68,8 +68,7 @@ def foot_path_figure(cfg: config_mod.Config, frequency: float, height: float, pa
     pose = leg_pose(phi, links)
     foot = np.asarray(pose.foot)
     x, z = -foot[:, 0] * 100, (foot[:, 1] - r.h_com + height) * 100  # cm ahead of the crank, above water
-    n_uz = np.asarray(pad_normal(pose.coupler_angle))
-    n = np.stack([-n_uz[:, 0], n_uz[:, 1]], axis=1)
+    n = np.asarray(pad_axes_torso(pose.coupler_angle))[:, [0, 2], 2]  # stroke-face normal, torso (x, z)
     v = np.gradient(np.stack([x, z], axis=1), phi, axis=0) * cfg.gait.crank_direction
     speed = np.linalg.norm(v, axis=1) / 100 * 2 * np.pi * frequency  # m/s
     align = np.abs(np.sum(n * v, axis=1)) / np.linalg.norm(v, axis=1)
@@ -122,7 +121,7 @@ def _interp_crossing(x, y, level):
     return math.nan
 
 
-def claims(lift: xr.Dataset, height: xr.Dataset, roll: xr.Dataset, fig3: dict) -> list[dict]:
+def claims(cfg: config_mod.Config, lift: xr.Dataset, height: xr.Dataset, roll: xr.Dataset, fig3: dict) -> list[dict]:
     """The paper's quantitative claims beside ours."""
     w = _weight(lift)
     rigid = lift["lift"].sel(footpad="rigid")
@@ -140,7 +139,7 @@ def claims(lift: xr.Dataset, height: xr.Dataset, roll: xr.Dataset, fig3: dict) -
     if "velocity" in sh.dims:
         sh = sh.sel(velocity=0.0)
     settled_f = sorted({float(f) for f in sh["frequency"].values if np.isfinite(sh.sel(frequency=f).values).all()})
-    rho, d = 1000.0, 2 * 0.02
+    rho, d = cfg.water.density, 2 * cfg.water.radius
     re = rho * fig3["max_speed"] * d / WATER_VISCOSITY
     at7 = {"frequency": 7.0, "height": 0.05}
     rm = float(lift["roll_moment_abs_mean"].sel(footpad="rigid").sel(at7, method="nearest"))
@@ -232,7 +231,7 @@ def build(out: Path, quick: bool = False, log=print) -> dict:
     red = reduced.fixed_base(cfgs["lift"], f, h, p)
     t_red = time.perf_counter() - t
     err = np.abs(red["lift"] - lift["lift"].values) / np.nanmax(np.abs(lift["lift"].values))
-    rows = claims(lift, ds["height"], ds["roll"], fig3)
+    rows = claims(cfgs["lift"], lift, ds["height"], ds["roll"], fig3)
     # Vertical: the 1-D body ODE against the 3-D steady heights, from the highest initial height at rest.
     sh = ds["height"]["steady_height"]
     sh = sh.sel(velocity=0.0) if "velocity" in sh.dims else sh

@@ -3,17 +3,17 @@
 from __future__ import annotations
 
 import os
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 import yaml
 
+from . import experiments
 from .config import Config
 from .engine import RunInfo
 from .grid import Axis, Design, as_design
-from .rollout import EXPERIMENTS
+from .store import code_hash, package_version
 
 # Extra dims of vector-valued variables.
 EXTRA_DIMS = {"leg_lift": ("leg", ["front_left", "front_right", "rear_left", "rear_right"]),
@@ -21,13 +21,6 @@ EXTRA_DIMS = {"leg_lift": ("leg", ["front_left", "front_right", "rear_left", "re
               "side_lift_max": ("side", ["left", "right"]), "side_lift_min": ("side", ["left", "right"])}
 COORD_UNITS = {"frequency": "Hz", "height": "m", "velocity": "m/s", "roll": "deg", "footpad": "",
                "inertia": "kg m^2", "robot.inertia.roll": "kg m^2", "gait": "deg or name", "robot.mass": "kg"}
-
-
-def _package_version() -> str:
-    try:
-        return version("wr_jax")
-    except PackageNotFoundError:
-        return "unknown"
 
 
 def _coords(design: Design) -> tuple[list[str], list[int], dict]:
@@ -48,7 +41,7 @@ def to_dataset(cfg: Config, design: Design | list[Axis], flat: dict[str, np.ndar
     design = as_design(design)
     dims, shape, coords = _coords(design)
     data_vars = {}
-    for name, (units, desc) in EXPERIMENTS[cfg.experiment].VARIABLES.items():
+    for name, (units, desc) in experiments.get(cfg.experiment).VARIABLES.items():
         if name not in flat:  # the reduced model gives a subset
             continue
         v = flat[name]
@@ -65,7 +58,8 @@ def to_dataset(cfg: Config, design: Design | list[Axis], flat: dict[str, np.ndar
         "model": cfg.model,
         "config": yaml.safe_dump(cfg.model_dump(mode="json"), sort_keys=False),
         "weight_N": weight,
-        "wr_jax_version": _package_version(),
+        "wr_jax_version": package_version(),
+        "code_hash": code_hash(),
         "platform": info.platform,
         "device_kind": info.device_kind,
         "n_points": info.n_points,
@@ -92,11 +86,11 @@ def write(ds: xr.Dataset, path: Path) -> None:
 
 def summary(ds: xr.Dataset) -> str:
     """One line: how many runs were invalid (by reason) or, for a free body, each outcome."""
-    exp = EXPERIMENTS[ds.attrs["experiment"]]
-    if "outcome" in ds:
+    exp = experiments.get(ds.attrs["experiment"])
+    if "outcome" in ds and exp.OUTCOMES:
         codes, names = ds["outcome"].values.ravel(), exp.OUTCOMES
     elif "reason" in ds:
-        codes, names = ds["reason"].values.ravel(), exp.REASONS
+        codes, names = ds["reason"].values.ravel(), experiments.REASONS
     else:
         return f"{ds['valid'].size} runs: {int(ds['valid'].values.sum())} valid"
     counts = {names[k]: int((codes == k).sum()) for k in names if (codes == k).any()}

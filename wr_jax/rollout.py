@@ -18,52 +18,10 @@ import jax.numpy as jnp
 from mujoco import mjx
 from mujoco.mjx._src.support import jac_dot  # not re-exported by mujoco.mjx
 
-from . import capsize, control, metrics, settle
-from .kinematics import Links
+from . import control, experiments
 from .model import Layout
+from .params import RunParams, Static
 from .water import foot_wrench
-
-EXPERIMENTS = {"fixed": metrics, "vertical": settle, "roll": capsize}
-
-
-class RunParams(NamedTuple):
-    """What one simulation of a batch may vary without recompiling (all scalars, SI, rad)."""
-
-    frequency: jax.Array  # Hz
-    height: jax.Array  # COM above the free surface (initial, if the body moves), m
-    velocity: jax.Array  # initial vertical COM velocity, m/s (free body only)
-    roll0: jax.Array  # initial roll angle, rad (roll experiment only)
-    pullout_ratio: jax.Array
-    radius: jax.Array
-    drag_coefficient: jax.Array
-    density: jax.Array
-    gravity: jax.Array
-    phase0: jax.Array  # (2,) shaft reference angles at t = 0, rad
-    direction: jax.Array  # +1 / -1
-    natural_frequency: jax.Array  # rad/s
-    warmup_cycles: jax.Array
-    average_cycles: jax.Array
-    max_loop_gap: jax.Array  # m
-    max_tracking_error: jax.Array
-    max_time: jax.Array  # s, free body: longest run
-    transient: jax.Array  # s, roll: time before statistics
-    capsize_angle: jax.Array  # rad
-    settle_tolerance: jax.Array  # m
-    settle_cycles: jax.Array
-    sink_height: jax.Array  # m
-    reach: jax.Array  # m, COM height above which no pad reaches the water
-
-
-class Static(NamedTuple):
-    """What shapes the compiled program (hashable: it keys the jit cache)."""
-
-    layout: Layout
-    links: Links
-    n_strips: int
-    feedforward: bool
-    integrator: str
-    exact_loops: bool = True
-    experiment: str = "fixed"
 
 
 class StepOut(NamedTuple):
@@ -207,7 +165,7 @@ def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static) -> tup
     d = mjx.fwd_actuation(m, d)
     d = mjx.fwd_acceleration(m, d)
     d = mjx.solve(m, d)
-    integrate = {"euler": mjx.euler, "implicitfast": mjx.implicit, "rk4": mjx.rungekutta4}
+    integrate = {"euler": mjx.euler, "implicitfast": mjx.implicit}
     return integrate[static.integrator](m, d), out
 
 
@@ -218,13 +176,13 @@ def simulate(m: mjx.Model, params: RunParams, static: Static) -> dict[str, jax.A
     (the averaging window's end, a settled or sunk body), and a run that goes non-finite stops
     at once.  Under vmap the batch runs until its last member is done.
     """
-    exp = EXPERIMENTS[static.experiment]
+    exp = experiments.get(static.experiment)
     dt = m.opt.timestep
     d0 = initial_data(m, params, static)
 
     def cond(carry):
         _, acc, k = carry
-        return ~exp.done(acc, k.astype(dt.dtype) * dt, params) & acc.finite
+        return ~exp.done(acc, k.astype(dt.dtype) * dt, params) & acc.health.finite
 
     def body(carry):
         d, acc, k = carry

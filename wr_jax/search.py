@@ -8,8 +8,8 @@ from pathlib import Path
 import jax
 import xarray as xr
 
-from . import boundary, engine, grid, plots, reduced, results
 from . import config as config_mod
+from . import engine, grid, plots, reduced, results, roll_boundary, traces
 from .store import ChunkStore
 
 # Figures each experiment draws, with the variables or axes they need.
@@ -57,10 +57,10 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool = 
     ds = results.to_dataset(cfg, design, flat, info)
     if cfg.experiment == "roll" and cfg.model == "full":
         freqs = ds["frequency"].values if "frequency" in ds.dims else [cfg.run.frequency]
-        ds = ds.merge(boundary.pendulum_dataset(cfg, freqs), combine_attrs="override")
+        ds = ds.merge(roll_boundary.pendulum_dataset(cfg, freqs), combine_attrs="override")
     writer = out is not None and jax.process_index() == 0
     cases = getattr(cfg, cfg.experiment).trajectories if cfg.experiment in TRAJECTORY_FIGURES else []
-    tr = results.trajectory_dataset(cfg, engine.trajectories(cfg, cases)) if cases and writer else None
+    tr = results.trajectory_dataset(cfg, traces.trajectories(cfg, cases)) if cases and writer else None
     if writer:
         out = Path(out)
         results.write(ds, out / "results.nc")

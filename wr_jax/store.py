@@ -3,22 +3,26 @@
 Layout of ``OUT/chunks/`` while a sweep runs (removed once ``results.nc`` is written):
 
 - ``manifest.json``: the resolved config (sweep and sampling included), the chunk plan
-  ([points, chunk length] per compiled group) and the package version;
+  ([points, chunk length] per compiled group), the package version and a hash of its source;
 - ``GGG-CCCCCC.npz``: chunk ``C`` of group ``G``, its design point indices and its results,
   written to a hidden temporary file and renamed, so a chunk file is either whole or absent.
 
 A run finds an existing manifest only if an earlier one did not finish: without ``resume``
 it refuses to overwrite it; with ``resume`` the config and the chunk plan must equal the old
-ones, and the chunks on disk are read back instead of simulated.  Chunks are pure functions
-of the config and the chunk plan, so the resumed dataset equals an uninterrupted one.
+ones, the code that computed them must be this code (same package version and source hash),
+and the chunks on disk are read back instead of simulated.  Chunks are pure functions of the
+config, the chunk plan and the code, so the resumed dataset equals an uninterrupted one.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import re
 import shutil
+from functools import cache
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 import jax
@@ -45,6 +49,23 @@ def differences(old: dict, new: dict) -> list[str]:
     a, b = _flat(old), _flat(new)
     return [f"{k}: {a.get(k, '<unset>')!r} -> {b.get(k, '<unset>')!r}"
             for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
+
+
+def package_version() -> str:
+    try:
+        return version("wr_jax")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+@cache
+def code_hash() -> str:
+    """First 16 hex digits of the sha256 of the package's source files (paths and contents)."""
+    root = Path(__file__).parent
+    h = hashlib.sha256()
+    for p in sorted(root.rglob("*.py")):
+        h.update(p.relative_to(root).as_posix().encode() + b"\0" + p.read_bytes())
+    return h.hexdigest()[:16]
 
 
 def _sync(name: str) -> None:
@@ -76,6 +97,12 @@ class ChunkStore:
                 raise ConfigError(
                     f"--out {str(self.out)!r} holds an unfinished run ({len(found)} chunk(s) done); pass --resume "
                     f"to continue it, or delete {str(self.dir)!r} to start again")
+            code = (old.get("wr_jax_version"), old.get("code_hash"))
+            if code != (package_version(), code_hash()):
+                raise ConfigError(
+                    f"--resume: the chunks in {str(self.out)!r} were computed by other code (wr_jax {code[0]}, source "
+                    f"{code[1]}) than this (wr_jax {package_version()}, source {code_hash()}); their results may "
+                    f"differ: delete {str(self.dir)!r} to start again, or resume with that code")
             diff = differences(old["config"], self.config)
             if diff:
                 more = f" and {len(diff) - 5} more" if len(diff) > 5 else ""
@@ -92,7 +119,8 @@ class ChunkStore:
         if jax.process_index() == 0 and not self.manifest.exists():
             self.dir.mkdir(parents=True, exist_ok=True)
             manifest = {"format": FORMAT, "config": self.config, "chunk_plan": plan, "chunks": n_chunks,
-                        "processes": jax.process_count()}
+                        "processes": jax.process_count(), "wr_jax_version": package_version(),
+                        "code_hash": code_hash()}
             _atomic(self.manifest, lambda f: f.write(json.dumps(manifest, indent=1).encode()))
         _sync("wr_jax: store open")
         self.dir.mkdir(parents=True, exist_ok=True)

@@ -59,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         dist = distributed.settings(args)  # checked before any file is read or JAX starts
         cfg = config_mod.load(args.config)
-        cfg = config_mod.with_overrides(cfg, _parse_set(args.set)).model_copy(update={"sweep": cfg.sweep})
+        cfg = config_mod.with_overrides(cfg, _parse_set(args.set))
         design = grid.design(cfg)
         n = design.n_points
         if n > MAX_POINTS and not args.yes:

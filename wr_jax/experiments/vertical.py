@@ -24,7 +24,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from . import metrics
+from . import common
 
 SETTLED, SANK, FLEW, DIVERGED, UNSETTLED = 0, 1, 2, 3, 4
 OUTCOMES = {SETTLED: "settled", SANK: "sank", FLEW: "flew", DIVERGED: "diverged", UNSETTLED: "unsettled"}
@@ -38,13 +38,14 @@ VARIABLES = {
     "max_height": ("m", "highest COM height reached"),
     "final_height": ("m", "cycle-mean COM height of the last whole cycle"),
     "tracking_error_rms": ("1", "RMS crank-speed error relative to the command (worse motor), whole run"),
-    "loop_gap_max": ("m", "largest loop-closure gap over the whole run"),
+    "loop_gap_max": common.VARIABLES["loop_gap_max"],
     "sim_time": ("s", "simulated time when the run ended"),
-    "valid": ("1", "outcome is not 'diverged'"),
+    "valid": common.VARIABLES["valid"],
+    "reason": common.VARIABLES["reason"],
 }
 
 
-class Acc(NamedTuple):
+class VerticalStats(NamedTuple):
     cycle: jax.Array  # index of the cycle being accumulated
     cycle_sum: jax.Array
     cycle_n: jax.Array
@@ -59,23 +60,19 @@ class Acc(NamedTuple):
     max_height: jax.Array
     flew: jax.Array
     sank: jax.Array
-    track_sq: jax.Array
-    weight: jax.Array
-    loop_gap_max: jax.Array
     t_end: jax.Array
-    finite: jax.Array
+    health: common.Health  # tracking and loop gap over the whole run
 
 
-def init(dtype) -> Acc:
+def init(dtype) -> VerticalStats:
     z = jnp.zeros((), dtype)
     nan = jnp.full((), jnp.nan, dtype)
     f = jnp.array(False)
-    return Acc(
+    return VerticalStats(
         cycle=jnp.int32(0), cycle_sum=z, cycle_n=z, cycle_max=jnp.full((), -jnp.inf, dtype),
         cycle_min=jnp.full((), jnp.inf, dtype), last_mean=nan, last_amp=nan, stable=jnp.int32(0),
         settled=f, settle_time=nan, min_height=jnp.full((), jnp.inf, dtype),
-        max_height=jnp.full((), -jnp.inf, dtype), flew=f, sank=f, track_sq=jnp.zeros(2, dtype), weight=z,
-        loop_gap_max=z, t_end=z, finite=jnp.array(True),
+        max_height=jnp.full((), -jnp.inf, dtype), flew=f, sank=f, t_end=z, health=common.health_init(dtype),
     )
 
 
@@ -84,11 +81,11 @@ def horizon(params):
     return params.max_time
 
 
-def done(acc: Acc, t, params):
+def done(acc: VerticalStats, t, params):
     return acc.settled | acc.sank | (t >= params.max_time)
 
 
-def observe(acc: Acc, height, t, frequency, tolerance, n_stable, sink, reach) -> Acc:
+def observe(acc: VerticalStats, height, t, frequency, tolerance, n_stable, sink, reach) -> VerticalStats:
     """Fold one sample of the COM height at time t into the detector (pure; testable alone)."""
     cycle = jnp.floor(t * frequency).astype(jnp.int32)
     new_cycle = cycle > acc.cycle
@@ -119,43 +116,35 @@ def observe(acc: Acc, height, t, frequency, tolerance, n_stable, sink, reach) ->
     return acc
 
 
-def update(acc: Acc, out, t, dt, params, state_ok) -> Acc:
+def update(acc: VerticalStats, out, t, dt, params, state_ok) -> VerticalStats:
     """Fold the step [t, t + dt) (a ``rollout.StepOut``) into the statistics."""
     acc = observe(acc, out.height, t, params.frequency, params.settle_tolerance,
                   params.settle_cycles.astype(jnp.int32), params.sink_height, params.reach)
-    rel = metrics.speed_error(out)
     finite = state_ok & jnp.isfinite(out.pad_force).all() & jnp.isfinite(out.height)
-    return acc._replace(
-        track_sq=acc.track_sq + rel**2,
-        weight=acc.weight + 1.0,
-        loop_gap_max=jnp.maximum(acc.loop_gap_max, jnp.max(out.loop_gap)),
-        t_end=t + dt,
-        finite=acc.finite & finite,
-    )
+    return acc._replace(t_end=t + dt, health=common.health_update(acc.health, out, 1.0, finite))
 
 
-def classify(acc: Acc):
+def classify(acc: VerticalStats):
     return jnp.where(
-        ~acc.finite, DIVERGED,
+        ~acc.health.finite, DIVERGED,
         jnp.where(acc.sank, SANK, jnp.where(acc.settled, SETTLED, jnp.where(acc.flew, FLEW, UNSETTLED))),
     ).astype(jnp.int32)
 
 
-def finalize(acc: Acc, params) -> dict[str, jax.Array]:
+def finalize(acc: VerticalStats, params) -> dict[str, jax.Array]:
+    """Outcome, heights (NaN where the run is invalid or, for the steady ones, did not settle)."""
     outcome = classify(acc)
     nan = jnp.asarray(jnp.nan, acc.cycle_sum.dtype)
     settled = outcome == SETTLED
-    return {
-        "outcome": outcome,
+    health = common.health_values(acc.health, params, acc.cycle_sum.dtype)
+    physics = common.masked({
         "steady_height": jnp.where(settled, acc.last_mean, nan),
         "oscillation": jnp.where(settled, acc.last_amp, nan),
         "settle_time": jnp.where(settled, acc.settle_time, nan),
-        "min_height": jnp.where(acc.finite, acc.min_height, nan),
-        "max_height": jnp.where(acc.finite, acc.max_height, nan),
-        "final_height": jnp.where(acc.finite, acc.last_mean, nan),
-        "tracking_error_rms": jnp.where(acc.finite, jnp.sqrt(jnp.max(acc.track_sq) / jnp.maximum(acc.weight, 1.0)),
-                                        nan),
-        "loop_gap_max": jnp.where(acc.finite, acc.loop_gap_max, nan),
-        "sim_time": acc.t_end,
-        "valid": outcome != DIVERGED,
-    }
+        "min_height": acc.min_height,
+        "max_height": acc.max_height,
+        "final_height": acc.last_mean,
+    }, health["valid"])
+    return {"outcome": outcome, **physics, "tracking_error_rms": health["tracking_error_rms"],
+            "loop_gap_max": health["loop_gap_max"], "sim_time": acc.t_end, "valid": health["valid"],
+            "reason": health["reason"]}

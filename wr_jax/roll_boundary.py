@@ -15,7 +15,7 @@ import numpy as np
 import xarray as xr
 
 from . import config as config_mod
-from . import engine, grid, roll
+from . import engine, grid, pendulum
 from .config import GAITS, Config
 
 
@@ -23,8 +23,7 @@ def f_max(cfg: Config, frequencies) -> np.ndarray:
     """f_max (N) at each running frequency from a fixed-base sweep at the pivot height."""
     fixed = config_mod.with_overrides(
         cfg, {"experiment": "fixed", "run.height": cfg.roll.pivot_height, "gait.front_rear_phase": GAITS["pace"]}
-    )
-    fixed = fixed.model_copy(update={"sweep": {"frequency": [float(f) for f in frequencies]}})
+    ).model_copy(update={"sweep": {"frequency": [float(f) for f in frequencies]}})
     flat, _ = engine.run(fixed, grid.axes(fixed), quiet=True)
     if cfg.roll.f_max_source == "total":
         return np.abs(flat["lift_max"]) + np.abs(flat["lift_min"])
@@ -40,8 +39,8 @@ def pendulum_dataset(cfg: Config, frequencies) -> xr.Dataset:
     theta_max = math.radians(cfg.roll.theta_max)
     lo, hi = cfg.roll.inertia_range
     inertia = np.geomspace(lo, hi, 61)
-    curves = np.asarray(roll.pendulum_frequency(inertia[None, :], fm[:, None], w_a, cfg.roll.l0, theta_max))
-    i_min = np.asarray(roll.minimum_inertia(frequencies, fm, w_a, cfg.roll.l0, theta_max))
+    curves = np.asarray(pendulum.pendulum_frequency(inertia[None, :], fm[:, None], w_a, cfg.roll.l0, theta_max))
+    i_min = np.asarray(pendulum.minimum_inertia(frequencies, fm, w_a, cfg.roll.l0, theta_max))
     return xr.Dataset(
         {
             "f_max": ("frequency", fm, {"units": "N",

@@ -15,7 +15,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from . import metrics
+from . import common
 
 STABLE, CAPSIZED, SANK, DIVERGED = 0, 1, 2, 3
 OUTCOMES = {STABLE: "stable", CAPSIZED: "capsized", SANK: "sank", DIVERGED: "diverged"}
@@ -29,13 +29,14 @@ VARIABLES = {
     "height_mean": ("m", "mean COM height after the transient"),
     "capsize_time": ("s", "time |roll| first passed the capsize angle"),
     "tracking_error_rms": ("1", "RMS crank-speed error relative to the command (worse motor), whole run"),
-    "loop_gap_max": ("m", "largest loop-closure gap over the whole run"),
+    "loop_gap_max": common.VARIABLES["loop_gap_max"],
     "sim_time": ("s", "simulated time when the run ended"),
-    "valid": ("1", "outcome is not 'diverged'"),
+    "valid": common.VARIABLES["valid"],
+    "reason": common.VARIABLES["reason"],
 }
 
 
-class Acc(NamedTuple):
+class RollStats(NamedTuple):
     n: jax.Array
     roll_sum: jax.Array
     roll_hi: jax.Array
@@ -45,35 +46,32 @@ class Acc(NamedTuple):
     capsized: jax.Array
     capsize_time: jax.Array
     sank: jax.Array
-    track_sq: jax.Array
-    steps: jax.Array
-    loop_gap_max: jax.Array
     t_end: jax.Array
-    finite: jax.Array
+    health: common.Health  # tracking and loop gap over the whole run
 
 
-def init(dtype) -> Acc:
+def init(dtype) -> RollStats:
     z = jnp.zeros((), dtype)
     f = jnp.array(False)
-    return Acc(n=z, roll_sum=z, roll_hi=jnp.full((), -jnp.inf, dtype), roll_lo=jnp.full((), jnp.inf, dtype),
-               roll_max=z, height_sum=z, capsized=f, capsize_time=jnp.full((), jnp.nan, dtype), sank=f,
-               track_sq=jnp.zeros(2, dtype), steps=z, loop_gap_max=z, t_end=z, finite=jnp.array(True))
+    return RollStats(n=z, roll_sum=z, roll_hi=jnp.full((), -jnp.inf, dtype), roll_lo=jnp.full((), jnp.inf, dtype),
+                     roll_max=z, height_sum=z, capsized=f, capsize_time=jnp.full((), jnp.nan, dtype), sank=f,
+                     t_end=z, health=common.health_init(dtype))
 
 
 def horizon(params):
     return params.max_time
 
 
-def done(acc: Acc, t, params):
+def done(acc: RollStats, t, params):
     return acc.capsized | acc.sank | (t >= params.max_time)
 
 
-def update(acc: Acc, out, t, dt, params, state_ok) -> Acc:
+def update(acc: RollStats, out, t, dt, params, state_ok) -> RollStats:
     roll = out.roll_angle
     after = t >= params.transient
     over = jnp.abs(roll) > params.capsize_angle
-    rel = metrics.speed_error(out)
-    return Acc(
+    finite = state_ok & jnp.isfinite(out.pad_force).all() & jnp.isfinite(roll)
+    return RollStats(
         n=acc.n + after,
         roll_sum=acc.roll_sum + jnp.where(after, roll, 0.0),
         roll_hi=jnp.where(after, jnp.maximum(acc.roll_hi, roll), acc.roll_hi),
@@ -83,31 +81,25 @@ def update(acc: Acc, out, t, dt, params, state_ok) -> Acc:
         capsized=acc.capsized | over,
         capsize_time=jnp.where(over & ~acc.capsized, t, acc.capsize_time),
         sank=acc.sank | (out.height < params.sink_height),
-        track_sq=acc.track_sq + rel**2,
-        steps=acc.steps + 1.0,
-        loop_gap_max=jnp.maximum(acc.loop_gap_max, jnp.max(out.loop_gap)),
         t_end=t + dt,
-        finite=acc.finite & state_ok & jnp.isfinite(out.pad_force).all() & jnp.isfinite(roll),
+        health=common.health_update(acc.health, out, 1.0, finite),
     )
 
 
-def finalize(acc: Acc, params) -> dict[str, jax.Array]:
-    outcome = jnp.where(~acc.finite, DIVERGED,
+def finalize(acc: RollStats, params) -> dict[str, jax.Array]:
+    """Outcome and roll statistics (NaN where the run is invalid, or for the stable-only ones, not stable)."""
+    outcome = jnp.where(~acc.health.finite, DIVERGED,
                         jnp.where(acc.capsized, CAPSIZED, jnp.where(acc.sank, SANK, STABLE))).astype(jnp.int32)
     nan = jnp.asarray(jnp.nan, acc.roll_sum.dtype)
     stable = outcome == STABLE
     n = jnp.maximum(acc.n, 1.0)
-    return {
-        "outcome": outcome,
-        "capsized": acc.capsized,
+    health = common.health_values(acc.health, params, acc.roll_sum.dtype)
+    physics = common.masked({
         "roll_amplitude": jnp.where(stable, 0.5 * (acc.roll_hi - acc.roll_lo), nan),
         "roll_mean": jnp.where(stable, acc.roll_sum / n, nan),
-        "roll_max": jnp.where(acc.finite, acc.roll_max, nan),
+        "roll_max": acc.roll_max,
         "height_mean": jnp.where(stable, acc.height_sum / n, nan),
-        "capsize_time": acc.capsize_time,
-        "tracking_error_rms": jnp.where(acc.finite, jnp.sqrt(jnp.max(acc.track_sq) / jnp.maximum(acc.steps, 1.0)),
-                                        nan),
-        "loop_gap_max": jnp.where(acc.finite, acc.loop_gap_max, nan),
-        "sim_time": acc.t_end,
-        "valid": outcome != DIVERGED,
-    }
+    }, health["valid"])
+    return {"outcome": outcome, "capsized": acc.capsized, **physics, "capsize_time": acc.capsize_time,
+            "tracking_error_rms": health["tracking_error_rms"], "loop_gap_max": health["loop_gap_max"],
+            "sim_time": acc.t_end, "valid": health["valid"], "reason": health["reason"]}

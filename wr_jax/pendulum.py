@@ -20,6 +20,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+THETA_MAX = math.radians(30)  # the paper's release angle
+
 # Gauss-Legendre nodes on [0, 1] for the quarter-period integral (smooth after substitution).
 _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(64)
 
@@ -49,7 +51,7 @@ def _potential_drop(theta, delta, a, inertia, axis_width, l0, theta_max):
     return first + a * l0 * axis_width / (2.0 * inertia) * integral
 
 
-def acceleration(theta, inertia, f_max, axis_width, l0=0.04672, theta_max=math.radians(30)):
+def acceleration(theta, inertia, f_max, axis_width, l0=0.04672, theta_max=THETA_MAX):
     """Right-hand side of eq. 15 (rad/s^2)."""
     a = _spring_constant(f_max, axis_width, l0, theta_max)
     return (-a * axis_width**2 * jnp.sin(2.0 * theta) / (8.0 * inertia)
@@ -71,7 +73,7 @@ def _frequency(inertia, f_max, axis_width, l0, theta_max):
     return 1.0 / (4.0 * jnp.sum(w * integrand))
 
 
-def pendulum_frequency(inertia, f_max, axis_width, l0=0.04672, theta_max=math.radians(30)):
+def pendulum_frequency(inertia, f_max, axis_width, l0=0.04672, theta_max=THETA_MAX):
     """Roll oscillation frequency (Hz) of the eq. 15 pendulum released from rest at theta_max.
 
     Args:
@@ -90,7 +92,7 @@ def pendulum_frequency(inertia, f_max, axis_width, l0=0.04672, theta_max=math.ra
     return jax.vmap(_frequency)(*flat).reshape(args[0].shape)
 
 
-def minimum_inertia(running_frequency, f_max, axis_width, l0=0.04672, theta_max=math.radians(30)):
+def minimum_inertia(running_frequency, f_max, axis_width, l0=0.04672, theta_max=THETA_MAX):
     """Smallest roll inertia (kg m^2) whose pendulum roll frequency is below ``running_frequency`` (Hz).
 
     theta'' scales as 1/I, so the roll frequency scales as I^(-1/2): f_roll(I) = f_roll(1) / sqrt(I)

@@ -1,0 +1,2 @@
+# expect: sim.integrator: Input should be 'euler' or 'implicitfast'
+sim: {integrator: rk4}

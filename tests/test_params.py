@@ -1,0 +1,96 @@
+"""Traced vs static by type: which axes vary per point, which build models, which compile again."""
+
+from __future__ import annotations
+
+from dataclasses import fields
+
+import numpy as np
+import pytest
+from conftest import fast_config
+
+from wr_jax import batch, config, engine, grid, params
+
+# Same runs in a different batch: same float32 operations, but XLA may fuse and vectorise a
+# batch differently, so agreement is to rounding (tests/test_engine.py BATCH_RTOL).
+BATCH_RTOL = 2e-4
+
+
+def _two_values(cfg, key):
+    v = config.get(cfg, key)
+    if key == "run.footpad":
+        return ["rigid", "compliant"]
+    if key == "gait.crank_direction":
+        return [1, -1]
+    if isinstance(v, int):
+        return [v, v + 1]
+    return [v, v * 1.1] if v else [0.0, 2.0]
+
+
+def test_every_traced_field_names_real_settings():
+    assert set(params.SOURCES.values()) <= {f.name for f in fields(params.RunParams)}
+    for key in params.SOURCES:
+        assert config.resolve_axis(key) == key and config.is_sweepable(key)
+
+
+@pytest.mark.parametrize("key", sorted(params.SOURCES))
+def test_a_traced_key_builds_one_model_unless_it_shapes_the_mjcf(key):
+    cfg = fast_config()
+    swept = cfg.model_copy(update={"sweep": {key: _two_values(cfg, key)}})
+    plan = engine.plan(swept, grid.design(swept))
+    # Gravity and the pad radius also enter the MJCF (option gravity, pad geom): model axes.
+    if key in ("water.gravity", "water.radius"):
+        assert plan["models"] == 2
+        # Gravity is an array leaf of the MJX model (stacked, one program); the radius changes
+        # a static (numpy) field of it, so it compiles once per value.
+        assert plan["compiled_groups"] == (1 if key == "water.gravity" else 2)
+    else:
+        assert (plan["models"], plan["compiled_groups"]) == (1, 1)
+
+
+def test_model_axes_stack_and_static_ones_compile_again():
+    cfg = fast_config()
+    for key, values, groups in [("robot.inertia.roll", [4e-5, 1e-3], 1), ("robot.h_com", [0.011, 0.015], 1),
+                                ("sim.timestep", [5e-4, 2.5e-4], 1), ("water.n_strips", [8, 16], 2),
+                                ("sim.iterations", [1, 2], 2), ("robot.links.l2", [0.0218, 0.02], 2)]:
+        swept = cfg.model_copy(update={"sweep": {key: values}})
+        plan = engine.plan(swept, grid.design(swept))
+        assert (plan["models"], plan["compiled_groups"]) == (2, groups), key
+
+
+def test_execution_settings_cannot_be_swept():
+    for key in ("sim.precision", "sim.chunk_size", "backend", "experiment"):
+        with pytest.raises(config.ConfigError, match="cannot be swept"):
+            grid.design(fast_config(sweep={key: [config.get(fast_config(), key)]}))
+
+
+TRACED_SAMPLE = {
+    "frequency": {"start": 8.0, "stop": 11.0},
+    "height": {"start": 0.04, "stop": 0.06},
+    "footpad": ["rigid", "compliant"],
+    "water.density": {"start": 980.0, "stop": 1020.0},
+    "water.drag_coefficient": {"start": 0.6, "stop": 0.8},
+    "water.gravity": [9.81, 9.7],
+    "control.natural_frequency": {"start": 120.0, "stop": 180.0},
+    "gait": [0.0, 90.0, 180.0],
+    "gait.initial_crank_angle": {"start": 0.0, "stop": 40.0},
+    "sim.warmup_cycles": {"start": 0.4, "stop": 0.6},
+    "robot.inertia.roll": [4e-5, 1e-3],
+}
+
+
+def test_traced_axes_compile_once_and_equal_one_compile_per_point():
+    cfg = fast_config(sim={"chunk_size": 3}, sampling={"method": "random", "samples": 3, "seed": 2},
+                      sweep=TRACED_SAMPLE)
+    design = grid.design(cfg)
+    batch.clear_cache()
+    flat, info = engine.run(cfg, design, quiet=True)
+    assert info.compiles == 1 and engine.plan(cfg, design)["compiled_groups"] == 1
+    assert flat["valid"].all()
+    for i in range(design.n_points):
+        point = {a.key: a.values[design.index[i, j]] for j, a in enumerate(design.axes)}
+        alone = config.with_overrides(cfg, point, keep_sweep=False).model_copy(update={"sampling": config.Sampling()})
+        batch.clear_cache()
+        one, one_info = engine.run(alone, [], quiet=True)
+        assert one_info.compiles == 1
+        for k in ("lift", "thrust", "lift_max", "lift_min", "motor_power"):
+            np.testing.assert_allclose(one[k][0], flat[k][i], rtol=BATCH_RTOL, atol=1e-6, err_msg=f"{k} at {point}")

@@ -1,0 +1,130 @@
+"""From a design to compiled groups: which points share a model, and which models share a program.
+
+An axis whose key feeds a ``RunParams`` field and leaves the MJCF alone is traced per point
+(``params.is_traced_per_point``).  The other axes are model axes: each distinct combination of
+their values that occurs builds one MuJoCo model (a *slot*).  Slots whose ``Static`` and MJX
+pytree structure agree share one compiled program, their models stacked along the batch;
+the types decide, no list of names does.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import jax
+import numpy as np
+from mujoco import mjx
+
+from . import config as config_mod
+from . import experiments
+from .chunking import chunk_len, sim_bytes
+from .config import Config
+from .grid import Design
+from .model import compile_model
+from .params import RunParams, Static, is_traced_per_point, run_params, static_of
+
+# Each distinct model config is compiled by C MuJoCo and stacked; more than this is a mistake
+# (e.g. sampling a continuous model setting): sample such an axis from a list of values.
+MAX_MODELS = 4096
+_BLOCK = 65536  # per-point parameters are only ever built in blocks of this many points
+
+
+@dataclass
+class Group:
+    """Grid points that run under one compiled program, in chunk order (longest horizon first)."""
+
+    cfg: Config  # of the group's first slot (static settings are shared)
+    static: Static
+    per_point: dict = field(default_factory=dict)  # design column -> its values, as the config reads them
+    cfgs: list = field(default_factory=list)  # config of each model slot
+    models: list = field(default_factory=list)  # MJX model of each slot
+    mj_models: list = field(default_factory=list)  # the same, compiled by C MuJoCo
+    points: np.ndarray = None  # design point indices
+    slots: np.ndarray = None  # model slot of each point
+    n_steps: np.ndarray = None  # steps each point needs
+    size: int = 0  # chunk length
+
+    @property
+    def n_chunks(self) -> int:
+        return math.ceil(len(self.points) / self.size)
+
+    def chunk(self, c: int) -> np.ndarray:
+        """Positions (into ``points``) of chunk ``c``."""
+        return np.arange(c * self.size, min((c + 1) * self.size, len(self.points)))
+
+
+def make_groups(cfg: Config, design: Design, dtype) -> list[Group]:
+    """Split the design into compiled groups, each with its model slots and chunk plan."""
+    ax, idx = design.axes, design.index
+    per_point = {i: _as_read(cfg, a.key, design.arrays[i]) for i, a in enumerate(ax)
+                 if is_traced_per_point(cfg, a.key, design.arrays[i])}
+    model_cols = [i for i in range(len(ax)) if i not in per_point]
+    if model_cols:  # one model config per distinct combination that occurs (grid or samples)
+        combos, inverse = np.unique(idx[:, model_cols], axis=0, return_inverse=True)
+        inverse = inverse.reshape(-1)
+    else:
+        combos, inverse = np.zeros((1, 0), np.int64), np.zeros(len(idx), np.int64)
+    if len(combos) > MAX_MODELS:
+        names = ", ".join(ax[i].name for i in model_cols)
+        raise config_mod.ConfigError(
+            f"sweep: {len(combos):,} distinct model settings ({names}), more than {MAX_MODELS:,}; each builds "
+            "its own MuJoCo model: sample such an axis from a list of values"
+        )
+    members = np.split(np.argsort(inverse, kind="stable"), np.cumsum(np.bincount(inverse))[:-1])
+    groups: dict = {}
+    parts: dict = {}
+    device = jax.local_devices()[0]
+    for combo, pts in zip(combos, members, strict=True):
+        c = config_mod.with_overrides(cfg, {ax[i].key: ax[i].values[j] for i, j in zip(model_cols, combo, strict=True)},
+                                      keep_sweep=False)
+        mj, lay = compile_model(c)
+        m = mjx.put_model(mj, device=device)
+        st = static_of(c, lay)
+        # Native C MuJoCo steps a chunk in lock step: one time step per group there.
+        key = (st, jax.tree_util.tree_structure(m), c.sim.timestep if c.backend == "native" else None)
+        if key not in groups:
+            groups[key], parts[key] = Group(c, st, per_point), ([], [])
+        g = groups[key]
+        parts[key][0].append(pts)
+        parts[key][1].append(np.full(len(pts), len(g.models)))
+        g.cfgs.append(c)
+        g.models.append(m)
+        g.mj_models.append(mj)
+    for key, g in groups.items():
+        g.points, g.slots = np.concatenate(parts[key][0]), np.concatenate(parts[key][1])
+        exp = experiments.get(g.cfg.experiment)
+        dts = np.array([c.sim.timestep for c in g.cfgs])
+        n_steps = np.concatenate([
+            np.ceil(exp.horizon(group_params(g, design, pos)) / dts[g.slots[pos]] - 1e-6).astype(np.int64)
+            for pos in (np.arange(b, min(b + _BLOCK, len(g.points))) for b in range(0, len(g.points), _BLOCK))])
+        order = np.argsort(-n_steps, kind="stable")  # similar horizons share a chunk
+        g.points, g.slots, g.n_steps = g.points[order], g.slots[order], n_steps[order]
+        g.size = chunk_len(g.cfg, len(g.points), sim_bytes(g.models[0], dtype))
+    return list(groups.values())
+
+
+def _as_read(cfg: Config, key: str, values: np.ndarray) -> np.ndarray:
+    """An axis's values as the validated config holds them (``gait: pace`` -> 0.0 degrees).
+
+    Numbers pass as they are (a sampled axis may hold a million); names go through the schema.
+    """
+    if values.dtype.kind in "iufb":
+        return values
+    read = {v: config_mod.get(config_mod.with_overrides(cfg, {key: v}, keep_sweep=False), key) for v in set(values)}
+    return np.array([read[v] for v in values])
+
+
+def group_params(g: Group, design: Design, pos: np.ndarray) -> RunParams:
+    """RunParams (numpy) of the points at positions ``pos`` of a group."""
+    pts, slots = g.points[pos], g.slots[pos]
+    out = None
+    for s in np.unique(slots):
+        here = np.nonzero(slots == s)[0]
+        columns = {design.axes[i].key: values[design.index[pts[here], i]] for i, values in g.per_point.items()}
+        p = run_params(g.cfgs[s], columns, len(here))
+        if out is None:
+            out = jax.tree.map(lambda x: np.empty((len(pos), *x.shape[1:]), x.dtype), p)
+        for dst, src in zip(jax.tree_util.tree_leaves(out), jax.tree_util.tree_leaves(p), strict=True):
+            dst[here] = src
+    return out

@@ -1,0 +1,136 @@
+"""What one simulation takes: traced numbers (:class:`RunParams`) and static settings (:class:`Static`).
+
+The type decides what a sweep may vary without recompiling.  Every ``RunParams`` field names
+the config key(s) it is computed from (``sources``); a sweep axis whose key is a source, and
+that leaves the MJCF unchanged, is **traced per point**: its values enter a batch as numbers.
+Every other axis changes the model: points get one MuJoCo model per distinct setting, and
+models whose MJX pytrees share a structure are stacked along the batch (traced too: their
+differing leaves are arrays); only what changes ``Static`` or the model's static (numpy) fields
+— the strip count, solver iterations, link lengths, the integrator — compiles again
+(``groups.py``).  ``Static`` is hashable and keys the compile cache.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+from typing import Any, NamedTuple
+
+import jax
+import numpy as np
+
+from .config import Config, get, with_overrides
+from .kinematics import LinkLengths
+from .model import Layout, build_mjcf, links_of, reach, shaft_phases
+
+
+def _from(*sources: str, convert=None, doc: str = ""):
+    """A traced field computed from config keys; ``convert(cfg, *columns)`` combines them."""
+    return field(metadata={"sources": sources, "convert": convert, "doc": doc})
+
+
+def _radians(cfg, deg):
+    return np.radians(deg)
+
+
+def _ratio(cfg, footpad):
+    return cfg.water.pullout_ratio(footpad)
+
+
+def _phase0(cfg, initial, front_rear):
+    return shaft_phases(initial, front_rear)
+
+
+def _max_time(cfg, vertical, roll):
+    return roll if cfg.experiment == "roll" else vertical
+
+
+def _reach(cfg):
+    return reach(cfg)
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class RunParams:
+    """What one simulation of a batch may vary without recompiling (SI units, rad)."""
+
+    frequency: Any = _from("run.frequency", doc="Hz")
+    height: Any = _from("run.height", doc="COM above the free surface (initial, if the body moves), m")
+    velocity: Any = _from("run.velocity", doc="initial vertical COM velocity, m/s")
+    roll0: Any = _from("run.roll", convert=_radians, doc="initial roll angle, rad")
+    pullout_ratio: Any = _from("run.footpad", convert=_ratio, doc="pad radius ratio while pulling out")
+    radius: Any = _from("water.radius", doc="m")
+    drag_coefficient: Any = _from("water.drag_coefficient")
+    density: Any = _from("water.density", doc="kg/m^3")
+    gravity: Any = _from("water.gravity", doc="m/s^2")
+    phase0: Any = _from("gait.initial_crank_angle", "gait.front_rear_phase", convert=_phase0,
+                        doc="(2,) shaft angles at t = 0, rad")
+    direction: Any = _from("gait.crank_direction", doc="+1 / -1")
+    natural_frequency: Any = _from("control.natural_frequency", doc="rad/s")
+    warmup_cycles: Any = _from("sim.warmup_cycles")
+    average_cycles: Any = _from("sim.average_cycles")
+    max_loop_gap: Any = _from("limits.max_loop_gap", doc="m")
+    max_tracking_error: Any = _from("limits.max_tracking_error")
+    max_time: Any = _from("vertical.max_time", "roll.max_time", convert=_max_time, doc="s, free body: longest run")
+    transient: Any = _from("roll.transient", doc="s, roll: time before statistics")
+    capsize_angle: Any = _from("roll.capsize_angle", convert=_radians, doc="rad")
+    settle_tolerance: Any = _from("vertical.settle_tolerance", doc="m")
+    settle_cycles: Any = _from("vertical.settle_cycles")
+    sink_height: Any = _from("vertical.sink_height", doc="m")
+    # From the model's geometry (link lengths, h_com, pad radius): a model axis, one value per model.
+    reach: Any = _from(convert=_reach, doc="m, COM height above which no pad reaches the water")
+
+
+SOURCES: dict[str, str] = {k: f.name for f in fields(RunParams) for k in f.metadata["sources"]}
+
+
+class Static(NamedTuple):
+    """What shapes the compiled program (hashable: it keys the jit cache)."""
+
+    layout: Layout
+    links: LinkLengths
+    n_strips: int
+    feedforward: bool
+    integrator: str
+    exact_loops: bool = True
+    experiment: str = "fixed"
+
+
+def static_of(cfg: Config, layout: Layout) -> Static:
+    """The static settings of ``cfg`` for a model compiled with ``layout``."""
+    return Static(layout, links_of(cfg), cfg.water.n_strips, cfg.control.feedforward, cfg.sim.integrator,
+                  cfg.sim.exact_loops, cfg.experiment)
+
+
+def run_params(cfg: Config, columns: dict[str, np.ndarray] | None = None, n: int | None = None) -> RunParams:
+    """RunParams (numpy, float64) of ``n`` points sharing ``cfg``, traced keys set from ``columns``.
+
+    ``columns`` maps config keys (``"run.frequency"``) to per-point values; every other source
+    takes its value from ``cfg``.  Without columns: one point at the config's own values.
+    """
+    columns = columns or {}
+    if n is None:
+        n = len(next(iter(columns.values()))) if columns else 1
+    unknown = set(columns) - set(SOURCES)
+    if unknown:
+        raise ValueError(f"not traced per point: {sorted(unknown)} (traced keys: {sorted(SOURCES)})")
+    values = {}
+    for f in fields(RunParams):
+        srcs, convert = f.metadata["sources"], f.metadata["convert"]
+        cols = [np.asarray(columns[k]) if k in columns else np.full(n, get(cfg, k)) for k in srcs]
+        v = np.asarray(convert(cfg, *cols) if convert else cols[0], float)
+        values[f.name] = np.broadcast_to(v, (n, *v.shape[1:])).copy() if v.ndim else np.full(n, float(v))
+    return RunParams(**values)
+
+
+def is_traced_per_point(cfg: Config, key: str, values) -> bool:
+    """Whether axis ``key`` over ``values`` can vary per point with one model.
+
+    It must feed a RunParams field and leave the MJCF as it is (``water.gravity`` and
+    ``water.radius`` feed both: they are model axes, stacked).
+    """
+    if key not in SOURCES:
+        return False
+    base = build_mjcf(cfg)
+    probes = {repr(v): v for v in (values[0], values[-1])}.values()
+    return all(build_mjcf(with_overrides(cfg, {key: v}, keep_sweep=False)) == base for v in probes)
+
