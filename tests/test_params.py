@@ -49,7 +49,11 @@ def test_a_traced_key_builds_one_model_unless_it_shapes_the_mjcf(key):
 
 def test_model_axes_stack_and_static_ones_compile_again():
     cfg = fast_config()
-    for key, values, groups in [("robot.inertia.roll", [4e-5, 1e-3], 1), ("robot.h_com", [0.011, 0.015], 1),
+    # Stacked: inertias, masses, the leg planes' spacing, the time step (array leaves of the MJX
+    # model). Compiled again: the strip count, solver iterations, link lengths and the COM
+    # offsets (they move bodies, whose positions MJX keeps as static numpy fields).
+    for key, values, groups in [("robot.inertia.roll", [4e-5, 1e-3], 1), ("robot.mass", [0.06163, 0.07], 1),
+                                ("robot.leg_width", [0.05375, 0.06], 1), ("robot.h_com", [0.011, 0.015], 2),
                                 ("sim.timestep", [5e-4, 2.5e-4], 1), ("water.n_strips", [8, 16], 2),
                                 ("sim.iterations", [1, 2], 2), ("robot.links.l2", [0.0218, 0.02], 2)]:
         swept = cfg.model_copy(update={"sweep": {key: values}})
