@@ -95,7 +95,8 @@ def _fake_step(roll_angle, height=0.06):
 
 
 def test_capsize_flag_on_constructed_signals():
-    params = SimpleNamespace(transient=0.5, capsize_angle=math.radians(60), sink_height=0.005, max_time=2.0)
+    params = SimpleNamespace(transient=0.5, capsize_angle=math.radians(60), sink_height=0.005, max_time=2.0,
+                             max_loop_gap=2e-3, max_tracking_error=0.1)
     acc = capsize.init(jnp.float32)
     t = np.arange(0, 2.0, 1e-3)
     growing = 0.01 * np.exp(3 * t) * np.sin(2 * np.pi * 3 * t)  # passes 60 deg (1.047 rad) near 1.52 s
