@@ -9,9 +9,10 @@ import pytest
 from conftest import fast_config
 from mujoco import mjx
 
-from wr_jax import engine, grid
+from wr_jax import config, engine, grid
+from wr_jax.experiments import roll
 from wr_jax.kinematics import leg_pose
-from wr_jax.model import LEGS, compile_model, links_of
+from wr_jax.model import LEGS, assembled_inertia, compile_model, legs_inertia, links_of
 from wr_jax.params import run_params, static_of
 from wr_jax.rollout import trajectory
 
@@ -33,7 +34,9 @@ def test_mass_inertia_and_structure():
     assert mj.nv == 10 and mj.neq == 4 and mj.nu == 2
     np.testing.assert_allclose(mj.body_mass.sum(), cfg.robot.mass, rtol=1e-12)
     torso = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, "torso")
-    np.testing.assert_allclose(mj.body_inertia[torso], [3.99e-5, 5.31e-4, 5.32e-4])
+    # Table I's inertias are the assembled robot's: the torso holds them less the legs' share.
+    np.testing.assert_allclose(mj.body_inertia[torso] + legs_inertia(mj), [3.99e-5, 5.31e-4, 5.32e-4], rtol=1e-8)
+    assert np.all(mj.body_inertia[torso] < [3.99e-5, 5.31e-4, 5.32e-4])
     assert mj.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
 
 
@@ -85,3 +88,27 @@ def test_crank_direction_sign_of_lift(direction):
     else:
         assert lift < -0.05
     assert bool(flat["valid"][0])
+
+
+def test_configured_inertias_are_the_assembled_robots():
+    # Table I's inertias are the whole robot's: the torso gets them less the legs' share, so
+    # C MuJoCo's own composite (its joint-space mass matrix on the roll hinge, and the subtree
+    # sums) gives back the configured values, not the torso's.
+    # The MJCF writes the torso's share with 9 significant digits: agreement to ~1e-9 of it.
+    rtol = 1e-8
+    for inertia in (3.99e-5, 1.2e-3):
+        cfg = fast_config(experiment="roll", robot={"inertia": {"roll": inertia}})
+        mj, lay = compile_model(cfg)
+        assert abs(roll.model_values(mj)["roll_inertia_assembled"] / inertia - 1) < rtol
+        np.testing.assert_allclose(assembled_inertia(mj), [inertia, 5.31e-4, cfg.robot.inertia.effective_yaw],
+                                   rtol=rtol)
+        # The legs' share is what MuJoCo's mass matrix holds on the roll hinge beyond the torso.
+        d = mujoco.MjData(mj)
+        mujoco.mj_forward(mj, d)
+        full = np.zeros((mj.nv, mj.nv))
+        mujoco.mj_fullM(mj, d, full)
+        roll_dof = lay.torso_roll_dof
+        np.testing.assert_allclose(full[roll_dof, roll_dof] - mj.body_inertia[1][0], legs_inertia(mj)[0], rtol=1e-12)
+    # The prototype's legs hold ~1.9e-5 of its 3.99e-5: a value below the legs' share is refused.
+    with pytest.raises(config.ConfigError, match=r"robot.inertia.roll = 1e-05 kg m\^2 is the whole robot's"):
+        compile_model(fast_config(experiment="roll", robot={"inertia": {"roll": 1e-5}}))

@@ -1,37 +1,88 @@
-"""The validation report end to end (quick), and the reduced-order model against MJX."""
+"""The validation report: its measures against independent computations, its verdicts from rules."""
 
 from __future__ import annotations
 
-import numpy as np
+import math
 
-from wr_jax import reduced, report
+import numpy as np
+import pytest
+import xarray as xr
+
+from wr_jax import claims, pendulum, reduced, report
+
+
+def _curve(freqs, heights, values):
+    return xr.DataArray(np.asarray(values, float), dims=("frequency", "height"),
+                        coords={"frequency": freqs, "height": heights})
+
+
+def test_judge_follows_its_limits():
+    assert [claims.judge(e, 0.5, 1.0) for e in (0.0, 0.5, 0.7, 1.0, 1.5, math.nan)] == \
+        ["agree", "agree", "partial", "partial", "differ", "differ"]
+    assert claims.judge(0.1, 0.0) == "differ" and claims.judge(0.0, 0.0) == "agree"
+
+
+def test_lift_curve_measures_on_a_hand_made_map():
+    h = [0.02, 0.03, 0.04, 0.05, 0.06]
+    # 7 Hz peaks at 50 mm above the weight 0.6; the lift falls through 0.6 between 30 and 40 mm;
+    # 6 Hz never carries it; 8 Hz keeps rising to the lowest height (no interior optimum).
+    rigid = _curve([6.0, 7.0, 8.0], h, [[0.3, 0.35, 0.4, 0.45, 0.4],
+                                        [0.5, 0.55, 0.65, 0.7, 0.6],
+                                        [0.9, 0.85, 0.8, 0.75, 0.7]])
+    f_min = claims.best_lift_frequency(rigid, 0.6)
+    assert f_min == pytest.approx(6.0 + (0.6 - 0.45) / (0.7 - 0.45))  # best lifts 0.45 -> 0.7
+    opt = claims.optimum_heights(rigid)
+    assert opt[7.0] == pytest.approx(0.05) and opt[6.0] == pytest.approx(0.05) and math.isnan(opt[8.0])
+    low = claims.lower_equilibrium(rigid, 0.6)
+    assert low[7.0] == pytest.approx(0.03 + (0.6 - 0.55) / (0.65 - 0.55) * 0.01)
+    assert math.isnan(low[6.0]) and math.isnan(low[8.0])
+    gain = _curve([7.0, 9.0, 12.0], h, [[0.5, 0.4, 0.3, 0.22, 0.19]] * 3)
+    assert claims.heights_where(gain) == pytest.approx([0.05, 0.06])
+
+
+def test_quick_report_values_come_from_its_datasets(tmp_path):
+    res = report.build(tmp_path, quick=True, log=lambda m: None)
+    rows, m = res["claims"], res["measures"]
+    assert {r["verdict"] for r in rows} <= {"agree", "partial", "differ", "derived"}
+    assert all(r["rule"] and r["ours"] and r["paper"] for r in rows)
+    text = (tmp_path / "report.md").read_text()
+    for fig in ("fig3_foot_path.png", "lift/lift_map.png", "height/steady_height.png", "roll/pendulum.png",
+                "roll/roll_vs_time.png", "convergence.png"):
+        assert (tmp_path / fig).stat().st_size > 1000, fig
+    lift = xr.load_dataset(tmp_path / "lift" / "results.nc", engine="h5netcdf")
+    roll = xr.load_dataset(tmp_path / "roll" / "results.nc", engine="h5netcdf")
+    # The weight and the minimum frequency, recomputed here from the lift dataset.
+    assert m["weight"] == pytest.approx(0.06163 * 9.81, rel=1e-6)
+    rigid = lift["lift"].sel({"footpad": "rigid", "water.hydrostatic": "stroke", "water.compliant_shape": "band"})
+    best = rigid.max("height").values
+    f = rigid["frequency"].values
+    i = int(np.argmax(best >= m["weight"]))
+    expected = f[i - 1] + (m["weight"] - best[i - 1]) * (f[i] - f[i - 1]) / (best[i] - best[i - 1])
+    assert m["lift"]["stroke"]["f_min"] == pytest.approx(expected, rel=1e-9)
+    assert f"{expected:.2f} Hz" in text
+    # The roll moment row is the dataset's value at 7 Hz, 50 mm.
+    rm = float(lift["roll_moment_abs_mean"].sel({"footpad": "rigid", "water.hydrostatic": "stroke",
+                                                 "water.compliant_shape": "band", "frequency": 7.0, "height": 0.05}))
+    assert m["roll_moment"] == pytest.approx(rm, rel=1e-9) and f"{rm:.2e} N m mean" in text
+    # The readings table is eq. 15 on the recorded f_max: rad/s is (2 pi)^2 times Hz.
+    table = roll["min_inertia_reading"]
+    for reading in table["reading"].values:
+        fm = roll["f_max_reading"].sel(reading=reading).values
+        hz = np.asarray(pendulum.minimum_inertia(roll["frequency"].values, fm, 0.05375))
+        np.testing.assert_allclose(table.sel(reading=reading, roll_unit="Hz").values, hz, rtol=1e-6)
+        np.testing.assert_allclose(table.sel(reading=reading, roll_unit="rad/s").values, hz * (2 * np.pi) ** 2,
+                                   rtol=1e-6)
+    # Converged: the finest two levels differ by < 1% at every rigid point.
+    for axis, study in res["convergence"].items():
+        assert study[-1]["change_from_previous"] < 0.01, axis
 
 
 def test_reduced_matches_mjx_on_a_small_grid(tiny_sweep):
-    # Target 5% of the largest lift (issue 7); measured ~1% on configs/lift.yaml.
+    # docs/validation.md: the largest pointwise difference over configs/lift.yaml is 3.2% (the
+    # report prints it); this short-window grid (half a warm-up cycle, one averaged cycle) is
+    # held to the same claim (2.9% measured, at 7 Hz, 40 mm).
     cfg, ax, flat, _ = tiny_sweep
     f, h, pad = (np.asarray(a.values, dtype=object)[grid_idx] for a, grid_idx in
                  zip(ax, np.stack(np.unravel_index(np.arange(8), (2, 2, 2))), strict=True))
     red = reduced.fixed_base(cfg, f.astype(float), h.astype(float), pad.astype(str))
-    scale = np.abs(flat["lift"]).max()
-    assert np.abs(red["lift"] - flat["lift"]).max() < 0.05 * scale
-    assert np.abs(red["lift_max"] - flat["lift_max"]).max() < 0.05 * np.abs(flat["lift_max"]).max()
-
-
-def test_quick_report_is_complete(tmp_path):
-    res = report.build(tmp_path, quick=True, log=lambda m: None)
-    rows = res["claims"]
-    assert len(rows) == 12
-    for r in rows:
-        assert r["claim"] and r["paper"] and r["ours"] and isinstance(r["agree"], bool)
-        assert r["agree"] or r["cause"], f"a difference needs its cause: {r['claim']}"
-    text = (tmp_path / "report.md").read_text()
-    assert text.count("| agree |") - 1 + text.count("| differ |") == 12  # minus the header row
-    for fig in ("fig3_foot_path.png", "lift/lift_map.png", "height/steady_height.png", "roll/pendulum.png",
-                "roll/roll_vs_time.png", "convergence.png"):
-        assert (tmp_path / fig).stat().st_size > 1000, fig
-    # Converged: the finest two levels differ by < 1% in both time step and strip count.
-    for axis, study in res["convergence"].items():
-        assert study[-1]["change_from_previous"] < 0.01, axis
-    assert res["reduced"]["max_error"] < 0.05
-    assert res["reduced"]["vertical_max_mm"] < 2.0
+    assert np.max(np.abs(red["lift"] - flat["lift"]) / np.abs(flat["lift"])) < 0.032

@@ -110,10 +110,12 @@ def test_capsize_flag_on_constructed_signals():
 
 
 def test_prototype_capsizes_and_heavy_roll_inertia_is_stable():
-    # 3-D roll sim at 7 Hz, pace: the prototype's 3.99e-5 kg m^2 capsizes (paper §VI);
-    # 1.2e-3 kg m^2 stays within the paper's ~ +-6 deg (Fig. 10), here < 8 deg.
-    cfg = fast_config(experiment="roll", run={"frequency": 7.0, "height": 0.06, "roll": 2.0},
+    # 3-D roll sim, pace. At 8 Hz the prototype's 3.99e-5 kg m^2 (the assembled robot's) capsizes
+    # (paper §VI); 1.2e-3 kg m^2 stays within the report's rule for Fig. 10's "about +-6 deg"
+    # (<= 6.6 deg). At 7 Hz the prototype rolls to ~60 deg while it sinks (docs/roll.md).
+    cfg = fast_config(experiment="roll", run={"frequency": 8.0, "height": 0.06, "roll": 2.0},
                       roll={"max_time": 2.0, "transient": 1.0}, sweep={"inertia": [3.99e-5, 1.2e-3]})
     flat, _ = engine.run(cfg, grid.axes(cfg), quiet=True)
     assert list(flat["outcome"]) == [capsize.CAPSIZED, capsize.STABLE]
-    assert math.degrees(flat["roll_amplitude"][1]) < 8.0 and np.isnan(flat["roll_amplitude"][0])
+    assert math.degrees(flat["roll_amplitude"][1]) <= 6.6 and np.isnan(flat["roll_amplitude"][0])
+    np.testing.assert_allclose(flat["roll_inertia_assembled"], [3.99e-5, 1.2e-3], rtol=1e-8)

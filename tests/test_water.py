@@ -26,8 +26,12 @@ def pad_axes(normal):
     return np.stack([x, np.cross(n, x), n], axis=1)
 
 
-def reference(pos, rot, v, w, ratio=1.0):
-    """Adaptive quadrature of the strip model's defining integral (independent of our rule)."""
+def reference(pos, rot, v, w, ratio=1.0, stroke=False, band=False):
+    """Adaptive quadrature of the strip model's defining integral (independent of our rule).
+
+    ``stroke``: the hydrostatic term only where v_n >= 0; ``band``: the folded pad is the band
+    |y| <= ratio r at the full chord (else the disc of radius ratio r).
+    """
     n = rot[:, 2]
     h = np.cross(n, [0.0, 0.0, 1.0])
     e_h = rot[:, 0] if np.linalg.norm(h) < 1e-9 else h / np.linalg.norm(h)
@@ -38,13 +42,18 @@ def reference(pos, rot, v, w, ratio=1.0):
         if d <= 0:
             return 0.0
         vn = n @ (v + np.cross(w, y * e_v))
-        r = R if vn >= 0 else ratio * R
-        if abs(y) >= r:
+        folded = vn < 0
+        r = ratio * R if folded and not band else R
+        if abs(y) >= r or (folded and band and abs(y) >= ratio * R):
             return 0.0
-        p = CD * RHO * math.sqrt(r * r - y * y) * (vn * abs(vn) + 2 * G * d)
+        static = 0.0 if (stroke and folded) else 2 * G * d
+        p = CD * RHO * math.sqrt(r * r - y * y) * (vn * abs(vn) + static)
         return p * (y if moment else 1.0)
 
     pts = [0.0, ratio * R, -ratio * R]
+    dvn = n @ np.cross(w, e_v)
+    if abs(dvn) > 1e-12:
+        pts.append(-(n @ v) / dvn)
     if abs(e_v[2]) > 1e-12:
         pts.append(-pos[2] / e_v[2])
     pts = [p for p in pts if -R < p < R]
@@ -153,3 +162,35 @@ def test_numpy_evaluation_is_the_same_integral():
         scale = max(np.linalg.norm(fn), 1e-6)
         np.testing.assert_allclose(np.asarray(f), fn, atol=1e-5 * scale)  # float32 vs float64
         np.testing.assert_allclose(np.asarray(t), tn, atol=1e-5 * scale * R)
+
+
+def test_folded_band_and_stroke_hydrostatics_on_a_horizontal_pad():
+    # Face down at depth d, pulling out at u (v_n = -u): hand integrals of each reading.
+    u, d, q = 0.9, 0.02, 0.25
+    args = (np.array([0.0, 0.0, -d]), pad_axes([0, 0, -1]), np.array([0.0, 0.0, u]), np.zeros(3))
+    band_area = 2 * R**2 * (q * math.sqrt(1 - q * q) + math.asin(q))  # |y| <= q r of the full chord
+    assert abs(band_area / (math.pi * R**2) - 0.31496) < 1e-4  # the text's "69% smaller"
+    for stroke in (0.0, 1.0):
+        static = 0.0 if stroke else 2 * G * d  # no cavity over a face pulling out: no 2 g d
+        for band, area in ((0.0, math.pi * (q * R) ** 2), (1.0, band_area)):
+            f, t = foot_wrench(*args, pullout_radius_ratio=q, hydrostatic_stroke=stroke, compliant_band=band)
+            np.testing.assert_allclose(float(f[2]), CD * RHO * area / 2 * (-(u**2) + static), rtol=F32_RTOL)
+            np.testing.assert_allclose(np.asarray(t), 0.0, atol=1e-9)
+    # Pushing (v_n > 0) neither reading changes anything.
+    down = (args[0], args[1], -args[2], args[3])
+    base = np.asarray(foot_wrench(*down)[0])
+    for stroke, band in ((1.0, 0.0), (0.0, 1.0), (1.0, 1.0)):
+        np.testing.assert_array_equal(np.asarray(foot_wrench(*down, hydrostatic_stroke=stroke, compliant_band=band,
+                                                             pullout_radius_ratio=q)[0]), base)
+
+
+@pytest.mark.parametrize("stroke, band", [(True, False), (False, True), (True, True)])
+def test_readings_on_tilted_spinning_pads_match_quadrature(stroke, band, x64):
+    for pos, rot, v, w, ratio in _random_cases(seed=7, n=12):
+        f, t = foot_wrench(pos, rot, v, w, pullout_radius_ratio=ratio, n_strips=512, hydrostatic_stroke=float(stroke),
+                           compliant_band=float(band))
+        f_ref, t_ref = reference(pos, rot, v, w, ratio, stroke=stroke, band=band)
+        scale = max(np.linalg.norm(f_ref), 1e-3)
+        # As for the default reading: midpoint values in each piece, 512 strips -> < 1e-4.
+        np.testing.assert_allclose(np.asarray(f), f_ref, atol=1e-4 * scale)
+        np.testing.assert_allclose(np.asarray(t), t_ref, atol=1e-4 * scale * R)

@@ -150,6 +150,15 @@ class Water(_Frozen):
     density: float = Field(1000.0, gt=0, description="rho (kg/m^3)")
     gravity: float = Field(9.81, gt=0, description="g (m/s^2), also the model's gravity")
     n_strips: int = Field(16, ge=1, le=4096, description="strips across the pad")
+    # Defaults by evidence (docs/model.md, "Readings of the paper"): with "stroke" the rigid lift
+    # has an interior optimum at every frequency and a lower, unstable equilibrium (Fig. 4, §V-B);
+    # "band" is the text's 69% smaller folded pad and gives the paper's +20% at 70 mm.
+    hydrostatic: Literal["always", "stroke"] = Field(
+        "stroke", description="where the hydrostatic term 2 g d acts: on every wet strip, or only while the face "
+        "moves into the water (an air cavity open above it, paper §IV-B)")
+    compliant_shape: Literal["disc", "band"] = Field(
+        "band", description="the folded compliant pad while pulling out: a concentric disc of radius q r, or the "
+        "central band |y| <= q r at full chord (q = the footpad's pull-out ratio)")
     footpads: dict[str, float] = Field(
         default_factory=lambda: {"rigid": 1.0, "compliant": 0.25},
         description="name -> pull-out radius ratio in (0, 1]",
@@ -258,8 +267,8 @@ class Roll(_Frozen):
 
     theta_max: float = Field(30.0, gt=0, lt=90, description="pendulum release angle (deg)")
     l0: float = Field(0.04672, gt=0, description="largest foot penetration depth (m)")
-    f_max_source: Literal["total", "side"] = Field(
-        "total", description="f_max from the total lift of four legs or from one side's two legs"
+    f_max_source: Literal["total", "side", "leg"] = Field(
+        "total", description="f_max from the total lift of four legs, from one side's two legs or from one leg"
     )
     pivot_height: float = Field(0.05, gt=0, le=1.0, description="fixed-base height at which f_max is taken (m)")
     inertia_range: tuple[float, float] = Field((1e-5, 1e-2), description="inertia axis of the Fig. 9 curves")

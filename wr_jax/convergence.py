@@ -1,9 +1,10 @@
 """Convergence of sweep results along a refinement axis (time step, strip count).
 
-``python -m wr_jax.convergence RESULTS.nc AXIS [--var lift]`` prints, for each level of AXIS,
-the largest difference from the finest level relative to the largest |value| of the finest
-level (differences near zero-lift points would make a pointwise relative error meaningless),
-and the observed order of convergence between successive levels.
+``python -m wr_jax.convergence RESULTS.nc AXIS [--var lift] [--footpad rigid]`` prints, for
+each level of AXIS, the largest pointwise relative difference from the finest level,
+max over points of |x - x_finest| / |x_finest|, and the observed order of convergence between
+successive levels.  Lift is far from zero at every point of the shipped studies, so the
+pointwise error is meaningful; ``--footpad`` restricts it to one pad (the report uses rigid).
 """
 
 from __future__ import annotations
@@ -15,18 +16,18 @@ import numpy as np
 import xarray as xr
 
 
-def study(ds: xr.Dataset, axis: str, var: str = "lift") -> list[dict]:
-    """Rows (level, error vs finest, observed order) ordered coarse to fine."""
-    da = ds[var]
+def study(ds: xr.Dataset, axis: str, var: str = "lift", where: dict | None = None) -> list[dict]:
+    """Rows (level, largest relative error vs finest, observed order) ordered coarse to fine."""
+    da = ds[var].sel(where or {})
     levels = list(da[axis].values)
     # Coarse to fine: time steps shrink, strip counts grow.
     levels = sorted(levels, reverse=axis.endswith("timestep"))
-    finest = da.sel({axis: levels[-1]})
-    scale = float(np.nanmax(np.abs(finest.values)))
-    rows = []
-    for lv in levels:
-        err = float(np.nanmax(np.abs(da.sel({axis: lv}).values - finest.values))) / scale
-        rows.append({"level": lv, "error": err, "order": math.nan})
+    finest = da.sel({axis: levels[-1]}).values
+
+    def error(level) -> float:
+        return float(np.nanmax(np.abs(da.sel({axis: level}).values - finest) / np.abs(finest)))
+
+    rows = [{"level": lv, "error": error(lv), "order": math.nan} for lv in levels]
     for i in range(1, len(rows) - 1):
         ratio = abs(math.log(float(levels[i - 1]) / float(levels[i])))
         e0, e1 = rows[i - 1]["error"], rows[i]["error"]
@@ -34,8 +35,8 @@ def study(ds: xr.Dataset, axis: str, var: str = "lift") -> list[dict]:
             rows[i]["order"] = math.log(e0 / e1) / ratio
     # Successive-level change of the finest pair (the "converged to" figure).
     if len(levels) > 1:
-        prev = da.sel({axis: levels[-2]})
-        rows[-1]["change_from_previous"] = float(np.nanmax(np.abs(prev.values - finest.values))) / scale
+        prev = da.sel({axis: levels[-2]}).values
+        rows[-1]["change_from_previous"] = float(np.nanmax(np.abs(prev - finest) / np.abs(finest)))
     return rows
 
 
@@ -44,15 +45,17 @@ def main(argv=None) -> int:
     ap.add_argument("results")
     ap.add_argument("axis")
     ap.add_argument("--var", default="lift")
+    ap.add_argument("--footpad", help="only this footpad's points")
     args = ap.parse_args(argv)
-    rows = study(xr.open_dataset(args.results, engine="h5netcdf"), args.axis, args.var)
-    print(f"| {args.axis} | max |{args.var} - finest| / max |finest| | observed order |")
+    where = {"footpad": args.footpad} if args.footpad else None
+    rows = study(xr.open_dataset(args.results, engine="h5netcdf"), args.axis, args.var, where)
+    print(f"| {args.axis} | max over points of |{args.var} - finest| / |finest| | observed order |")
     print("|---|---|---|")
     for r in rows:
         order = "" if math.isnan(r["order"]) else f"{r['order']:.2f}"
         print(f"| {r['level']:g} | {r['error']:.2e} | {order} |")
     if "change_from_previous" in rows[-1]:
-        print(f"finest two levels differ by {rows[-1]['change_from_previous']:.2e} (relative)")
+        print(f"finest two levels differ by {rows[-1]['change_from_previous']:.2e} (relative, largest over points)")
     return 0
 
 

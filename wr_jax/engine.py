@@ -188,6 +188,7 @@ def _run_group(gi: int, g: Group, design: Design, todo: list[int], dtype, info: 
             out = jax.block_until_ready(program(stacked, p_chunk, s_chunk))
         elapsed = time.perf_counter() - t
         out = {k: np.asarray(v)[: len(pos)] for k, v in out.items()}
+        out.update({k: v[g.slots[pos]] for k, v in g.slot_values.items()})
         if store is not None:  # on disk before the next chunk starts: a kill loses at most this one
             store.save(gi, c, g.points[pos], out)
         info.run_s += elapsed

@@ -43,6 +43,7 @@ class Group:
     points: np.ndarray = None  # design point indices
     slots: np.ndarray = None  # model slot of each point
     n_steps: np.ndarray = None  # steps each point needs
+    slot_values: dict = field(default_factory=dict)  # experiment.model_values per slot, name -> (n_slots,)
     size: int = 0  # chunk length
 
     @property
@@ -94,6 +95,9 @@ def make_groups(cfg: Config, design: Design, dtype) -> list[Group]:
     for key, g in groups.items():
         g.points, g.slots = np.concatenate(parts[key][0]), np.concatenate(parts[key][1])
         exp = experiments.get(g.cfg.experiment)
+        if hasattr(exp, "model_values"):
+            per_slot = [exp.model_values(mj) for mj in g.mj_models]
+            g.slot_values = {k: np.array([v[k] for v in per_slot]) for k in per_slot[0]}
         dts = np.array([c.sim.timestep for c in g.cfgs])
         n_steps = np.concatenate([
             np.ceil(exp.horizon(group_params(g, design, pos)) / dts[g.slots[pos]] - 1e-6).astype(np.int64)

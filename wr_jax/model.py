@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from .config import Config
+from .config import Config, ConfigError
 from .kinematics import LinkLengths, leg_pose, pad_axes_torso
 
 TORSO_JOINTS = {
@@ -73,8 +73,11 @@ def _vec(*v) -> str:
     return " ".join(f"{float(x):.9g}" for x in v)
 
 
-def build_mjcf(cfg: Config) -> str:
+def build_mjcf(cfg: Config, torso_inertia=None) -> str:
     """MJCF text of the robot for ``cfg.experiment``.
+
+    ``torso_inertia`` (roll, pitch, yaw; kg m^2) is the torso's own share; by default the
+    configured (whole-robot) values, which ``compile_model`` corrects for the legs.
 
     ``fixed``: the torso is welded to the world (boundary condition I); ``vertical``: it slides
     on a vertical prismatic joint whose coordinate is the COM height (boundary condition II);
@@ -133,6 +136,7 @@ def build_mjcf(cfg: Config) -> str:
     integrator = {"euler": "Euler", "implicitfast": "implicitfast"}[s.integrator]
     solver = {"newton": "Newton", "cg": "CG"}[s.solver]
     i = r.inertia
+    torso = torso_inertia if torso_inertia is not None else (i.roll, i.pitch, i.effective_yaw)
     return f"""<mujoco model="water_runner">
   <compiler angle="radian" inertiafromgeom="true"/>
   <option timestep="{s.timestep:.9g}" gravity="0 0 {-w.gravity:.9g}" integrator="{integrator}"
@@ -146,7 +150,7 @@ def build_mjcf(cfg: Config) -> str:
   <worldbody>
     <light pos="0 0 1"/>
     <body name="torso" pos="0 0 0">{TORSO_JOINTS[cfg.experiment]}
-      <inertial pos="0 0 0" mass="{r.torso_mass:.9g}" diaginertia="{i.roll:.9g} {i.pitch:.9g} {i.effective_yaw:.9g}"/>
+      <inertial pos="0 0 0" mass="{r.torso_mass:.9g}" diaginertia="{_vec(*torso)}"/>
       <geom type="box" size="{r.length / 2:.9g} {r.width / 2:.9g} 0.005" mass="0" rgba="0.8 0.4 0.2 1"/>
       {front[0]}{rear[0]}{front[1]}{rear[1]}
     </body>
@@ -240,7 +244,52 @@ def reach(cfg: Config) -> float:
     return float(cfg.robot.h_com - foot[:, 1].min() + cfg.water.radius)
 
 
+def legs_inertia(mj: mujoco.MjModel) -> np.ndarray:
+    """(3,) the legs' moments (kg m^2) about the torso frame's x, y, z axes at the reference pose.
+
+    Parallel-axis sum over every body below the torso: R I R^T + m (|p|^2 1 - p p^T), with p
+    the body's COM relative to the torso origin (the roll axis passes through it).
+    """
+    d = mujoco.MjData(mj)
+    mujoco.mj_kinematics(mj, d)
+    origin, frame = d.xpos[1], d.xmat[1].reshape(3, 3)
+    total = np.zeros((3, 3))
+    for b in range(2, mj.nbody):
+        rot = frame.T @ d.ximat[b].reshape(3, 3)
+        p = frame.T @ (d.xipos[b] - origin)
+        total += rot @ np.diag(mj.body_inertia[b]) @ rot.T + mj.body_mass[b] * (p @ p * np.eye(3) - np.outer(p, p))
+    return np.diag(total).copy()
+
+
+def torso_inertia(cfg: Config, legs: np.ndarray) -> np.ndarray:
+    """The torso's moments: the configured whole-robot ones less the legs' (paper Table I is the whole robot's)."""
+    i = cfg.robot.inertia
+    whole = np.array([i.roll, i.pitch, i.effective_yaw])
+    torso = whole - legs
+    for name, w, leg, t in zip(("roll", "pitch", "yaw"), whole, legs, torso, strict=True):
+        if t <= 0:
+            raise ConfigError(
+                f"robot.inertia.{name} = {w:.4g} kg m^2 is the whole robot's, but the legs alone have {leg:.4g} about "
+                f"the torso's axis: allowed are values above {leg:.4g} (or lighter legs, robot.link_mass)")
+    return torso
+
+
 def compile_model(cfg: Config) -> tuple[mujoco.MjModel, Layout]:
-    """Compile the MJCF of ``cfg`` with C MuJoCo; return the model and its layout."""
-    mj = mujoco.MjModel.from_xml_string(build_mjcf(cfg))
+    """Compile the MJCF of ``cfg`` with C MuJoCo; return the model and its layout.
+
+    The configured inertias are the assembled robot's about its torso axes: the model is
+    compiled once to measure the legs' share, then with the torso's remainder.
+    """
+    first = mujoco.MjModel.from_xml_string(build_mjcf(cfg))
+    torso = torso_inertia(cfg, legs_inertia(first))
+    try:
+        mj = mujoco.MjModel.from_xml_string(build_mjcf(cfg, torso))
+    except ValueError as err:  # e.g. the torso's remainder breaks the triangle inequality
+        raise ConfigError(
+            f"robot.inertia: the torso's share {torso.tolist()} kg m^2 is not a rigid body's: {err}") from None
     return mj, layout(mj, cfg)
+
+
+def assembled_inertia(mj: mujoco.MjModel) -> np.ndarray:
+    """(3,) the whole robot's moments about the torso axes: the torso's own plus the legs'."""
+    return mj.body_inertia[1] + legs_inertia(mj)

@@ -40,6 +40,12 @@ def _phase0(cfg, initial, front_rear):
     return shaft_phases(initial, front_rear)
 
 
+def _is(value):
+    def convert(cfg, names):
+        return (np.asarray(names) == value).astype(float)
+    return convert
+
+
 def _max_time(cfg, vertical, roll):
     return roll if cfg.experiment == "roll" else vertical
 
@@ -58,6 +64,8 @@ class RunParams:
     velocity: Any = _from("run.velocity", doc="initial vertical COM velocity, m/s")
     roll0: Any = _from("run.roll", convert=_radians, doc="initial roll angle, rad")
     pullout_ratio: Any = _from("run.footpad", convert=_ratio, doc="pad radius ratio while pulling out")
+    hydrostatic_stroke: Any = _from("water.hydrostatic", convert=_is("stroke"), doc="1: 2 g d only while pushing")
+    compliant_band: Any = _from("water.compliant_shape", convert=_is("band"), doc="1: folded pad is the band")
     radius: Any = _from("water.radius", doc="m")
     drag_coefficient: Any = _from("water.drag_coefficient")
     density: Any = _from("water.density", doc="kg/m^3")

@@ -1,11 +1,13 @@
 """Reduced-order model (``model: reduced``): closed-form legs at an ideal crank speed.
 
-An independent cross-check of the 3-D MJX model.  Each leg's pad follows the closed-form
-four-bar (``kinematics``) with the crank turning at exactly 2 pi f; its velocity and the pad's
-angular velocity come from the derivative of the closed form (``jax.jvp``), the water wrench is
-the same ``foot_wrench``, and cycle means are quadratures over ``n_samples`` crank angles.
-No controller, no leg inertia, no loop compliance: where the MJX model differs, those are
-the causes (docs/validation.md).
+A cross-check of the 3-D MJX model's *dynamics*, independent of MJX, the controller and the
+loop closures, but not of the water model: it calls the same ``foot_wrench``, which is checked
+on its own against hand integrals and quadrature (tests/test_water.py).  Each leg's pad
+follows the closed-form four-bar (``kinematics``) with the crank turning at exactly 2 pi f;
+its velocity and the pad's angular velocity come from the derivative of the closed form
+(``jax.jvp``), and cycle means are quadratures over ``n_samples`` crank angles.  No controller,
+no leg inertia, no loop compliance: where the MJX model differs, those are the causes
+(docs/validation.md).
 
 Fixed base: every leg sweeps the same closed path, only phases differ, so one leg's force over
 a cycle, shifted by each leg's phase (rounded to a whole sample: exact for pace and trot), gives
@@ -42,29 +44,32 @@ def _pad_state(phi, links: LinkLengths, x_o: float, h_com: float):
 
 def leg_force(phi, omega, height, body_velocity, ratio, cfg_tuple, n_strips):
     """Water force (3,) on one pad at crank angle phi, crank speed omega (rad/s), COM height (m)."""
-    links, x_o, h_com, radius, cd, rho, g = cfg_tuple
+    links, x_o, h_com, radius, cd, rho, g, stroke, band = cfg_tuple
     centre, rot, dcentre, dtheta3 = _pad_state(phi, links, x_o, h_com)
     pos = centre + jnp.array([0.0, 0.0, 1.0]) * height
     vel = dcentre * omega + jnp.array([0.0, 0.0, 1.0]) * body_velocity
     # A hinge about +y increases the (u, z) angle, so the pad's angular velocity is +y dtheta3/dt.
     ang = jnp.array([0.0, 1.0, 0.0]) * dtheta3 * omega
     f, _ = foot_wrench(pos, rot, vel, ang, radius=radius, drag_coefficient=cd, density=rho, gravity=g,
-                       pullout_radius_ratio=ratio, n_strips=n_strips)
+                       pullout_radius_ratio=ratio, n_strips=n_strips, hydrostatic_stroke=stroke,
+                       compliant_band=band)
     return f
 
 
 def _cfg_tuple(cfg: Config):
     r, w = cfg.robot, cfg.water
-    return (links_of(cfg), r.links.l7 - r.l_com, r.h_com, w.radius, w.drag_coefficient, w.density, w.gravity)
+    return (links_of(cfg), r.links.l7 - r.l_com, r.h_com, w.radius, w.drag_coefficient, w.density, w.gravity,
+            float(w.hydrostatic == "stroke"), float(w.compliant_shape == "band"))
 
 
 def _wrench_at(centre, rot, dcentre, dtheta3, omega, height, body_velocity, ratio, cfg_tuple, n_strips):
     """Water force (3,) on a pad with precomputed kinematics (per unit crank speed)."""
-    _, _, _, radius, cd, rho, g = cfg_tuple
+    _, _, _, radius, cd, rho, g, stroke, band = cfg_tuple
     up = jnp.array([0.0, 0.0, 1.0])
     f, _ = foot_wrench(centre + up * height, rot, dcentre * omega + up * body_velocity,
                        jnp.array([0.0, 1.0, 0.0]) * dtheta3 * omega, radius=radius, drag_coefficient=cd, density=rho,
-                       gravity=g, pullout_radius_ratio=ratio, n_strips=n_strips)
+                       gravity=g, pullout_radius_ratio=ratio, n_strips=n_strips, hydrostatic_stroke=stroke,
+                       compliant_band=band)
     return f
 
 
@@ -106,7 +111,7 @@ def fixed_base(cfg: Config, frequency, height, footpad, n_samples: int = 128) ->
 def _vertical(frequency, height0, velocity0, ratio, phases, direction, mass, dt, detector, cfg_key, n_steps,
               n_strips):
     cfg_tuple = cfg_key
-    g = cfg_tuple[-1]
+    g = cfg_tuple[6]
     tol, n_stable, sink, reach = detector
 
     def one(f, h0, v0, q):

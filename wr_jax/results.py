@@ -13,12 +13,14 @@ from . import experiments
 from .config import Config
 from .engine import RunInfo
 from .grid import Axis, Design, as_design
+from .model import LEGS
 from .store import code_hash, package_version
 
 # Extra dims of vector-valued variables.
-EXTRA_DIMS = {"leg_lift": ("leg", ["front_left", "front_right", "rear_left", "rear_right"]),
+EXTRA_DIMS = {"leg_lift": ("leg", list(LEGS)),
               "motor_power": ("motor", ["front", "rear"]),
-              "side_lift_max": ("side", ["left", "right"]), "side_lift_min": ("side", ["left", "right"])}
+              "side_lift_max": ("side", ["left", "right"]), "side_lift_min": ("side", ["left", "right"]),
+              "leg_lift_max": ("leg", list(LEGS)), "leg_lift_min": ("leg", list(LEGS))}
 COORD_UNITS = {"frequency": "Hz", "height": "m", "velocity": "m/s", "roll": "deg", "footpad": "",
                "inertia": "kg m^2", "robot.inertia.roll": "kg m^2", "gait": "deg or name", "robot.mass": "kg"}
 
@@ -34,6 +36,11 @@ def _coords(design: Design) -> tuple[list[str], list[int], dict]:
     for i, a in enumerate(ax):
         coords[a.name] = ("sample", design.arrays[i][design.index[:, i]], attrs[a.name])
     return ["sample"], [design.n_points], coords
+
+
+def config_text(cfg: Config) -> str:
+    """The resolved config as the dataset records it (YAML)."""
+    return yaml.safe_dump(cfg.model_dump(mode="json"), sort_keys=False)
 
 
 def to_dataset(cfg: Config, design: Design | list[Axis], flat: dict[str, np.ndarray], info: RunInfo) -> xr.Dataset:
@@ -56,7 +63,7 @@ def to_dataset(cfg: Config, design: Design | list[Axis], flat: dict[str, np.ndar
         "title": f"wr_jax {cfg.experiment} sweep '{cfg.name}'",
         "experiment": cfg.experiment,
         "model": cfg.model,
-        "config": yaml.safe_dump(cfg.model_dump(mode="json"), sort_keys=False),
+        "config": config_text(cfg),
         "weight_N": weight,
         "wr_jax_version": package_version(),
         "code_hash": code_hash(),

@@ -125,6 +125,8 @@ def forces(d, mass_matrix, t, params: RunParams, static: Static) -> tuple[jax.Ar
             gravity=params.gravity,
             pullout_radius_ratio=params.pullout_ratio,
             n_strips=static.n_strips,
+            hydrostatic_stroke=params.hydrostatic_stroke,
+            compliant_band=params.compliant_band,
         )
     )
     force, torque = wrench(pos + surface, rot, lin_vel, ang_vel)

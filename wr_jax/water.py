@@ -20,8 +20,18 @@ Two choices make the quadrature converge fast and vary smoothly as the pad cross
     edges), and only v_n and d are taken at the wet part's midpoint.  A pad at uniform depth
     and velocity is then exact for any strip count.
 
-Compliant pad (paper IV-A): while a strip pulls out (v_n < 0) the flaps fold and the pad's
-effective radius is ``pullout_radius_ratio * r`` (paper: r_R = r / 4).
+Two readings of the paper are parameters (docs/model.md gives the evidence for the defaults):
+
+* **hydrostatic** (§IV-B: "hydrostatic pressure multiplied by the area of the bottom of the
+  air cavity"): ``"stroke"`` applies 2 g d only where the face moves into the water
+  (v_n >= 0), where a cavity is open above it; ``"always"`` on every wet strip, pull-out
+  included.
+* **compliant pad** (§IV-A): while a strip pulls out (v_n < 0) the flaps fold.  With the ratio
+  q = ``pullout_radius_ratio`` (paper: r_R = r / 4), ``"band"`` keeps the central band
+  |y| <= q r at the full chord sqrt(r^2 - y^2) (flaps folded about axes parallel to the water
+  line; 31.5% of the disc for q = 1/4, the text's "69% smaller", and what eq. 10 integrates
+  when only its offset becomes (k Delta - r_R)); ``"disc"`` shrinks the pad to a concentric
+  disc of radius q r (6.25% of the area).  Both are the rigid pad for q = 1.
 """
 
 from __future__ import annotations
@@ -63,6 +73,8 @@ def foot_wrench(
     gravity=9.81,
     pullout_radius_ratio=1.0,
     n_strips: int = 16,
+    hydrostatic_stroke=0.0,
+    compliant_band=0.0,
 ):
     """Force and torque of the water on one footpad, in the world frame.
 
@@ -75,27 +87,32 @@ def foot_wrench(
       drag_coefficient: C_D* (dimensionless).
       density: water density rho (kg/m^3).
       gravity: g (m/s^2), for the hydrostatic term 2 g d.
-      pullout_radius_ratio: effective radius / r while a strip pulls out (v_n < 0);
+      pullout_radius_ratio: q, the folded pad's size / r while a strip pulls out (v_n < 0);
         1.0 is the rigid pad, 0.25 the paper's compliant pad.
       n_strips: number of strips across the pad (static).
+      hydrostatic_stroke: 1 applies the hydrostatic term only while the face moves into the
+        water ("stroke" reading), 0 on every wet strip ("always"); may be traced.
+      compliant_band: 1 folds the pad to the central band |y| <= q r ("band" reading), 0 to
+        the concentric disc of radius q r ("disc"); may be traced.
 
     Returns:
       ``(force, torque)``: (3,) force on the pad (N) and (3,) torque about ``pos`` (N m).
       Numpy or jax inputs are accepted; vmap over leading axes freely.
     """
     return _wrench(jnp, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, gravity,
-                   pullout_radius_ratio, n_strips)
+                   pullout_radius_ratio, n_strips, hydrostatic_stroke, compliant_band)
 
 
 def foot_wrench_numpy(pos, rot, lin_vel, ang_vel, *, radius=0.02, drag_coefficient=0.703, density=1000.0,
-                      gravity=9.81, pullout_radius_ratio=1.0, n_strips: int = 16):
+                      gravity=9.81, pullout_radius_ratio=1.0, n_strips: int = 16, hydrostatic_stroke=0.0,
+                      compliant_band=0.0):
     """``foot_wrench`` evaluated with numpy (float64), the same code: for per-step Python loops."""
     return _wrench(np, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, gravity,
-                   pullout_radius_ratio, n_strips)
+                   pullout_radius_ratio, n_strips, hydrostatic_stroke, compliant_band)
 
 
 def _wrench(xp, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, gravity, pullout_radius_ratio,
-            n_strips):
+            n_strips, hydrostatic_stroke=0.0, compliant_band=0.0):
     """The strip integral, written once for any numpy-like array namespace ``xp``."""
     pos, rot, lin_vel, ang_vel = (xp.asarray(x) for x in (pos, rot, lin_vel, ang_vel))
     dtype = xp.result_type(pos, rot, lin_vel, ang_vel, float)
@@ -137,11 +154,22 @@ def _wrench(xp, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, g
     y_mid = 0.5 * (a + b)
 
     v_n = vn0 + y_mid * dvn
-    r_eff = xp.where(v_n >= 0.0, r, pullout_radius_ratio * r)
-    area = _half_area(b, r_eff, xp) - _half_area(a, r_eff, xp)  # integral of w dy over the wet piece
-    moment = _half_moment(b, r_eff, xp) - _half_moment(a, r_eff, xp)  # integral of y w dy
+    pushing = v_n >= 0.0
+    q_r = pullout_radius_ratio * r
+    # Folded disc: the chord of a disc of radius q r.  Folded band: the full chord, |y| <= q r.
+    band = xp.asarray(compliant_band) > 0.5  # an array: ~ on a Python bool is an integer
+    r_eff = xp.where(pushing | band, r, q_r)
+    lim = xp.where(pushing | ~band, 2.0 * r, q_r)  # band: the piece clipped to [-q r, q r]
+    a_eff, b_eff = xp.clip(a, -lim, lim), xp.clip(b, -lim, lim)
+    area = _half_area(b_eff, r_eff, xp) - _half_area(a_eff, r_eff, xp)  # integral of w dy over the wet piece
+    moment = _half_moment(b_eff, r_eff, xp) - _half_moment(a_eff, r_eff, xp)  # integral of y w dy
+    # v_n keeps its sign on a piece, so the band's clipped piece is judged at its own midpoint.
+    y_mid = 0.5 * (a_eff + b_eff)
+    v_n = vn0 + y_mid * dvn
     depth = xp.maximum(-(pos[2] + y_mid * slope), 0.0)
-    pressure = drag_coefficient * density * (v_n * xp.abs(v_n) + 2.0 * gravity * depth)
+    # Hydrostatic term: everywhere wet, or ("stroke") only where an air cavity is open above the face.
+    static_on = xp.where(xp.asarray(hydrostatic_stroke) > 0.5, pushing, True)
+    pressure = drag_coefficient * density * (v_n * xp.abs(v_n) + 2.0 * gravity * depth * static_on)
     pressure = xp.where(wet, pressure, 0.0)
 
     force = -n * xp.sum(pressure * area)

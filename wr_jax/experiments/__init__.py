@@ -10,7 +10,9 @@ Each experiment is a module with the same small protocol (names at module level)
 - ``done(stats, t, params)``: whether the run may stop (the loop also stops when non-finite);
 - ``horizon(params)``: the longest simulated time (s) a run needs (numpy in, numpy out);
 - ``finalize(stats, params) -> dict``: the results, with ``valid`` and ``reason`` from
-  :mod:`.common` (the same validity rule everywhere).
+  :mod:`.common` (the same validity rule everywhere);
+- optionally ``model_values(mj) -> dict``: numbers of each point's compiled MuJoCo model
+  recorded beside its results (the roll experiment's assembled roll inertia).
 
 The torso joints an experiment frees are written in ``model.TORSO_JOINTS`` (the MJCF room).
 """

@@ -30,6 +30,8 @@ VARIABLES = {
     "roll_moment_abs_mean": ("N m", "mean |water roll moment|"),
     "side_lift_max": ("N", "cycle maximum of each side's (two legs') vertical water force"),
     "side_lift_min": ("N", "cycle minimum of each side's vertical water force"),
+    "leg_lift_max": ("N", "cycle maximum of each leg's vertical water force"),
+    "leg_lift_min": ("N", "cycle minimum of each leg's vertical water force"),
     "loop_gap_max": common.VARIABLES["loop_gap_max"],
     "valid": common.VARIABLES["valid"],
     "reason": common.VARIABLES["reason"],
@@ -49,6 +51,8 @@ class FixedStats(NamedTuple):
     roll_moment_abs: jax.Array
     side_max: jax.Array  # (2,) left, right
     side_min: jax.Array
+    leg_max: jax.Array  # (4,)
+    leg_min: jax.Array
     health: common.Health  # tracking over the window, loop gap over the whole run
 
 
@@ -58,7 +62,8 @@ def init(dtype) -> FixedStats:
         lift=z, thrust=z, leg_lift=jnp.zeros(4, dtype), lift_max=jnp.full((), -jnp.inf, dtype),
         lift_min=jnp.full((), jnp.inf, dtype), track_max=z, power=jnp.zeros(2, dtype), roll_moment=z,
         roll_moment_max=z, roll_moment_abs=z, side_max=jnp.full(2, -jnp.inf, dtype),
-        side_min=jnp.full(2, jnp.inf, dtype), health=common.health_init(dtype),
+        side_min=jnp.full(2, jnp.inf, dtype), leg_max=jnp.full(4, -jnp.inf, dtype),
+        leg_min=jnp.full(4, jnp.inf, dtype), health=common.health_init(dtype),
     )
 
 
@@ -103,6 +108,8 @@ def update(stats: FixedStats, out, t, dt, params, state_ok) -> FixedStats:
         roll_moment_abs=stats.roll_moment_abs + w * jnp.abs(out.roll_moment),
         side_max=jnp.where(inside, jnp.maximum(stats.side_max, side), stats.side_max),
         side_min=jnp.where(inside, jnp.minimum(stats.side_min, side), stats.side_min),
+        leg_max=jnp.where(inside, jnp.maximum(stats.leg_max, leg_lift), stats.leg_max),
+        leg_min=jnp.where(inside, jnp.minimum(stats.leg_min, leg_lift), stats.leg_min),
         health=common.health_update(stats.health, out, w, finite),
     )
 
@@ -123,6 +130,8 @@ def finalize(stats: FixedStats, params) -> dict[str, jax.Array]:
         "roll_moment_abs_mean": stats.roll_moment_abs / wsum,
         "side_lift_max": stats.side_max,
         "side_lift_min": stats.side_min,
+        "leg_lift_max": stats.leg_max,
+        "leg_lift_min": stats.leg_min,
     }, health["valid"])
     nan = jnp.asarray(jnp.nan, stats.lift.dtype)
     tracking_max = jnp.where(stats.health.finite, stats.track_max, nan)

@@ -14,6 +14,8 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import mujoco
+import numpy as np
 
 from . import common
 
@@ -22,6 +24,8 @@ OUTCOMES = {STABLE: "stable", CAPSIZED: "capsized", SANK: "sank", DIVERGED: "div
 
 VARIABLES = {
     "outcome": ("1", "0 stable, 1 capsized, 2 sank, 3 diverged"),
+    "roll_inertia_assembled": ("kg m^2", "the whole robot's roll inertia about the roll axis at the reference pose "
+                               "(C MuJoCo's mass matrix): torso plus legs"),
     "capsized": ("1", "|roll| passed roll.capsize_angle"),
     "roll_amplitude": ("rad", "half peak-to-peak roll after the transient"),
     "roll_mean": ("rad", "mean roll after the transient"),
@@ -48,6 +52,16 @@ class RollStats(NamedTuple):
     sank: jax.Array
     t_end: jax.Array
     health: common.Health  # tracking and loop gap over the whole run
+
+
+def model_values(mj: mujoco.MjModel) -> dict[str, float]:
+    """Values of each point's model, recorded beside its results (from C MuJoCo, not our sums)."""
+    d = mujoco.MjData(mj)
+    mujoco.mj_forward(mj, d)
+    mass = np.zeros((mj.nv, mj.nv))
+    mujoco.mj_fullM(mj, d, mass)
+    dof = mj.jnt_dofadr[mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, "torso_roll")]
+    return {"roll_inertia_assembled": float(mass[dof, dof])}
 
 
 def init(dtype) -> RollStats:
