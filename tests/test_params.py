@@ -21,6 +21,10 @@ def _two_values(cfg, key):
         return ["rigid", "compliant"]
     if key == "gait.crank_direction":
         return [1, -1]
+    if key == "water.hydrostatic":
+        return ["stroke", "always"]
+    if key == "water.compliant_shape":
+        return ["band", "disc"]
     if isinstance(v, int):
         return [v, v + 1]
     return [v, v * 1.1] if v else [0.0, 2.0]

@@ -65,13 +65,14 @@ def test_cli_limits_dry_run_and_unwritable_output(tmp_path):
 
 
 def test_diverging_points_leave_the_rest_bit_identical():
-    # density 1e5 loses crank tracking, 1e9 goes non-finite, solref 0.2 s opens the loops;
+    # density 1e5 opens the loops or loses crank tracking, 1e12 goes non-finite, solref 0.2 s opens the loops;
     # the good points share their chunk with them and must match a run of the good points alone.
     common = {"sim": {"chunk_size": 8}}
-    bad = fast_config(**common, sweep={"water.density": [1000.0, 1e5, 1e9], "frequency": [7.0, 9.0]})
+    bad = fast_config(**common, sweep={"water.density": [1000.0, 1e5, 1e12], "frequency": [7.0, 9.0]})
     flat, _ = engine.run(bad, grid.axes(bad), quiet=True)
     reason = flat["reason"].reshape(3, 2)
-    assert np.all(reason[0] == OK) and np.all(reason[1] == TRACKING) and np.all(reason[2] == NONFINITE)
+    # (the heavy water opens the loops at 7 Hz before the tracking check; it loses tracking at 9 Hz)
+    assert np.all(reason[0] == OK) and list(reason[1]) == [LOOP_GAP, TRACKING] and np.all(reason[2] == NONFINITE)
     assert np.all(np.isnan(flat["lift"].reshape(3, 2)[1:])) and not flat["valid"].reshape(3, 2)[1:].any()
     good = fast_config(**common, sweep={"water.density": [1000.0], "frequency": [7.0, 9.0]})
     alone, _ = engine.run(good, grid.axes(good), quiet=True)
@@ -83,19 +84,23 @@ def test_diverging_points_leave_the_rest_bit_identical():
     assert list(flat["reason"]) == [OK, LOOP_GAP]
 
 
-def test_float64_runs(tmp_path):
-    # In a subprocess: float64 switches on jax_enable_x64 for the whole process.
+def test_float64_is_scoped_to_its_run(tmp_path):
+    # In a fresh process: float32, float64, float32 again. Precision is a context of each run
+    # (nothing global is flipped): the float32 runs are bit-identical and the float64 one agrees
+    # with them to float32 rounding of the statistics (benchmarks/README.md: ~1e-5).
     code = (
         "from wr_jax import config, grid, engine;"
-        "c = config.from_dict({'sim': {'precision': 'float64', 'warmup_cycles': 0.5, 'average_cycles': 1},"
-        " 'sweep': {'frequency': [7.0]}});"
-        "f, _ = engine.run(c, grid.axes(c), quiet=True);"
-        "print(f['lift'].dtype, float(f['lift'][0]))"
+        "base = {'sim': {'warmup_cycles': 0.5, 'average_cycles': 1}, 'sweep': {'frequency': [7.0]}};"
+        "c32 = config.from_dict(base);"
+        "c64 = config.from_dict({**base, 'sim': {**base['sim'], 'precision': 'float64'}});"
+        "out = [engine.run(c, grid.axes(c), quiet=True)[0]['lift'] for c in (c32, c64, c32)];"
+        "print(*(f'{x.dtype}:{float(x[0])!r}' for x in out))"
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
-    dtype, lift = proc.stdout.strip().splitlines()[-1].split()
-    assert dtype == "float64" and abs(float(lift) - 0.598) < 0.01
+    (d1, a), (d2, b), (d3, c) = (x.split(":") for x in proc.stdout.strip().splitlines()[-1].split())
+    assert (d1, d2, d3) == ("float32", "float64", "float32") and a == c
+    assert abs(float(b) / float(a) - 1) < 1e-4
 
 
 # --- property-based tests -------------------------------------------------------------------
