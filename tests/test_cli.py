@@ -26,6 +26,8 @@ def test_cli_tiny_sweep_writes_dataset(tmp_path):
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     assert "2 runs: 2 ok" in proc.stdout and "chunk 1/1" in proc.stderr
+    # stdout carries only our lines: mujoco.mjx's "Failed to import warp" is kept off it.
+    assert "warp" not in proc.stdout and proc.stdout.splitlines()[0].startswith("2 runs")
     ds = xr.open_dataset(out / "results.nc", engine="h5netcdf")
     assert dict(ds.sizes) == {"frequency": 1, "height": 2, "footpad": 1, "leg": 4, "motor": 2, "side": 2}
     np.testing.assert_allclose(ds["height"].values, [0.04, 0.06])
