@@ -14,6 +14,7 @@ import math
 import sys
 import time
 from pathlib import Path
+from typing import get_args
 
 import matplotlib
 
@@ -31,8 +32,9 @@ from .kinematics import leg_pose, pad_axes_torso  # noqa: E402
 from .model import links_of  # noqa: E402
 from .search import grid_search  # noqa: E402
 
-HYDROSTATIC = ["stroke", "always"]
-SHAPES = ["band", "disc"]
+# The readings the schema allows (the report runs each of them).
+HYDROSTATIC = list(get_args(config_mod.Water.model_fields["hydrostatic"].annotation))
+SHAPES = list(get_args(config_mod.Water.model_fields["compliant_shape"].annotation))
 
 
 def _readings_first(default: str, options: list[str]) -> list[str]:
