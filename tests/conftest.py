@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import os
+import tempfile
 
 import jax
 import pytest
 from hypothesis import settings
 
 from wr_jax import config, engine, grid
+
+# Compiled programs are cached for the whole test session (subprocesses inherit it) in a fresh
+# directory: fast, and nothing is written into the user's own cache.
+os.environ.setdefault("WR_JAX_CACHE_DIR", tempfile.mkdtemp(prefix="wr_jax_test_cache_"))
 
 # Under CI the property tests draw the same examples every run (a red CI is then reproducible).
 settings.register_profile("ci", derandomize=True, print_blob=True)

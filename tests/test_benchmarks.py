@@ -30,3 +30,14 @@ def test_scale_benchmark_measures_a_child_sweep(tmp_path):
     r = scale.sweep(str(cfg), tmp_path / "out")
     assert r["wall_s"] > 0 and 100 < r["peak_rss_mb"] < 4096  # the child's own resident set
     assert "1 runs: 1 ok" in r["stdout"][0] and (tmp_path / "out" / "results.nc").exists()
+
+
+def test_compile_benchmark_reads_the_cache_back(tmp_path):
+    from benchmarks import compile as compile_bench
+
+    cfg = tmp_path / "one.yaml"
+    cfg.write_text(compile_bench.ONE_POINT)
+    r = compile_bench.cold_and_warm(str(cfg), tmp_path)
+    # The warm process found the cold one's program and compiled nothing new.
+    assert r["cold"]["cache_entries"] > 0 and r["warm"]["cache_entries"] == r["cold"]["cache_entries"]
+    assert r["bit_identical"]

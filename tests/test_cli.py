@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import xarray as xr
 import yaml
+
+BAD = Path(__file__).parent / "bad_configs" / "56_integrator_rk4.yaml"
 
 
 def _write(tmp_path, data):
@@ -48,3 +51,22 @@ def test_cli_bad_config_exits_2_and_writes_nothing(tmp_path):
     assert proc.returncode == 2
     assert "sweep.hieght" in proc.stderr and "did you mean 'height'" in proc.stderr
     assert not out.exists()
+
+
+def test_help_and_config_errors_do_not_wait_for_jax(tmp_path):
+    # --help and a bad config answer before JAX and MuJoCo are imported (benchmarks/compile.py
+    # measures the time); the bad config still exits 2 with its one-line message.
+    code = (
+        "import sys\n"
+        "from wr_jax import sweep\n"
+        f"rc = sweep.main([{str(BAD)!r}])\n"
+        "try:\n"
+        "    sweep.main(['--help'])\n"
+        "except SystemExit:\n"
+        "    pass\n"
+        "print(rc, 'jax' in sys.modules, 'mujoco' in sys.modules)\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().splitlines()[-1] == "2 False False"
+    assert "sim.integrator: Input should be 'euler' or 'implicitfast'" in proc.stderr

@@ -1,16 +1,27 @@
-"""wr_jax: JAX/MJX parameter sweeps of a basilisk-lizard-inspired water-running robot."""
+"""wr_jax: JAX/MJX parameter sweeps of a basilisk-lizard-inspired water-running robot.
 
-import contextlib
-import io
+The public names are loaded on first use (PEP 562), so ``import wr_jax.config`` and the
+command line's ``--help`` and config errors do not wait for JAX and MuJoCo to import.
+"""
 
-# mujoco.mjx prints "Failed to import warp: ..." to stdout when the optional MuJoCo Warp is
-# absent; that is not ours to report (wr_jax does not use it), and stdout carries our results.
-with contextlib.redirect_stdout(io.StringIO()):
-    from mujoco import mjx  # noqa: F401
+from importlib import import_module
 
-from .config import Config, ConfigError
-from .config import load as load_config
-from .search import grid_search
-from .water import foot_wrench
+_PUBLIC = {
+    "Config": ("config", "Config"),
+    "ConfigError": ("config", "ConfigError"),
+    "load_config": ("config", "load"),
+    "grid_search": ("search", "grid_search"),
+    "foot_wrench": ("water", "foot_wrench"),
+}
+__all__ = list(_PUBLIC)
 
-__all__ = ["Config", "ConfigError", "load_config", "grid_search", "foot_wrench"]
+
+def __getattr__(name: str):
+    if name not in _PUBLIC:
+        raise AttributeError(f"module 'wr_jax' has no attribute {name!r}")
+    module, attr = _PUBLIC[name]
+    return getattr(import_module(f".{module}", __name__), attr)
+
+
+def __dir__():
+    return sorted(__all__)

@@ -9,8 +9,8 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 import numpy as np
-from mujoco import mjx
 
+from ._mjx import mjx
 from .params import Static
 from .rollout import simulate
 

@@ -12,8 +12,8 @@ import os
 import jax
 import jax.numpy as jnp
 import numpy as np
-from mujoco import mjx
 
+from ._mjx import mjx
 from .config import Config
 
 DEFAULT_CHUNK = {"cpu": 256, "gpu": 32768, "tpu": 8192}

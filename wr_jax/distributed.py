@@ -20,8 +20,6 @@ from __future__ import annotations
 import argparse
 import os
 
-import jax
-
 from .config import ConfigError
 
 
@@ -69,4 +67,6 @@ def settings(args: argparse.Namespace) -> dict | None:
 
 def initialize(kwargs: dict) -> None:
     """Join the run ``settings`` described (before JAX touches a device)."""
+    import jax  # here, not at the top: the CLI checks its flags before JAX is imported
+
     jax.distributed.initialize(**kwargs)

@@ -18,7 +18,7 @@ import numpy as np
 from jax.experimental import multihost_utils
 from tqdm import tqdm
 
-from . import batch, native
+from . import batch, compile_cache, native
 from . import config as config_mod
 from .chunking import sim_bytes
 from .config import Config
@@ -95,6 +95,7 @@ def run(cfg: Config, design: Design | list[Axis], quiet: bool = False,
     ``jax.distributed`` each process simulates every P-th chunk; all then read the others'
     chunks from the shared store, so each returns the whole result.
     """
+    compile_cache.configure(cfg.sim.compile_cache)
     with precision(cfg):
         return _run(cfg, as_design(design), quiet, store)
 

@@ -15,7 +15,6 @@ from typing import Any
 
 import numpy as np
 from pydantic import ValidationError
-from scipy.stats import qmc
 
 from .config import AXIS_ALIASES, Config, ConfigError, Range, get, is_sweepable, resolve_axis, with_overrides
 
@@ -161,6 +160,8 @@ def unit_samples(method: str, n: int, d: int, seed: int) -> np.ndarray:
     """(n, d) points in the unit cube: uniform random, scrambled Sobol or Latin hypercube."""
     if method == "random":
         return np.random.default_rng(seed).random((n, d))
+    from scipy.stats import qmc  # only sampled designs need it (a second of import time)
+
     if method == "sobol":
         return qmc.Sobol(d, scramble=True, rng=np.random.default_rng(seed)).random(n)
     if method == "lhs":

@@ -14,10 +14,10 @@ from dataclasses import dataclass, field
 
 import jax
 import numpy as np
-from mujoco import mjx
 
 from . import config as config_mod
 from . import experiments
+from ._mjx import mjx
 from .chunking import chunk_len, sim_bytes
 from .config import Config
 from .grid import Design

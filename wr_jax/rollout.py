@@ -15,10 +15,9 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
-from mujoco import mjx
-from mujoco.mjx._src.support import jac_dot  # not re-exported by mujoco.mjx
 
 from . import control, experiments
+from ._mjx import jac_dot, mjx
 from .model import Layout
 from .params import RunParams, Static
 from .water import foot_wrench

@@ -8,8 +8,8 @@ from pathlib import Path
 import jax
 import xarray as xr
 
+from . import compile_cache, engine, grid, plots, reduced, results, roll_boundary, traces
 from . import config as config_mod
-from . import engine, grid, plots, reduced, results, roll_boundary, traces
 from .store import ChunkStore
 
 # Figures each experiment draws, with the variables or axes they need.
@@ -45,6 +45,7 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool = 
     and returns the whole Dataset; process 0 writes the files.
     """
     cfg = config_mod.load(config_or_path)
+    compile_cache.configure(cfg.sim.compile_cache)  # before any compile, the reduced model's included
     design = grid.design(cfg)
     if cfg.model == "reduced":
         t = time.perf_counter()

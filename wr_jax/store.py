@@ -80,6 +80,8 @@ class ChunkStore:
         self.out = Path(out)
         self.dir = self.out / "chunks"
         self.config = cfg.model_dump(mode="json")
+        # Where compiled programs are cached cannot change a result: a resume may use another.
+        self.config["sim"].pop("compile_cache", None)
         self.resume = resume
         self.done: set[tuple[int, int]] = set()
 

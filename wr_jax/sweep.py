@@ -12,13 +12,13 @@ import sys
 import time
 from pathlib import Path
 
-import jax
 import yaml
 
 from . import config as config_mod
-from . import distributed, engine, grid
-from .results import summary
-from .search import grid_search, written_figures
+from . import distributed, grid
+
+# JAX, MuJoCo and the engine are imported only once the arguments and the config are checked:
+# --help and a bad config answer without waiting for them.
 
 # Larger grids need --yes: a typo in a range can ask for days of simulation.
 MAX_POINTS = 100_000
@@ -72,6 +72,8 @@ def main(argv: list[str] | None = None) -> int:
             raise config_mod.ConfigError("model: reduced runs in one step; --resume and several processes "
                                          "apply to model: full")
         if args.dry_run:
+            from . import engine
+
             p = engine.plan(cfg, design)
             over = ", ".join(f"{a.name} ({len(set(a.values))})" for a in design.axes)
             how = f"{cfg.sampling.method} samples" if design.sampled else "grid points"
@@ -90,6 +92,11 @@ def main(argv: list[str] | None = None) -> int:
         except Exception as err:  # the runtime's own errors: unreachable coordinator, port in use ...
             print(f"wr_jax.sweep: error: jax.distributed.initialize({dist}) failed: {err}", file=sys.stderr)
             return 1
+    import jax
+
+    from .results import summary
+    from .search import grid_search, written_figures
+
     try:
         t = time.perf_counter()
         ds = grid_search(cfg, out=out, quiet=args.quiet, resume=args.resume)

@@ -5,10 +5,10 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 import numpy as np
-from mujoco import mjx
 
 from . import config as config_mod
 from . import experiments
+from ._mjx import mjx
 from .batch import cast
 from .config import Config
 from .engine import dtype_of, precision
