@@ -70,3 +70,25 @@ def test_help_and_config_errors_do_not_wait_for_jax(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip().splitlines()[-1] == "2 False False"
     assert "sim.integrator: Input should be 'euler' or 'implicitfast'" in proc.stderr
+
+
+def _cli(*args, timeout=120):
+    return subprocess.run([sys.executable, "-m", "wr_jax.sweep", *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def test_sweep_axes_from_the_command_line():
+    lift = Path(__file__).parents[1] / "configs" / "lift.yaml"
+    proc = _cli(lift, "--sweep", "frequency=7,9", "--set", "sweep.height=[0.05]", "--set", "water.density=998",
+                "--print-config")
+    assert proc.returncode == 0, proc.stderr
+    cfg = yaml.safe_load(proc.stdout)
+    assert cfg["sweep"] == {"height": [0.05], "footpad": ["rigid", "compliant"], "frequency": [7, 9]}
+    assert cfg["water"]["density"] == 998 and cfg["name"] == "lift"
+    # A swept key cannot be --set (it would be silently overridden by the axis).
+    proc = _cli(lift, "--set", "frequency=9")
+    assert proc.returncode == 2 and "--set frequency: the config sweeps it (sweep.frequency)" in proc.stderr
+    proc = _cli(lift, "--set", "sweep=1")
+    assert proc.returncode == 2 and "'sweep' holds the axes" in proc.stderr and "did you mean" not in proc.stderr
+    proc = _cli(lift, "--sweep", "frequncy=7")
+    assert proc.returncode == 2 and "did you mean 'frequency'" in proc.stderr

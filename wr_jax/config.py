@@ -454,11 +454,14 @@ def resolve_axis(axis: str, where: str = "sweep.") -> str:
     """
     key = AXIS_ALIASES.get(axis, axis)
     parts = key.split(".")
+    if parts[0] == "sweep":
+        raise ConfigError(f"{where}{axis}: 'sweep' holds the axes, not a setting; on the command line "
+                          "replace an axis with --sweep AXIS=V1,V2 or --set sweep.AXIS=VALUES")
     model: Any = Config
     for i, p in enumerate(parts):
         fields = model.model_fields
-        if p not in fields or p == "sweep":
-            options = list(fields) + (list(AXIS_ALIASES) if i == 0 else [])
+        if p not in fields:
+            options = [f for f in fields if f != "sweep"] + (list(AXIS_ALIASES) if i == 0 else [])
             hint = difflib.get_close_matches(p, options, n=1)
             did = f"; did you mean {'.'.join(parts[:i] + [hint[0]])!r}?" if hint else ""
             raise ConfigError(f"{where}{axis}: no such setting {key!r}{did}")

@@ -24,15 +24,39 @@ from . import distributed, grid
 MAX_POINTS = 100_000
 
 
-def _parse_set(items: list[str]) -> dict:
-    overrides = {}
+def _pairs(items: list[str], flag: str) -> list[tuple[str, str]]:
+    out = []
     for item in items:
         key, sep, value = item.partition("=")
-        if not sep:
-            raise config_mod.ConfigError(f"--set {item!r}: expected key=value")
-        config_mod.resolve_axis(key.strip(), where="--set ")
-        overrides[key.strip()] = yaml.safe_load(value)
-    return overrides
+        if not sep or not key.strip():
+            raise config_mod.ConfigError(f"{flag} {item!r}: expected KEY=VALUE")
+        out.append((key.strip(), value))
+    return out
+
+
+def _apply_cli(cfg, sets: list[str], sweeps: list[str]):
+    """``cfg`` with --set overrides and --sweep / --set sweep.AXIS axes applied (each checked)."""
+    axes = dict(cfg.sweep)
+    swept = {config_mod.resolve_axis(a): a for a in axes}
+    overrides = {}
+    for key, value in _pairs(sets, "--set"):
+        if key.startswith("sweep."):
+            axes[key.removeprefix("sweep.")] = yaml.safe_load(value)
+            continue
+        full = config_mod.resolve_axis(key, where="--set ")
+        if full in swept:
+            raise config_mod.ConfigError(
+                f"--set {key}: the config sweeps it (sweep.{swept[full]}); replace the axis with --sweep "
+                f"{swept[full]}={value} or --set sweep.{swept[full]}=[...], or drop it from the sweep")
+        overrides[key] = yaml.safe_load(value)
+    for key, value in _pairs(sweeps, "--sweep"):
+        full = config_mod.resolve_axis(key, where="--sweep ")
+        for old in [a for a in axes if config_mod.resolve_axis(a) == full]:
+            del axes[old]  # the same axis under another name (alias or dotted key) is replaced
+        parsed = yaml.safe_load(value)
+        axes[key] = parsed if isinstance(parsed, (list, dict)) else [yaml.safe_load(v) for v in value.split(",")]
+    cfg = config_mod.with_overrides(cfg, overrides)
+    return config_mod.from_dict({**cfg.model_dump(mode="json"), "sweep": axes})
 
 
 def _check_writable(out: Path) -> None:
@@ -48,7 +72,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("config", help="YAML config (see configs/)")
     ap.add_argument("--out", help="output directory (default sweeps/<config name>/)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="override a setting by dotted key, e.g. --set sim.timestep=2.5e-4")
+                    help="override a setting by dotted key, e.g. --set sim.timestep=2.5e-4 (or an axis: "
+                         "--set sweep.frequency=[7,9])")
+    ap.add_argument("--sweep", action="append", default=[], metavar="AXIS=V1,V2",
+                    help="replace or add a sweep axis, e.g. --sweep frequency=7,9 or --sweep "
+                         "'height={start: 0.03, stop: 0.07, num: 5}'")
+    ap.add_argument("--print-config", action="store_true", help="print the resolved config (YAML) and exit")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
     ap.add_argument("--dry-run", action="store_true", help="validate, print the grid size, chunking and an estimate")
     ap.add_argument("--yes", action="store_true", help=f"run sweeps larger than {MAX_POINTS:,} points")
@@ -59,8 +88,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         dist = distributed.settings(args)  # checked before any file is read or JAX starts
         cfg = config_mod.load(args.config)
-        cfg = config_mod.with_overrides(cfg, _parse_set(args.set))
+        cfg = _apply_cli(cfg, args.set, args.sweep)
         design = grid.design(cfg)
+        if args.print_config:
+            print(yaml.safe_dump(cfg.model_dump(mode="json"), sort_keys=False), end="")
+            return 0
         n = design.n_points
         if n > MAX_POINTS and not args.yes:
             raise config_mod.ConfigError(
