@@ -72,9 +72,12 @@ def test_quick_report_values_come_from_its_datasets(tmp_path):
         np.testing.assert_allclose(table.sel(reading=reading, roll_unit="Hz").values, hz, rtol=1e-6)
         np.testing.assert_allclose(table.sel(reading=reading, roll_unit="rad/s").values, hz * (2 * np.pi) ** 2,
                                    rtol=1e-6)
-    # Converged: the finest two levels differ by < 1% at every rigid point.
-    for axis, study in res["convergence"].items():
-        assert study[-1]["change_from_previous"] < 0.01, axis
+    # Converged as docs/validation.md claims: the default 0.5 ms step within 1.8% of a finer
+    # step at every rigid point (here 0.5 -> 0.25 ms at 10 Hz), 16 strips within 2e-4 (here
+    # 16 -> 32 strips).
+    conv = res["convergence"]
+    assert conv["sim.timestep"][-1]["change_from_previous"] < 0.018
+    assert conv["water.n_strips"][-1]["change_from_previous"] < 2e-4
 
 
 def test_reduced_matches_mjx_on_a_small_grid(tiny_sweep):
