@@ -148,3 +148,17 @@ def test_foot_wrench_properties(seed, z, v, w, ratio):
     n = rot[:, 2]
     # Pressure acts along the normal only: no tangential force (float32 rounding aside).
     assert np.linalg.norm(np.cross(f, n)) <= 1e-5 * (1 + np.linalg.norm(f))
+
+
+def test_unreadable_configs_get_one_line_and_status_2(tmp_path):
+    binary = tmp_path / "binary.yaml"
+    binary.write_bytes(bytes(range(256)) * 4)
+    grashof = tmp_path / "links.yaml"
+    grashof.write_text("robot: {links: {l2: 0.05}}\n")
+    for path, message in ((tmp_path, "is a directory"), (binary, "cannot be read as a UTF-8 text file"),
+                          (grashof, "robot.links: links l1..l4")):
+        proc = subprocess.run([sys.executable, "-m", "wr_jax.sweep", str(path)], capture_output=True, text=True,
+                              timeout=120)
+        lines = proc.stderr.strip().splitlines()
+        assert proc.returncode == 2 and len(lines) == 1 and message in lines[0], proc.stderr
+        assert "Value error" not in lines[0] and "Traceback" not in proc.stderr

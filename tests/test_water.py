@@ -194,3 +194,24 @@ def test_readings_on_tilted_spinning_pads_match_quadrature(stroke, band, x64):
         # As for the default reading: midpoint values in each piece, 512 strips -> < 1e-4.
         np.testing.assert_allclose(np.asarray(f), f_ref, atol=1e-4 * scale)
         np.testing.assert_allclose(np.asarray(t), t_ref, atol=1e-4 * scale * R)
+
+
+def test_leading_dimensions_broadcast_and_shapes_are_checked(x64):
+    from wr_jax.water import foot_wrench_numpy
+
+    rng = np.random.default_rng(3)
+    pos = np.column_stack([np.zeros((5, 2)), rng.uniform(-0.03, 0.01, 5)])
+    rot = pad_axes([0.2, 0.1, -1.0])
+    vel = rng.normal(0, 1.0, (5, 3))
+    radius = np.array([0.02, 0.015, 0.02, 0.01, 0.02])
+    f, t = foot_wrench(pos, rot, vel, np.zeros(3), radius=radius, pullout_radius_ratio=0.25)
+    assert f.shape == t.shape == (5, 3) and f.dtype == np.float64  # float64 in, float64 out (x64 on)
+    for i in range(5):
+        fi, ti = foot_wrench(pos[i], rot, vel[i], np.zeros(3), radius=radius[i], pullout_radius_ratio=0.25)
+        np.testing.assert_allclose(np.asarray(f[i]), np.asarray(fi), rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(np.asarray(t[i]), np.asarray(ti), rtol=1e-12, atol=1e-15)
+    fn, _ = foot_wrench_numpy(pos, rot, vel, np.zeros(3), radius=radius, pullout_radius_ratio=0.25)
+    np.testing.assert_allclose(fn, np.asarray(f), rtol=1e-12, atol=1e-15)
+    for bad, name in (((np.zeros(2), rot), "pos"), ((np.zeros(3), np.eye(2)), "rot")):
+        with pytest.raises(ValueError, match=f"{name} must have shape"):
+            foot_wrench(*bad, np.zeros(3), np.zeros(3))

@@ -12,6 +12,7 @@ _PUBLIC = {
     "load_config": ("config", "load"),
     "grid_search": ("search", "grid_search"),
     "foot_wrench": ("water", "foot_wrench"),
+    "foot_wrench_numpy": ("water", "foot_wrench_numpy"),
 }
 __all__ = list(_PUBLIC)
 

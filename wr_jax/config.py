@@ -398,7 +398,11 @@ def _format_error(err: ValidationError, data: dict) -> str:
             did = f"; did you mean {'.'.join([*map(str, parent), hint[0]])!r}?" if hint else ""
             lines.append(f"{loc}: unknown key{did} (allowed: {', '.join(options)})")
         else:
-            lines.append(f"{loc or '<config>'}: {e['msg']} (got {e.get('input')!r})")
+            msg = e["msg"].removeprefix("Value error, ")  # pydantic's prefix on our own messages
+            got = e.get("input")
+            # The offending value, unless it is a whole section (the message already names its values).
+            shown = "" if isinstance(got, dict) else f" (got {got!r})"
+            lines.append(f"{loc or '<config>'}: {msg}{shown}")
     return "; ".join(lines)
 
 
@@ -435,10 +439,14 @@ def load(path_or_mapping: str | Path | dict | Config) -> Config:
     if isinstance(path_or_mapping, dict):
         return from_dict(path_or_mapping)
     path = Path(path_or_mapping)
+    if path.is_dir():
+        raise ConfigError(f"config file {str(path)!r} is a directory; give a YAML file (e.g. configs/lift.yaml)")
     if not path.is_file():
         raise ConfigError(f"config file {str(path)!r} does not exist")
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, OSError) as err:
+        raise ConfigError(f"{path}: cannot be read as a UTF-8 text file ({type(err).__name__})") from None
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""

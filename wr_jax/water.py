@@ -97,18 +97,52 @@ def foot_wrench(
 
     Returns:
       ``(force, torque)``: (3,) force on the pad (N) and (3,) torque about ``pos`` (N m).
-      Numpy or jax inputs are accepted; vmap over leading axes freely.
+      Leading dimensions broadcast (``pos`` (5, 3) with one ``rot`` (3, 3) gives (5, 3) each,
+      and the scalar parameters may be arrays of those leading dimensions); numpy or jax
+      inputs; the result has the inputs' floating dtype (float64 in, float64 out when x64 is
+      on).  Inputs of the wrong shape raise ValueError.
     """
-    return _wrench(jnp, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, gravity,
-                   pullout_radius_ratio, n_strips, hydrostatic_stroke, compliant_band)
+    return _broadcast(jnp, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, gravity,
+                      pullout_radius_ratio, n_strips, hydrostatic_stroke, compliant_band)
 
 
 def foot_wrench_numpy(pos, rot, lin_vel, ang_vel, *, radius=0.02, drag_coefficient=0.703, density=1000.0,
                       gravity=9.81, pullout_radius_ratio=1.0, n_strips: int = 16, hydrostatic_stroke=0.0,
                       compliant_band=0.0):
     """``foot_wrench`` evaluated with numpy (float64), the same code: for per-step Python loops."""
-    return _wrench(np, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, gravity,
-                   pullout_radius_ratio, n_strips, hydrostatic_stroke, compliant_band)
+    return _broadcast(np, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, gravity,
+                      pullout_radius_ratio, n_strips, hydrostatic_stroke, compliant_band)
+
+
+_TRAILING = {"pos": (3,), "rot": (3, 3), "lin_vel": (3,), "ang_vel": (3,)}
+
+
+def _broadcast(xp, pos, rot, lin_vel, ang_vel, *params):
+    """Check the inputs' shapes and map the one-pad integral over their broadcast leading dims."""
+    arrays = dict(zip(_TRAILING, (xp.asarray(x) for x in (pos, rot, lin_vel, ang_vel)), strict=True))
+    for name, tail in _TRAILING.items():
+        shape = arrays[name].shape
+        if shape[len(shape) - len(tail):] != tail or len(shape) < len(tail):
+            dims = ", ".join(["..."] + [str(t) for t in tail])
+            raise ValueError(f"foot_wrench: {name} must have shape ({dims}), got {shape}")
+    *scalars, n_strips, stroke, band = params
+    scalars = [xp.asarray(v) for v in (*scalars, stroke, band)]
+    lead = np.broadcast_shapes(*(arrays[k].shape[: arrays[k].ndim - len(t)] for k, t in _TRAILING.items()),
+                               *(v.shape for v in scalars))
+    if not lead:
+        return _wrench(xp, *arrays.values(), *scalars[:5], n_strips, *scalars[5:])
+    flat = [xp.broadcast_to(arrays[k], lead + t).reshape((-1, *t)) for k, t in _TRAILING.items()]
+    flat += [xp.broadcast_to(v, lead).reshape(-1) for v in scalars]
+
+    def one(p, r, v, w, rad, cd, rho, g, q, st, bd):
+        return _wrench(xp, p, r, v, w, rad, cd, rho, g, q, n_strips, st, bd)
+
+    if xp is jnp:
+        force, torque = jax.vmap(one)(*flat)
+    else:
+        out = [one(*row) for row in zip(*flat, strict=True)]
+        force, torque = np.stack([f for f, _ in out]), np.stack([t for _, t in out])
+    return force.reshape(lead + (3,)), torque.reshape(lead + (3,))
 
 
 def _wrench(xp, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, gravity, pullout_radius_ratio,
