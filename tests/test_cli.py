@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 import xarray as xr
 import yaml
 
@@ -33,6 +34,13 @@ def test_cli_tiny_sweep_writes_dataset(tmp_path):
     assert "warp" not in proc.stdout and proc.stdout.splitlines()[0].startswith("2 runs")
     ds = xr.open_dataset(out / "results.nc", engine="h5netcdf")
     assert dict(ds.sizes) == {"frequency": 1, "height": 2, "footpad": 1, "leg": 4, "motor": 2, "side": 2}
+    # CF conventions and provenance: coded variables carry flags, the command and versions are kept.
+    assert ds.attrs["Conventions"] == "CF-1.10" and "python -m wr_jax.sweep" in ds.attrs["history"]
+    assert ds.attrs["date_created"] and ds.attrs["jax_version"] and ds.attrs["mujoco_version"]
+    assert list(ds["reason"].attrs["flag_values"]) == [0, 1, 2, 3]
+    assert ds["reason"].attrs["flag_meanings"].split()[0] == "ok"
+    assert float(ds["weight"]) == pytest.approx(0.06163 * 9.81) and ds["weight"].attrs["units"] == "N"
+    assert "units" not in ds["footpad"].attrs and ds["frequency"].attrs["units"] == "Hz"
     np.testing.assert_allclose(ds["height"].values, [0.04, 0.06])
     assert ds["lift"].attrs["units"] == "N" and ds["height"].attrs["units"] == "m"
     assert ds["valid"].values.all() and np.isfinite(ds["lift"].values).all()
@@ -92,3 +100,14 @@ def test_sweep_axes_from_the_command_line():
     assert proc.returncode == 2 and "'sweep' holds the axes" in proc.stderr and "did you mean" not in proc.stderr
     proc = _cli(lift, "--sweep", "frequncy=7")
     assert proc.returncode == 2 and "did you mean 'frequency'" in proc.stderr
+
+
+def test_a_finished_dataset_is_not_overwritten_without_force(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "results.nc").write_text("a finished run")
+    lift = Path(__file__).parents[1] / "configs" / "lift.yaml"
+    proc = _cli(lift, "--out", out)
+    assert proc.returncode == 2 and "holds a finished run (results.nc); pass --force" in proc.stderr
+    assert (out / "results.nc").read_text() == "a finished run"
+    assert _cli(lift, "--out", out, "--dry-run").returncode == 0  # looking is allowed

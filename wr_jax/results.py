@@ -3,6 +3,11 @@
 from __future__ import annotations
 
 import os
+import shlex
+import subprocess
+import sys
+from datetime import UTC, datetime
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 import numpy as np
@@ -21,14 +26,16 @@ EXTRA_DIMS = {"leg_lift": ("leg", list(LEGS)),
               "motor_power": ("motor", ["front", "rear"]),
               "side_lift_max": ("side", ["left", "right"]), "side_lift_min": ("side", ["left", "right"]),
               "leg_lift_max": ("leg", list(LEGS)), "leg_lift_min": ("leg", list(LEGS))}
-COORD_UNITS = {"frequency": "Hz", "height": "m", "velocity": "m/s", "roll": "deg", "footpad": "",
+COORD_UNITS = {"frequency": "Hz", "height": "m", "velocity": "m/s", "roll": "deg",
                "inertia": "kg m^2", "robot.inertia.roll": "kg m^2", "gait": "deg or name", "robot.mass": "kg"}
 
 
 def _coords(design: Design) -> tuple[list[str], list[int], dict]:
     """Dims, shape and coordinates: one dim per axis for a grid, one ``sample`` dim otherwise."""
     ax = design.axes
-    attrs = {a.name: {"units": COORD_UNITS.get(a.name, ""), "key": a.key} for a in ax}
+    # CF: a coordinate without a physical unit (names, readings) has no units attribute at all.
+    attrs = {a.name: {"key": a.key, **({"units": COORD_UNITS[a.name]} if COORD_UNITS.get(a.name) else {})}
+             for a in ax}
     if not design.sampled:
         return ([a.name for a in ax], [len(a.values) for a in ax],
                 {a.name: (a.name, list(a.values), attrs[a.name]) for a in ax})
@@ -36,6 +43,48 @@ def _coords(design: Design) -> tuple[list[str], list[int], dict]:
     for i, a in enumerate(ax):
         coords[a.name] = ("sample", design.arrays[i][design.index[:, i]], attrs[a.name])
     return ["sample"], [design.n_points], coords
+
+
+def _flags(name: str, exp) -> dict:
+    """CF flag_values / flag_meanings for the coded variables (outcome, reason)."""
+    codes = {"outcome": getattr(exp, "OUTCOMES", None), "reason": experiments.REASONS}.get(name)
+    if not codes:
+        return {}
+    return {"flag_values": np.array(list(codes), np.int32),
+            "flag_meanings": " ".join(v.replace(" ", "_").replace("-", "_") for v in codes.values())}
+
+
+def _command() -> str:
+    """This process's command line, as typed (``python -m wr_jax.sweep ...`` for a module run)."""
+    argv = list(sys.argv) or ["python"]
+    first = Path(argv[0])
+    if first.parent.name == "wr_jax" and first.suffix == ".py":
+        argv[:1] = ["python", "-m", f"wr_jax.{first.stem}"]
+    return shlex.join(argv)
+
+
+def _now() -> str:
+    return datetime.now(UTC).isoformat(timespec="seconds")
+
+
+def _versions() -> dict:
+    """Versions of what computed the dataset, and the git commit of a source checkout."""
+    import jax
+    import mujoco
+
+    out = {"jax_version": jax.__version__, "mujoco_version": mujoco.__version__}
+    try:
+        out["mujoco_mjx_version"] = version("mujoco-mjx")
+    except PackageNotFoundError:
+        pass
+    root = Path(__file__).resolve().parents[1]
+    if (root / ".git").exists():
+        proc = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True)
+        if proc.returncode == 0:
+            dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                                   capture_output=True, text=True).stdout.strip()
+            out["git_commit"] = proc.stdout.strip() + ("-dirty" if dirty else "")
+    return out
 
 
 def config_text(cfg: Config) -> str:
@@ -48,25 +97,33 @@ def to_dataset(cfg: Config, design: Design | list[Axis], flat: dict[str, np.ndar
     design = as_design(design)
     dims, shape, coords = _coords(design)
     data_vars = {}
-    for name, (units, desc) in experiments.get(cfg.experiment).VARIABLES.items():
+    exp_module = experiments.get(cfg.experiment)
+    for name, (units, desc) in exp_module.VARIABLES.items():
         if name not in flat:  # the reduced model gives a subset
             continue
         v = flat[name]
         extra = EXTRA_DIMS.get(name)
         vdims = dims + ([extra[0]] if extra else [])
-        data_vars[name] = (vdims, v.reshape(shape + list(v.shape[1:])), {"units": units, "long_name": desc})
+        data_vars[name] = (vdims, v.reshape(shape + list(v.shape[1:])),
+                           {"units": units, "long_name": desc, **_flags(name, exp_module)})
     for name, (extra_dim, labels) in EXTRA_DIMS.items():
         if name in data_vars:
             coords[extra_dim] = (extra_dim, labels)
     weight = cfg.robot.mass * cfg.water.gravity
+    data_vars["weight"] = ((), weight, {"units": "N", "long_name": "robot weight, robot.mass x water.gravity"})
     attrs = {
         "title": f"wr_jax {cfg.experiment} sweep '{cfg.name}'",
+        "Conventions": "CF-1.10",
+        "history": f"{_now()}: {_command()}",  # the command that made it
+        "date_created": _now(),
+        "source": f"wr_jax simulation ({cfg.model} model, {cfg.backend} backend)",
         "experiment": cfg.experiment,
         "model": cfg.model,
         "config": config_text(cfg),
         "weight_N": weight,
         "wr_jax_version": package_version(),
         "code_hash": code_hash(),
+        **_versions(),
         "platform": info.platform,
         "device_kind": info.device_kind,
         "n_points": info.n_points,

@@ -81,6 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
     ap.add_argument("--dry-run", action="store_true", help="validate, print the grid size, chunking and an estimate")
     ap.add_argument("--yes", action="store_true", help=f"run sweeps larger than {MAX_POINTS:,} points")
+    ap.add_argument("--force", action="store_true", help="overwrite a finished results.nc in --out")
     ap.add_argument("--resume", action="store_true",
                     help="continue an unfinished run in --out: keep its finished chunks, simulate the rest")
     distributed.add_arguments(ap)
@@ -100,6 +101,10 @@ def main(argv: list[str] | None = None) -> int:
             )
         out = Path(args.out) if args.out else Path("sweeps") / cfg.name
         _check_writable(out)
+        if (out / "results.nc").exists() and not (args.force or args.dry_run or args.print_config):
+            raise config_mod.ConfigError(
+                f"--out {str(out)!r} holds a finished run (results.nc); pass --force to overwrite it, or choose "
+                "another --out")
         if cfg.model == "reduced" and (args.resume or dist):
             raise config_mod.ConfigError("model: reduced runs in one step; --resume and several processes "
                                          "apply to model: full")
