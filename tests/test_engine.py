@@ -72,7 +72,7 @@ def test_native_backend_matches_mjx(tiny_sweep):
     """C MuJoCo on all cores (mujoco.batch) against MJX: same model, wrench, controller, metrics.
 
     Tolerance 2e-3 relative: MJX runs float32 and closes loops with its own -Jdot qdot fix
-    (shared/MODEL.md: its connect rows lack the term), C MuJoCo float64 with its native rows; the
+    (docs/model.md: its connect rows lack the term), C MuJoCo float64 with its native rows; the
     loop gaps and solver softness differ slightly, so lift agrees to ~1e-4, not to rounding.
     """
     cfg, ax, flat, _ = tiny_sweep

@@ -18,7 +18,7 @@ from wr_jax.rollout import trajectory
 
 
 def test_closed_form_matches_model_brief():
-    # shared/MODEL.md: F spans u in [-7.51, -1.95] cm, z in [-7.50, 0.20] cm; coupler 18-59.5 deg.
+    # docs/model.md: F spans u in [-7.51, -1.95] cm, z in [-7.50, 0.20] cm; coupler 18-59.5 deg.
     links = links_of(fast_config())
     pose = leg_pose(np.linspace(0, 2 * np.pi, 3601), links)
     foot = np.asarray(pose.foot) * 100
@@ -78,7 +78,7 @@ def test_loop_gap_small_at_default_settings(cycle):
 
 @pytest.mark.parametrize("direction", [1, -1])
 def test_crank_direction_sign_of_lift(direction):
-    # shared/MODEL.md: with phi increasing the legs make net lift and forward thrust; reversed,
+    # docs/model.md: with phi increasing the legs make net lift and forward thrust; reversed,
     # net downforce.  Whole fixed-base runs at 10 Hz, 50 mm.
     cfg = fast_config(gait={"crank_direction": direction}, sweep={"frequency": [10.0], "height": [0.05]})
     flat, _ = engine.run(cfg, grid.axes(cfg), quiet=True)

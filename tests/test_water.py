@@ -1,4 +1,4 @@
-"""foot_wrench against hand integrals of the strip model (shared/MODEL.md)."""
+"""foot_wrench against hand integrals of the strip model (docs/model.md, "Water wrench")."""
 
 from __future__ import annotations
 

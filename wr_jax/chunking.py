@@ -25,7 +25,7 @@ DATA_FACTOR = 4.0
 def chunk_size(cfg: Config) -> int:
     """Largest batch the platform runs well: the config's, or a per-platform default.
 
-    On the 2-core CPU, batches of >= 512 were seen to stall (shared/MODEL.md); 256 gave the best
+    On the 2-core CPU, batches of >= 512 were seen to stall (benchmarks/README.md); 256 gave the best
     throughput measured there.  On an H200 throughput grows to ~32k and then flattens
     (benchmarks/README.md).
     """

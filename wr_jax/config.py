@@ -1,7 +1,8 @@
 """Configuration: YAML in, a validated and frozen :class:`Config` out (SI units throughout).
 
 Every physical number of the model lives here with its default from the paper (Table I) or
-from ``shared/MODEL.md``, so any of them can be changed, or swept, by dotted key
+the lab's modelling brief (docs/model.md gives each with its reason), so any of them can be
+changed, or swept, by dotted key
 (``robot.inertia.roll``, ``sim.timestep`` ...).  YAML is only ever input: it is validated at
 this boundary and nothing downstream reads raw dictionaries.
 """
@@ -55,9 +56,9 @@ TABLE_ROLL_INERTIA = 3.99e-5
 class Inertia(_Frozen):
     """Torso principal moments of inertia (kg m^2) about its COM, paper Table I."""
 
-    roll: float = Field(3.99e-5, gt=0)
-    pitch: float = Field(5.31e-4, gt=0)
-    yaw: float = Field(5.32e-4, gt=0)
+    roll: float = Field(3.99e-5, gt=0, description="whole robot's roll moment (kg m^2) about the torso's x axis")
+    pitch: float = Field(5.31e-4, gt=0, description="whole robot's pitch moment (kg m^2)")
+    yaw: float = Field(5.32e-4, gt=0, description="whole robot's yaw moment (kg m^2)")
     roll_ballast: bool = Field(
         True,
         description="roll inertia above Table I's is lateral ballast, which adds the same amount to yaw "
@@ -81,7 +82,7 @@ class Inertia(_Frozen):
 
 
 class LinkMass(_Frozen):
-    """Masses (kg) of the moving parts; the paper gives none, MODEL.md asks for ~1-2 g each."""
+    """Masses (kg) of the moving parts; the paper gives none; ~1-2 g each (docs/model.md)."""
 
     crank: float = Field(0.001, gt=0, description="one crank shaft with its two arms")
     coupler: float = Field(0.0015, gt=0, description="one coupler with its extension")
@@ -190,12 +191,12 @@ class Control(_Frozen):
 class Sim(_Frozen):
     timestep: float = Field(5e-4, gt=0, le=0.01, description="s")
     # No RK4: its inner stages would run without the water wrench and loop correction of each stage.
-    integrator: Literal["euler", "implicitfast"] = "euler"
-    solver: Literal["newton", "cg"] = "newton"
+    integrator: Literal["euler", "implicitfast"] = Field("euler", description="MuJoCo integrator")
+    solver: Literal["newton", "cg"] = Field("newton", description="MuJoCo constraint solver")
     # Newton converges in one iteration without contacts; 1/2 measured 1.3x faster than 2/4 with
     # lift equal to 5e-7 (benchmarks/README.md).
-    iterations: int = Field(1, ge=1, le=1000)
-    ls_iterations: int = Field(2, ge=1, le=1000)
+    iterations: int = Field(1, ge=1, le=1000, description="solver iterations per step")
+    ls_iterations: int = Field(2, ge=1, le=1000, description="line-search iterations per solver iteration")
     solref: tuple[float, float] = Field((0.002, 1.0), description="loop closures: timeconst (s), dampratio")
     solimp: tuple[float, float, float] = Field(
         (0.99, 0.999, 0.001), description="loop closures: impedance dmin, dmax, width (m)"
@@ -262,7 +263,7 @@ class Run(_Frozen):
     )
     velocity: float = Field(0.0, ge=-10, le=10, description="initial vertical COM velocity (m/s), free body only")
     roll: float = Field(0.0, ge=-90, le=90, description="initial roll angle (deg), roll experiment only")
-    footpad: str = "rigid"
+    footpad: str = Field("rigid", description="a name of water.footpads")
 
 
 class Roll(_Frozen):
@@ -321,7 +322,8 @@ class Sampling(_Frozen):
     with equal weight; Sobol (scrambled) and Latin-hypercube points come from scipy.stats.qmc.
     """
 
-    method: Literal["grid", "random", "sobol", "lhs"] = "grid"
+    method: Literal["grid", "random", "sobol", "lhs"] = Field(
+        "grid", description="every combination, or sampled points (scipy.stats.qmc for sobol and lhs)")
     samples: int | None = Field(None, ge=1, description="number of points (random, sobol, lhs)")
     seed: int = Field(0, ge=0, description="seed of the random, Sobol scrambling or LHS draw")
 
@@ -339,8 +341,11 @@ class Sampling(_Frozen):
 
 
 class Config(_Frozen):
-    name: str = Field("run", json_schema_extra=NOT_SWEPT)
-    experiment: Literal["fixed", "vertical", "roll"] = Field("fixed", json_schema_extra=NOT_SWEPT)
+    name: str = Field("run", description="the study's name (default output sweeps/<name>/; a YAML file's stem)",
+                      json_schema_extra=NOT_SWEPT)
+    experiment: Literal["fixed", "vertical", "roll"] = Field(
+        "fixed", description="fixed: torso held (Fig. 4); vertical: on a vertical slide (Fig. 7); roll: heave and "
+        "roll (Figs. 9-10)", json_schema_extra=NOT_SWEPT)
     model: Literal["full", "reduced"] = Field(
         "full", description="full: the 3-D robot under MJX or C MuJoCo; reduced: closed-form legs at ideal "
         "crank speed (wr_jax.reduced), fixed or vertical experiments", json_schema_extra=NOT_SWEPT
@@ -359,7 +364,7 @@ class Config(_Frozen):
     vertical: Vertical = Vertical()
     roll: Roll = Roll()
     # axis -> list of values or {start, stop, num}; parsed and checked value by value in grid.axes
-    sweep: dict[str, Any] = Field(default_factory=dict)
+    sweep: dict[str, Any] = Field(default_factory=dict, description="axis -> list of values or {start, stop, num}")
     sampling: Sampling = Field(Sampling(), json_schema_extra=NOT_SWEPT)
 
     @model_validator(mode="after")

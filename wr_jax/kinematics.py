@@ -1,4 +1,4 @@
-"""Closed-form kinematics of one four-bar leg (paper Fig. 2, geometry of shared/MODEL.md).
+"""Closed-form kinematics of one four-bar leg (paper Fig. 2, geometry in docs/model.md).
 
 Coordinates are those of the mechanism plane: ``u`` along the body axis pointing from the crank
 axis O to the rocker pivot C (that is, towards the robot's rear), ``z`` up, O at the origin.

@@ -7,7 +7,7 @@ largest displacement.  The moment n_s = -(W_a/2) f_l cos(theta) gives
 
     theta'' = -A W_a^2 sin(2 theta) / (8 I) - A l0 W_a sin(pi theta / (2 theta_max)) cos^2(theta) / (2 I),
 
-eq. 15 with the factor A restored in its second term (shared/MODEL.md: the paper's printed
+eq. 15 with the factor A restored in its second term (docs/roll.md: the paper's printed
 second term has lost it; the units only work with it).  The roll frequency is that of the
 oscillation released from rest at theta_max.
 """

@@ -1,4 +1,4 @@
-"""Water wrench on one footpad (paper eq. 10-13, the self-consistent form of shared/MODEL.md).
+"""Water wrench on one footpad (paper eq. 10-13, the self-consistent strip form, docs/model.md).
 
 World z is up and the undisturbed free surface is z = 0.  The pad is a disc of radius r with
 stroke-face normal n.  It is cut into ``n_strips`` strips of equal width parallel to the water

@@ -1,0 +1,21 @@
+"""docs/config.md and docs/config.schema.json are what the schema gives: never stale."""
+
+from __future__ import annotations
+
+import json
+
+from wr_jax import config, reference
+
+
+def test_the_config_reference_is_current():
+    assert reference.main(["--check"]) == 0, "run: python -m wr_jax.reference"
+
+
+def test_the_reference_lists_every_setting_and_the_schema_validates_a_shipped_config():
+    keys = {r[0] for r in reference.rows()}
+    assert {"run.frequency", "water.hydrostatic", "water.compliant_shape", "sim.compile_cache",
+            "robot.inertia.roll"} <= keys
+    for key in keys - {"sweep"}:
+        assert config.resolve_axis(key) == key
+    schema = json.loads(reference.schema())
+    assert set(schema["properties"]) == set(config.Config.model_fields)
