@@ -111,3 +111,36 @@ def test_a_finished_dataset_is_not_overwritten_without_force(tmp_path):
     assert proc.returncode == 2 and "holds a finished run (results.nc); pass --force" in proc.stderr
     assert (out / "results.nc").read_text() == "a finished run"
     assert _cli(lift, "--out", out, "--dry-run").returncode == 0  # looking is allowed
+
+
+def test_one_command_line_plots_exports_and_informs(tmp_path):
+    from wr_jax import grid_search
+
+    # A dataset in a second from the reduced model; the commands work on any results.nc.
+    grid_search({"model": "reduced", "sweep": {"frequency": [8.0, 10.0], "height": [0.04, 0.05, 0.06],
+                                               "footpad": ["rigid"]}}, out=tmp_path / "d")
+    run = [sys.executable, "-m", "wr_jax"]
+    version = subprocess.run([*run, "--version"], capture_output=True, text=True, timeout=60)
+    assert version.returncode == 0 and version.stdout.startswith("wr_jax ")
+    info = subprocess.run([*run, "info"], capture_output=True, text=True, timeout=120)
+    assert info.returncode == 0 and "compilation cache:" in info.stdout and "lift" in info.stdout
+    export = subprocess.run([*run, "export", tmp_path / "d" / "results.nc", "--out", tmp_path / "d.csv"],
+                            capture_output=True, text=True, timeout=120)
+    assert export.returncode == 0, export.stderr
+    import pandas as pd
+
+    frame = pd.read_csv(tmp_path / "d.csv")
+    assert len(frame) == 6 and {"frequency", "height", "footpad", "lift"} <= set(frame.columns)
+    ds = xr.load_dataset(tmp_path / "d" / "results.nc", engine="h5netcdf")
+    row = frame[(frame.frequency == 10.0) & (frame.height == 0.05)]
+    expected = float(ds["lift"].sel(frequency=10.0, height=0.05, footpad="rigid"))
+    assert float(row["lift"].iloc[0]) == pytest.approx(expected, rel=1e-6)
+    plot = subprocess.run([*run, "plot", tmp_path / "d" / "results.nc", "--out", tmp_path / "figs"],
+                          capture_output=True, text=True, timeout=120)
+    assert plot.returncode == 0 and (tmp_path / "figs" / "lift_map.png").stat().st_size > 1000
+    bad = subprocess.run([*run, "plot", tmp_path / "missing.nc"], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "is not a results file" in bad.stderr
+    # A shipped config by its name, from any directory.
+    dry = subprocess.run([*run, "sweep", "lift", "--dry-run"], capture_output=True, text=True, timeout=120,
+                         cwd=tmp_path)
+    assert dry.returncode == 0 and dry.stdout.startswith("lift: 270 grid points"), dry.stderr

@@ -437,13 +437,32 @@ def from_dict(data: dict, name: str | None = None) -> Config:
     return cfg
 
 
+# The configs shipped with the source (a checkout or an editable install).
+SHIPPED = Path(__file__).resolve().parents[1] / "configs"
+
+
+def shipped(name: str | Path) -> Path:
+    """``name`` itself if it exists, else the shipped config of that name (``lift`` -> configs/lift.yaml)."""
+    path = Path(name)
+    if path.exists():
+        return path
+    for candidate in (SHIPPED / path.name, SHIPPED / f"{path.name}.yaml"):
+        if candidate.is_file() and path.parent == Path("."):
+            return candidate
+    return path
+
+
 def load(path_or_mapping: str | Path | dict | Config) -> Config:
-    """Load a config from a YAML path, a mapping or an existing :class:`Config`."""
+    """Load a config from a YAML path, a mapping or an existing :class:`Config`.
+
+    A path that does not exist but names a shipped config (``lift``, ``configs/lift.yaml`` run
+    from elsewhere as ``lift.yaml``) loads that one.
+    """
     if isinstance(path_or_mapping, Config):
         return path_or_mapping
     if isinstance(path_or_mapping, dict):
         return from_dict(path_or_mapping)
-    path = Path(path_or_mapping)
+    path = shipped(path_or_mapping)
     if path.is_dir():
         raise ConfigError(f"config file {str(path)!r} is a directory; give a YAML file (e.g. configs/lift.yaml)")
     if not path.is_file():

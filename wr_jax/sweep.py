@@ -59,6 +59,44 @@ def _apply_cli(cfg, sets: list[str], sweeps: list[str]):
     return config_mod.from_dict({**cfg.model_dump(mode="json"), "sweep": axes})
 
 
+def _first(da, keep: set[str]):
+    """``da`` at the first value of every dim not in ``keep``."""
+    return da.isel({d: 0 for d in da.dims if d not in keep})
+
+
+def highlights(ds) -> list[str]:
+    """The end-of-run summary of each experiment, for a grid over the axes it needs."""
+    from . import claims
+
+    exp, dims, lines = ds.attrs["experiment"], set(ds.dims), []
+    pads = [str(p) for p in ds["footpad"].values] if "footpad" in dims else [None]
+    for pad in pads:
+        at = {"footpad": pad} if pad else {}
+        if exp == "fixed" and {"frequency", "height"} <= dims:
+            lift = _first(ds["lift"].sel(at), {"frequency", "height"})
+            best = lift.idxmax("height")
+            weight = float(ds["weight"]) if "weight" in ds else float(ds.attrs["weight_N"])
+            f_min = claims.best_lift_frequency(lift, weight)
+            carries = ("never carries the weight" if f_min != f_min else "carries the weight at every swept frequency"
+                       if f_min <= float(lift["frequency"].min()) else f"carries the weight from {f_min:.2f} Hz")
+            lines.append(f"{pad or 'lift'}: best height " + ", ".join(
+                f"{f:g} Hz {h * 1e3:.0f} mm" for f, h in zip(best["frequency"].values, best.values, strict=True))
+                + f"; {carries}")
+        elif exp == "vertical" and "frequency" in dims:
+            sh = ds["steady_height"].sel(at)
+            sh = sh.sel(velocity=0.0) if "velocity" in sh.dims and 0.0 in sh["velocity"] else sh
+            sh = sh.isel(height=-1) if "height" in sh.dims else sh
+            sh = _first(sh, {"frequency"})
+            lines.append(f"{pad or 'steady'}: steady height (from rest, highest start) " + ", ".join(
+                f"{f:g} Hz {'-' if v != v else f'{v * 1e3:.0f} mm'}"
+                for f, v in zip(sh["frequency"].values, sh.values, strict=True)))
+    if exp == "roll" and "min_inertia" in ds:
+        lines.append("pendulum minimum roll inertia: " + ", ".join(
+            f"{f:g} Hz {v:.2e}" for f, v in zip(ds["frequency"].values, ds["min_inertia"].values, strict=True))
+            + " kg m^2")
+    return lines
+
+
 def _check_writable(out: Path) -> None:
     probe = out
     while not probe.exists():
@@ -143,6 +181,8 @@ def main(argv: list[str] | None = None) -> int:
     speed = (f" (compile {ds.attrs['compile_s']:.1f} s, {ds.attrs['env_steps_per_s']:,.0f} env-steps/s)"
              if ds.attrs["model"] == "full" else " (reduced model)")
     print(f"{summary(ds)}; wall {time.perf_counter() - t:.1f} s{speed}")
+    for line in highlights(ds):
+        print(line)
     if ds.attrs.get("processes", 1) > 1 and jax.process_index() != 0:
         print(f"process {jax.process_index()}: done; process 0 writes {out}/")
         return 0

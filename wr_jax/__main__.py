@@ -1,0 +1,5 @@
+"""``python -m wr_jax ...``: the ``wr-jax`` command line (wr_jax.cli)."""
+
+from .cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,135 @@
+"""One command line: ``wr-jax {sweep,report,plot,export,info} ...`` (also ``python -m wr_jax``).
+
+``sweep`` and ``report`` are ``python -m wr_jax.sweep`` and ``python -m wr_jax.report``;
+``plot`` redraws an existing dataset's figures; ``export`` writes it as a tidy CSV (one row per
+point, vector variables as one column per label); ``info`` prints versions, devices, the
+compilation cache and the shipped configs.  Exit status 2 for input that cannot be used.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+
+
+def _version() -> str:
+    try:
+        return version("wr_jax")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def _dataset(path: str):
+    import xarray as xr
+
+    p = Path(path)
+    if not p.is_file():
+        raise SystemExit(_error(f"{path!r} is not a results file (a results.nc written by a sweep)"))
+    try:
+        ds = xr.load_dataset(p, engine="h5netcdf")
+    except (OSError, ValueError) as err:
+        raise SystemExit(_error(f"{path}: not a netCDF dataset ({type(err).__name__})")) from None
+    if "experiment" not in ds.attrs:
+        raise SystemExit(_error(f"{path}: not a wr_jax dataset (no 'experiment' attribute)"))
+    return ds
+
+
+def _error(msg: str) -> int:
+    print(f"wr-jax: error: {msg}", file=sys.stderr)
+    return 2
+
+
+def plot(args) -> int:
+    from .search import FIGURES, written_figures
+
+    ds = _dataset(args.results)
+    out = Path(args.out) if args.out else Path(args.results).parent
+    out.mkdir(parents=True, exist_ok=True)
+    draw = {name: f for name, f, _ in FIGURES[ds.attrs["experiment"]]}
+    names = written_figures(ds)
+    for name in names:
+        draw[name](ds, out / name)
+    print(f"wrote {out}/: " + (", ".join(names) or "no figure applies to this dataset"))
+    return 0
+
+
+def tidy(ds):
+    """One row per point: the swept coordinates, then every variable (a column per label of an extra dim)."""
+    import pandas as pd
+
+    point_dims = [d for d in ds["valid"].dims]
+    columns = {}
+    for name, da in ds.data_vars.items():
+        if not set(point_dims) <= set(da.dims):
+            continue  # scalars (weight) and the pendulum curves are not per point
+        extra = [d for d in da.dims if d not in point_dims]
+        if not extra:
+            columns[name] = da.transpose(*point_dims).to_series()
+        elif len(extra) == 1:
+            for label in da[extra[0]].values:
+                columns[f"{name}[{label}]"] = da.sel({extra[0]: label}).transpose(*point_dims).to_series()
+    frame = pd.DataFrame(columns)
+    return frame.reset_index()
+
+
+def export(args) -> int:
+    ds = _dataset(args.results)
+    out = Path(args.out) if args.out else Path(args.results).with_suffix(".csv")
+    frame = tidy(ds)
+    frame.to_csv(out, index=False)
+    print(f"wrote {out}: {len(frame):,} rows x {frame.shape[1]} columns")
+    return 0
+
+
+def info(args) -> int:
+    from . import compile_cache
+
+    lines = [f"wr_jax {_version()}"]
+    try:
+        import jax
+        import mujoco
+
+        lines += [f"jax {jax.__version__}, mujoco {mujoco.__version__}, mujoco-mjx {version('mujoco-mjx')}",
+                  f"devices: {', '.join(f'{d.platform}:{d.device_kind}' for d in jax.devices())}"]
+    except Exception as err:  # an install problem is exactly what info should show
+        lines.append(f"jax/mujoco not importable: {err}")
+    where = compile_cache.cache_dir()
+    lines.append(f"compilation cache: {where if where else 'off'} ({compile_cache.ENV} to change)")
+    from .config import SHIPPED
+
+    if SHIPPED.is_dir():
+        lines.append(f"shipped configs ({SHIPPED}; give the name, e.g. 'wr-jax sweep lift'): "
+                     + ", ".join(p.stem for p in sorted(SHIPPED.glob("*.yaml"))))
+    print("\n".join(lines))
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    ap = argparse.ArgumentParser(prog="wr-jax", description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--version", action="version", version=f"wr_jax {_version()}")
+    sub = ap.add_subparsers(dest="command", metavar="{sweep,report,plot,export,info}")
+    sub.add_parser("sweep", help="run a sweep (python -m wr_jax.sweep; 'wr-jax sweep --help')", add_help=False)
+    sub.add_parser("report", help="the validation report (python -m wr_jax.report)", add_help=False)
+    p = sub.add_parser("plot", help="redraw the figures of a results.nc")
+    p.add_argument("results")
+    p.add_argument("--out", help="directory for the figures (default: beside the dataset)")
+    e = sub.add_parser("export", help="write a results.nc as a tidy CSV")
+    e.add_argument("results")
+    e.add_argument("--out", help="CSV file (default: the dataset's name with .csv)")
+    sub.add_parser("info", help="versions, devices, the compilation cache, the shipped configs")
+    if argv and argv[0] in ("sweep", "report"):  # their own parsers take the rest as is
+        from . import report, sweep
+
+        return {"sweep": sweep.main, "report": report.main}[argv[0]](argv[1:])
+    args = ap.parse_args(argv)
+    if args.command is None:
+        ap.print_help()
+        return 2
+    return {"plot": plot, "export": export, "info": info}[args.command](args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
