@@ -234,3 +234,17 @@ def test_resume_refuses_chunks_of_other_code(tmp_path):
     manifest.write_text(json.dumps({**data, "code_hash": "0123456789abcdef"}))
     with pytest.raises(config.ConfigError, match="computed by other code .*source 0123456789abcdef"):
         ChunkStore(tmp_path, cfg, resume=True).open([[2, 32]])
+
+
+def test_ctrl_c_ends_cleanly_and_says_how_to_resume(sweep_file, tmp_path):
+    out = tmp_path / "out"
+    proc = subprocess.Popen(_cli(sweep_file, "--out", out), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300
+    while not list((out / "chunks").glob("*.npz")) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGINT)
+    _, stderr = proc.communicate(timeout=300)
+    done = len(list((out / "chunks").glob("*.npz")))
+    assert proc.returncode == 130, stderr
+    assert f"interrupted; {done} of {N_CHUNKS} chunks saved" in stderr and "--resume" in stderr
+    assert "Traceback" not in stderr and not (out / "results.nc").exists()

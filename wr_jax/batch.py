@@ -72,12 +72,18 @@ def place(stacked, params, slots):
     return jax.device_put(stacked, whole), jax.device_put(params, batch), jax.device_put(slots, batch)
 
 
-def compiled(static: Static, varying, *args):
-    """(ahead-of-time compiled batch program, freshly compiled?), cached by everything that shapes it."""
+def compiled(static: Static, varying, *args, before_compile=None):
+    """(ahead-of-time compiled batch program, freshly compiled?), cached by everything that shapes it.
+
+    ``before_compile()`` is called when the program is not in this process's cache (it may still
+    come from the persistent compilation cache on disk).
+    """
     shapes = tuple((x.shape, str(x.dtype)) for x in jax.tree_util.tree_leaves(args))
     key = (static, varying, jax.tree_util.tree_structure(args), shapes, jax.local_device_count())
     if key in _COMPILED:
         return _COMPILED[key], False
+    if before_compile is not None:
+        before_compile()
     _COMPILED[key] = _program(static, varying).lower(*args).compile()
     COMPILES["count"] += 1
     return _COMPILED[key], True

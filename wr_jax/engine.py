@@ -144,6 +144,10 @@ class _Progress:
     total: int
     quiet: bool
 
+    def compiling(self, size: int) -> None:
+        if not self.quiet:  # the first minute of a cold start, so it is never silent
+            self.bar.write(f"{self.who}compiling a batch of {size} simulations ...", file=sys.stderr)
+
     def compiled(self, size: int, seconds: float) -> None:
         if not self.quiet:
             self.bar.write(f"{self.who}compiled a batch of {size} in {seconds:.1f} s", file=sys.stderr)
@@ -176,7 +180,8 @@ def _run_group(gi: int, g: Group, design: Design, todo: list[int], dtype, info: 
             stacked, p_chunk, s_chunk = batch.place(stacked, p_chunk, jnp.asarray(g.slots[rows]))
             if program is None:
                 t = time.perf_counter()
-                program, fresh = batch.compiled(g.static, varying, stacked, p_chunk, s_chunk)
+                program, fresh = batch.compiled(g.static, varying, stacked, p_chunk, s_chunk,
+                                                before_compile=lambda: progress.compiling(g.size))
                 info.compile_s += time.perf_counter() - t
                 info.compiles += int(fresh)
                 mem = program.memory_analysis()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 
@@ -28,8 +29,8 @@ TRAJECTORY_FIGURES = {"vertical": ("height_vs_time.png", plots.height_trajectori
                       "roll": ("roll_vs_time.png", plots.roll_trajectories)}
 
 
-def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool = True,
-                resume: bool = False) -> xr.Dataset:
+def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | None = None,
+                resume: bool = False, progress: bool | None = None) -> xr.Dataset:
     """Run the sweep of a config (YAML path, mapping or Config) and return its Dataset.
 
     The points are the full grid of the ``sweep`` axes (a dim per axis), or, with
@@ -43,7 +44,12 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool = 
     figure.  Nothing but chunks is written unless the whole sweep finished.  Under
     ``jax.distributed`` (see ``wr_jax.distributed``) every process runs its share of the chunks
     and returns the whole Dataset; process 0 writes the files.
+
+    ``progress``: progress lines on stderr (compiling, each chunk); by default shown on a
+    terminal or in a notebook.  ``quiet=True`` silences them whatever ``progress`` says.
     """
+    if quiet is None:  # progress=None: shown on a terminal or in a notebook, not in scripts' logs
+        quiet = not (progress if progress is not None else _interactive())
     cfg = config_mod.load(config_or_path)
     compile_cache.configure(cfg.sim.compile_cache)  # before any compile, the reduced model's included
     design = grid.design(cfg)
@@ -75,6 +81,11 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool = 
     if chunks is not None:
         chunks.finish()
     return ds
+
+
+def _interactive() -> bool:
+    """A terminal on stderr, or an IPython kernel (a notebook)."""
+    return sys.stderr.isatty() or "ipykernel" in sys.modules
 
 
 def written_figures(ds: xr.Dataset) -> list[str]:

@@ -97,6 +97,18 @@ def highlights(ds) -> list[str]:
     return lines
 
 
+def _saved(out: Path) -> str:
+    """What an interrupted run left: its finished chunks, and how to continue."""
+    import json
+
+    manifest = out / "chunks" / "manifest.json"
+    if not manifest.exists():
+        return "nothing was saved (no chunk had finished)"
+    total = json.loads(manifest.read_text())["chunks"]
+    done = len(list((out / "chunks").glob("[0-9]*-[0-9]*.npz")))
+    return f"{done} of {total} chunks saved in {out / 'chunks'}; rerun with --resume to continue"
+
+
 def _check_writable(out: Path) -> None:
     probe = out
     while not probe.exists():
@@ -174,10 +186,13 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         t = time.perf_counter()
-        ds = grid_search(cfg, out=out, quiet=args.quiet, resume=args.resume)
+        ds = grid_search(cfg, out=out, quiet=args.quiet, resume=args.resume, progress=not args.quiet)
     except config_mod.ConfigError as err:
         print(f"wr_jax.sweep: error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"wr_jax.sweep: interrupted; {_saved(out)}", file=sys.stderr)
+        return 130
     speed = (f" (compile {ds.attrs['compile_s']:.1f} s, {ds.attrs['env_steps_per_s']:,.0f} env-steps/s)"
              if ds.attrs["model"] == "full" else " (reduced model)")
     print(f"{summary(ds)}; wall {time.perf_counter() - t:.1f} s{speed}")
