@@ -55,6 +55,11 @@ def precision(cfg: Config):
     return jax.enable_x64(cfg.sim.precision == "float64")
 
 
+# Set by the command line's Ctrl-C handler: the chunk loop stops after the chunk in flight (an
+# exception raised asynchronously inside XLA or a file write could be swallowed or corrupt one).
+STOP = {"requested": False}
+
+
 # Measured on the 2-core CPU (benchmarks/): used only for --dry-run's estimate.
 CPU_ENV_STEPS_PER_S, CPU_COMPILE_S = 25_000.0, 20.0
 RESULT_BYTES_PER_POINT = 96  # the fixed experiment's statistics (float32); the others fewer
@@ -203,6 +208,8 @@ def _run_group(gi: int, g: Group, design: Design, todo: list[int], dtype, info: 
         info.chunks += 1
         _scatter(results, design.n_points, g.points[pos], out)
         progress.chunk_done(info, len(pos), steps_done, elapsed)
+        if STOP["requested"]:
+            raise KeyboardInterrupt
 
 
 def _scatter(results: dict, n: int, points: np.ndarray, out: dict) -> None:

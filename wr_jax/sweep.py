@@ -179,10 +179,19 @@ def main(argv: list[str] | None = None) -> int:
         except Exception as err:  # the runtime's own errors: unreachable coordinator, port in use ...
             print(f"wr_jax.sweep: error: jax.distributed.initialize({dist}) failed: {err}", file=sys.stderr)
             return 1
+    import signal
+
     import jax
 
+    from . import engine
     from .results import summary
     from .search import grid_search, written_figures
+
+    def stop(signum, frame):  # first Ctrl-C: finish the chunk in flight, save it, stop; a second one: at once
+        engine.STOP["requested"] = True
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+    signal.signal(signal.SIGINT, stop)
 
     try:
         t = time.perf_counter()
