@@ -15,7 +15,6 @@ from .params import Static
 from .rollout import simulate
 
 _COMPILED: dict = {}
-COMPILES = {"count": 0}  # programs compiled by this process (the compile-count test reads it)
 
 
 def cast(tree, dtype):
@@ -85,7 +84,6 @@ def compiled(static: Static, varying, *args, before_compile=None):
     if before_compile is not None:
         before_compile()
     _COMPILED[key] = _program(static, varying).lower(*args).compile()
-    COMPILES["count"] += 1
     return _COMPILED[key], True
 
 
