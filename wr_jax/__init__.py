@@ -4,7 +4,14 @@ The public names are loaded on first use (PEP 562), so ``import wr_jax.config`` 
 command line's ``--help`` and config errors do not wait for JAX and MuJoCo to import.
 """
 
+import os
+import sys
 from importlib import import_module
+
+if sys.platform.startswith("linux") and "mujoco" not in sys.modules:
+    # MuJoCo chooses its OpenGL backend when first imported; EGL renders offscreen without a
+    # display (Mesa on a CPU, the driver on a GPU).  A user's own MUJOCO_GL wins.
+    os.environ.setdefault("MUJOCO_GL", "egl")
 
 _PUBLIC = {
     "Config": ("config", "Config"),
@@ -13,6 +20,7 @@ _PUBLIC = {
     "grid_search": ("search", "grid_search"),
     "foot_wrench": ("water", "foot_wrench"),
     "foot_wrench_numpy": ("water", "foot_wrench_numpy"),
+    "render": ("film", "render"),
 }
 __all__ = list(_PUBLIC)
 

@@ -1,6 +1,6 @@
-"""One command line: ``wr-jax {sweep,report,plot,export,info} ...`` (also ``python -m wr_jax``).
+"""One command line: ``wr-jax {sweep,report,render,plot,export,info} ...`` (also ``python -m wr_jax``).
 
-``sweep`` and ``report`` are ``python -m wr_jax.sweep`` and ``python -m wr_jax.report``;
+``sweep``, ``report`` and ``render`` are ``python -m wr_jax.sweep``, ``wr_jax.report`` and ``wr_jax.film``;
 ``plot`` redraws an existing dataset's figures; ``export`` writes it as a tidy CSV (one row per
 point, vector variables as one column per label); ``info`` prints versions, devices, the
 compilation cache and the shipped configs.  Exit status 2 for input that cannot be used.
@@ -110,9 +110,10 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     ap = argparse.ArgumentParser(prog="wr-jax", description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--version", action="version", version=f"wr_jax {_version()}")
-    sub = ap.add_subparsers(dest="command", metavar="{sweep,report,plot,export,info}")
+    sub = ap.add_subparsers(dest="command", metavar="{sweep,report,render,plot,export,info}")
     sub.add_parser("sweep", help="run a sweep (python -m wr_jax.sweep; 'wr-jax sweep --help')", add_help=False)
     sub.add_parser("report", help="the validation report (python -m wr_jax.report)", add_help=False)
+    sub.add_parser("render", help="a film of simulated points ('wr-jax render --help')", add_help=False)
     p = sub.add_parser("plot", help="redraw the figures of a results.nc")
     p.add_argument("results")
     p.add_argument("--out", help="directory for the figures (default: beside the dataset)")
@@ -120,10 +121,11 @@ def main(argv: list[str] | None = None) -> int:
     e.add_argument("results")
     e.add_argument("--out", help="CSV file (default: the dataset's name with .csv)")
     sub.add_parser("info", help="versions, devices, the compilation cache, the shipped configs")
-    if argv and argv[0] in ("sweep", "report"):  # their own parsers take the rest as is
-        from . import report, sweep
+    if argv and argv[0] in ("sweep", "report", "render"):  # their own parsers take the rest as is
+        from importlib import import_module
 
-        return {"sweep": sweep.main, "report": report.main}[argv[0]](argv[1:])
+        module = {"sweep": "sweep", "report": "report", "render": "film"}[argv[0]]
+        return import_module(f".{module}", __package__).main(argv[1:])
     args = ap.parse_args(argv)
     if args.command is None:
         ap.print_help()

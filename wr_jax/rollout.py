@@ -28,6 +28,7 @@ class StepOut(NamedTuple):
 
     pad_force: jax.Array  # (4, 3) N
     pad_pos: jax.Array  # (4, 3) m, relative to the free surface
+    pad_vel: jax.Array  # (4, 3) m/s
     torque: jax.Array  # (2,) N m
     shaft: jax.Array  # (2,) rad
     shaft_vel: jax.Array  # (2,) rad/s
@@ -142,7 +143,7 @@ def forces(d, mass_matrix, t, params: RunParams, static: Static) -> tuple[jax.Ar
     com = d.xipos[1]
     roll = jnp.sum(jnp.cross(pos - com, force)[:, 0] + torque[:, 0])
     roll_angle = d.qpos[layout.torso_roll_dof] if layout.torso_roll_dof >= 0 else jnp.zeros((), pos.dtype)
-    out = StepOut(force, pos + surface, tau, shaft, shaft_vel, omega_ref, _loop_gaps(d, layout), roll,
+    out = StepOut(force, pos + surface, lin_vel, tau, shaft, shaft_vel, omega_ref, _loop_gaps(d, layout), roll,
                   com[2] + shift, roll_angle)
 
     return tau, q_water, out
@@ -196,13 +197,26 @@ def simulate(m: mjx.Model, params: RunParams, static: Static) -> dict[str, jax.A
     return {**exp.finalize(acc, params), "steps": k}
 
 
-def trajectory(m: mjx.Model, params: RunParams, static: Static, n_steps: int) -> StepOut:
-    """Per-step signals of one run for ``n_steps`` steps (for figures and tests, not sweeps)."""
+def track(m: mjx.Model, params: RunParams, static: Static, n_frames: int, every: int = 1):
+    """(qpos, StepOut) at every ``every``-th step for ``n_frames`` frames: films and figures.
+
+    The same ``step`` as the sweep, in a fixed-length ``scan`` (no early stop); the signals of a
+    frame are those of the first step it covers, i.e. of the state ``qpos`` shows.
+    """
     dt = m.opt.timestep
     d0 = initial_data(m, params, static)
 
-    def body(d, k):
-        return step(m, d, k * dt, params, static)
+    def frame(d, j):
+        def one(d, i):
+            return step(m, d, (j * every + i).astype(dt.dtype) * dt, params, static)
 
-    _, out = jax.lax.scan(body, d0, jnp.arange(n_steps, dtype=dt.dtype))
-    return out
+        d_next, outs = jax.lax.scan(one, d, jnp.arange(every))
+        return d_next, (d.qpos, jax.tree.map(lambda x: x[0], outs))
+
+    _, (qpos, out) = jax.lax.scan(frame, d0, jnp.arange(n_frames))
+    return qpos, out
+
+
+def trajectory(m: mjx.Model, params: RunParams, static: Static, n_steps: int) -> StepOut:
+    """Per-step signals of one run for ``n_steps`` steps (for figures and tests, not sweeps)."""
+    return track(m, params, static, n_steps)[1]

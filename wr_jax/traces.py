@@ -1,9 +1,12 @@
-"""Per-step trajectories of a few runs, for figures (not the sweep path: nothing is reduced)."""
+"""Trajectories of a few runs, for figures and films (not the sweep path: nothing is reduced)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import jax
 import jax.numpy as jnp
+import mujoco
 import numpy as np
 
 from . import config as config_mod
@@ -12,11 +15,60 @@ from ._mjx import mjx
 from .batch import cast
 from .config import Config
 from .engine import dtype_of, precision
-from .model import compile_model
+from .model import Layout, compile_model
 from .params import run_params, static_of
-from .rollout import trajectory
+from .rollout import StepOut, track
 
-_TRAJECTORY: dict = {}
+_TRACK: dict = {}
+
+
+@dataclass(frozen=True)
+class Track:
+    """One run recorded every ``every`` steps: what a film or a gait figure is drawn from."""
+
+    cfg: Config  # the point's own config (the case applied)
+    model: mujoco.MjModel  # the compiled model it ran on
+    layout: Layout
+    time: np.ndarray  # (n,) s
+    qpos: np.ndarray  # (n, nq)
+    out: StepOut  # numpy leaves with a leading (n,) axis
+    surface_z: float  # world z of the undisturbed free surface (m)
+
+    @property
+    def n_finite(self) -> int:
+        """Frames before the first non-finite state (all of them for a run that did not diverge)."""
+        bad = ~np.isfinite(self.qpos).all(axis=1)
+        return int(np.argmax(bad)) if bad.any() else len(self.time)
+
+
+def point_config(cfg: Config, case: dict, where: str = "case") -> Config:
+    """``cfg`` at one point: ``case`` sets sweepable keys by axis name or dotted key."""
+    try:
+        return config_mod.with_overrides(cfg, dict(case), keep_sweep=False)
+    except config_mod.ConfigError as err:
+        raise config_mod.ConfigError(f"{where}: {err}") from None
+
+
+def horizon(cfg: Config) -> float:
+    """The simulated time (s) the point's experiment runs for at most."""
+    return float(experiments.get(cfg.experiment).horizon(run_params(cfg))[0])
+
+
+def record(c: Config, n_frames: int, every: int = 1) -> Track:
+    """Simulate the point ``c`` with the sweep's step for ``n_frames`` x ``every`` steps."""
+    with precision(c):
+        dtype = dtype_of(c)
+        mj, lay = compile_model(c)
+        m = cast(mjx.put_model(mj, device=jax.local_devices()[0]), dtype)
+        static = static_of(c, lay)
+        p = jax.tree.map(lambda x: jnp.asarray(x[0], dtype), run_params(c))
+        key = (static, n_frames, every, str(dtype))
+        if key not in _TRACK:
+            _TRACK[key] = jax.jit(lambda m, p, static=static: track(m, p, static, n_frames, every))
+        qpos, out = jax.device_get(_TRACK[key](m, p))
+    surface = -c.run.height if lay.torso_z_dof < 0 else 0.0  # the fixed torso sits at the origin
+    time = np.arange(n_frames) * every * c.sim.timestep
+    return Track(c, mj, lay, time, np.asarray(qpos, np.float64), jax.tree.map(np.asarray, out), surface)
 
 
 def trajectories(cfg: Config, cases: list[dict]) -> dict[str, np.ndarray]:
@@ -25,33 +77,13 @@ def trajectories(cfg: Config, cases: list[dict]) -> dict[str, np.ndarray]:
     Each case sets any sweepable keys (``frequency``, ``height``, ``robot.inertia.roll`` ...);
     the rest come from ``cfg``.  Arrays have shape (n_cases, n_steps), with the time axis.
     """
-    runs = []
-    for i, case in enumerate(cases):
-        try:
-            runs.append(config_mod.with_overrides(cfg, dict(case), keep_sweep=False))
-        except config_mod.ConfigError as err:
-            raise config_mod.ConfigError(f"{cfg.experiment}.trajectories[{i}]: {err}") from None
-    horizon = max(float(experiments.get(c.experiment).horizon(run_params(c))[0]) for c in runs)
-    n_steps = int(np.ceil(horizon / cfg.sim.timestep))
-    height, roll, lift = [], [], []
-    with precision(cfg):
-        dtype = dtype_of(cfg)
-        for c in runs:
-            mj, lay = compile_model(c)
-            m = cast(mjx.put_model(mj, device=jax.local_devices()[0]), dtype)
-            static = static_of(c, lay)
-            p = jax.tree.map(lambda x: jnp.asarray(x[0], dtype), run_params(c))
-            key = (static, n_steps, str(dtype))
-            if key not in _TRAJECTORY:
-                _TRAJECTORY[key] = jax.jit(lambda m, p, static=static: trajectory(m, p, static, n_steps))
-            out = _TRAJECTORY[key](m, p)
-            height.append(np.asarray(out.height))
-            roll.append(np.asarray(out.roll_angle))
-            lift.append(np.asarray(out.pad_force[..., 2].sum(-1)))
+    runs = [point_config(cfg, case, f"{cfg.experiment}.trajectories[{i}]") for i, case in enumerate(cases)]
+    n_steps = int(np.ceil(max(horizon(c) for c in runs) / cfg.sim.timestep))
+    tracks = [record(c, n_steps) for c in runs]
     return {
         "time": np.arange(n_steps) * cfg.sim.timestep,
-        "height": np.stack(height),
-        "roll": np.stack(roll),
-        "lift": np.stack(lift),
+        "height": np.stack([t.out.height for t in tracks]),
+        "roll": np.stack([t.out.roll_angle for t in tracks]),
+        "lift": np.stack([t.out.pad_force[..., 2].sum(-1) for t in tracks]),
         "label": np.array([", ".join(f"{k} {v}" for k, v in case.items()) for case in cases]),
     }
