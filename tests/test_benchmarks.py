@@ -41,3 +41,11 @@ def test_compile_benchmark_reads_the_cache_back(tmp_path):
     # The warm process found the cold one's program and compiled nothing new.
     assert r["cold"]["cache_entries"] > 0 and r["warm"]["cache_entries"] == r["cold"]["cache_entries"]
     assert r["bit_identical"]
+
+
+def test_render_benchmark_times_a_tiny_film():
+    from benchmarks import render
+
+    r = render.measure(cases=[((64, 48), ("side",))], duration=0.03)
+    (case,) = r["cases"]
+    assert r["frames"] == 9 and case["render_s_per_film_s"] > 0 and case["mp4_mb"] > 0 and case["gif_mb"] > 0

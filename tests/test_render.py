@@ -148,12 +148,23 @@ def test_pad_states_follow_the_wrench_sign_rule():
 
 def test_gif_and_the_mp4_fallback(tmp_path, monkeypatch):
     frames = np.random.default_rng(0).integers(0, 255, (5, 48, 64, 3), dtype=np.uint8)
-    gif = film.write(tmp_path / "a.gif", frames, 20.0)
+    gif, n = film.write(tmp_path / "a.gif", iter(frames), 20.0)
     with Image.open(gif) as im:
-        assert sum(1 for _ in ImageSequence.Iterator(im)) == 5
+        assert n == 5 and sum(1 for _ in ImageSequence.Iterator(im)) == 5
     monkeypatch.setattr(film, "_ffmpeg", lambda: None)
-    out = film.write(tmp_path / "b.mp4", frames, 20.0)
+    out, _ = film.write(tmp_path / "b.mp4", frames, 20.0)
     assert out.suffix == ".gif" and out.exists() and not (tmp_path / "b.mp4").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.gif", "b.gif"]  # no partial file left
+
+
+def test_an_interrupted_film_leaves_no_file(tmp_path):
+    def broken():
+        yield np.zeros((48, 64, 3), np.uint8)
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        film.write(tmp_path / "a.mp4", broken(), 20.0)
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_gait_figures_cover_the_last_cycle(cfg, tmp_path):

@@ -89,3 +89,10 @@ def test_reduced_matches_mjx_on_a_small_grid(tiny_sweep):
                  zip(ax, np.stack(np.unravel_index(np.arange(8), (2, 2, 2))), strict=True))
     red = reduced.fixed_base(cfg, f.astype(float), h.astype(float), pad.astype(str))
     assert np.max(np.abs(red["lift"] - flat["lift"]) / np.abs(flat["lift"])) < 0.032
+
+
+def test_report_films_are_made_and_listed(tmp_path):
+    cfgs = report._configs(quick=True)
+    made = report.make_films(cfgs, tmp_path, size=(64, 48), duration=0.03, log=lambda m: None)
+    assert [f["path"] for f in made] == [f"films/{name}" for name, *_ in report.FILMS]
+    assert all((tmp_path / f["path"]).stat().st_size > 1000 for f in made)

@@ -26,7 +26,7 @@ import numpy as np
 
 from . import config as config_mod
 
-CAMERA_NAMES = ("side", "front", "follow")  # render.CAMERAS, kept here so --help needs no MuJoCo
+CAMERA_NAMES = ("side", "front", "follow")  # scene._VIEW's keys, here so that --help needs no MuJoCo
 
 DEFAULT_SLOW = {"fixed": 10.0, "vertical": 2.0, "roll": 2.0}
 
@@ -77,35 +77,39 @@ def _overlay(tile: np.ndarray, lines: list[str]) -> np.ndarray:
 
 
 def frames(tracks, labels, cameras, size, arrow_scale, slow):
-    """(n_frames, H, W, 3) uint8: every track's frames tiled, rows = tracks, columns = cameras."""
+    """Yield (H, W, 3) uint8 frames: every track's views tiled, rows = tracks, columns = cameras.
+
+    A generator (one renderer per track, all open at once), so a long film is never held in memory.
+    """
     from .scene import camera, open_scene, pose
 
     width, height = size
     n = max(len(t.time) for t in tracks)
-    rows = []
-    for t, label in zip(tracks, labels, strict=True):
-        scene = open_scene(t, width, height, arrow_scale)
-        cams = {c: camera(scene, c) for c in cameras}
-        motor = t.layout.leg_motor
-        last = t.n_finite - 1
-        cols = {c: [] for c in cameras}
+    scenes = [open_scene(t, width, height, arrow_scale) for t in tracks]
+    try:
+        cams = [{c: camera(sc, c) for c in cameras} for sc in scenes]
         for i in range(n):
-            j = min(i, last)  # a shorter or diverged run holds its last good frame
-            for c in cameras:
-                pose(scene, j, cams[c])
-                img = scene.renderer.render()
-                crank = np.degrees(t.out.shaft[j, motor[0]]) % 360
-                states = " ".join(scene.states)
-                note = [f"{label}  [{c}]", f"t = {t.time[j]:.3f} s  (x1/{slow:g})  front crank {crank:05.1f} deg",
-                        f"pads FL FR RL RR: {states}; arrows {arrow_scale * 1e3:g} mm/N"]
-                if j < i and last < len(t.time) - 1:
-                    note.append(f"diverged at t = {t.time[last + 1]:.3f} s")
-                cols[c].append(_overlay(img, note))
-        scene.renderer.close()
-        rows.append(np.concatenate([np.stack(cols[c]) for c in cameras], axis=2))
-    film = np.concatenate(rows, axis=1)
-    pad_h, pad_w = film.shape[1] % 2, film.shape[2] % 2  # H.264 in yuv420p needs even sides
-    return np.pad(film, ((0, 0), (0, pad_h), (0, pad_w), (0, 0)), mode="edge")
+            rows = []
+            for sc, views, label in zip(scenes, cams, labels, strict=True):
+                t = sc.track
+                last = t.n_finite - 1
+                j = min(i, last)  # a shorter or diverged run holds its last good frame
+                crank = np.degrees(t.out.shaft[j, t.layout.leg_motor[0]]) % 360
+                tiles = []
+                for c in cameras:
+                    pose(sc, j, views[c])
+                    note = [f"{label}  [{c}]", f"t = {t.time[j]:.3f} s  (x1/{slow:g})  front crank {crank:05.1f} deg",
+                            f"pads FL FR RL RR: {' '.join(sc.states)}; arrows {arrow_scale * 1e3:g} mm/N"]
+                    if j < i and last < len(t.time) - 1:
+                        note.append(f"diverged at t = {t.time[last + 1]:.3f} s")
+                    tiles.append(_overlay(sc.renderer.render(), note))
+                rows.append(np.concatenate(tiles, axis=1))
+            frame = np.concatenate(rows, axis=0)
+            # H.264 in yuv420p needs even sides
+            yield np.pad(frame, ((0, frame.shape[0] % 2), (0, frame.shape[1] % 2), (0, 0)), mode="edge")
+    finally:
+        for sc in scenes:
+            sc.renderer.close()
 
 
 def _ffmpeg() -> str | None:
@@ -117,31 +121,49 @@ def _ffmpeg() -> str | None:
         return None
 
 
-def write(path: Path, film: np.ndarray, fps: float) -> Path:
-    """Write the frames as MP4 (H.264) or GIF, by suffix; an MP4 without ffmpeg falls back to GIF."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if path.suffix.lower() == ".mp4":
-        if _ffmpeg() is not None:
-            import imageio_ffmpeg
+def write(path: Path, film, fps: float) -> tuple[Path, int]:
+    """Write frames (an iterable of (H, W, 3) uint8) as MP4 (H.264) or GIF, by suffix; return (path, frames).
 
-            h, w = film.shape[1:3]
-            writer = imageio_ffmpeg.write_frames(str(path), (w, h), fps=fps, codec="libx264", pix_fmt_out="yuv420p",
-                                                 macro_block_size=1, quality=7, ffmpeg_log_level="error")
-            with warnings.catch_warnings():
-                # JAX warns at every fork; this one only execs ffmpeg (imageio-ffmpeg's preexec_fn)
-                warnings.filterwarnings("ignore", "os.fork", RuntimeWarning)
-                writer.send(None)
-            for frame in film:
-                writer.send(np.ascontiguousarray(frame))
-            writer.close()
-            return path
+    An MP4 without ffmpeg falls back to GIF.  The file appears only when complete (written
+    beside it, then renamed).
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.suffix.lower() == ".mp4" and _ffmpeg() is None:
         path = path.with_suffix(".gif")
         print(f"wr-jax render: no ffmpeg (pip install imageio-ffmpeg); writing {path} instead", file=sys.stderr)
-    from PIL import Image
+    partial = path.with_name(f".{path.stem}.partial{path.suffix}")
+    n, writer = 0, None
+    try:
+        if path.suffix.lower() == ".mp4":
+            import imageio_ffmpeg
 
-    images = [Image.fromarray(f) for f in film]
-    images[0].save(path, save_all=True, append_images=images[1:], duration=1000.0 / fps, loop=0, optimize=True)
-    return path
+            for frame in film:
+                if writer is None:
+                    h, w = frame.shape[:2]
+                    writer = imageio_ffmpeg.write_frames(
+                        str(partial), (w, h), fps=fps, codec="libx264", pix_fmt_out="yuv420p", macro_block_size=1,
+                        quality=7, ffmpeg_log_level="error")
+                    with warnings.catch_warnings():
+                        # JAX warns at every fork; this one only execs ffmpeg (imageio-ffmpeg's preexec_fn)
+                        warnings.filterwarnings("ignore", "os.fork", RuntimeWarning)
+                        writer.send(None)
+                writer.send(np.ascontiguousarray(frame))
+                n += 1
+            writer.close()
+        else:
+            from PIL import Image
+
+            images = [Image.fromarray(f) for f in film]
+            n = len(images)
+            images[0].save(partial, format="GIF", save_all=True, append_images=images[1:], duration=1000.0 / fps,
+                           loop=0, optimize=True)
+        os.replace(partial, path)
+    finally:
+        if writer is not None:
+            writer.close()  # ends ffmpeg (a no-op after the normal close)
+        partial.unlink(missing_ok=True)
+    return path, n
 
 
 def render(cfg, points: list[dict], out: str | Path | None = None, *, cameras=("side",), size=(480, 360),
@@ -166,20 +188,22 @@ def render(cfg, points: list[dict], out: str | Path | None = None, *, cameras=("
         if v is not None and not (v > 0 and math.isfinite(v)):
             raise config_mod.ConfigError(f"{name} {v}: allowed is a positive number")
     runs = [point_config(cfg, p, f"--at {slug(p)}") for p in points]
+    dt = {c.sim.timestep for c in runs}
+    if len(dt) > 1:
+        raise config_mod.ConfigError(f"--at: the points' sim.timestep differ ({sorted(dt)}); a film needs one")
+    dt = dt.pop()
     slow = DEFAULT_SLOW[cfg.experiment] if slow is None else slow
     duration = max(horizon(c) for c in runs) if duration is None else duration
-    every, fps = frame_step(cfg.sim.timestep, fps, slow)
+    every, fps = frame_step(dt, fps, slow)
     check_gl()  # before minutes of simulation
-    n_frames = max(2, math.ceil(duration / (every * cfg.sim.timestep)))
+    n_frames = max(2, math.ceil(duration / (every * dt)))
     t0 = time.perf_counter()
     tracks = [record(c, n_frames, every) for c in runs]
     t1 = time.perf_counter()
     film = frames(tracks, [_label(p) for p in points], list(cameras), size, arrow_scale, slow)
     path = Path(out) if out else Path("sweeps") / cfg.name / "films" / ("+".join(slug(p) for p in points) + ".mp4")
-    path = write(path, film, fps)
-    return Film(path, len(film), fps, len(film) / fps, n_frames * every * cfg.sim.timestep,
-                time.perf_counter() - t1, t1 - t0)
-
+    path, n = write(path, film, fps)
+    return Film(path, n, fps, n / fps, n_frames * every * dt, time.perf_counter() - t1, t1 - t0)
 
 
 def _points(groups: list[list[str]]) -> list[dict]:

@@ -132,14 +132,21 @@ def pose(scene: Scene, i: int, cam: mujoco.MjvCamera, decorate: bool = True) -> 
     scene.arrows = []
     if not decorate:
         return s
+    # Both boxes are aligned with the view: x along the camera's horizontal gaze.  The water's near
+    # face stands between the camera and the robot (a camera inside a box would see it from within).
     span = 4.0 * float(t.model.stat.extent)
-    az = np.radians(cam.azimuth)  # an unlit backdrop behind the robot, so the water has a sky to blend with
+    az = np.radians(cam.azimuth)
+    gaze = np.array([np.cos(az), np.sin(az), 0.0])
+    frame = np.column_stack([gaze, [-gaze[1], gaze[0], 0.0], [0.0, 0.0, 1.0]]).ravel()
     look = np.asarray(cam.lookat)
-    back = _add(s, mujoco.mjtGeom.mjGEOM_BOX, size=(span, span, span), rgba=SKY_RGBA,
-                pos=look + (cam.distance + 2 * span) * np.array([np.cos(az), np.sin(az), 0.0]))
-    back.emission = 1.0
-    _add(s, mujoco.mjtGeom.mjGEOM_BOX, size=(span, span, span), rgba=WATER_RGBA,
-         pos=(look[0], look[1], t.surface_z - span))
+    near = 0.7 * cam.distance
+    back = _add(s, mujoco.mjtGeom.mjGEOM_BOX, size=(span, 4 * span, 4 * span), rgba=SKY_RGBA,
+                pos=look + (cam.distance + 2 * span) * gaze, mat=frame)
+    back.emission = 1.0  # unlit: a uniform sky for the translucent water to blend with
+    water = look - near * gaze + 0.5 * (near + span) * gaze
+    sea = _add(s, mujoco.mjtGeom.mjGEOM_BOX, size=(0.5 * (near + span), span, span), rgba=WATER_RGBA,
+               pos=(water[0], water[1], t.surface_z - span), mat=frame)
+    sea.emission, sea.specular = 0.6, 0.0  # nearly unlit: the spotlight's cone would band its faces
     start = d.site_xpos[t.layout.pad_site]
     for k in range(4):
         magnitude = float(np.linalg.norm(force[k]))
@@ -152,11 +159,12 @@ def pose(scene: Scene, i: int, cam: mujoco.MjvCamera, decorate: bool = True) -> 
     return s
 
 
-def _add(s: mujoco.MjvScene, kind, size, rgba, pos) -> mujoco.MjvGeom:
+def _add(s: mujoco.MjvScene, kind, size, rgba, pos, mat=None) -> mujoco.MjvGeom:
     if s.ngeom >= s.maxgeom:
         raise RenderError(f"the scene holds at most {s.maxgeom} geoms")
     g = s.geoms[s.ngeom]
-    mujoco.mjv_initGeom(g, kind, np.asarray(size, float), np.asarray(pos, float), np.eye(3).ravel(),
+    mat = np.eye(3).ravel() if mat is None else np.asarray(mat, float)
+    mujoco.mjv_initGeom(g, kind, np.asarray(size, float), np.asarray(pos, float), mat,
                         np.asarray(rgba, np.float32))
     g.category = mujoco.mjtCatBit.mjCAT_DECOR
     s.ngeom += 1
