@@ -1,6 +1,7 @@
-"""One command line: ``wr-jax {sweep,report,render,plot,export,info} ...`` (also ``python -m wr_jax``).
+"""One command line: ``wr-jax {sweep,report,render,explore,plot,export,info} ...`` (also ``python -m wr_jax``).
 
-``sweep``, ``report`` and ``render`` are ``python -m wr_jax.sweep``, ``wr_jax.report`` and ``wr_jax.film``;
+``sweep``, ``report``, ``render`` and ``explore`` are ``python -m wr_jax.sweep``, ``wr_jax.report``,
+``wr_jax.film`` and ``wr_jax.explore``;
 ``plot`` redraws an existing dataset's figures; ``export`` writes it as a tidy CSV (one row per
 point, vector variables as one column per label); ``info`` prints versions, devices, the
 compilation cache and the shipped configs.  Exit status 2 for input that cannot be used.
@@ -22,18 +23,13 @@ def _version() -> str:
 
 
 def _dataset(path: str):
-    import xarray as xr
+    from .config import ConfigError
+    from .explore import read
 
-    p = Path(path)
-    if not p.is_file():
-        raise SystemExit(_error(f"{path!r} is not a results file (a results.nc written by a sweep)"))
     try:
-        ds = xr.load_dataset(p, engine="h5netcdf")
-    except (OSError, ValueError) as err:
-        raise SystemExit(_error(f"{path}: not a netCDF dataset ({type(err).__name__})")) from None
-    if "experiment" not in ds.attrs:
-        raise SystemExit(_error(f"{path}: not a wr_jax dataset (no 'experiment' attribute)"))
-    return ds
+        return read(path)
+    except ConfigError as err:
+        raise SystemExit(_error(str(err))) from None
 
 
 def _error(msg: str) -> int:
@@ -110,10 +106,12 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     ap = argparse.ArgumentParser(prog="wr-jax", description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--version", action="version", version=f"wr_jax {_version()}")
-    sub = ap.add_subparsers(dest="command", metavar="{sweep,report,render,plot,export,info}")
+    sub = ap.add_subparsers(dest="command", metavar="{sweep,report,render,explore,plot,export,info}")
     sub.add_parser("sweep", help="run a sweep (python -m wr_jax.sweep; 'wr-jax sweep --help')", add_help=False)
     sub.add_parser("report", help="the validation report (python -m wr_jax.report)", add_help=False)
     sub.add_parser("render", help="a film of simulated points ('wr-jax render --help')", add_help=False)
+    sub.add_parser("explore", help="an interactive HTML page of a results.nc ('wr-jax explore --help')",
+                   add_help=False)
     p = sub.add_parser("plot", help="redraw the figures of a results.nc")
     p.add_argument("results")
     p.add_argument("--out", help="directory for the figures (default: beside the dataset)")
@@ -121,10 +119,11 @@ def main(argv: list[str] | None = None) -> int:
     e.add_argument("results")
     e.add_argument("--out", help="CSV file (default: the dataset's name with .csv)")
     sub.add_parser("info", help="versions, devices, the compilation cache, the shipped configs")
-    if argv and argv[0] in ("sweep", "report", "render"):  # their own parsers take the rest as is
+    own = {"sweep": "sweep", "report": "report", "render": "film", "explore": "explore"}
+    if argv and argv[0] in own:  # their own parsers take the rest as is
         from importlib import import_module
 
-        module = {"sweep": "sweep", "report": "report", "render": "film"}[argv[0]]
+        module = own[argv[0]]
         return import_module(f".{module}", __package__).main(argv[1:])
     args = ap.parse_args(argv)
     if args.command is None:

@@ -9,7 +9,7 @@ from pathlib import Path
 import jax
 import xarray as xr
 
-from . import compile_cache, engine, grid, plots, reduced, results, roll_boundary, traces
+from . import compile_cache, engine, explore, grid, plots, reduced, results, roll_boundary, traces
 from . import config as config_mod
 from .store import ChunkStore
 
@@ -30,7 +30,7 @@ TRAJECTORY_FIGURES = {"vertical": ("height_vs_time.png", plots.height_trajectori
 
 
 def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | None = None,
-                resume: bool = False, progress: bool | None = None) -> xr.Dataset:
+                resume: bool = False, progress: bool | None = None, explorer: bool = True) -> xr.Dataset:
     """Run the sweep of a config (YAML path, mapping or Config) and return its Dataset.
 
     The points are the full grid of the ``sweep`` axes (a dim per axis), or, with
@@ -41,7 +41,8 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | 
     With ``out``, every finished chunk is kept under ``out/chunks/`` until the sweep is done
     (``resume=True`` continues a killed run there); then ``out/results.nc`` and the
     experiment's figures are written, configured trajectories to ``out/trajectories.nc`` and a
-    figure.  Nothing but chunks is written unless the whole sweep finished.  Under
+    figure, and (``explorer=True``) the interactive page ``out/explorer.html``
+    (``wr_jax.explore``).  Nothing but chunks is written unless the whole sweep finished.  Under
     ``jax.distributed`` (see ``wr_jax.distributed``) every process runs its share of the chunks
     and returns the whole Dataset; process 0 writes the files.
 
@@ -78,6 +79,8 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | 
             results.write(tr, out / "trajectories.nc")
             name, draw = TRAJECTORY_FIGURES[cfg.experiment]
             draw(tr, out / name)
+        if explorer:
+            explore.write(ds, out / "explorer.html", out / "films")
     if chunks is not None:
         chunks.finish()
     return ds

@@ -129,6 +129,7 @@ def main(argv: list[str] | None = None) -> int:
                          "'height={start: 0.03, stop: 0.07, num: 5}'")
     ap.add_argument("--print-config", action="store_true", help="print the resolved config (YAML) and exit")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
+    ap.add_argument("--no-explorer", action="store_true", help="do not write explorer.html beside results.nc")
     ap.add_argument("--dry-run", action="store_true", help="validate, print the grid size, chunking and an estimate")
     ap.add_argument("--yes", action="store_true", help=f"run sweeps larger than {MAX_POINTS:,} points")
     ap.add_argument("--force", action="store_true", help="overwrite a finished results.nc in --out")
@@ -195,7 +196,8 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         t = time.perf_counter()
-        ds = grid_search(cfg, out=out, quiet=args.quiet, resume=args.resume, progress=not args.quiet)
+        ds = grid_search(cfg, out=out, quiet=args.quiet, resume=args.resume, progress=not args.quiet,
+                         explorer=not args.no_explorer)
     except config_mod.ConfigError as err:
         print(f"wr_jax.sweep: error: {err}", file=sys.stderr)
         return 2
@@ -210,7 +212,8 @@ def main(argv: list[str] | None = None) -> int:
     if ds.attrs.get("processes", 1) > 1 and jax.process_index() != 0:
         print(f"process {jax.process_index()}: done; process 0 writes {out}/")
         return 0
-    print(f"wrote {out}/: " + ", ".join(["results.nc", *written_figures(ds)]))
+    print(f"wrote {out}/: " + ", ".join(["results.nc", *written_figures(ds)] + ([] if args.no_explorer else
+                                        ["explorer.html (open it in a browser)"])))
     return 0
 
 
