@@ -46,6 +46,7 @@ def test_quick_report_values_come_from_its_datasets(tmp_path):
     assert {r["verdict"] for r in rows} <= {"agree", "partial", "differ", "derived"}
     assert all(r["rule"] and r["ours"] and r["paper"] for r in rows)
     text = (tmp_path / "report.md").read_text()
+    assert "[lift](lift/explorer.html)" in text and (tmp_path / "lift" / "explorer.html").exists()
     for fig in ("fig3_foot_path.png", "lift/lift_map.png", "height/steady_height.png", "roll/pendulum.png",
                 "roll/roll_vs_time.png", "convergence.png"):
         assert (tmp_path / fig).stat().st_size > 1000, fig

@@ -38,7 +38,9 @@ DEFAULTS = {
 
 def _values(a) -> list:
     a = np.asarray(a)
-    if a.dtype.kind in "fc":
+    if a.dtype == np.float32:  # the shortest text that reads back as the same float32 (a smaller page)
+        return [float(str(v)) if math.isfinite(v) else None for v in a.ravel()]
+    if a.dtype.kind == "f":
         return [None if not math.isfinite(v) else float(v) for v in a.ravel().tolist()]
     if a.dtype.kind == "b":
         return [int(v) for v in a.ravel().tolist()]
@@ -170,7 +172,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     where = Path(args.results).parent
     out = write(ds, Path(args.out) if args.out else where / "explorer.html", where / "films")
-    print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB); open it in a browser")
+    from plotly.offline import get_plotlyjs
+
+    print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB, of which plotly.js {len(get_plotlyjs()) / 1e6:.1f} MB); "
+          "open it in a browser")
     return 0
 
 

@@ -261,6 +261,9 @@ def write_markdown(rows, extra: dict, path: Path):
               "## Figures", "", "![Fig. 3](fig3_foot_path.png)", "![Fig. 4](lift/lift_map.png)",
               "![Fig. 7](height/steady_height.png)", "![Fig. 9](roll/pendulum.png)",
               "![Fig. 10](roll/roll_vs_time.png)", "![convergence](convergence.png)"]
+    if extra.get("explorers"):
+        lines += ["", "## Explorers", "", "Each study's interactive page (`wr-jax explore`, docs/explore.md): "
+                  + ", ".join(f"[{p.split('/')[0]}]({p})" for p in extra["explorers"]) + "."]
     if extra["films"]:
         lines += ["", "## Films", "", "Made with `wr_jax.film.render` (`wr-jax render`, docs/render.md): pads grey in "
                   "air, red pushing, green pulling out; arrows are the water force on each pad.", ""]
@@ -329,6 +332,7 @@ def build(out: Path, quick: bool = False, log=print, resume: bool = False, films
                          "points": int(f.size), "time_s": t_red,
                          "vertical_max_mm": float(np.nanmax(dv)) if np.isfinite(dv).any() else math.nan}}
     extra["films"] = made
+    extra["explorers"] = [f"{name}/explorer.html" for name in ds if (out / name / "explorer.html").exists()]
     write_markdown(rows, extra, out / "report.md")
     return {"claims": rows, **extra}
 
