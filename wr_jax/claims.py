@@ -315,4 +315,33 @@ def claims(cfgs: dict, ds: dict, fig3: dict) -> tuple[list[dict], dict]:
                   judge(0.0 if re_mean <= 7.2e4 <= re_peak else math.inf, 0.0))
     measures = {"lift": m_lift, "gain": gains, "vertical": m_vert, "roll": m_roll, "weight": weight,
                 "roll_moment": float(rm), "reynolds": (re_mean, re_peak)}
-    return rows + comp + vert + [re_row] + roll, measures
+    pitch_row, m_pitch = pitch_rows(ds["pitch"])
+    measures["pitch"] = m_pitch
+    return rows + comp + vert + [re_row] + roll + [pitch_row], measures
+
+
+def _config(ds: xr.Dataset) -> dict:
+    import yaml
+
+    return yaml.safe_load(ds.attrs["config"])
+
+
+def pitch_rows(pitch: xr.Dataset) -> tuple[dict, dict]:
+    """§VII "the pitch motion of the robot is unstable": the Table I robot in heave and pitch, 7-12 Hz."""
+    from .experiments import pitch as pitch_exp
+
+    codes = pitch["outcome"].values.ravel()
+    over = np.isin(codes, [pitch_exp.NOSE_DOWN, pitch_exp.NOSE_UP])
+    f = pitch["frequency"].values
+    t = pitch["failure_time"].values.ravel()
+    names = sorted({pitch_exp.OUTCOMES[int(c)] for c in codes})
+    ours = (f"{int(over.sum())} of {codes.size} runs at {f.min():g}-{f.max():g} Hz pitch over ({', '.join(names)}), "
+            + (f"in {np.nanmin(t):.3f}-{np.nanmax(t):.3f} s" if over.any() else "none in the run")
+            + f" from rest and level (limit {_config(pitch)['pitch']['limit_angle']:g} deg)")
+    row = _row("pitch is unstable (§VII)", "unstable (no number)", ours,
+               "agree if every run of the Table I robot at the paper's frequencies pitches over",
+               judge(float((~over).sum()), 0.0),
+               "the drive's reaction torque and the thrust below the COM both pitch it nose up "
+               "(python -m wr_jax.pitch_model)")
+    return row, {"pitched_over": int(over.sum()), "runs": int(codes.size),
+                 "failure_time": (float(np.nanmin(t)), float(np.nanmax(t))) if over.any() else (math.nan, math.nan)}

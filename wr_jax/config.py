@@ -90,6 +90,15 @@ class LinkMass(_Frozen):
     pad: float = Field(0.0005, gt=0, description="one footpad, at the pad centre")
 
 
+class Tail(_Frozen):
+    """A passive rigid tail (issue 16): a massless rod from the torso's rear end with a point mass at its tip."""
+
+    length: float = Field(0.0, ge=0, le=1.0, description="rod length behind the torso's rear end (m); 0: no tail")
+    mass: float = Field(0.0, ge=0, le=1.0, description="point mass at the tip (kg), added to robot.mass")
+    drop: float = Field(0.0, ge=-0.2, le=0.2, description="tip below the COM's height (m); negative: above")
+    radius: float = Field(0.004, gt=0, description="the tip mass's sphere radius (m; its own inertia)")
+
+
 class Robot(_Frozen):
     mass: float = Field(0.06163, gt=0, description="total mass (kg); the torso gets the rest")
     inertia: Inertia = Inertia()
@@ -103,6 +112,7 @@ class Robot(_Frozen):
     crank_armature: float = Field(
         1e-7, ge=0, description="reflected rotor inertia on each crank (kg m^2); keeps M well conditioned"
     )
+    tail: Tail = Tail()
 
     @model_validator(mode="after")
     def _mass_budget(self):
@@ -263,6 +273,9 @@ class Run(_Frozen):
     )
     velocity: float = Field(0.0, ge=-10, le=10, description="initial vertical COM velocity (m/s), free body only")
     roll: float = Field(0.0, ge=-90, le=90, description="initial roll angle (deg), roll experiment only")
+    pitch: float = Field(0.0, ge=-60, le=60, description="pitch angle, nose up (deg): initial for pitch and free, "
+                         "the weld's for fixed")
+    speed: float = Field(0.0, ge=-10, le=10, description="initial forward speed (m/s), free experiment only")
     footpad: str = Field("rigid", description="a name of water.footpads")
 
 
@@ -289,6 +302,17 @@ class Roll(_Frozen):
         if not (0 < v[0] < v[1]):
             raise ValueError(f"inertia_range {list(v)} must be two increasing positive inertias (kg m^2)")
         return v
+
+
+class Pitch(_Frozen):
+    """Pitch and free running (issue 16): torso free in heave and pitch (and surge, experiment free)."""
+
+    max_time: float = Field(3.0, gt=0, le=60, description="simulated time of a run (s)")
+    transient: float = Field(1.0, ge=0, description="time discarded before pitch statistics (s)")
+    limit_angle: float = Field(45.0, gt=0, lt=90, description="|pitch| past which the robot has pitched over (deg)")
+    trajectories: list[dict[str, Any]] = Field(
+        default_factory=list, description="points (any swept keys) whose pitch vs time is saved"
+    )
 
 
 class Vertical(_Frozen):
@@ -343,9 +367,10 @@ class Sampling(_Frozen):
 class Config(_Frozen):
     name: str = Field("run", description="the study's name (default output sweeps/<name>/; a YAML file's stem)",
                       json_schema_extra=NOT_SWEPT)
-    experiment: Literal["fixed", "vertical", "roll"] = Field(
+    experiment: Literal["fixed", "vertical", "roll", "pitch", "free"] = Field(
         "fixed", description="fixed: torso held (Fig. 4); vertical: on a vertical slide (Fig. 7); roll: heave and "
-        "roll (Figs. 9-10)", json_schema_extra=NOT_SWEPT)
+        "roll (Figs. 9-10); pitch: heave and pitch; free: surge, heave and pitch (issue 16)",
+        json_schema_extra=NOT_SWEPT)
     model: Literal["full", "reduced"] = Field(
         "full", description="full: the 3-D robot under MJX or C MuJoCo; reduced: closed-form legs at ideal "
         "crank speed (wr_jax.reduced), fixed or vertical experiments", json_schema_extra=NOT_SWEPT
@@ -363,6 +388,7 @@ class Config(_Frozen):
     run: Run = Run()
     vertical: Vertical = Vertical()
     roll: Roll = Roll()
+    pitch: Pitch = Pitch()
     # axis -> list of values or {start, stop, num}; parsed and checked value by value in grid.axes
     sweep: dict[str, Any] = Field(default_factory=dict, description="axis -> list of values or {start, stop, num}")
     sampling: Sampling = Field(Sampling(), json_schema_extra=NOT_SWEPT)
@@ -389,6 +415,9 @@ AXIS_ALIASES = {
     "gait": "gait.front_rear_phase",
     "inertia": "robot.inertia.roll",
     "footpad": "run.footpad",
+    "pitch": "run.pitch",
+    "speed": "run.speed",
+    "com": "robot.l_com",
 }
 
 

@@ -33,6 +33,8 @@ DEFAULTS = {
     "fixed": ("lift", "height", "lift", "height", "frequency"),
     "vertical": ("steady_height", "frequency", "outcome", "frequency", "height"),
     "roll": ("roll_amplitude", "frequency", "roll_amplitude", "frequency", "inertia"),
+    "pitch": ("failure_time", "frequency", "outcome", "frequency", "com"),
+    "free": ("forward_speed", "frequency", "outcome", "frequency", "com"),
 }
 
 

@@ -195,7 +195,9 @@
     sec.append(plot, count, table);
     const prefer = { fixed: ["lift", "thrust", "lift_max", "motor_power[front]", "motor_power[rear]", "roll_moment_max"],
                      vertical: ["steady_height", "oscillation", "settle_time", "min_height"],
-                     roll: ["roll_amplitude", "roll_max", "height_mean", "capsize_time"] }[D.experiment] || [];
+                     roll: ["roll_amplitude", "roll_max", "height_mean", "capsize_time"],
+                     pitch: ["failure_time", "pitch_max", "pitch_mean", "height_mean"],
+                     free: ["forward_speed", "failure_time", "pitch_max", "height_mean"] }[D.experiment] || [];
     const outputs = prefer.filter((n) => byName[n]).map((n) => byName[n]);
     if (!outputs.length) outputs.push(...D.vars.filter((v) => !v.flags && v.name !== "valid").slice(0, 6));
     const dims = axes.map((a) => a.numeric ? { label: titled(a.name, a.units), values: a.values }

@@ -28,7 +28,7 @@ from . import config as config_mod
 
 CAMERA_NAMES = ("side", "front", "follow")  # scene._VIEW's keys, here so that --help needs no MuJoCo
 
-DEFAULT_SLOW = {"fixed": 10.0, "vertical": 2.0, "roll": 2.0}
+DEFAULT_SLOW = {"fixed": 10.0, "vertical": 2.0, "roll": 2.0, "pitch": 4.0, "free": 4.0}
 
 
 @dataclass(frozen=True)

@@ -28,6 +28,12 @@ TORSO_JOINTS = {
     "vertical": '\n      <joint name="torso_z" type="slide" axis="0 0 1"/>',
     "roll": '\n      <joint name="torso_z" type="slide" axis="0 0 1"/>'
             '\n      <joint name="torso_roll" type="hinge" axis="1 0 0"/>',
+    # A hinge about +y turns the nose down for a positive angle: pitch (nose up) is minus the coordinate.
+    "pitch": '\n      <joint name="torso_z" type="slide" axis="0 0 1"/>'
+             '\n      <joint name="torso_pitch" type="hinge" axis="0 1 0"/>',
+    "free": '\n      <joint name="torso_x" type="slide" axis="1 0 0"/>'
+            '\n      <joint name="torso_z" type="slide" axis="0 0 1"/>'
+            '\n      <joint name="torso_pitch" type="hinge" axis="0 1 0"/>',
 }
 LEGS = ("front_left", "front_right", "rear_left", "rear_right")
 MOTORS = ("front", "rear")
@@ -137,6 +143,17 @@ def build_mjcf(cfg: Config, torso_inertia=None) -> str:
     solver = {"newton": "Newton", "cg": "CG"}[s.solver]
     i = r.inertia
     torso = torso_inertia if torso_inertia is not None else (i.roll, i.pitch, i.effective_yaw)
+    # The fixed base may be welded pitched (the reduced pitch model's moment slope); free bodies start level
+    # in the MJCF and take run.pitch as their initial coordinate.
+    weld = f' euler="0 {-np.radians(cfg.run.pitch):.9g} 0"' if cfg.experiment == "fixed" and cfg.run.pitch else ""
+    t = r.tail
+    tail = "" if t.length == 0 else f"""
+      <body name="tail" pos="{-r.length / 2:.9g} 0 0">
+        <geom type="capsule" size="0.0015" fromto="0 0 0 {-t.length:.9g} 0 {-t.drop:.9g}" mass="0"
+              rgba="0.3 0.3 0.3 1"/>
+        <geom type="sphere" size="{t.radius:.9g}" pos="{-t.length:.9g} 0 {-t.drop:.9g}" mass="{t.mass:.9g}"
+              rgba="0.3 0.3 0.3 1"/>
+      </body>"""
     return f"""<mujoco model="water_runner">
   <compiler angle="radian" inertiafromgeom="true"/>
   <option timestep="{s.timestep:.9g}" gravity="0 0 {-w.gravity:.9g}" integrator="{integrator}"
@@ -149,10 +166,10 @@ def build_mjcf(cfg: Config, torso_inertia=None) -> str:
   </default>
   <worldbody>
     <light pos="0 0 1"/>
-    <body name="torso" pos="0 0 0">{TORSO_JOINTS[cfg.experiment]}
+    <body name="torso" pos="0 0 0"{weld}>{TORSO_JOINTS[cfg.experiment]}
       <inertial pos="0 0 0" mass="{r.torso_mass:.9g}" diaginertia="{_vec(*torso)}"/>
       <geom type="box" size="{r.length / 2:.9g} {r.width / 2:.9g} 0.005" mass="0" rgba="0.8 0.4 0.2 1"/>
-      {front[0]}{rear[0]}{front[1]}{rear[1]}
+      {front[0]}{rear[0]}{front[1]}{rear[1]}{tail}
     </body>
   </worldbody>
   <equality>
@@ -182,7 +199,9 @@ class Layout:
     loop_anchors: np.ndarray  # (4, 2, 3) the closure point in each body's frame
     torso_z_dof: int  # dof of the torso's vertical slide, -1 when the torso is fixed
     torso_roll_dof: int  # dof of the torso's roll hinge, -1 when it cannot roll
-    nv: int
+    torso_pitch_dof: int = -1  # dof of the torso's pitch hinge (nose down +), -1 when it cannot pitch
+    torso_x_dof: int = -1  # dof of the torso's forward slide, -1 when it cannot surge
+    nv: int = 0
 
     def _key(self):
         return tuple(v.tobytes() + str(v.shape).encode() if isinstance(v, np.ndarray) else v
@@ -234,6 +253,8 @@ def layout(mj: mujoco.MjModel, cfg: Config) -> Layout:
         loop_anchors=loop_anchors,
         torso_z_dof=int(mj.jnt_dofadr[jid("torso_z")]) if jid("torso_z") >= 0 else -1,
         torso_roll_dof=int(mj.jnt_dofadr[jid("torso_roll")]) if jid("torso_roll") >= 0 else -1,
+        torso_pitch_dof=int(mj.jnt_dofadr[jid("torso_pitch")]) if jid("torso_pitch") >= 0 else -1,
+        torso_x_dof=int(mj.jnt_dofadr[jid("torso_x")]) if jid("torso_x") >= 0 else -1,
         nv=mj.nv,
     )
 
@@ -247,14 +268,18 @@ def reach(cfg: Config) -> float:
 def legs_inertia(mj: mujoco.MjModel) -> np.ndarray:
     """(3,) the legs' moments (kg m^2) about the torso frame's x, y, z axes at the reference pose.
 
-    Parallel-axis sum over every body below the torso: R I R^T + m (|p|^2 1 - p p^T), with p
-    the body's COM relative to the torso origin (the roll axis passes through it).
+    Parallel-axis sum over every body below the torso but the tail (an addition to the Table I
+    robot, not a part of it): R I R^T + m (|p|^2 1 - p p^T), with p the body's COM relative to
+    the torso origin (the roll axis passes through it).
     """
     d = mujoco.MjData(mj)
     mujoco.mj_kinematics(mj, d)
     origin, frame = d.xpos[1], d.xmat[1].reshape(3, 3)
     total = np.zeros((3, 3))
+    tail = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, "tail")
     for b in range(2, mj.nbody):
+        if b == tail:
+            continue
         rot = frame.T @ d.ximat[b].reshape(3, 3)
         p = frame.T @ (d.xipos[b] - origin)
         total += rot @ np.diag(mj.body_inertia[b]) @ rot.T + mj.body_mass[b] * (p @ p * np.eye(3) - np.outer(p, p))

@@ -46,8 +46,13 @@ def _is(value):
     return convert
 
 
-def _max_time(cfg, vertical, roll):
-    return roll if cfg.experiment == "roll" else vertical
+def _by_experiment(cfg, vertical, roll, pitch):
+    """The free body's setting of the running experiment (vertical, roll, or pitch for pitch and free)."""
+    return {"roll": roll, "pitch": pitch, "free": pitch}.get(cfg.experiment, vertical)
+
+
+def _transient(cfg, roll, pitch):
+    return pitch if cfg.experiment in ("pitch", "free") else roll
 
 
 def _reach(cfg):
@@ -63,6 +68,8 @@ class RunParams:
     height: Any = _from("run.height", doc="COM above the free surface (initial, if the body moves), m")
     velocity: Any = _from("run.velocity", doc="initial vertical COM velocity, m/s")
     roll0: Any = _from("run.roll", convert=_radians, doc="initial roll angle, rad")
+    pitch0: Any = _from("run.pitch", convert=_radians, doc="initial pitch angle, nose up, rad")
+    speed: Any = _from("run.speed", doc="initial forward speed, m/s (free)")
     pullout_ratio: Any = _from("run.footpad", convert=_ratio, doc="pad radius ratio while pulling out")
     hydrostatic_stroke: Any = _from("water.hydrostatic", convert=_is("stroke"), doc="1: 2 g d only while pushing")
     compliant_band: Any = _from("water.compliant_shape", convert=_is("band"), doc="1: folded pad is the band")
@@ -78,9 +85,12 @@ class RunParams:
     average_cycles: Any = _from("sim.average_cycles")
     max_loop_gap: Any = _from("limits.max_loop_gap", doc="m")
     max_tracking_error: Any = _from("limits.max_tracking_error")
-    max_time: Any = _from("vertical.max_time", "roll.max_time", convert=_max_time, doc="s, free body: longest run")
-    transient: Any = _from("roll.transient", doc="s, roll: time before statistics")
+    max_time: Any = _from("vertical.max_time", "roll.max_time", "pitch.max_time", convert=_by_experiment,
+                          doc="s, free body: longest run")
+    transient: Any = _from("roll.transient", "pitch.transient", convert=_transient,
+                           doc="s, roll, pitch, free: time before statistics")
     capsize_angle: Any = _from("roll.capsize_angle", convert=_radians, doc="rad")
+    pitch_limit: Any = _from("pitch.limit_angle", convert=_radians, doc="rad, |pitch| past which it pitched over")
     settle_tolerance: Any = _from("vertical.settle_tolerance", doc="m")
     settle_cycles: Any = _from("vertical.settle_cycles")
     sink_height: Any = _from("vertical.sink_height", doc="m")

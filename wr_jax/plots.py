@@ -237,3 +237,59 @@ def _trajectories(tr: xr.Dataset, var: str, scale: float, ylabel: str, marks, pa
     ax.legend(fontsize=8)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def pitch_trajectories(tr: xr.Dataset, path: Path | None = None):
+    """Pitch angle (nose up) vs time of the chosen runs; the run ends where it pitched over."""
+    return _trajectories(tr, "pitch", 180 / np.pi, "pitch angle, nose up (deg)", (), path)
+
+
+def pitch_map(ds: xr.Dataset, path: Path | None = None):
+    """Outcome and time to failure over (COM offset x frequency), a panel per other categorical setting."""
+    com = "com" if "com" in ds["outcome"].dims else "robot.l_com"
+    keep = {com, "frequency"}
+    panels = [d for d in ds["outcome"].dims if d not in keep and ds.sizes[d] <= 4]
+    out, note = _first_of_other_axes(ds["outcome"], keep | set(panels))
+    fail = ds["failure_time"].sel({d: out[d].values for d in out.dims if d in ds["failure_time"].dims})
+    labels = [dict(zip(panels, v, strict=True)) for v in np.ndindex(*[ds.sizes[d] for d in panels])] or [{}]
+    fig, axes = plt.subplots(1, len(labels), figsize=(4.6 * len(labels), 4), squeeze=False, sharey=True)
+    t_max = float(np.nanmax(fail.values)) if np.isfinite(fail.values).any() else 1.0
+    for ax, idx in zip(axes[0], labels, strict=True):
+        o = out.isel(idx).transpose("frequency", com)
+        f = fail.isel(idx).transpose("frequency", com)
+        x, y = o[com].values * 1e3, o["frequency"].values
+        mesh = ax.pcolormesh(_edges(x), _edges(y), np.where(o.values == 0, np.nan, f.values), cmap="viridis",
+                             vmin=0, vmax=t_max)
+        for code, mark, colour in ((0, "o", "tab:green"), (1, "v", "tab:red"), (2, "^", "tab:orange"),
+                                   (3, "s", "tab:blue")):
+            yy, xx = np.nonzero(o.values == code)
+            if len(yy):
+                ax.plot(x[xx], y[yy], mark, color=colour, ms=7, ls="",
+                        label={0: "steady", 1: "nose down", 2: "nose up", 3: "sank"}[code])
+        ax.set_xlabel("COM ahead of the rear crank axis (mm)")
+        ax.set_title(", ".join(f"{d} {ds[d].values[i]}" for d, i in idx.items()), fontsize=9)
+    axes[0][0].set_ylabel("running frequency (Hz)")
+    fig.colorbar(mesh, ax=axes[0].tolist(), label="time to failure (s)")
+    axes[0][-1].legend(fontsize=8, loc="upper right")
+    if note:
+        fig.suptitle(note, fontsize=9)
+    return _save(fig, path)
+
+
+def forward_speed(ds: xr.Dataset, path: Path | None = None):
+    """Free running: mean forward speed of steady runs, or the time to failure, vs frequency."""
+    speed, note = _first_of_other_axes(ds["forward_speed"], {"frequency"})
+    fail, _ = _first_of_other_axes(ds["failure_time"], {"frequency"})
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
+    f = speed["frequency"].values
+    a.plot(f, speed.values, "o-")
+    a.set_ylabel("forward speed, steady runs (m/s)")
+    b.plot(f, fail.values, "s-", color="tab:red")
+    b.set_ylabel("time to failure (s)")
+    for ax in (a, b):
+        ax.set_xlabel("running frequency (Hz)")
+        ax.grid(alpha=0.3)
+    if note:
+        fig.suptitle(note, fontsize=9)
+    fig.tight_layout()
+    return _save(fig, path)

@@ -48,12 +48,15 @@ def _configs(quick: bool) -> dict[str, config_mod.Config]:
     roll = config_mod.load("configs/roll.yaml")
     conv_dt = config_mod.load("configs/convergence_dt.yaml")
     conv_strips = config_mod.load("configs/convergence_strips.yaml")
+    # The Table I robot in pitch (its COM, no tail, pace): paper §VII's "pitch is unstable".
+    pitch = config_mod.with_overrides(config_mod.load("configs/pitch.yaml"), {"pitch.trajectories": []})
     w = lift.water
     readings = {"water.hydrostatic": _readings_first(w.hydrostatic, HYDROSTATIC),
                 "water.compliant_shape": _readings_first(w.compliant_shape, SHAPES)}
     sweeps = {"lift": {**lift.sweep, **readings},
               "height": {**height.sweep, "water.hydrostatic": readings["water.hydrostatic"]},
-              "roll": roll.sweep, "conv_dt": conv_dt.sweep, "conv_strips": conv_strips.sweep}
+              "roll": roll.sweep, "conv_dt": conv_dt.sweep, "conv_strips": conv_strips.sweep,
+              "pitch": {"frequency": pitch.sweep["frequency"]}}
     if quick:
         sweeps = {
             "lift": {"frequency": [6.0, 7.0, 8.0, 10.0, 12.0], "height": [0.03, 0.04, 0.05, 0.06, 0.07],
@@ -65,13 +68,15 @@ def _configs(quick: bool) -> dict[str, config_mod.Config]:
                         "footpad": ["rigid"]},
             "conv_strips": {"water.n_strips": [8, 16, 32], "frequency": [10.0], "height": [0.05],
                             "footpad": ["rigid"]},
+            "pitch": {"frequency": [7.0, 12.0]},
         }
         height = config_mod.with_overrides(height, {"vertical.max_time": 2.5, "vertical.trajectories": []})
         roll = config_mod.with_overrides(roll, {"roll.max_time": 1.5, "roll.transient": 0.5,
                                                 "roll.trajectories": roll.roll.trajectories[:1]})
         fast = {"sim.warmup_cycles": 0.5, "sim.average_cycles": 1}
         lift, conv_dt, conv_strips = (config_mod.with_overrides(c, fast) for c in (lift, conv_dt, conv_strips))
-    base = {"lift": lift, "height": height, "roll": roll, "conv_dt": conv_dt, "conv_strips": conv_strips}
+    base = {"lift": lift, "height": height, "roll": roll, "conv_dt": conv_dt, "conv_strips": conv_strips,
+            "pitch": pitch}
     return {k: c.model_copy(update={"sweep": sweeps[k], "name": k}) for k, c in base.items()}
 
 
@@ -221,7 +226,8 @@ def write_markdown(rows, extra: dict, path: Path):
     command = "python -m wr_jax.report" + (" --quick" if extra["quick"] else "")
     counted = [r for r in rows if r["verdict"] != "derived"]
     tally = {v: sum(r["verdict"] == v for r in counted) for v in ("agree", "partial", "differ")}
-    reused = f" ({extra['reused']} of 5 studies reused from an earlier run with --resume)" if extra["reused"] else ""
+    n = len(extra["datasets"])
+    reused = f" ({extra['reused']} of {n} studies reused from an earlier run with --resume)" if extra["reused"] else ""
     ds = extra["datasets"].values()
     reused += (f"; the studies' simulations ran {sum(float(d.attrs.get('run_s', 0)) for d in ds):.0f} s and compiled "
                f"{sum(float(d.attrs.get('compile_s', 0)) for d in ds):.0f} s (their datasets' run_s, compile_s)")
@@ -300,7 +306,7 @@ def build(out: Path, quick: bool = False, log=print, resume: bool = False, films
     t0 = time.perf_counter()
     cfgs = _configs(quick)
     ds = {name: _study(cfgs[name], out / name, resume, log)
-          for name in ("lift", "height", "roll", "conv_dt", "conv_strips")}
+          for name in ("lift", "height", "roll", "conv_dt", "conv_strips", "pitch")}
     rigid = {"footpad": "rigid"}
     studies = {"sim.timestep": convergence.study(ds["conv_dt"], "sim.timestep", where=rigid),
                "water.n_strips": convergence.study(ds["conv_strips"], "water.n_strips", where=rigid)}

@@ -27,7 +27,9 @@ EXTRA_DIMS = {"leg_lift": ("leg", list(LEGS)),
               "side_lift_max": ("side", ["left", "right"]), "side_lift_min": ("side", ["left", "right"]),
               "leg_lift_max": ("leg", list(LEGS)), "leg_lift_min": ("leg", list(LEGS))}
 COORD_UNITS = {"frequency": "Hz", "height": "m", "velocity": "m/s", "roll": "deg",
-               "inertia": "kg m^2", "robot.inertia.roll": "kg m^2", "gait": "deg or name", "robot.mass": "kg"}
+               "inertia": "kg m^2", "robot.inertia.roll": "kg m^2", "gait": "deg or name", "robot.mass": "kg",
+               "pitch": "deg", "speed": "m/s", "com": "m", "robot.l_com": "m", "robot.tail.length": "m",
+               "robot.tail.mass": "kg", "robot.inertia.pitch": "kg m^2", "gait.front_rear_phase": "deg"}
 
 
 def _coords(design: Design) -> tuple[list[str], list[int], dict]:
@@ -109,8 +111,9 @@ def to_dataset(cfg: Config, design: Design | list[Axis], flat: dict[str, np.ndar
     for name, (extra_dim, labels) in EXTRA_DIMS.items():
         if name in data_vars:
             coords[extra_dim] = (extra_dim, labels)
-    weight = cfg.robot.mass * cfg.water.gravity
-    data_vars["weight"] = ((), weight, {"units": "N", "long_name": "robot weight, robot.mass x water.gravity"})
+    weight = (cfg.robot.mass + cfg.robot.tail.mass) * cfg.water.gravity
+    data_vars["weight"] = ((), weight, {"units": "N", "long_name": "robot weight, (robot.mass + robot.tail.mass) x "
+                                                                    "water.gravity"})
     attrs = {
         "title": f"wr_jax {cfg.experiment} sweep '{cfg.name}'",
         "Conventions": "CF-1.10",
@@ -168,6 +171,7 @@ def trajectory_dataset(cfg: Config, tr: dict[str, np.ndarray]) -> xr.Dataset:
             "height": (("case", "time"), tr["height"], {"units": "m", "long_name": "COM height above the water"}),
             "lift": (("case", "time"), tr["lift"], {"units": "N", "long_name": "total vertical water force"}),
             "roll": (("case", "time"), tr["roll"], {"units": "rad", "long_name": "torso roll angle"}),
+            "pitch": (("case", "time"), tr["pitch"], {"units": "rad", "long_name": "torso pitch angle, nose up"}),
         },
         coords={"time": ("time", tr["time"], {"units": "s"}), "label": ("case", tr["label"])},
         attrs={"config": yaml.safe_dump(cfg.model_dump(mode="json"), sort_keys=False)},

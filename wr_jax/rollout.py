@@ -37,6 +37,9 @@ class StepOut(NamedTuple):
     roll_moment: jax.Array  # water moment about the COM's x axis, N m
     height: jax.Array  # COM height above the free surface, m
     roll_angle: jax.Array  # torso roll, rad (0 when the torso cannot roll)
+    pitch_angle: jax.Array  # torso pitch, nose up, rad (0 when the torso cannot pitch)
+    pitch_moment: jax.Array  # water moment about the COM's pitch (y) axis, nose up, N m
+    surge_velocity: jax.Array  # torso forward velocity, m/s (0 when it cannot surge)
 
 
 def initial_data(m: mjx.Model, params: RunParams, static: Static) -> mjx.Data:
@@ -59,6 +62,10 @@ def initial_state(params: RunParams, static: Static, dtype) -> tuple[jax.Array, 
         qvel = qvel.at[z].set(params.velocity)
     if static.layout.torso_roll_dof >= 0:
         q = q.at[static.layout.torso_roll_dof].set(params.roll0)
+    if static.layout.torso_pitch_dof >= 0:  # the hinge turns the nose down for a positive coordinate
+        q = q.at[static.layout.torso_pitch_dof].set(-params.pitch0)
+    if static.layout.torso_x_dof >= 0:
+        qvel = qvel.at[static.layout.torso_x_dof].set(params.speed)
     return q.astype(dtype), qvel.astype(dtype)
 
 
@@ -141,10 +148,13 @@ def forces(d, mass_matrix, t, params: RunParams, static: Static) -> tuple[jax.Ar
     _, omega_ref = control.reference(t, params.frequency, params.phase0, params.direction)
 
     com = d.xipos[1]
-    roll = jnp.sum(jnp.cross(pos - com, force)[:, 0] + torque[:, 0])
-    roll_angle = d.qpos[layout.torso_roll_dof] if layout.torso_roll_dof >= 0 else jnp.zeros((), pos.dtype)
-    out = StepOut(force, pos + surface, lin_vel, tau, shaft, shaft_vel, omega_ref, _loop_gaps(d, layout), roll,
-                  com[2] + shift, roll_angle)
+    moment = jnp.sum(jnp.cross(pos - com, force) + torque, axis=0)
+    zero = jnp.zeros((), pos.dtype)
+    roll_angle = d.qpos[layout.torso_roll_dof] if layout.torso_roll_dof >= 0 else zero
+    pitch_angle = -d.qpos[layout.torso_pitch_dof] if layout.torso_pitch_dof >= 0 else zero
+    surge = d.qvel[layout.torso_x_dof] if layout.torso_x_dof >= 0 else zero
+    out = StepOut(force, pos + surface, lin_vel, tau, shaft, shaft_vel, omega_ref, _loop_gaps(d, layout), moment[0],
+                  com[2] + shift, roll_angle, pitch_angle, -moment[1], surge)
 
     return tau, q_water, out
 
@@ -198,7 +208,7 @@ def simulate(m: mjx.Model, params: RunParams, static: Static) -> dict[str, jax.A
 
 
 def track(m: mjx.Model, params: RunParams, static: Static, n_frames: int, every: int = 1):
-    """(qpos, StepOut) at every ``every``-th step for ``n_frames`` frames: films and figures.
+    """(qpos, qvel, StepOut) at every ``every``-th step for ``n_frames`` frames: films and figures.
 
     The same ``step`` as the sweep, in a fixed-length ``scan`` (no early stop); the signals of a
     frame are those of the first step it covers, i.e. of the state ``qpos`` shows.
@@ -211,12 +221,12 @@ def track(m: mjx.Model, params: RunParams, static: Static, n_frames: int, every:
             return step(m, d, (j * every + i).astype(dt.dtype) * dt, params, static)
 
         d_next, outs = jax.lax.scan(one, d, jnp.arange(every))
-        return d_next, (d.qpos, jax.tree.map(lambda x: x[0], outs))
+        return d_next, (d.qpos, d.qvel, jax.tree.map(lambda x: x[0], outs))
 
-    _, (qpos, out) = jax.lax.scan(frame, d0, jnp.arange(n_frames))
-    return qpos, out
+    _, (qpos, qvel, out) = jax.lax.scan(frame, d0, jnp.arange(n_frames))
+    return qpos, qvel, out
 
 
 def trajectory(m: mjx.Model, params: RunParams, static: Static, n_steps: int) -> StepOut:
     """Per-step signals of one run for ``n_steps`` steps (for figures and tests, not sweeps)."""
-    return track(m, params, static, n_steps)[1]
+    return track(m, params, static, n_steps)[2]

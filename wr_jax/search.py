@@ -24,9 +24,14 @@ FIGURES = {
         ("pendulum.png", plots.pendulum, {"f_max"}),
         ("roll_map.png", plots.roll_map, {"frequency", "inertia"}),
     ],
+    "pitch": [("pitch_map.png", plots.pitch_map, {"frequency", "com"})],
+    "free": [("pitch_map.png", plots.pitch_map, {"frequency", "com"}),
+             ("forward_speed.png", plots.forward_speed, {"frequency"})],
 }
 TRAJECTORY_FIGURES = {"vertical": ("height_vs_time.png", plots.height_trajectories),
-                      "roll": ("roll_vs_time.png", plots.roll_trajectories)}
+                      "roll": ("roll_vs_time.png", plots.roll_trajectories),
+                      "pitch": ("pitch_vs_time.png", plots.pitch_trajectories),
+                      "free": ("pitch_vs_time.png", plots.pitch_trajectories)}
 
 
 def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | None = None,
@@ -67,7 +72,8 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | 
         freqs = ds["frequency"].values if "frequency" in ds.dims else [cfg.run.frequency]
         ds = ds.merge(roll_boundary.pendulum_dataset(cfg, freqs), combine_attrs="override")
     writer = out is not None and jax.process_index() == 0
-    cases = getattr(cfg, cfg.experiment).trajectories if cfg.experiment in TRAJECTORY_FIGURES else []
+    section = "pitch" if cfg.experiment == "free" else cfg.experiment  # free running shares pitch's settings
+    cases = getattr(cfg, section).trajectories if cfg.experiment in TRAJECTORY_FIGURES else []
     tr = results.trajectory_dataset(cfg, traces.trajectories(cfg, cases)) if cases and writer else None
     if writer:
         out = Path(out)

@@ -12,6 +12,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from . import config as config_mod
@@ -90,6 +91,28 @@ def highlights(ds) -> list[str]:
             lines.append(f"{pad or 'steady'}: steady height (from rest, highest start) " + ", ".join(
                 f"{f:g} Hz {'-' if v != v else f'{v * 1e3:.0f} mm'}"
                 for f, v in zip(sh["frequency"].values, sh.values, strict=True)))
+    if exp in ("pitch", "free"):
+        from .experiments.pitch import OUTCOMES
+
+        codes = ds["outcome"].values.ravel()
+        fail = ds["failure_time"].values.ravel()
+        counts = ", ".join(f"{(codes == k).sum()} {name}" for k, name in OUTCOMES.items() if (codes == k).any())
+        lines.append(f"pitch: {counts}" + (f"; time to failure {np.nanmin(fail):.3f}-{np.nanmax(fail):.3f} s"
+                                            if np.isfinite(fail).any() else ""))
+        for dim in [d for d in ds["outcome"].dims if d != "frequency"]:
+            ranges = []
+            for v in ds[dim].values:
+                f = ds["failure_time"].sel({dim: v}).values
+                span = f"{np.nanmin(f):.3f}-{np.nanmax(f):.3f} s" if np.isfinite(f).any() else "-"
+                ranges.append(f"{v:g}: {span}")
+            lines.append(f"  time to failure by {dim}: " + ", ".join(ranges))
+        steady = ds["outcome"].values == 0
+        if steady.any():
+            pm, hm = np.degrees(ds["pitch_mean"].values[steady]), ds["height_mean"].values[steady] * 1e3
+            lines.append(f"  steady runs (below the limit to the end): pitch mean {np.nanmin(pm):.1f}-"
+                         f"{np.nanmax(pm):.1f} deg nose up, COM height {np.nanmin(hm):.0f}-{np.nanmax(hm):.0f} mm")
+        if exp == "free" and np.isfinite(ds["forward_speed"].values).any():
+            lines.append(f"forward speed of steady runs up to {np.nanmax(ds['forward_speed'].values):.2f} m/s")
     if exp == "roll" and "min_inertia" in ds:
         lines.append("pendulum minimum roll inertia: " + ", ".join(
             f"{f:g} Hz {v:.2e}" for f, v in zip(ds["frequency"].values, ds["min_inertia"].values, strict=True))

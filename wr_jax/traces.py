@@ -31,6 +31,7 @@ class Track:
     layout: Layout
     time: np.ndarray  # (n,) s
     qpos: np.ndarray  # (n, nq)
+    qvel: np.ndarray  # (n, nv)
     out: StepOut  # numpy leaves with a leading (n,) axis
     surface_z: float  # world z of the undisturbed free surface (m)
 
@@ -65,14 +66,15 @@ def record(c: Config, n_frames: int, every: int = 1) -> Track:
         key = (static, n_frames, every, str(dtype))
         if key not in _TRACK:
             _TRACK[key] = jax.jit(lambda m, p, static=static: track(m, p, static, n_frames, every))
-        qpos, out = jax.device_get(_TRACK[key](m, p))
+        qpos, qvel, out = jax.device_get(_TRACK[key](m, p))
     surface = -c.run.height if lay.torso_z_dof < 0 else 0.0  # the fixed torso sits at the origin
     time = np.arange(n_frames) * every * c.sim.timestep
-    return Track(c, mj, lay, time, np.asarray(qpos, np.float64), jax.tree.map(np.asarray, out), surface)
+    return Track(c, mj, lay, time, np.asarray(qpos, np.float64), np.asarray(qvel, np.float64),
+                 jax.tree.map(np.asarray, out), surface)
 
 
 def trajectories(cfg: Config, cases: list[dict]) -> dict[str, np.ndarray]:
-    """Per-step COM height, roll angle and total lift of a few runs.
+    """Per-step COM height, roll and pitch angles and total lift of a few runs.
 
     Each case sets any sweepable keys (``frequency``, ``height``, ``robot.inertia.roll`` ...);
     the rest come from ``cfg``.  Arrays have shape (n_cases, n_steps), with the time axis.
@@ -84,6 +86,7 @@ def trajectories(cfg: Config, cases: list[dict]) -> dict[str, np.ndarray]:
         "time": np.arange(n_steps) * cfg.sim.timestep,
         "height": np.stack([t.out.height for t in tracks]),
         "roll": np.stack([t.out.roll_angle for t in tracks]),
+        "pitch": np.stack([t.out.pitch_angle for t in tracks]),
         "lift": np.stack([t.out.pad_force[..., 2].sum(-1) for t in tracks]),
         "label": np.array([", ".join(f"{k} {v}" for k, v in case.items()) for case in cases]),
     }

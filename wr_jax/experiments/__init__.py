@@ -21,9 +21,11 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from . import common, fixed, roll, vertical
+from . import common, fixed, pitch, roll, vertical
 
-EXPERIMENTS: dict[str, ModuleType] = {"fixed": fixed, "vertical": vertical, "roll": roll}
+# ``free`` is ``pitch`` with the surge slide as well (model.TORSO_JOINTS): the same statistics.
+EXPERIMENTS: dict[str, ModuleType] = {"fixed": fixed, "vertical": vertical, "roll": roll, "pitch": pitch,
+                                      "free": pitch}
 REASONS = common.REASONS
 
 

@@ -1,4 +1,4 @@
-"""Boundary condition I (paper §V-A): torso fixed at a height; lift, thrust, power, roll moment.
+"""Boundary condition I (paper §V-A): torso fixed at a height; lift, thrust, power, roll and pitch moment.
 
 Each step contributes with a weight w in [0, 1]: the fraction of the step that lies inside the
 averaging window [t0, t1) of whole crank cycles, so means are over exactly
@@ -28,6 +28,9 @@ VARIABLES = {
     "roll_moment": ("N m", "mean water moment about the COM's roll (x) axis"),
     "roll_moment_max": ("N m", "largest |water roll moment| in the averaging window"),
     "roll_moment_abs_mean": ("N m", "mean |water roll moment|"),
+    "pitch_moment": ("N m", "mean water moment about the COM's pitch (y) axis, nose up positive"),
+    "pitch_moment_max": ("N m", "cycle maximum of the water pitch moment (nose up)"),
+    "pitch_moment_min": ("N m", "cycle minimum of the water pitch moment (nose up)"),
     "side_lift_max": ("N", "cycle maximum of each side's (two legs') vertical water force"),
     "side_lift_min": ("N", "cycle minimum of each side's vertical water force"),
     "leg_lift_max": ("N", "cycle maximum of each leg's vertical water force"),
@@ -49,6 +52,9 @@ class FixedStats(NamedTuple):
     roll_moment: jax.Array
     roll_moment_max: jax.Array
     roll_moment_abs: jax.Array
+    pitch_moment: jax.Array
+    pitch_moment_max: jax.Array
+    pitch_moment_min: jax.Array
     side_max: jax.Array  # (2,) left, right
     side_min: jax.Array
     leg_max: jax.Array  # (4,)
@@ -61,7 +67,8 @@ def init(dtype) -> FixedStats:
     return FixedStats(
         lift=z, thrust=z, leg_lift=jnp.zeros(4, dtype), lift_max=jnp.full((), -jnp.inf, dtype),
         lift_min=jnp.full((), jnp.inf, dtype), track_max=z, power=jnp.zeros(2, dtype), roll_moment=z,
-        roll_moment_max=z, roll_moment_abs=z, side_max=jnp.full(2, -jnp.inf, dtype),
+        roll_moment_max=z, roll_moment_abs=z, pitch_moment=z, pitch_moment_max=jnp.full((), -jnp.inf, dtype),
+        pitch_moment_min=jnp.full((), jnp.inf, dtype), side_max=jnp.full(2, -jnp.inf, dtype),
         side_min=jnp.full(2, jnp.inf, dtype), leg_max=jnp.full(4, -jnp.inf, dtype),
         leg_min=jnp.full(4, jnp.inf, dtype), health=common.health_init(dtype),
     )
@@ -106,6 +113,11 @@ def update(stats: FixedStats, out, t, dt, params, state_ok) -> FixedStats:
             inside, jnp.maximum(stats.roll_moment_max, jnp.abs(out.roll_moment)), stats.roll_moment_max
         ),
         roll_moment_abs=stats.roll_moment_abs + w * jnp.abs(out.roll_moment),
+        pitch_moment=stats.pitch_moment + w * out.pitch_moment,
+        pitch_moment_max=jnp.where(inside, jnp.maximum(stats.pitch_moment_max, out.pitch_moment),
+                                   stats.pitch_moment_max),
+        pitch_moment_min=jnp.where(inside, jnp.minimum(stats.pitch_moment_min, out.pitch_moment),
+                                   stats.pitch_moment_min),
         side_max=jnp.where(inside, jnp.maximum(stats.side_max, side), stats.side_max),
         side_min=jnp.where(inside, jnp.minimum(stats.side_min, side), stats.side_min),
         leg_max=jnp.where(inside, jnp.maximum(stats.leg_max, leg_lift), stats.leg_max),
@@ -128,6 +140,9 @@ def finalize(stats: FixedStats, params) -> dict[str, jax.Array]:
         "roll_moment": stats.roll_moment / wsum,
         "roll_moment_max": stats.roll_moment_max,
         "roll_moment_abs_mean": stats.roll_moment_abs / wsum,
+        "pitch_moment": stats.pitch_moment / wsum,
+        "pitch_moment_max": stats.pitch_moment_max,
+        "pitch_moment_min": stats.pitch_moment_min,
         "side_lift_max": stats.side_max,
         "side_lift_min": stats.side_min,
         "leg_lift_max": stats.leg_max,

@@ -1,0 +1,22 @@
+# Pitch (issue 16; paper §VII: "the pitch motion of the robot is unstable"): the torso free in
+# heave and pitch about its own COM (roll, yaw and surge held), from rest and level at 60 mm.
+# A run pitches over when |pitch| passes 45 deg.  4 COM positions x 6 frequencies x 2 front-rear
+# phases x 2 tails = 96 runs of at most 3 s (pace and trot are the same motion in the sagittal
+# plane: a 180-deg rear shift only swaps the rear legs left-right, so 90 deg is the other gait).
+name: pitch
+experiment: pitch
+run:
+  height: 0.06
+robot:
+  tail: {mass: 0.01, drop: 0.03}      # used where robot.tail.length > 0
+pitch:
+  max_time: 3.0
+  transient: 1.0
+  trajectories:                       # pitch vs time: Table I robot, and the most forward COM with a tail
+    - {frequency: 9}
+    - {frequency: 9, com: 0.21, robot.tail.length: 0.15}
+sweep:
+  frequency: [7, 8, 9, 10, 11, 12]          # Hz
+  com: [0.09, 0.129, 0.17, 0.21]            # m, COM ahead of the rear crank axis (Table I: 0.129)
+  gait.front_rear_phase: [0, 90]            # deg
+  robot.tail.length: [0.0, 0.15]            # m (0: no tail)

@@ -1,0 +1,101 @@
+"""Pitch and free running (issue 16): conventions, conservation, the reduced criterion, the outcome."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from wr_jax import config, pitch_model, traces
+from wr_jax.model import compile_model
+from wr_jax.search import grid_search
+
+
+def _ode_failure(m0, k, inertia, limit, t_end=5.0):
+    """The linear model integrated numerically: first time |theta| reaches the limit (NaN if never)."""
+    hit = lambda t, y: abs(y[0]) - limit  # noqa: E731
+    hit.terminal = True
+    r = solve_ivp(lambda t, y: [y[1], (m0 + k * y[0]) / inertia], (0, t_end), [0.0, 0.0], events=hit,
+                  rtol=1e-11, atol=1e-13)
+    return r.t_events[0][0] if len(r.t_events[0]) else math.nan
+
+
+@pytest.mark.parametrize("m0, k", [(0.13, 0.2), (0.13, 0.0), (0.13, -0.2), (-0.05, -0.5), (0.05, -0.5), (-0.2, 0.3)])
+def test_reduced_criterion_is_the_linear_equation_solved(m0, k):
+    inertia, limit = 5.3e-4, math.radians(45)
+    outcome, t = pitch_model.failure(m0, k, inertia, limit)
+    numeric = _ode_failure(m0, k, inertia, limit)
+    if math.isnan(numeric):
+        assert outcome == "steady" and math.isnan(t)
+    else:
+        assert outcome == ("nose up" if m0 > 0 else "nose down")
+        assert t == pytest.approx(numeric, rel=1e-6)
+
+
+def test_reduced_criterion_steady_case_exists():
+    # k < 0 with 2 theta* below the limit: an oscillation about theta* that never reaches it
+    assert pitch_model.failure(0.05, -0.5, 5.3e-4, math.radians(45)) == ("steady", pytest.approx(math.nan, nan_ok=True))
+
+
+def test_tail_gravity_moment_is_its_weight_times_its_arm():
+    base = config.from_dict({"experiment": "fixed"})
+    tail = config.from_dict({"experiment": "fixed", "robot": {"tail": {"length": 0.15, "mass": 0.01}}})
+    g = base.water.gravity
+    without = pitch_model.gravity_moment(compile_model(base)[0], g)
+    with_tail = pitch_model.gravity_moment(compile_model(tail)[0], g)
+    arm = base.robot.length / 2 + 0.15  # behind the torso origin: a nose-up moment
+    assert with_tail - without == pytest.approx(0.01 * g * arm, rel=1e-9)
+
+
+def test_pitch_is_nose_up_positive_and_the_hinge_is_the_torso():
+    c = config.from_dict({"experiment": "pitch", "run": {"pitch": 10.0}})
+    t = traces.record(c, 2)
+    assert t.out.pitch_angle[0] == pytest.approx(math.radians(10.0), rel=1e-6)
+    d = mujoco.MjData(t.model)
+    d.qpos[:] = t.qpos[0]
+    mujoco.mj_kinematics(t.model, d)
+    body = {m: mujoco.mj_name2id(t.model, mujoco.mjtObj.mjOBJ_BODY, f"{m}_shaft") for m in ("front", "rear")}
+    front, rear = d.xpos[body["front"]], d.xpos[body["rear"]]
+    assert front[2] > rear[2]  # nose up: the front crank axis is the higher
+
+
+def _momentum_drift(dt: float) -> float:
+    """Relative change of the y angular momentum (about the COM) between two crank cycles at 10 Hz."""
+    c = config.from_dict({"experiment": "free", "water": {"density": 1e-12},
+                          "run": {"height": 0.3, "speed": 0.2, "frequency": 10.0}, "pitch": {"max_time": 0.3},
+                          "robot": {"crank_armature": 0.0}, "sim": {"timestep": dt}})
+    every = round(1e-3 / dt)
+    t = traces.record(c, 200, every)  # two whole cycles (0.2 s), a frame every 1 ms
+    d = mujoco.MjData(t.model)
+    momentum = []
+    for q, v in zip(t.qpos, t.qvel, strict=True):
+        d.qpos[:], d.qvel[:] = q, v
+        mujoco.mj_forward(t.model, d)
+        mujoco.mj_subtreeVel(t.model, d)
+        momentum.append(d.subtree_angmom[1, 1])
+    momentum = np.array(momentum)
+    assert abs(momentum).max() > 1e-5 and abs(t.out.pitch_angle).max() > 1e-3  # legs turn, the torso answers
+    return abs(momentum[100:].mean() / momentum[:100].mean() - 1)
+
+
+def test_free_body_without_water_conserves_its_angular_momentum():
+    """No water, no external moment about the COM (gravity acts there): motors and loops are internal.
+
+    The cranks' armature is off: MuJoCo adds it as a rotor fixed in the world, whose reaction the
+    torso never feels.  What is left is the integrator's error, first order in the time step
+    (semi-implicit Euler): measured 5.3% between cycles at 0.5 ms and 1.3% at 0.125 ms.
+    """
+    coarse, fine = _momentum_drift(5e-4), _momentum_drift(1.25e-4)
+    assert fine < 0.02
+    assert 3.0 < coarse / fine < 5.5  # x4 smaller step, x4 smaller error
+
+
+def test_table_one_robot_pitches_over_nose_up():
+    """Paper §VII: "the pitch motion of the robot is unstable"; here within a crank cycle or two."""
+    ds = grid_search({"experiment": "pitch", "run": {"height": 0.06}, "sweep": {"frequency": [7.0, 12.0]}},
+                     quiet=True)
+    assert (ds["outcome"].values == 2).all() and (ds["failure_time"].values < 0.3).all()
+    assert ds["valid"].values.all()

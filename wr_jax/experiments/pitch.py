@@ -1,0 +1,127 @@
+"""Pitch and free running (issue 16): torso free in heave and pitch (``pitch``), and in surge (``free``).
+
+The torso's pitch hinge passes through its origin (the torso's own COM, as the roll hinge
+does); pitch is reported nose up positive.  After ``pitch.transient`` seconds the pitch
+angle's mean and half peak-to-peak (``amplitude``), the COM height and the forward speed are
+accumulated.  A run **pitches over** when |pitch| passes ``pitch.limit_angle`` (45 deg by
+default: the front or rear legs can no longer reach the water); it **sinks** when the COM
+comes within ``vertical.sink_height`` of the surface.  Either stops the run.
+Outcome: 0 steady, 1 nose down, 2 nose up, 3 sank, 4 diverged.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+
+from . import common
+
+STEADY, NOSE_DOWN, NOSE_UP, SANK, DIVERGED = 0, 1, 2, 3, 4
+OUTCOMES = {STEADY: "steady", NOSE_DOWN: "nose down", NOSE_UP: "nose up", SANK: "sank", DIVERGED: "diverged"}
+
+VARIABLES = {
+    "outcome": ("1", "0 steady, 1 pitched over nose down, 2 nose up, 3 sank, 4 diverged"),
+    "pitch_inertia_assembled": ("kg m^2", "the whole robot's pitch inertia about the pitch axis at the reference pose "
+                                "(C MuJoCo's mass matrix): torso, legs and tail"),
+    "pitched_over": ("1", "|pitch| passed pitch.limit_angle"),
+    "pitch_mean": ("rad", "mean pitch (nose up) after the transient"),
+    "pitch_amplitude": ("rad", "half peak-to-peak pitch after the transient"),
+    "pitch_max": ("rad", "largest |pitch| over the run"),
+    "height_mean": ("m", "mean COM height after the transient"),
+    "forward_speed": ("m/s", "mean forward speed after the transient (free; 0 when the torso cannot surge)"),
+    "failure_time": ("s", "time the run pitched over or sank (NaN if it did neither)"),
+    "tracking_error_rms": ("1", "RMS crank-speed error relative to the command (worse motor), whole run"),
+    "loop_gap_max": common.VARIABLES["loop_gap_max"],
+    "sim_time": ("s", "simulated time when the run ended"),
+    "valid": common.VARIABLES["valid"],
+    "reason": common.VARIABLES["reason"],
+}
+
+
+class PitchStats(NamedTuple):
+    n: jax.Array
+    pitch_sum: jax.Array
+    pitch_hi: jax.Array
+    pitch_lo: jax.Array
+    pitch_max: jax.Array
+    height_sum: jax.Array
+    speed_sum: jax.Array
+    over: jax.Array  # 0 not, 1 nose down, 2 nose up (the first limit passed)
+    sank: jax.Array
+    failure_time: jax.Array
+    t_end: jax.Array
+    health: common.Health
+
+
+def model_values(mj: mujoco.MjModel) -> dict[str, float]:
+    """The assembled pitch inertia of each point's model (from C MuJoCo's mass matrix)."""
+    d = mujoco.MjData(mj)
+    mujoco.mj_forward(mj, d)
+    mass = np.zeros((mj.nv, mj.nv))
+    mujoco.mj_fullM(mj, d, mass)
+    dof = mj.jnt_dofadr[mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, "torso_pitch")]
+    return {"pitch_inertia_assembled": float(mass[dof, dof])}
+
+
+def init(dtype) -> PitchStats:
+    z = jnp.zeros((), dtype)
+    return PitchStats(n=z, pitch_sum=z, pitch_hi=jnp.full((), -jnp.inf, dtype), pitch_lo=jnp.full((), jnp.inf, dtype),
+                      pitch_max=z, height_sum=z, speed_sum=z, over=jnp.int32(0), sank=jnp.array(False),
+                      failure_time=jnp.full((), jnp.nan, dtype), t_end=z, health=common.health_init(dtype))
+
+
+def horizon(params):
+    return params.max_time
+
+
+def done(acc: PitchStats, t, params):
+    return (acc.over > 0) | acc.sank | (t >= params.max_time)
+
+
+def update(acc: PitchStats, out, t, dt, params, state_ok) -> PitchStats:
+    pitch = out.pitch_angle
+    after = t >= params.transient
+    over = jnp.where(pitch < -params.pitch_limit, 1, jnp.where(pitch > params.pitch_limit, 2, 0)).astype(jnp.int32)
+    sank = out.height < params.sink_height
+    failed = (over > 0) | sank
+    first = failed & (acc.over == 0) & ~acc.sank
+    finite = state_ok & jnp.isfinite(out.pad_force).all() & jnp.isfinite(pitch)
+    return PitchStats(
+        n=acc.n + after,
+        pitch_sum=acc.pitch_sum + jnp.where(after, pitch, 0.0),
+        pitch_hi=jnp.where(after, jnp.maximum(acc.pitch_hi, pitch), acc.pitch_hi),
+        pitch_lo=jnp.where(after, jnp.minimum(acc.pitch_lo, pitch), acc.pitch_lo),
+        pitch_max=jnp.maximum(acc.pitch_max, jnp.abs(pitch)),
+        height_sum=acc.height_sum + jnp.where(after, out.height, 0.0),
+        speed_sum=acc.speed_sum + jnp.where(after, out.surge_velocity, 0.0),
+        over=jnp.where(acc.over > 0, acc.over, over),
+        sank=acc.sank | sank,
+        failure_time=jnp.where(first, t, acc.failure_time),
+        t_end=t + dt,
+        health=common.health_update(acc.health, out, 1.0, finite),
+    )
+
+
+def finalize(acc: PitchStats, params) -> dict[str, jax.Array]:
+    """Outcome and pitch statistics (NaN where the run is invalid, or for the steady-only ones, not steady)."""
+    outcome = jnp.where(~acc.health.finite, DIVERGED,
+                        jnp.where(acc.over == 1, NOSE_DOWN, jnp.where(acc.over == 2, NOSE_UP,
+                                  jnp.where(acc.sank, SANK, STEADY)))).astype(jnp.int32)
+    nan = jnp.asarray(jnp.nan, acc.pitch_sum.dtype)
+    steady = outcome == STEADY
+    n = jnp.maximum(acc.n, 1.0)
+    health = common.health_values(acc.health, params, acc.pitch_sum.dtype)
+    physics = common.masked({
+        "pitch_mean": jnp.where(steady, acc.pitch_sum / n, nan),
+        "pitch_amplitude": jnp.where(steady, 0.5 * (acc.pitch_hi - acc.pitch_lo), nan),
+        "pitch_max": acc.pitch_max,
+        "height_mean": jnp.where(steady, acc.height_sum / n, nan),
+        "forward_speed": jnp.where(steady, acc.speed_sum / n, nan),
+    }, health["valid"])
+    return {"outcome": outcome, "pitched_over": acc.over > 0, **physics, "failure_time": acc.failure_time,
+            "tracking_error_rms": health["tracking_error_rms"], "loop_gap_max": health["loop_gap_max"],
+            "sim_time": acc.t_end, "valid": health["valid"], "reason": health["reason"]}
