@@ -13,6 +13,8 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import mujoco
+import numpy as np
 
 # Reason codes of an invalid run, in order of precedence.
 OK, NONFINITE, LOOP_GAP, TRACKING = 0, 1, 2, 3
@@ -78,3 +80,13 @@ def masked(values: dict[str, jax.Array], valid) -> dict[str, jax.Array]:
     """Physical results as NaN where the run is invalid (integers and flags are kept)."""
     return {k: jnp.where(valid, v, jnp.nan) if jnp.issubdtype(v.dtype, jnp.floating) else v
             for k, v in values.items()}
+
+
+def joint_inertia(mj: mujoco.MjModel, joint: str) -> float:
+    """The whole robot's inertia about a torso joint at the reference pose: C MuJoCo's mass matrix entry."""
+    d = mujoco.MjData(mj)
+    mujoco.mj_forward(mj, d)
+    mass = np.zeros((mj.nv, mj.nv))
+    mujoco.mj_fullM(mj, d, mass)
+    dof = mj.jnt_dofadr[mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, joint)]
+    return float(mass[dof, dof])

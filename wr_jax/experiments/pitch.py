@@ -16,7 +16,6 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 import mujoco
-import numpy as np
 
 from . import common
 
@@ -59,12 +58,7 @@ class PitchStats(NamedTuple):
 
 def model_values(mj: mujoco.MjModel) -> dict[str, float]:
     """The assembled pitch inertia of each point's model (from C MuJoCo's mass matrix)."""
-    d = mujoco.MjData(mj)
-    mujoco.mj_forward(mj, d)
-    mass = np.zeros((mj.nv, mj.nv))
-    mujoco.mj_fullM(mj, d, mass)
-    dof = mj.jnt_dofadr[mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, "torso_pitch")]
-    return {"pitch_inertia_assembled": float(mass[dof, dof])}
+    return {"pitch_inertia_assembled": common.joint_inertia(mj, "torso_pitch")}
 
 
 def init(dtype) -> PitchStats:

@@ -15,7 +15,6 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 import mujoco
-import numpy as np
 
 from . import common
 
@@ -56,12 +55,7 @@ class RollStats(NamedTuple):
 
 def model_values(mj: mujoco.MjModel) -> dict[str, float]:
     """Values of each point's model, recorded beside its results (from C MuJoCo, not our sums)."""
-    d = mujoco.MjData(mj)
-    mujoco.mj_forward(mj, d)
-    mass = np.zeros((mj.nv, mj.nv))
-    mujoco.mj_fullM(mj, d, mass)
-    dof = mj.jnt_dofadr[mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, "torso_roll")]
-    return {"roll_inertia_assembled": float(mass[dof, dof])}
+    return {"roll_inertia_assembled": common.joint_inertia(mj, "torso_roll")}
 
 
 def init(dtype) -> RollStats:
