@@ -39,13 +39,18 @@ def test_every_traced_field_names_real_settings():
 @pytest.mark.parametrize("key", sorted(params.SOURCES))
 def test_a_traced_key_builds_one_model_unless_it_shapes_the_mjcf(key):
     cfg = fast_config()
-    swept = cfg.model_copy(update={"sweep": {key: _two_values(cfg, key)}})
+    values = _two_values(cfg, key)
+    if key == "robot.tail.plate_radius":  # a plate needs a tail
+        cfg = config.with_overrides(cfg, {"robot.tail.length": 0.15})
+        values = [0.0, 0.03]
+    swept = cfg.model_copy(update={"sweep": {key: values}})
     plan = engine.plan(swept, grid.design(swept))
-    # Gravity and the pad radius also enter the MJCF (option gravity, pad geom): model axes.
-    if key in ("water.gravity", "water.radius"):
+    # Gravity, the pad radius, the tail's plate and (for the fixed base) the weld's pitch also
+    # enter the MJCF (option gravity, pad geom, plate geom and site, torso euler): model axes.
+    if key in ("water.gravity", "water.radius", "robot.tail.plate_radius", "run.pitch"):
         assert plan["models"] == 2
-        # Gravity is an array leaf of the MJX model (stacked, one program); the radius changes
-        # a static (numpy) field of it, so it compiles once per value.
+        # Gravity is an array leaf of the MJX model (stacked, one program); the others change
+        # static (numpy) fields or the model's structure, so they compile once per value.
         assert plan["compiled_groups"] == (1 if key == "water.gravity" else 2)
     else:
         assert (plan["models"], plan["compiled_groups"]) == (1, 1)

@@ -99,3 +99,28 @@ def test_table_one_robot_pitches_over_nose_up():
                      quiet=True)
     assert (ds["outcome"].values == 2).all() and (ds["failure_time"].values < 0.3).all()
     assert ds["valid"].values.all()
+
+
+def test_initial_pitch_is_traced_for_free_bodies():
+    """run.pitch is an initial coordinate of the pitch hinge: one model, one program (a weld's angle for fixed)."""
+    from wr_jax import engine, grid
+
+    cfg = config.from_dict({"experiment": "pitch", "sweep": {"pitch": [-5.0, 0.0, 5.0], "speed": [0.0, 0.5]}})
+    plan = engine.plan(cfg, grid.design(cfg))
+    assert (plan["models"], plan["compiled_groups"]) == (1, 1)
+
+
+def test_a_plate_needs_a_tail():
+    with pytest.raises(config.ConfigError, match=r"robot.tail.*plate_radius = 0.03 needs a tail"):
+        config.from_dict({"robot": {"tail": {"plate_radius": 0.03}}})
+
+
+def test_the_tail_plate_pushes_the_tail_up_and_holds_the_pitch():
+    """The plate starts 10 mm under water; a nose-up pitch pushes it deeper and the water pushes it back up."""
+    c = config.from_dict({"experiment": "pitch", "run": {"height": 0.06, "frequency": 9.0},
+                          "robot": {"tail": {"length": 0.15, "mass": 0.005, "drop": 0.07, "plate_radius": 0.03}}})
+    t = traces.record(c, 100, 10)  # 0.5 s
+    lift = t.out.tail_force[:, 2]
+    assert lift.mean() > 0.1  # N, upward on average (measured 0.20; it pulls down while rising out)
+    assert np.abs(t.out.pitch_angle).max() < math.radians(20)  # held (no plate: past 45 deg by 0.11 s)
+    assert t.out.pad_force.shape == (100, 4, 3)  # the plate is not a pad: leg results stay the legs' own

@@ -91,12 +91,22 @@ class LinkMass(_Frozen):
 
 
 class Tail(_Frozen):
-    """A passive rigid tail (issue 16): a massless rod from the torso's rear end with a point mass at its tip."""
+    """A passive rigid tail (issue 16): a massless rod from the torso's rear end; a mass and a plate at its tip."""
 
     length: float = Field(0.0, ge=0, le=1.0, description="rod length behind the torso's rear end (m); 0: no tail")
     mass: float = Field(0.0, ge=0, le=1.0, description="point mass at the tip (kg), added to robot.mass")
     drop: float = Field(0.0, ge=-0.2, le=0.2, description="tip below the COM's height (m); negative: above")
     radius: float = Field(0.004, gt=0, description="the tip mass's sphere radius (m; its own inertia)")
+    plate_radius: float = Field(0.0, ge=0, le=0.1, description="a horizontal drag plate at the tip (m; 0: none); "
+                                "the water acts on it like on a rigid pad whose stroke face looks down")
+
+
+    @model_validator(mode="after")
+    def _plate_needs_a_tail(self):
+        if self.plate_radius > 0 and self.length == 0:
+            raise ValueError(f"plate_radius = {self.plate_radius} needs a tail: set robot.tail.length > 0 "
+                             "(or plate_radius 0)")
+        return self
 
 
 class Robot(_Frozen):

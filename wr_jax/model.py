@@ -147,12 +147,16 @@ def build_mjcf(cfg: Config, torso_inertia=None) -> str:
     # in the MJCF and take run.pitch as their initial coordinate.
     weld = f' euler="0 {-np.radians(cfg.run.pitch):.9g} 0"' if cfg.experiment == "fixed" and cfg.run.pitch else ""
     t = r.tail
+    plate = "" if t.plate_radius == 0 else f"""
+        <geom type="cylinder" size="{t.plate_radius:.9g} 0.0005" pos="{-t.length:.9g} 0 {-t.drop:.9g}" mass="0"
+              rgba="0.2 0.5 0.9 0.6"/>
+        <site name="tail_plate" pos="{-t.length:.9g} 0 {-t.drop:.9g}" xyaxes="1 0 0 0 -1 0"/>"""
     tail = "" if t.length == 0 else f"""
       <body name="tail" pos="{-r.length / 2:.9g} 0 0">
         <geom type="capsule" size="0.0015" fromto="0 0 0 {-t.length:.9g} 0 {-t.drop:.9g}" mass="0"
               rgba="0.3 0.3 0.3 1"/>
         <geom type="sphere" size="{t.radius:.9g}" pos="{-t.length:.9g} 0 {-t.drop:.9g}" mass="{t.mass:.9g}"
-              rgba="0.3 0.3 0.3 1"/>
+              rgba="0.3 0.3 0.3 1"/>{plate}
       </body>"""
     return f"""<mujoco model="water_runner">
   <compiler angle="radian" inertiafromgeom="true"/>
@@ -202,6 +206,8 @@ class Layout:
     torso_pitch_dof: int = -1  # dof of the torso's pitch hinge (nose down +), -1 when it cannot pitch
     torso_x_dof: int = -1  # dof of the torso's forward slide, -1 when it cannot surge
     nv: int = 0
+    tail_site: int = -1  # site of the tail's drag plate (stroke face down), -1 when there is none
+    tail_dof_mask: np.ndarray | None = None  # (nv,) dofs that move the plate
 
     def _key(self):
         return tuple(v.tobytes() + str(v.shape).encode() if isinstance(v, np.ndarray) else v
@@ -241,6 +247,7 @@ def layout(mj: mujoco.MjModel, cfg: Config) -> Layout:
     loop_bodies = np.array([[bid(f"{n}_coupler"), bid(f"{n}_rocker")] for n in LEGS])
     eq = [mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_EQUALITY, f"{n}_loop") for n in LEGS]
     loop_anchors = np.stack([mj.eq_data[e, :6].reshape(2, 3) for e in eq])
+    plate = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_SITE, "tail_plate")
     return Layout(
         crank_dof=crank_dof,
         leg_dofs=leg_dofs,
@@ -256,7 +263,18 @@ def layout(mj: mujoco.MjModel, cfg: Config) -> Layout:
         torso_pitch_dof=int(mj.jnt_dofadr[jid("torso_pitch")]) if jid("torso_pitch") >= 0 else -1,
         torso_x_dof=int(mj.jnt_dofadr[jid("torso_x")]) if jid("torso_x") >= 0 else -1,
         nv=mj.nv,
+        tail_site=plate,
+        tail_dof_mask=None if plate < 0 else np.isin(mj.dof_bodyid, _ancestors(mj, mj.site_bodyid[plate])),
     )
+
+
+def _ancestors(mj: mujoco.MjModel, body: int) -> list[int]:
+    """``body`` and every body above it but the world."""
+    out = []
+    while body > 0:
+        out.append(int(body))
+        body = mj.body_parentid[body]
+    return out
 
 
 def reach(cfg: Config) -> float:

@@ -74,6 +74,7 @@ class RunParams:
     hydrostatic_stroke: Any = _from("water.hydrostatic", convert=_is("stroke"), doc="1: 2 g d only while pushing")
     compliant_band: Any = _from("water.compliant_shape", convert=_is("band"), doc="1: folded pad is the band")
     radius: Any = _from("water.radius", doc="m")
+    tail_radius: Any = _from("robot.tail.plate_radius", doc="m, the tail's drag plate (0: none)")
     drag_coefficient: Any = _from("water.drag_coefficient")
     density: Any = _from("water.density", doc="kg/m^3")
     gravity: Any = _from("water.gravity", doc="m/s^2")

@@ -31,6 +31,7 @@ import sys
 
 import mujoco
 import numpy as np
+import yaml
 
 from . import config as config_mod
 from .experiments import pitch as pitch_exp
@@ -100,9 +101,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("config", nargs="?", default="configs/pitch.yaml", help="a pitch config (default: pitch.yaml)")
     ap.add_argument("--frequency", default="7,9,12", help="frequencies to compare (Hz)")
     ap.add_argument("--com", default="0.09,0.129,0.21", help="COM positions to compare (m)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a setting, e.g. --set robot.tail.length=0 (the Table I robot)")
     args = ap.parse_args(argv)
     try:
         cfg = config_mod.load(args.config)
+        overrides = {}
+        for item in args.set:
+            key, sep, value = item.partition("=")
+            if not sep:
+                raise config_mod.ConfigError(f"--set {item!r}: expected KEY=VALUE")
+            overrides[key.strip()] = yaml.safe_load(value)
+        cfg = config_mod.with_overrides(cfg, overrides)
         freqs = [float(v) for v in args.frequency.split(",")]
         coms = [float(v) for v in args.com.split(",")]
     except (config_mod.ConfigError, ValueError) as err:
@@ -122,10 +132,14 @@ def main(argv: list[str] | None = None) -> int:
         outcome, t = failure(m["M0"], m["k"], m["inertia"], limit)
         s = sim.sel(p)
         code = int(s["outcome"])
-        simulated = pitch_exp.OUTCOMES[code] + (f" at {float(s['failure_time']):.3f} s" if code in (1, 2) else "")
+        mean = math.degrees(float(s["pitch_mean"]))
+        simulated = pitch_exp.OUTCOMES[code] + (f" at {float(s['failure_time']):.3f} s" if code in (1, 2) else
+                                                f", mean {mean:.1f} deg" if code == 0 else "")
         agree += outcome == pitch_exp.OUTCOMES[code]
+        reduced = (f" at {t:.3f} s" if t == t else f", theta* {math.degrees(-m['M0'] / m['k']):.1f} deg"
+                   if m["k"] < 0 else "")
         print(f"| {p['frequency']:g} | {p['com'] * 1e3:.0f} | {m['water']:+.4f} | {m['motor']:+.4f} | {m['M0']:+.4f} "
-              f"| {m['k']:+.3f} | {outcome}" + (f" at {t:.3f} s" if t == t else "") + f" | {simulated} |")
+              f"| {m['k']:+.3f} | {outcome}{reduced} | {simulated} |")
     print(f"outcome agrees at {agree} of {len(points)} points (limit {cfg.pitch.limit_angle:g} deg, from rest and "
           f"level at {cfg.run.height * 1e3:.0f} mm)")
     return 0

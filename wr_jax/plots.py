@@ -225,7 +225,7 @@ def roll_trajectories(tr: xr.Dataset, path: Path | None = None):
     return _trajectories(tr, "roll", 180 / np.pi, "roll angle (deg)", (-6, 6), path)
 
 
-def _trajectories(tr: xr.Dataset, var: str, scale: float, ylabel: str, marks, path):
+def _trajectories(tr: xr.Dataset, var: str, scale: float, ylabel: str, marks, path, ylim=None):
     fig, ax = plt.subplots(figsize=(6.5, 4))
     for c in range(tr.sizes["case"]):
         ax.plot(tr["time"].values, tr[var].isel(case=c).values * scale, lw=1, label=str(tr["label"].values[c]))
@@ -233,6 +233,8 @@ def _trajectories(tr: xr.Dataset, var: str, scale: float, ylabel: str, marks, pa
         ax.axhline(m, color="gray", ls=":", lw=1)
     ax.set_xlabel("time (s)")
     ax.set_ylabel(ylabel)
+    if ylim is not None:
+        ax.set_ylim(*ylim)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -240,8 +242,9 @@ def _trajectories(tr: xr.Dataset, var: str, scale: float, ylabel: str, marks, pa
 
 
 def pitch_trajectories(tr: xr.Dataset, path: Path | None = None):
-    """Pitch angle (nose up) vs time of the chosen runs; the run ends where it pitched over."""
-    return _trajectories(tr, "pitch", 180 / np.pi, "pitch angle, nose up (deg)", (), path)
+    """Pitch angle (nose up) vs time of the chosen runs; the +-45 deg limit dotted, the view clipped at +-90 deg
+    (a run that pitched over goes on tumbling: the recording does not stop at the limit)."""
+    return _trajectories(tr, "pitch", 180 / np.pi, "pitch angle, nose up (deg)", (-45, 45), path, ylim=(-90, 90))
 
 
 def pitch_map(ds: xr.Dataset, path: Path | None = None):
@@ -267,25 +270,33 @@ def pitch_map(ds: xr.Dataset, path: Path | None = None):
                 ax.plot(x[xx], y[yy], mark, color=colour, ms=7, ls="",
                         label={0: "steady", 1: "nose down", 2: "nose up", 3: "sank"}[code])
         ax.set_xlabel("COM ahead of the rear crank axis (mm)")
-        ax.set_title(", ".join(f"{d} {ds[d].values[i]}" for d, i in idx.items()), fontsize=9)
+        ax.set_title(", ".join(f"{d.split('.')[-1]} {ds[d].values[i]:g}" for d, i in idx.items()), fontsize=8)
     axes[0][0].set_ylabel("running frequency (Hz)")
     fig.colorbar(mesh, ax=axes[0].tolist(), label="time to failure (s)")
-    axes[0][-1].legend(fontsize=8, loc="upper right")
+    seen = {h.get_label(): h for ax in axes[0] for h in ax.get_legend_handles_labels()[0]}
+    axes[0][-1].legend(seen.values(), seen.keys(), fontsize=8, loc="upper right")
     if note:
         fig.suptitle(note, fontsize=9)
     return _save(fig, path)
 
 
 def forward_speed(ds: xr.Dataset, path: Path | None = None):
-    """Free running: mean forward speed of steady runs, or the time to failure, vs frequency."""
-    speed, note = _first_of_other_axes(ds["forward_speed"], {"frequency"})
-    fail, _ = _first_of_other_axes(ds["failure_time"], {"frequency"})
+    """Free running: the largest forward speed reached and the time to failure vs frequency, per other setting."""
+    keep = {"frequency"}
+    series = [d for d in ds["forward_speed_max"].dims if d not in keep and ds.sizes[d] <= 4][:1]
+    speed, note = _first_of_other_axes(ds["forward_speed_max"], keep | set(series))
+    fail, _ = _first_of_other_axes(ds["failure_time"], keep | set(series))
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
     f = speed["frequency"].values
-    a.plot(f, speed.values, "o-")
-    a.set_ylabel("forward speed, steady runs (m/s)")
-    b.plot(f, fail.values, "s-", color="tab:red")
+    for v in (ds[series[0]].values if series else [None]):
+        at = {series[0]: v} if series else {}
+        label = f"{series[0].split('.')[-1]} {v:g}" if series else None
+        a.plot(f, speed.sel(at).values, "o-", label=label)
+        b.plot(f, fail.sel(at).values, "s-", label=label)
+    a.set_ylabel("largest forward speed reached (m/s)")
     b.set_ylabel("time to failure (s)")
+    if series:
+        a.legend(fontsize=8)
     for ax in (a, b):
         ax.set_xlabel("running frequency (Hz)")
         ax.grid(alpha=0.3)

@@ -49,7 +49,8 @@ def _configs(quick: bool) -> dict[str, config_mod.Config]:
     conv_dt = config_mod.load("configs/convergence_dt.yaml")
     conv_strips = config_mod.load("configs/convergence_strips.yaml")
     # The Table I robot in pitch (its COM, no tail, pace): paper §VII's "pitch is unstable".
-    pitch = config_mod.with_overrides(config_mod.load("configs/pitch.yaml"), {"pitch.trajectories": []})
+    pitch = config_mod.with_overrides(config_mod.load("configs/pitch.yaml"),
+                                      {"pitch.trajectories": [], "robot.tail.length": 0.0})
     w = lift.water
     readings = {"water.hydrostatic": _readings_first(w.hydrostatic, HYDROSTATIC),
                 "water.compliant_shape": _readings_first(w.compliant_shape, SHAPES)}

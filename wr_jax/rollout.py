@@ -40,6 +40,7 @@ class StepOut(NamedTuple):
     pitch_angle: jax.Array  # torso pitch, nose up, rad (0 when the torso cannot pitch)
     pitch_moment: jax.Array  # water moment about the COM's pitch (y) axis, nose up, N m
     surge_velocity: jax.Array  # torso forward velocity, m/s (0 when it cannot surge)
+    tail_force: jax.Array  # (3,) water force on the tail's plate, N (0 without one; not in pad_force)
 
 
 def initial_data(m: mjx.Model, params: RunParams, static: Static) -> mjx.Data:
@@ -69,10 +70,10 @@ def initial_state(params: RunParams, static: Static, dtype) -> tuple[jax.Array, 
     return q.astype(dtype), qvel.astype(dtype)
 
 
-def _pad_jacobians(d: mjx.Data, layout: Layout, points):
-    """(4, nv, 3) translational and rotational Jacobians of the pad centres."""
+def _pad_jacobians(d: mjx.Data, layout: Layout, points, dof_mask=None):
+    """(k, nv, 3) translational and rotational Jacobians of the pad centres (or of points moved by ``dof_mask``)."""
     root = d.subtree_com[1]  # every pad's root body is the torso (body 1)
-    mask = jnp.asarray(layout.pad_dof_mask, d.qpos.dtype)[..., None]
+    mask = jnp.asarray(layout.pad_dof_mask if dof_mask is None else dof_mask, d.qpos.dtype)[..., None]
     cdof = d.cdof
     jacp = cdof[None, :, 3:] + jnp.cross(cdof[None, :, :3], (points - root)[:, None, :])
     return jacp * mask, cdof[None, :, :3] * mask
@@ -138,6 +139,18 @@ def forces(d, mass_matrix, t, params: RunParams, static: Static) -> tuple[jax.Ar
     )
     force, torque = wrench(pos + surface, rot, lin_vel, ang_vel)
     q_water = jnp.einsum("kvi,ki->v", jacp, force) + jnp.einsum("kvi,ki->v", jacr, torque)
+    tail_force = jnp.zeros(3, pos.dtype)
+    extra_moment = jnp.zeros(3, pos.dtype)
+    if layout.tail_site >= 0:  # the tail's plate: a rigid pad (pull-out ratio 1) of its own radius
+        tp = d.site_xpos[layout.tail_site][None]
+        tj, tr = _pad_jacobians(d, layout, tp, layout.tail_dof_mask[None])
+        tail_force, tail_torque = foot_wrench(
+            tp[0] + surface, d.site_xmat[layout.tail_site], tj[0].T @ d.qvel, tr[0].T @ d.qvel,
+            radius=params.tail_radius, drag_coefficient=params.drag_coefficient, density=params.density,
+            gravity=params.gravity, pullout_radius_ratio=1.0, n_strips=static.n_strips,
+            hydrostatic_stroke=params.hydrostatic_stroke, compliant_band=params.compliant_band)
+        q_water = q_water + tj[0] @ tail_force + tr[0] @ tail_torque
+        extra_moment = jnp.cross(tp[0] - d.xipos[1], tail_force) + tail_torque
 
     shaft = d.qpos[layout.crank_dof]
     shaft_vel = d.qvel[layout.crank_dof]
@@ -148,13 +161,13 @@ def forces(d, mass_matrix, t, params: RunParams, static: Static) -> tuple[jax.Ar
     _, omega_ref = control.reference(t, params.frequency, params.phase0, params.direction)
 
     com = d.xipos[1]
-    moment = jnp.sum(jnp.cross(pos - com, force) + torque, axis=0)
+    moment = jnp.sum(jnp.cross(pos - com, force) + torque, axis=0) + extra_moment
     zero = jnp.zeros((), pos.dtype)
     roll_angle = d.qpos[layout.torso_roll_dof] if layout.torso_roll_dof >= 0 else zero
     pitch_angle = -d.qpos[layout.torso_pitch_dof] if layout.torso_pitch_dof >= 0 else zero
     surge = d.qvel[layout.torso_x_dof] if layout.torso_x_dof >= 0 else zero
     out = StepOut(force, pos + surface, lin_vel, tau, shaft, shaft_vel, omega_ref, _loop_gaps(d, layout), moment[0],
-                  com[2] + shift, roll_angle, pitch_angle, -moment[1], surge)
+                  com[2] + shift, roll_angle, pitch_angle, -moment[1], surge, tail_force)
 
     return tau, q_water, out
 

@@ -109,10 +109,15 @@ def highlights(ds) -> list[str]:
         steady = ds["outcome"].values == 0
         if steady.any():
             pm, hm = np.degrees(ds["pitch_mean"].values[steady]), ds["height_mean"].values[steady] * 1e3
+            amp = np.degrees(ds["pitch_amplitude"].values[steady])
             lines.append(f"  steady runs (below the limit to the end): pitch mean {np.nanmin(pm):.1f}-"
-                         f"{np.nanmax(pm):.1f} deg nose up, COM height {np.nanmin(hm):.0f}-{np.nanmax(hm):.0f} mm")
+                         f"{np.nanmax(pm):.1f} deg nose up, amplitude up to {np.nanmax(amp):.1f} deg, COM height "
+                         f"{np.nanmin(hm):.0f}-{np.nanmax(hm):.0f} mm")
         if exp == "free" and np.isfinite(ds["forward_speed"].values).any():
             lines.append(f"forward speed of steady runs up to {np.nanmax(ds['forward_speed'].values):.2f} m/s")
+        if exp == "free" and np.isfinite(ds["forward_speed_max"].values).any():
+            v = ds["forward_speed_max"].values
+            lines.append(f"largest forward speed reached, every run: {np.nanmin(v):.2f}-{np.nanmax(v):.2f} m/s")
     if exp == "roll" and "min_inertia" in ds:
         lines.append("pendulum minimum roll inertia: " + ", ".join(
             f"{f:g} Hz {v:.2e}" for f, v in zip(ds["frequency"].values, ds["min_inertia"].values, strict=True))

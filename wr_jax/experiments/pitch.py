@@ -32,6 +32,7 @@ VARIABLES = {
     "pitch_max": ("rad", "largest |pitch| over the run"),
     "height_mean": ("m", "mean COM height after the transient"),
     "forward_speed": ("m/s", "mean forward speed after the transient (free; 0 when the torso cannot surge)"),
+    "forward_speed_max": ("m/s", "largest forward speed over the run, failed runs included (free)"),
     "failure_time": ("s", "time the run pitched over or sank (NaN if it did neither)"),
     "tracking_error_rms": ("1", "RMS crank-speed error relative to the command (worse motor), whole run"),
     "loop_gap_max": common.VARIABLES["loop_gap_max"],
@@ -49,6 +50,7 @@ class PitchStats(NamedTuple):
     pitch_max: jax.Array
     height_sum: jax.Array
     speed_sum: jax.Array
+    speed_max: jax.Array
     over: jax.Array  # 0 not, 1 nose down, 2 nose up (the first limit passed)
     sank: jax.Array
     failure_time: jax.Array
@@ -64,7 +66,7 @@ def model_values(mj: mujoco.MjModel) -> dict[str, float]:
 def init(dtype) -> PitchStats:
     z = jnp.zeros((), dtype)
     return PitchStats(n=z, pitch_sum=z, pitch_hi=jnp.full((), -jnp.inf, dtype), pitch_lo=jnp.full((), jnp.inf, dtype),
-                      pitch_max=z, height_sum=z, speed_sum=z, over=jnp.int32(0), sank=jnp.array(False),
+                      pitch_max=z, height_sum=z, speed_sum=z, speed_max=z, over=jnp.int32(0), sank=jnp.array(False),
                       failure_time=jnp.full((), jnp.nan, dtype), t_end=z, health=common.health_init(dtype))
 
 
@@ -92,6 +94,7 @@ def update(acc: PitchStats, out, t, dt, params, state_ok) -> PitchStats:
         pitch_max=jnp.maximum(acc.pitch_max, jnp.abs(pitch)),
         height_sum=acc.height_sum + jnp.where(after, out.height, 0.0),
         speed_sum=acc.speed_sum + jnp.where(after, out.surge_velocity, 0.0),
+        speed_max=jnp.maximum(acc.speed_max, out.surge_velocity),
         over=jnp.where(acc.over > 0, acc.over, over),
         sank=acc.sank | sank,
         failure_time=jnp.where(first, t, acc.failure_time),
@@ -115,6 +118,7 @@ def finalize(acc: PitchStats, params) -> dict[str, jax.Array]:
         "pitch_max": acc.pitch_max,
         "height_mean": jnp.where(steady, acc.height_sum / n, nan),
         "forward_speed": jnp.where(steady, acc.speed_sum / n, nan),
+        "forward_speed_max": acc.speed_max,
     }, health["valid"])
     return {"outcome": outcome, "pitched_over": acc.over > 0, **physics, "failure_time": acc.failure_time,
             "tracking_error_rms": health["tracking_error_rms"], "loop_gap_max": health["loop_gap_max"],
