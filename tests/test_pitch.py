@@ -124,3 +124,11 @@ def test_the_tail_plate_pushes_the_tail_up_and_holds_the_pitch():
     assert lift.mean() > 0.1  # N, upward on average (measured 0.20; it pulls down while rising out)
     assert np.abs(t.out.pitch_angle).max() < math.radians(20)  # held (no plate: past 45 deg by 0.11 s)
     assert t.out.pad_force.shape == (100, 4, 3)  # the plate is not a pad: leg results stay the legs' own
+
+
+@pytest.mark.parametrize("args, needle", [(["configs/lift.yaml"], "experiment: 'fixed'"),
+                                          (["--frequency", "seven"], "could not convert"),
+                                          (["--set", "robot.tail"], "expected KEY=VALUE")])
+def test_pitch_model_refuses_bad_input(args, needle, capsys):
+    assert pitch_model.main(args) == 2
+    assert needle in capsys.readouterr().err

@@ -113,6 +113,9 @@ def main(argv: list[str] | None = None) -> int:
                 raise config_mod.ConfigError(f"--set {item!r}: expected KEY=VALUE")
             overrides[key.strip()] = yaml.safe_load(value)
         cfg = config_mod.with_overrides(cfg, overrides)
+        if cfg.experiment != "pitch":
+            raise config_mod.ConfigError(f"experiment: {cfg.experiment!r}; the reduced pitch model compares with "
+                                         "experiment: pitch (e.g. configs/pitch.yaml)")
         freqs = [float(v) for v in args.frequency.split(",")]
         coms = [float(v) for v in args.com.split(",")]
     except (config_mod.ConfigError, ValueError) as err:
