@@ -3,11 +3,11 @@
 Each ``--at`` is one point (any sweepable keys, by axis name or dotted key; the rest from the
 config); several points play side by side, one row each, one column per camera.  The point is
 simulated with the sweep's own step (``rollout.track``: the state every ``every`` steps), then
-drawn by ``render``.  MP4 (H.264, through imageio-ffmpeg's bundled ffmpeg) or GIF (Pillow), by
+drawn through ``scene`` (MuJoCo's Renderer).  MP4 (H.264, through imageio-ffmpeg's bundled ffmpeg) or GIF (Pillow), by
 the file's suffix; where no ffmpeg can run, an .mp4 request writes a GIF and says so.
 
 Playback: ``--slow S`` plays the film S times slower than simulated time (default 10 for the
-fixed base, whose crank cycles last ~0.1 s, and 2 for the free-body experiments).  Exit status
+fixed base, whose crank cycles last ~0.1 s, 2 for vertical and roll, 4 for pitch and free).  Exit status
 2 for input that cannot be used or no OpenGL backend.
 """
 
@@ -238,7 +238,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--camera", default="side", help=f"comma-separated views from {', '.join(CAMERA_NAMES)}")
     ap.add_argument("--size", default="480x360", help="pixels of each view, WIDTHxHEIGHT")
     ap.add_argument("--fps", type=float, default=30.0, help="target frames per second of film")
-    ap.add_argument("--slow", type=float, help="slow-motion factor (default 10 fixed base, 2 free body)")
+    ap.add_argument("--slow", type=float,
+                    help="slow-motion factor (default 10 fixed base, 2 vertical and roll, 4 pitch and free)")
     ap.add_argument("--duration", type=float, help="simulated seconds (default: the experiment's horizon)")
     ap.add_argument("--arrow-scale", type=float, default=0.03, help="force arrows, metres per newton")
     ap.add_argument("--figures", action="store_true", help="also draw the foot-path and force-vs-phase figures")
