@@ -476,6 +476,17 @@ def from_dict(data: dict, name: str | None = None) -> Config:
     return cfg
 
 
+def key_values(items: list[str], flag: str) -> list[tuple[str, str]]:
+    """Command-line ``KEY=VALUE`` items as (key, raw value) pairs; ConfigError naming ``flag`` if malformed."""
+    out = []
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"{flag} {item!r}: expected KEY=VALUE")
+        out.append((key.strip(), value))
+    return out
+
+
 # The configs shipped with the source (a checkout or an editable install).
 SHIPPED = Path(__file__).resolve().parents[1] / "configs"
 

@@ -209,16 +209,7 @@ def render(cfg, points: list[dict], out: str | Path | None = None, *, cameras=("
 def _points(groups: list[list[str]]) -> list[dict]:
     import yaml
 
-    points = []
-    for group in groups:
-        point = {}
-        for item in group:
-            key, sep, value = item.partition("=")
-            if not sep or not key.strip():
-                raise config_mod.ConfigError(f"--at {item!r}: expected KEY=VALUE (e.g. frequency=9)")
-            point[key.strip()] = yaml.safe_load(value)
-        points.append(point)
-    return points
+    return [{k: yaml.safe_load(v) for k, v in config_mod.key_values(group, "--at")} for group in groups]
 
 
 def _size(text: str) -> tuple[int, int]:

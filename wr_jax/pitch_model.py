@@ -106,12 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         cfg = config_mod.load(args.config)
-        overrides = {}
-        for item in args.set:
-            key, sep, value = item.partition("=")
-            if not sep:
-                raise config_mod.ConfigError(f"--set {item!r}: expected KEY=VALUE")
-            overrides[key.strip()] = yaml.safe_load(value)
+        overrides = {k: yaml.safe_load(v) for k, v in config_mod.key_values(args.set, "--set")}
         cfg = config_mod.with_overrides(cfg, overrides)
         if cfg.experiment != "pitch":
             raise config_mod.ConfigError(f"experiment: {cfg.experiment!r}; the reduced pitch model compares with "

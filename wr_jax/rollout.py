@@ -124,19 +124,14 @@ def forces(d, mass_matrix, t, params: RunParams, static: Static) -> tuple[jax.Ar
     # slide's coordinate already is the height.
     shift = params.height if layout.torso_z_dof < 0 else 0.0
     surface = jnp.array([0.0, 0.0, 1.0], pos.dtype) * shift
-    wrench = jax.vmap(
-        lambda p, r, v, w: foot_wrench(
-            p, r, v, w,
-            radius=params.radius,
-            drag_coefficient=params.drag_coefficient,
-            density=params.density,
-            gravity=params.gravity,
-            pullout_radius_ratio=params.pullout_ratio,
-            n_strips=static.n_strips,
-            hydrostatic_stroke=params.hydrostatic_stroke,
-            compliant_band=params.compliant_band,
-        )
-    )
+
+    def water(p, r, v, w, radius, pullout_ratio):  # the same strip wrench for the pads and the tail's plate
+        return foot_wrench(p, r, v, w, radius=radius, drag_coefficient=params.drag_coefficient,
+                           density=params.density, gravity=params.gravity, pullout_radius_ratio=pullout_ratio,
+                           n_strips=static.n_strips, hydrostatic_stroke=params.hydrostatic_stroke,
+                           compliant_band=params.compliant_band)
+
+    wrench = jax.vmap(lambda p, r, v, w: water(p, r, v, w, params.radius, params.pullout_ratio))
     force, torque = wrench(pos + surface, rot, lin_vel, ang_vel)
     q_water = jnp.einsum("kvi,ki->v", jacp, force) + jnp.einsum("kvi,ki->v", jacr, torque)
     tail_force = jnp.zeros(3, pos.dtype)
@@ -144,11 +139,8 @@ def forces(d, mass_matrix, t, params: RunParams, static: Static) -> tuple[jax.Ar
     if layout.tail_site >= 0:  # the tail's plate: a rigid pad (pull-out ratio 1) of its own radius
         tp = d.site_xpos[layout.tail_site][None]
         tj, tr = _pad_jacobians(d, layout, tp, layout.tail_dof_mask[None])
-        tail_force, tail_torque = foot_wrench(
-            tp[0] + surface, d.site_xmat[layout.tail_site], tj[0].T @ d.qvel, tr[0].T @ d.qvel,
-            radius=params.tail_radius, drag_coefficient=params.drag_coefficient, density=params.density,
-            gravity=params.gravity, pullout_radius_ratio=1.0, n_strips=static.n_strips,
-            hydrostatic_stroke=params.hydrostatic_stroke, compliant_band=params.compliant_band)
+        tail_force, tail_torque = water(tp[0] + surface, d.site_xmat[layout.tail_site], tj[0].T @ d.qvel,
+                                        tr[0].T @ d.qvel, params.tail_radius, 1.0)
         q_water = q_water + tj[0] @ tail_force + tr[0] @ tail_torque
         extra_moment = jnp.cross(tp[0] - d.xipos[1], tail_force) + tail_torque
 

@@ -25,22 +25,12 @@ from . import distributed, grid
 MAX_POINTS = 100_000
 
 
-def _pairs(items: list[str], flag: str) -> list[tuple[str, str]]:
-    out = []
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
-            raise config_mod.ConfigError(f"{flag} {item!r}: expected KEY=VALUE")
-        out.append((key.strip(), value))
-    return out
-
-
 def _apply_cli(cfg, sets: list[str], sweeps: list[str]):
     """``cfg`` with --set overrides and --sweep / --set sweep.AXIS axes applied (each checked)."""
     axes = dict(cfg.sweep)
     swept = {config_mod.resolve_axis(a): a for a in axes}
     overrides = {}
-    for key, value in _pairs(sets, "--set"):
+    for key, value in config_mod.key_values(sets, "--set"):
         if key.startswith("sweep."):
             axes[key.removeprefix("sweep.")] = yaml.safe_load(value)
             continue
@@ -50,7 +40,7 @@ def _apply_cli(cfg, sets: list[str], sweeps: list[str]):
                 f"--set {key}: the config sweeps it (sweep.{swept[full]}); replace the axis with --sweep "
                 f"{swept[full]}={value} or --set sweep.{swept[full]}=[...], or drop it from the sweep")
         overrides[key] = yaml.safe_load(value)
-    for key, value in _pairs(sweeps, "--sweep"):
+    for key, value in config_mod.key_values(sweeps, "--sweep"):
         full = config_mod.resolve_axis(key, where="--sweep ")
         for old in [a for a in axes if config_mod.resolve_axis(a) == full]:
             del axes[old]  # the same axis under another name (alias or dotted key) is replaced
