@@ -36,6 +36,10 @@ def test_every_traced_field_names_real_settings():
         assert config.resolve_axis(key) == key and config.is_sweepable(key)
 
 
+MJCF_SHAPING = {"water.gravity": 1, "water.radius": 1, "robot.tail.plate_radius": 2, "run.pitch": 1,
+                **{f"robot.links.l{i}": 1 for i in range(1, 6)}}
+
+
 @pytest.mark.parametrize("key", sorted(params.SOURCES))
 def test_a_traced_key_builds_one_model_unless_it_shapes_the_mjcf(key):
     cfg = fast_config()
@@ -45,26 +49,27 @@ def test_a_traced_key_builds_one_model_unless_it_shapes_the_mjcf(key):
         values = [0.0, 0.03]
     swept = cfg.model_copy(update={"sweep": {key: values}})
     plan = engine.plan(swept, grid.design(swept))
-    # Gravity, the pad radius, the tail's plate and (for the fixed base) the weld's pitch also
-    # enter the MJCF (option gravity, pad geom, plate geom and site, torso euler): model axes.
-    if key in ("water.gravity", "water.radius", "robot.tail.plate_radius", "run.pitch"):
+    # Gravity, the pad radius, the link lengths, the tail's plate and (for the fixed base) the
+    # weld's pitch also enter the MJCF (option gravity, pad geom, body positions, equality
+    # anchors, plate geom and site, torso euler): model axes.
+    if key in MJCF_SHAPING:
         assert plan["models"] == 2
-        # Gravity is an array leaf of the MJX model (stacked, one program); the others change
-        # static (numpy) fields or the model's structure, so they compile once per value.
-        assert plan["compiled_groups"] == (1 if key == "water.gravity" else 2)
+        # Array leaves of the MJX model stack into one program; a plate that appears changes
+        # the model's structure, so it compiles again.
+        assert plan["compiled_groups"] == MJCF_SHAPING[key]
     else:
         assert (plan["models"], plan["compiled_groups"]) == (1, 1)
 
 
 def test_model_axes_stack_and_static_ones_compile_again():
     cfg = fast_config()
-    # Stacked: inertias, masses, the leg planes' spacing, the time step (array leaves of the MJX
-    # model). Compiled again: the strip count, solver iterations, link lengths and the COM
-    # offsets (they move bodies, whose positions MJX keeps as static numpy fields).
+    # Stacked: inertias, masses, the leg planes' spacing, the COM offsets, link lengths, the time
+    # step (array leaves of the MJX model; the link lengths are RunParams too, for the
+    # controller's four-bar). Compiled again: the strip count and solver iterations.
     for key, values, groups in [("robot.inertia.roll", [4e-5, 1e-3], 1), ("robot.mass", [0.06163, 0.07], 1),
-                                ("robot.leg_width", [0.05375, 0.06], 1), ("robot.h_com", [0.011, 0.015], 2),
+                                ("robot.leg_width", [0.05375, 0.06], 1), ("robot.h_com", [0.011, 0.015], 1),
                                 ("sim.timestep", [5e-4, 2.5e-4], 1), ("water.n_strips", [8, 16], 2),
-                                ("sim.iterations", [1, 2], 2), ("robot.links.l2", [0.0218, 0.02], 2)]:
+                                ("sim.iterations", [1, 2], 2), ("robot.links.l2", [0.0218, 0.02], 1)]:
         swept = cfg.model_copy(update={"sweep": {key: values}})
         plan = engine.plan(swept, grid.design(swept))
         assert (plan["models"], plan["compiled_groups"]) == (2, groups), key

@@ -12,7 +12,7 @@ import pytest
 from PIL import Image, ImageSequence
 
 from wr_jax import config, film, footpath, scene, traces
-from wr_jax._mjx import mjx
+from wr_jax._mjx import put_model
 from wr_jax.batch import cast
 from wr_jax.params import run_params, static_of
 from wr_jax.rollout import trajectory
@@ -73,11 +73,15 @@ def test_track_is_the_sweeps_step_sampled_every_k_steps(rec):
     c = rec.cfg
     every = round(rec.time[1] / c.sim.timestep)
     static = static_of(c, rec.layout)
-    m = cast(mjx.put_model(rec.model), np.float32)
+    m = cast(put_model(rec.model), np.float32)  # the model traces.record runs
     p = jax.tree.map(lambda x: np.asarray(x[0], np.float32), run_params(c))
     each = jax.jit(lambda m, p: trajectory(m, p, static, every * len(rec.time)))(m, p)
-    np.testing.assert_array_equal(rec.out.pad_force, np.asarray(each.pad_force)[::every])
-    np.testing.assert_array_equal(rec.out.shaft, np.asarray(each.shaft)[::every])
+    # The same steps in two XLA programs (a scan of scans, a flat scan): float32 rounding of
+    # differently fused arithmetic (measured 6e-7 relative), far below one step's change.
+    forces, shafts = np.asarray(each.pad_force), np.asarray(each.shaft)
+    np.testing.assert_allclose(rec.out.pad_force, forces[::every], rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(rec.out.shaft, shafts[::every], rtol=1e-5, atol=1e-6)
+    assert np.abs(rec.out.shaft - shafts[1::every]).max() > 1e-3  # one step later is told apart
     assert rec.qpos.shape == (len(rec.time), rec.model.nq) and np.isfinite(rec.qpos).all()
 
 

@@ -374,6 +374,61 @@ class Sampling(_Frozen):
         return self
 
 
+# The design parameters (derivatives, optimisation): config key -> (short name, units).
+# ``pullout_ratio`` is the running footpad's pull-out radius ratio (``water.footpads[run.footpad]``).
+DESIGN_PARAMETERS = {
+    "run.frequency": ("frequency", "Hz"),
+    "run.height": ("height", "m"),
+    "water.radius": ("radius", "m"),
+    "pullout_ratio": ("pullout_ratio", "1"),
+    "robot.links.l2": ("l2", "m"),
+    "robot.links.l5": ("l5", "m"),
+    "gait.front_rear_phase": ("front_rear_phase", "deg"),
+    "robot.h_com": ("h_com", "m"),
+    "robot.l_com": ("l_com", "m"),
+    "robot.mass": ("mass", "kg"),
+    "water.drag_coefficient": ("drag_coefficient", "1"),
+    "water.density": ("density", "kg/m^3"),
+}
+DESIGN_SHORT = {short: key for key, (short, _) in DESIGN_PARAMETERS.items()}
+
+
+def design_key(name: str, where: str = "") -> str:
+    """The config key of a design parameter named by key or short name; ConfigError if there is none."""
+    key = DESIGN_SHORT.get(name, name)
+    if key not in DESIGN_PARAMETERS:
+        allowed = ", ".join(f"{k} ({s})" for k, (s, _) in DESIGN_PARAMETERS.items())
+        raise ConfigError(f"{where + ': ' if where else ''}{name!r} is not a design parameter (allowed: {allowed})")
+    return key
+
+
+class Optimize(_Frozen):
+    """Gradient-based design (``wr-jax optimize``): a statistic at the run point, within bounds."""
+
+    objective: Literal["lift", "thrust", "power", "lift_per_watt"] = Field(
+        "lift_per_watt", description="the fixed-base statistic to optimise (power: both motors, W)")
+    goal: Literal["maximize", "minimize"] = Field("maximize", description="maximise or minimise the objective")
+    bounds: dict[str, tuple[float, float]] = Field(
+        default_factory=dict, description="design parameter (key or short name) -> [low, high], in its units")
+    min_lift: Literal["weight"] | float | None = Field(
+        "weight", description="constraint lift >= this (N), or 'weight' (the robot's weight), or null (none)")
+    starts: int = Field(4, ge=1, le=64, description="starting designs: the config's own, then uniform draws "
+                        "within the bounds")
+    seed: int = Field(0, ge=0, description="seed of the starting designs' draw")
+    max_iterations: int = Field(25, ge=1, le=1000, description="SLSQP iterations per start")
+
+    @field_validator("bounds")
+    @classmethod
+    def _bounds(cls, v):
+        out = {}
+        for name, (lo, hi) in v.items():
+            key = design_key(name)
+            if not lo < hi:
+                raise ValueError(f"{name} = [{lo}, {hi}]: low must be below high")
+            out[key] = (lo, hi)
+        return out
+
+
 class Config(_Frozen):
     name: str = Field("run", description="the study's name (default output sweeps/<name>/; a YAML file's stem)",
                       json_schema_extra=NOT_SWEPT)
@@ -402,6 +457,26 @@ class Config(_Frozen):
     # axis -> list of values or {start, stop, num}; parsed and checked value by value in grid.axes
     sweep: dict[str, Any] = Field(default_factory=dict, description="axis -> list of values or {start, stop, num}")
     sampling: Sampling = Field(Sampling(), json_schema_extra=NOT_SWEPT)
+    derivatives: list[str] = Field(
+        default_factory=list, description="design parameters (keys or short names) whose derivatives the sweep "
+        "adds as d_<statistic>_d_<parameter> (forward-mode AD; the fixed experiment of the full model)",
+        json_schema_extra=NOT_SWEPT)
+    optimize: Optimize = Field(Optimize(), json_schema_extra=NOT_SWEPT)
+
+    @field_validator("derivatives")
+    @classmethod
+    def _design_parameters(cls, v):
+        keys = [design_key(name) for name in v]
+        if len(set(keys)) < len(keys):
+            raise ValueError(f"derivatives: {v} names a parameter twice")
+        return keys
+
+    @model_validator(mode="after")
+    def _derivatives_possible(self):
+        if self.derivatives and (self.experiment != "fixed" or self.model != "full" or self.backend != "mjx"):
+            raise ValueError(f"derivatives need experiment fixed, model full and backend mjx "
+                             f"(this config: {self.experiment}, {self.model}, {self.backend})")
+        return self
 
     @model_validator(mode="after")
     def _footpad_known(self):

@@ -17,7 +17,7 @@ import numpy as np
 
 from . import config as config_mod
 from . import experiments
-from ._mjx import mjx
+from ._mjx import put_model
 from .chunking import chunk_len, sim_bytes
 from .config import Config
 from .grid import Design
@@ -80,7 +80,7 @@ def make_groups(cfg: Config, design: Design, dtype) -> list[Group]:
         c = config_mod.with_overrides(cfg, {ax[i].key: ax[i].values[j] for i, j in zip(model_cols, combo, strict=True)},
                                       keep_sweep=False)
         mj, lay = compile_model(c)
-        m = mjx.put_model(mj, device=device)
+        m = put_model(mj, device=device)
         st = static_of(c, lay)
         # Native C MuJoCo steps a chunk in lock step: one time step per group there.
         key = (st, jax.tree_util.tree_structure(m), c.sim.timestep if c.backend == "native" else None)

@@ -200,7 +200,7 @@ class Layout:
     pad_body: np.ndarray  # (4,) coupler body of each pad
     pad_dof_mask: np.ndarray  # (4, nv) dofs that move each pad
     loop_bodies: np.ndarray  # (4, 2) coupler, rocker body of each loop closure
-    loop_anchors: np.ndarray  # (4, 2, 3) the closure point in each body's frame
+    loop_eq: np.ndarray  # (4,) equality of each loop closure (its anchors: the model's eq_data[:, :6])
     torso_z_dof: int  # dof of the torso's vertical slide, -1 when the torso is fixed
     torso_roll_dof: int  # dof of the torso's roll hinge, -1 when it cannot roll
     torso_pitch_dof: int = -1  # dof of the torso's pitch hinge (nose down +), -1 when it cannot pitch
@@ -245,8 +245,7 @@ def layout(mj: mujoco.MjModel, cfg: Config) -> Layout:
                     mask[k, dof] = True
             b = mj.body_parentid[b]
     loop_bodies = np.array([[bid(f"{n}_coupler"), bid(f"{n}_rocker")] for n in LEGS])
-    eq = [mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_EQUALITY, f"{n}_loop") for n in LEGS]
-    loop_anchors = np.stack([mj.eq_data[e, :6].reshape(2, 3) for e in eq])
+    loop_eq = np.array([mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_EQUALITY, f"{n}_loop") for n in LEGS])
     plate = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_SITE, "tail_plate")
     return Layout(
         crank_dof=crank_dof,
@@ -257,7 +256,7 @@ def layout(mj: mujoco.MjModel, cfg: Config) -> Layout:
         pad_body=pad_body,
         pad_dof_mask=mask,
         loop_bodies=loop_bodies,
-        loop_anchors=loop_anchors,
+        loop_eq=loop_eq,
         torso_z_dof=int(mj.jnt_dofadr[jid("torso_z")]) if jid("torso_z") >= 0 else -1,
         torso_roll_dof=int(mj.jnt_dofadr[jid("torso_roll")]) if jid("torso_roll") >= 0 else -1,
         torso_pitch_dof=int(mj.jnt_dofadr[jid("torso_pitch")]) if jid("torso_pitch") >= 0 else -1,

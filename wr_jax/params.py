@@ -6,7 +6,7 @@ that leaves the MJCF unchanged, is **traced per point**: its values enter a batc
 Every other axis changes the model: points get one MuJoCo model per distinct setting, and
 models whose MJX pytrees share a structure are stacked along the batch (traced too: their
 differing leaves are arrays); only what changes ``Static`` or the model's static (numpy) fields
-— the strip count, solver iterations, link lengths, the integrator — compiles again
+— the strip count, solver iterations, the integrator — compiles again
 (``groups.py``).  ``Static`` is hashable and keys the compile cache.
 """
 
@@ -20,7 +20,7 @@ import numpy as np
 
 from .config import Config, get, with_overrides
 from .kinematics import LinkLengths
-from .model import Layout, build_mjcf, links_of, reach, shaft_phases
+from .model import Layout, build_mjcf, reach, shaft_phases
 
 
 def _from(*sources: str, convert=None, doc: str = ""):
@@ -53,6 +53,10 @@ def _by_experiment(cfg, vertical, roll, pitch):
 
 def _transient(cfg, roll, pitch):
     return pitch if cfg.experiment in ("pitch", "free") else roll
+
+
+def _links(cfg, l1, l2, l3, l4, l5):
+    return np.stack([l1, l2, l3, l4, l5], axis=-1)
 
 
 def _reach(cfg):
@@ -95,8 +99,16 @@ class RunParams:
     settle_tolerance: Any = _from("vertical.settle_tolerance", doc="m")
     settle_cycles: Any = _from("vertical.settle_cycles")
     sink_height: Any = _from("vertical.sink_height", doc="m")
+    links: Any = _from(*(f"robot.links.l{i}" for i in range(1, 6)), convert=_links,
+                       doc="(5,) l1..l5 of the four-bar and the coupler's extension, m (the MJCF too)")
     # From the model's geometry (link lengths, h_com, pad radius): a model axis, one value per model.
     reach: Any = _from(convert=_reach, doc="m, COM height above which no pad reaches the water")
+
+
+    @property
+    def link_lengths(self) -> LinkLengths:
+        """The four-bar's lengths as the closed-form kinematics takes them (traced where the leaf is)."""
+        return LinkLengths(*(self.links[..., i] for i in range(5)))
 
 
 SOURCES: dict[str, str] = {k: f.name for f in fields(RunParams) for k in f.metadata["sources"]}
@@ -106,7 +118,6 @@ class Static(NamedTuple):
     """What shapes the compiled program (hashable: it keys the jit cache)."""
 
     layout: Layout
-    links: LinkLengths
     n_strips: int
     feedforward: bool
     integrator: str
@@ -116,7 +127,7 @@ class Static(NamedTuple):
 
 def static_of(cfg: Config, layout: Layout) -> Static:
     """The static settings of ``cfg`` for a model compiled with ``layout``."""
-    return Static(layout, links_of(cfg), cfg.water.n_strips, cfg.control.feedforward, cfg.sim.integrator,
+    return Static(layout, cfg.water.n_strips, cfg.control.feedforward, cfg.sim.integrator,
                   cfg.sim.exact_loops, cfg.experiment)
 
 

@@ -304,3 +304,88 @@ def forward_speed(ds: xr.Dataset, path: Path | None = None):
         fig.suptitle(note, fontsize=9)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def derivative_names(ds: xr.Dataset, statistic: str = "lift") -> list[str]:
+    """The dataset's derivative variables of ``statistic`` (``wr_jax.sensitivity``)."""
+    return [n for n, v in ds.data_vars.items() if v.attrs.get("statistic") == statistic]
+
+
+def sensitivity_map(ds: xr.Dataset, path: Path | None = None, statistic: str = "lift"):
+    """Elasticities (theta / y) dy/dtheta of ``statistic`` over (frequency, height), a panel per parameter.
+
+    An elasticity is the relative change of the statistic per relative change of the
+    parameter (0.5: 1% more of the parameter gives 0.5% more lift).  The dashed line is where
+    the lift equals the weight.
+    """
+    names = derivative_names(ds, statistic)
+    if not names or not {"frequency", "height"} <= set(ds.dims):
+        raise ValueError("sensitivity_map needs derivatives over swept frequency and height")
+    y, note = _first_of_other_axes(ds[statistic], {"frequency", "height"})
+    cols = min(3, len(names))
+    rows = -(-len(names) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.3 * cols, 3.5 * rows), squeeze=False, sharex=True, sharey=True)
+    f, h = y["frequency"].values, y["height"].values * 1e3
+    lift, _ = _first_of_other_axes(ds["lift"], {"frequency", "height"})
+    for ax, name in zip(axes.flat, names, strict=False):
+        d, _ = _first_of_other_axes(ds[name], {"frequency", "height"})
+        key = d.attrs["parameter"]
+        theta = {"run.frequency": d["frequency"], "run.height": d["height"]}.get(key, d.attrs.get("parameter_value"))
+        e = (theta * d / y).transpose("height", "frequency").values
+        lim = np.nanmax(np.abs(e)) if np.isfinite(e).any() else 1.0
+        mesh = ax.pcolormesh(_edges(f), _edges(h), e, cmap="RdBu_r", vmin=-lim, vmax=lim)
+        fig.colorbar(mesh, ax=ax, shrink=0.85)
+        carry = lift.transpose("height", "frequency").values
+        if np.nanmin(carry) < ds.attrs["weight_N"] < np.nanmax(carry) and len(f) > 1 and len(h) > 1:
+            ax.contour(f, h, carry, levels=[ds.attrs["weight_N"]], colors="k", linestyles="--", linewidths=1)
+        ax.set_title(f"{statistic} elasticity to {key}", fontsize=9)
+    for ax in axes.flat[len(names):]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel("frequency (Hz)")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("COM height (mm)")
+    fig.suptitle(f"(theta / {statistic}) d {statistic} / d theta" + (f"; {note}" if note else ""), fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def optimize_history(rows: list[tuple[int, float]], objective: str, path: Path | None = None):
+    """The objective at each evaluation of ``wr-jax optimize``, one line per start."""
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    starts = sorted({s for s, _ in rows})
+    for s in starts:
+        v = [val for st, val in rows if st == s]
+        ax.plot(np.arange(len(v)), v, "o-", ms=3, label=f"start {s}")
+    ax.set_xlabel("evaluation (values and gradients)")
+    ax.set_ylabel(objective)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def before_after(designs: dict, min_lift: float | None, path: Path | None = None):
+    """Foot path (mechanism plane, pad radius as a bar) and lift vs frequency, before and after."""
+    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
+    for (label, d), color in zip(designs.items(), ("0.5", "C3"), strict=False):
+        foot = d["foot"] * 1e3
+        left.plot(-foot[:, 0], foot[:, 1], color=color, label=f"{label} (pad r = {d['radius'] * 1e3:.1f} mm)")
+        low = np.argmin(foot[:, 1])
+        r = d["radius"] * 1e3
+        left.plot([-foot[low, 0] - r, -foot[low, 0] + r], [foot[low, 1]] * 2, color=color, lw=3)
+        right.plot(d["frequency"], d["lift"], "o-", ms=3, color=color, label=label)
+    if min_lift is not None:
+        right.axhline(min_lift, color="k", ls="--", lw=1, label=f"lift constraint {min_lift:.3f} N")
+    left.set_aspect("equal")
+    left.set_xlabel("forward of the crank axis (mm)")
+    left.set_ylabel("below / above the crank axis (mm)")
+    left.set_title("pad-centre path (the bar: pad diameter at the lowest point)", fontsize=9)
+    right.set_xlabel("frequency (Hz)")
+    right.set_ylabel("mean lift (N)")
+    right.set_title("lift at the run height", fontsize=9)
+    for ax in (left, right):
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)

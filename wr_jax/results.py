@@ -14,7 +14,7 @@ import numpy as np
 import xarray as xr
 import yaml
 
-from . import experiments
+from . import experiments, sensitivity
 from .config import Config
 from .engine import RunInfo
 from .grid import Axis, Design, as_design
@@ -108,6 +108,9 @@ def to_dataset(cfg: Config, design: Design | list[Axis], flat: dict[str, np.ndar
         vdims = dims + ([extra[0]] if extra else [])
         data_vars[name] = (vdims, v.reshape(shape + list(v.shape[1:])),
                            {"units": units, "long_name": desc, **_flags(name, exp_module)})
+    for name, (units, desc, extra_attrs) in sensitivity.variables(cfg).items():
+        if name in flat:
+            data_vars[name] = (dims, flat[name].reshape(shape), {"units": units, "long_name": desc, **extra_attrs})
     for name, (extra_dim, labels) in EXTRA_DIMS.items():
         if name in data_vars:
             coords[extra_dim] = (extra_dim, labels)

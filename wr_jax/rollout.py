@@ -54,8 +54,9 @@ def initial_state(params: RunParams, static: Static, dtype) -> tuple[jax.Array, 
     """(qpos, qvel) at t = 0 (all joints are 1-dof, so qpos and qvel are both (nv,))."""
     phase0 = params.phase0.astype(dtype)
     omega = jnp.full_like(phase0, params.direction * 2.0 * jnp.pi * params.frequency)
-    q = control.joint_coordinates(phase0, static.layout, static.links)
-    g, _ = control.kinematic_basis(phase0, omega, static.layout, static.links)
+    links = params.link_lengths
+    q = control.joint_coordinates(phase0, static.layout, links)
+    g, _ = control.kinematic_basis(phase0, omega, static.layout, links)
     qvel = g @ omega
     z = static.layout.torso_z_dof
     if z >= 0:  # free body: the slide's coordinate is the COM height (all joints 1-dof: qpos ~ dofs)
@@ -79,11 +80,18 @@ def _pad_jacobians(d: mjx.Data, layout: Layout, points, dof_mask=None):
     return jacp * mask, cdof[None, :, :3] * mask
 
 
-def _loop_gaps(d: mjx.Data, layout: Layout):
+def loop_anchors(eq_data, layout: Layout):
+    """(4, 2, 3) closure point of each loop in its coupler's and its rocker's frame (model arrays:
+    they move with the link lengths, which may be traced)."""
+    return eq_data[jnp.asarray(layout.loop_eq), :6].reshape(-1, 2, 3)
+
+
+def _loop_gaps(d: mjx.Data, layout: Layout, anchors):
     b = jnp.asarray(layout.loop_bodies)
-    anchors = jnp.asarray(layout.loop_anchors, d.qpos.dtype)
     pts = d.xpos[b] + jnp.einsum("lkij,lkj->lki", d.xmat[b], anchors)
-    return jnp.linalg.norm(pts[:, 0] - pts[:, 1], axis=-1)
+    sq = jnp.sum((pts[:, 0] - pts[:, 1]) ** 2, axis=-1)
+    closed = sq > 0.0  # a norm's slope at 0 is NaN in forward mode; the gap starts at exactly 0
+    return jnp.where(closed, jnp.sqrt(jnp.where(closed, sq, 1.0)), 0.0)
 
 
 def _close_loops_exactly(m: mjx.Model, d: mjx.Data, layout: Layout) -> mjx.Data:
@@ -95,7 +103,7 @@ def _close_loops_exactly(m: mjx.Model, d: mjx.Data, layout: Layout) -> mjx.Data:
     it; we add it here (rows 3i..3i+2 belong to equality i, the only constraints present).
     """
     b = layout.loop_bodies
-    anchors = jnp.asarray(layout.loop_anchors, d.qpos.dtype)
+    anchors = loop_anchors(m.eq_data, layout)
     acc = []
     for i in range(b.shape[0]):
         p1 = d.xpos[b[i, 0]] + d.xmat[b[i, 0]] @ anchors[i, 0]
@@ -107,9 +115,10 @@ def _close_loops_exactly(m: mjx.Model, d: mjx.Data, layout: Layout) -> mjx.Data:
     return d.tree_replace({"_impl.efc_aref": aref})
 
 
-def forces(d, mass_matrix, t, params: RunParams, static: Static) -> tuple[jax.Array, jax.Array, StepOut]:
+def forces(d, mass_matrix, t, params: RunParams, static: Static, anchors) -> tuple[jax.Array, jax.Array, StepOut]:
     """Motor torques, generalized water force and the step's signals from the current state.
 
+    ``anchors`` are the loops' closure points (:func:`loop_anchors`).
     ``d`` needs the position- and velocity-stage fields (site_xpos, site_xmat, cdof,
     subtree_com, xpos, xmat, xipos, qpos, qvel, qfrc_bias): an ``mjx.Data`` after
     ``fwd_velocity``, or the native backend's view of C MuJoCo's data.
@@ -148,7 +157,7 @@ def forces(d, mass_matrix, t, params: RunParams, static: Static) -> tuple[jax.Ar
     shaft_vel = d.qvel[layout.crank_dof]
     tau = control.motor_torque(
         mass_matrix, d.qfrc_bias, q_water, shaft, shaft_vel, t, params,
-        layout, static.links, static.feedforward,
+        layout, params.link_lengths, static.feedforward,
     )
     _, omega_ref = control.reference(t, params.frequency, params.phase0, params.direction)
 
@@ -158,8 +167,8 @@ def forces(d, mass_matrix, t, params: RunParams, static: Static) -> tuple[jax.Ar
     roll_angle = d.qpos[layout.torso_roll_dof] if layout.torso_roll_dof >= 0 else zero
     pitch_angle = -d.qpos[layout.torso_pitch_dof] if layout.torso_pitch_dof >= 0 else zero
     surge = d.qvel[layout.torso_x_dof] if layout.torso_x_dof >= 0 else zero
-    out = StepOut(force, pos + surface, lin_vel, tau, shaft, shaft_vel, omega_ref, _loop_gaps(d, layout), moment[0],
-                  com[2] + shift, roll_angle, pitch_angle, -moment[1], surge, tail_force)
+    out = StepOut(force, pos + surface, lin_vel, tau, shaft, shaft_vel, omega_ref, _loop_gaps(d, layout, anchors),
+                  moment[0], com[2] + shift, roll_angle, pitch_angle, -moment[1], surge, tail_force)
 
     return tau, q_water, out
 
@@ -176,7 +185,7 @@ def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static) -> tup
     if static.exact_loops:
         d = _close_loops_exactly(m, d, layout)
 
-    tau, q_water, out = forces(d, mjx.full_m(m, d), t, params, static)
+    tau, q_water, out = forces(d, mjx.full_m(m, d), t, params, static, loop_anchors(m.eq_data, layout))
 
     d = d.replace(ctrl=tau.astype(d.ctrl.dtype), qfrc_applied=q_water)
     d = mjx.fwd_actuation(m, d)

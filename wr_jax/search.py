@@ -9,13 +9,14 @@ from pathlib import Path
 import jax
 import xarray as xr
 
-from . import compile_cache, engine, explore, grid, plots, reduced, results, roll_boundary, traces
+from . import compile_cache, engine, explore, grid, plots, reduced, results, roll_boundary, sensitivity, traces
 from . import config as config_mod
 from .store import ChunkStore
 
 # Figures each experiment draws, with the variables or axes they need.
 FIGURES = {
-    "fixed": [("lift_map.png", plots.lift_map, {"height"}), ("lift_samples.png", plots.lift_samples, {"sample"})],
+    "fixed": [("lift_map.png", plots.lift_map, {"height"}), ("lift_samples.png", plots.lift_samples, {"sample"}),
+              ("sensitivity_map.png", plots.sensitivity_map, {"frequency", "height", "derivatives"})],
     "vertical": [
         ("steady_height.png", plots.steady_height, {"frequency"}),
         ("basin_map.png", plots.basin_map, {"frequency", "height"}),
@@ -67,6 +68,11 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | 
     else:
         chunks = ChunkStore(out, cfg, resume) if out is not None else None
         flat, info = engine.run(cfg, design, quiet=quiet, store=chunks)
+        if cfg.derivatives:  # after the values: a second program, values and tangents (not chunk-stored)
+            if not quiet:
+                print(f"derivatives of {design.n_points} points with respect to "
+                      f"{', '.join(cfg.derivatives)} (forward mode)...", file=sys.stderr, flush=True)
+            flat.update(sensitivity.flat(cfg, design))
     ds = results.to_dataset(cfg, design, flat, info)
     if cfg.experiment == "roll" and cfg.model == "full":
         freqs = ds["frequency"].values if "frequency" in ds.dims else [cfg.run.frequency]
@@ -99,5 +105,5 @@ def _interactive() -> bool:
 
 def written_figures(ds: xr.Dataset) -> list[str]:
     """Names of the figures ``grid_search`` draws for this dataset."""
-    have = set(ds.dims) | set(ds.data_vars)
+    have = set(ds.dims) | set(ds.data_vars) | ({"derivatives"} if plots.derivative_names(ds) else set())
     return [name for name, _, need in FIGURES[ds.attrs["experiment"]] if need <= have]

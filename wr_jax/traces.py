@@ -11,7 +11,7 @@ import numpy as np
 
 from . import config as config_mod
 from . import experiments
-from ._mjx import mjx
+from ._mjx import put_model
 from .batch import cast
 from .config import Config
 from .engine import dtype_of, precision
@@ -60,7 +60,7 @@ def record(c: Config, n_frames: int, every: int = 1) -> Track:
     with precision(c):
         dtype = dtype_of(c)
         mj, lay = compile_model(c)
-        m = cast(mjx.put_model(mj, device=jax.local_devices()[0]), dtype)
+        m = cast(put_model(mj, device=jax.local_devices()[0]), dtype)
         static = static_of(c, lay)
         p = jax.tree.map(lambda x: jnp.asarray(x[0], dtype), run_params(c))
         key = (static, n_frames, every, str(dtype))

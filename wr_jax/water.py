@@ -50,7 +50,11 @@ def _half_area(y, r, xp=jnp):
     y * (1 / r) = 0.99999994 at the rim, where arcsin's infinite slope costs 1e-4 of the area.
     """
     y = xp.clip(y, -r, r)
-    c = xp.sqrt(xp.maximum((r - y) * (r + y), 0.0))
+    s = (r - y) * (r + y)
+    # sqrt's slope is infinite at the rim (s = 0), where c's coefficient in the result, y - r^2 y / y^2,
+    # is zero: a zero slope there keeps forward-mode derivatives finite (inf x 0 would be NaN).
+    inside = s > 0.0
+    c = xp.where(inside, xp.sqrt(xp.where(inside, s, 1.0)), 0.0)
     return 0.5 * (y * c + r * r * xp.arctan2(y, c))
 
 

@@ -1,0 +1,3 @@
+# expect: derivatives need experiment fixed, model full
+experiment: roll
+derivatives: [radius]

@@ -1,0 +1,2 @@
+# expect: names a parameter twice
+derivatives: [radius, water.radius]

@@ -1,0 +1,97 @@
+"""Design derivatives (wr_jax.sensitivity) against central differences, and gradient-based design."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import fast_config
+
+from wr_jax import config, grid, optimize, sensitivity
+from wr_jax.search import grid_search
+
+# Two points, eight parameters, float64: the derivative program compiles once for the module.
+KEYS = ["frequency", "height", "radius", "l2", "l5", "front_rear_phase", "h_com", "drag_coefficient"]
+# Central differences at this relative step (the builder's own tangents use 1e-3).
+FD_STEP = 1e-4
+# Claims of docs/design.md (python -m wr_jax.sensitivity): AD equals central differences to 1%
+# (the issue's bar; measured <= 3e-3), and to 1e-6 for the drag coefficient, which scales
+# every water force linearly (measured 1e-10).  The frequency moves the averaging window's edges over the time steps:
+# the discrete mean has a kink wherever an edge lands on a step (round frequencies: 8 Hz with
+# dt 0.5 ms puts both edges on steps), where AD gives a one-sided slope (docs/design.md).
+# These frequencies put no edge on a step.
+FREQUENCIES = [8.3, 9.7]
+RTOL, LINEAR_RTOL = 1e-2, 1e-6
+
+
+@pytest.fixture(scope="module")
+def swept():
+    cfg = fast_config(sim={"precision": "float64"}, run={"height": 0.05}, sweep={"frequency": FREQUENCIES},
+                      derivatives=KEYS)
+    return cfg, grid_search(cfg, quiet=True, explorer=False)
+
+
+@pytest.fixture(scope="module")
+def differences(swept):
+    cfg, _ = swept
+    return sensitivity.finite_differences(cfg, grid.design(cfg), KEYS, FD_STEP)
+
+
+def test_sweep_adds_derivatives_with_units(swept):
+    _, ds = swept
+    d = ds["d_lift_d_radius"]
+    assert d.dims == ("frequency",) and d.attrs["units"] == "N/m" and d.attrs["parameter"] == "water.radius"
+    assert ds["d_power_d_front_rear_phase"].attrs["units"] == "W/deg"
+    assert ds["d_lift_per_watt_d_l2"].attrs["units"] == "(N/W)/m"
+    assert np.isfinite(d).all() and (d > 0).all()  # a bigger pad lifts more
+
+
+def test_derivatives_equal_central_differences(swept, differences):
+    cfg, ds = swept
+    for stat in sensitivity.STATISTICS["fixed"]:
+        for j, name in enumerate(KEYS):
+            key = config.design_key(name)
+            ad = ds[sensitivity.name_of(stat, key)].values
+            rtol = LINEAR_RTOL if name == "drag_coefficient" else RTOL
+            np.testing.assert_allclose(ad, differences[stat][:, j], rtol=rtol, err_msg=f"d {stat} / d {key}")
+
+
+def test_the_programs_primal_is_the_sweeps_value(swept):
+    cfg, ds = swept
+    values, _ = sensitivity.derivatives(cfg, grid.design(cfg), KEYS)
+    np.testing.assert_allclose(values["lift"], ds["lift"].values, rtol=1e-9)
+    np.testing.assert_allclose(values["power"], ds["motor_power"].sum("motor").values, rtol=1e-9)
+
+
+def test_lowering_the_legs_is_lowering_the_body(swept):
+    """Fixed base: crank axes h_com lower under the COM = the whole robot lower (translation).
+
+    Two independent routes agree: the height is a traced number (RunParams), h_com moves bodies
+    of the compiled model (the builder's tangent)."""
+    _, ds = swept
+    for stat in ("lift", "thrust", "power"):
+        np.testing.assert_allclose(ds[f"d_{stat}_d_h_com"].values, -ds[f"d_{stat}_d_height"].values, rtol=1e-6)
+
+
+def test_design_parameters_are_checked():
+    with pytest.raises(config.ConfigError, match="not a design parameter"):
+        fast_config(derivatives=["pad_size"])
+    cfg = fast_config(optimize={"bounds": {"l2": [0.02, 0.04]}})
+    with pytest.raises(config.ConfigError, match="l2 = 0.04 is not a valid robot.*Grashof"):
+        optimize.check(cfg)
+    with pytest.raises(config.ConfigError, match="optimize.bounds: no design parameter"):
+        optimize.check(fast_config())
+
+
+@pytest.mark.slow
+def test_optimize_improves_the_objective_and_keeps_the_constraint(tmp_path):
+    cfg = fast_config(run={"frequency": 9.0, "height": 0.05},
+                      optimize={"bounds": {"radius": [0.014, 0.026], "l2": [0.017, 0.026]}, "starts": 2,
+                                "max_iterations": 8})
+    out = optimize.run(cfg)
+    first, best = out.history[0], out.best
+    assert best.values["lift_per_watt"] > first.values["lift_per_watt"]
+    assert best.values["lift"] >= out.min_lift * (1 - 1e-4)
+    written = optimize.write(out, tmp_path)
+    assert all(p.exists() for p in written)
+    again = config.load(tmp_path / "design.yaml")
+    assert again.water.radius == pytest.approx(best.theta[0]) and again.robot.links.l2 == pytest.approx(best.theta[1])

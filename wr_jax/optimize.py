@@ -1,0 +1,242 @@
+"""wr-jax optimize: gradient-based design of the fixed-base robot at its operating point.
+
+The objective (``optimize.objective``, e.g. lift per watt) and the constraint lift >= the
+weight (``optimize.min_lift``) are fixed-base statistics at the config's run point
+(frequency, COM height, footpad); the design parameters are those in ``optimize.bounds``.
+Each evaluation is one run of the compiled jvp program (``wr_jax.sensitivity``): the values
+and their exact derivatives with respect to every parameter, so SLSQP (scipy.optimize) gets
+the objective's and the constraint's gradients for the price of about one run per parameter.
+Parameters are scaled to [0, 1] within their bounds.  Several starts (the config's own design,
+then uniform draws) run one after another; the best feasible end point wins.
+
+Output (``--out``, default ``sweeps/<name>/optimize/``): ``design.yaml`` (the config with the
+optimised values: sweep it like any other), ``history.csv`` (every evaluation),
+``history.png`` (objective per iteration and start) and ``before_after.png`` (the foot path
+and the lift vs frequency of the starting and the optimised design).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from . import config as config_mod
+from .config import DESIGN_PARAMETERS, Config, ConfigError
+
+
+@dataclass
+class Evaluation:
+    start: int
+    theta: np.ndarray  # the parameters, in their units
+    values: dict  # statistic -> value
+    gradient: dict  # statistic -> (n_params,) d value / d theta
+
+
+@dataclass
+class Outcome:
+    cfg: Config
+    keys: list[str]
+    history: list[Evaluation] = field(default_factory=list)
+    ends: list[Evaluation] = field(default_factory=list)  # each start's end point
+    best: Evaluation | None = None
+    min_lift: float | None = None
+    wall_s: float = 0.0
+
+    @property
+    def evaluations(self) -> int:
+        return len(self.history)
+
+
+def _min_lift(cfg: Config) -> float | None:
+    m = cfg.optimize.min_lift
+    return (cfg.robot.mass + cfg.robot.tail.mass) * cfg.water.gravity if m == "weight" else m
+
+
+def _point(cfg: Config, keys, theta) -> Config:
+    from .sensitivity import at
+
+    c = config_mod.with_overrides(cfg, {}, keep_sweep=False)
+    for key, v in zip(keys, theta, strict=True):
+        c = at(c, key, float(v))
+    return c
+
+
+def evaluate(cfg: Config, keys: list[str], theta, start: int = 0) -> Evaluation:
+    """Values and gradients of the fixed-base statistics at design ``theta`` (one jvp run)."""
+    from .grid import design
+    from .sensitivity import derivatives
+
+    c = _point(cfg, keys, theta)
+    values, derivs = derivatives(c, design(c), keys)
+    return Evaluation(start, np.asarray(theta, float), {k: float(v[0]) for k, v in values.items()},
+                      {k: np.asarray(d[0], float) for k, d in derivs.items()})
+
+
+def starts(cfg: Config, keys: list[str]) -> np.ndarray:
+    """(starts, n) starting designs: the config's own (clipped to the bounds), then uniform draws."""
+    from .sensitivity import value_of
+
+    lo, hi = (np.array([cfg.optimize.bounds[k][i] for k in keys]) for i in (0, 1))
+    own = np.clip([value_of(cfg, k) for k in keys], lo, hi)
+    draws = np.random.default_rng(cfg.optimize.seed).uniform(lo, hi, (cfg.optimize.starts - 1, len(keys)))
+    return np.vstack([own, draws])
+
+
+def check(cfg: Config) -> None:
+    """ConfigError unless ``cfg`` can be optimised: fixed base, some bounds, every corner a valid robot."""
+    keys = list(cfg.optimize.bounds)
+    if not keys:
+        raise ConfigError("optimize.bounds: no design parameter to optimise (e.g. bounds: {radius: [0.015, 0.025]})")
+    if cfg.experiment != "fixed":
+        raise ConfigError(f"experiment: {cfg.experiment!r}; optimize uses the fixed-base statistics (fixed)")
+    for corner in np.array(np.meshgrid(*(cfg.optimize.bounds[k] for k in keys))).reshape(len(keys), -1).T:
+        try:  # e.g. a crank too long for the four-bar to turn (Grashof), at any corner of the box
+            _point(cfg, keys, corner)
+        except ConfigError as err:
+            where = ", ".join(f"{k} = {v:g}" for k, v in zip(keys, corner, strict=True))
+            raise ConfigError(f"optimize.bounds: the design at {where} is not a valid robot: {err}") from None
+
+
+def run(cfg: Config, progress=None) -> Outcome:
+    """Optimise from every start; the best end point that meets the lift constraint (or the best of all)."""
+    from scipy.optimize import minimize
+
+    check(cfg)
+    opt = cfg.optimize
+    keys = list(opt.bounds)
+    lo, hi = (np.array([opt.bounds[k][i] for k in keys]) for i in (0, 1))
+    sign = -1.0 if opt.goal == "maximize" else 1.0
+    out = Outcome(cfg, keys, min_lift=_min_lift(cfg))
+    t0 = time.perf_counter()
+    for s, theta0 in enumerate(starts(cfg, keys)):
+        cache: dict = {}
+
+        def at(u, s=s, cache=cache):
+            k = tuple(np.round(u, 12))
+            if k not in cache:
+                cache[k] = evaluate(cfg, keys, lo + np.asarray(u) * (hi - lo), s)
+                out.history.append(cache[k])
+                if progress:
+                    progress(cache[k], out)
+            return cache[k]
+
+        def fun(u):
+            e = at(u)
+            return sign * e.values[opt.objective], sign * e.gradient[opt.objective] * (hi - lo)
+
+        cons = []
+        if out.min_lift is not None:
+            cons = [{"type": "ineq", "fun": lambda u: at(u).values["lift"] - out.min_lift,
+                     "jac": lambda u: at(u).gradient["lift"] * (hi - lo)}]
+        res = minimize(fun, (theta0 - lo) / (hi - lo), jac=True, method="SLSQP", bounds=[(0.0, 1.0)] * len(keys),
+                       constraints=cons, options={"maxiter": opt.max_iterations, "ftol": 1e-9})
+        out.ends.append(at(np.clip(res.x, 0.0, 1.0)))
+    out.wall_s = time.perf_counter() - t0
+    feasible = [e for e in out.ends if out.min_lift is None or e.values["lift"] >= out.min_lift * (1 - 1e-6)]
+    pool = feasible or out.ends
+    out.best = max(pool, key=lambda e: -sign * e.values[opt.objective])
+    return out
+
+
+def write(out: Outcome, folder: Path) -> list[Path]:
+    """design.yaml, history.csv, history.png, before_after.png in ``folder``."""
+    from . import plots
+
+    folder.mkdir(parents=True, exist_ok=True)
+    best = _point(out.cfg, out.keys, out.best.theta)
+    data = best.model_dump(mode="json")
+    data["sweep"] = out.cfg.sweep
+    data["name"] = f"{out.cfg.name}_optimised"
+    data.pop("optimize")
+    design = folder / "design.yaml"
+    design.write_text(f"# wr-jax optimize {out.cfg.name}: {out.cfg.optimize.goal} {out.cfg.optimize.objective}\n"
+                      + yaml.safe_dump(data, sort_keys=False))
+    with open(folder / "history.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        stats = list(out.history[0].values)
+        w.writerow(["evaluation", "start", *out.keys, *stats])
+        for i, e in enumerate(out.history):
+            w.writerow([i, e.start, *(f"{v:.9g}" for v in e.theta), *(f"{e.values[k]:.9g}" for k in stats)])
+    objective = out.cfg.optimize.objective
+    plots.optimize_history([(e.start, e.values[objective]) for e in out.history], objective,
+                           folder / "history.png")
+    plots.before_after(_compare(out.cfg, best), out.min_lift, folder / "before_after.png")
+    return [design, folder / "history.csv", folder / "history.png", folder / "before_after.png"]
+
+
+def _compare(start: Config, best: Config, n_freq: int = 7) -> dict:
+    """Foot path and lift vs frequency (at the run height) of the starting and the optimised design."""
+    from .engine import run as run_engine
+    from .grid import design
+    from .kinematics import leg_pose
+    from .model import links_of
+
+    f0 = start.run.frequency
+    freqs = np.linspace(0.7 * f0, 1.3 * f0, n_freq).round(3).tolist()
+    out = {}
+    for label, c in (("start", start), ("optimised", best)):
+        foot = np.asarray(leg_pose(np.linspace(0, 2 * np.pi, 181), links_of(c)).foot)
+        swept = config_mod.with_overrides(c, {}, keep_sweep=False).model_copy(update={"sweep": {"frequency": freqs}})
+        flat, _ = run_engine(swept, design(swept), quiet=True)
+        out[label] = {"foot": foot, "radius": c.water.radius, "frequency": np.array(freqs), "lift": flat["lift"]}
+    return out
+
+
+def summary(out: Outcome) -> str:
+    opt = out.cfg.optimize
+    first, best = out.history[0], out.best
+    units = {"lift": "N", "thrust": "N", "power": "W", "lift_per_watt": "N/W"}[opt.objective]
+    lines = [f"{opt.goal} {opt.objective}: {first.values[opt.objective]:.5g} -> {best.values[opt.objective]:.5g} "
+             f"{units} ({out.evaluations} evaluations, {len(out.ends)} starts, {out.wall_s:.1f} s)"]
+    for j, key in enumerate(out.keys):
+        lines.append(f"  {key} = {first.theta[j]:.5g} -> {best.theta[j]:.5g} {DESIGN_PARAMETERS[key][1]}  "
+                     f"(bounds {opt.bounds[key][0]:g} .. {opt.bounds[key][1]:g})")
+    lines.append(f"  lift {first.values['lift']:.4f} -> {best.values['lift']:.4f} N"
+                 + (f" (constraint >= {out.min_lift:.4f} N)" if out.min_lift is not None else "")
+                 + f", power {first.values['power']:.3f} -> {best.values['power']:.3f} W")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="wr-jax optimize", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("config", nargs="?", default="design", help="a config with an optimize section (default: "
+                    "the shipped design.yaml)")
+    ap.add_argument("--out", help="output folder (default: sweeps/<name>/optimize)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a setting")
+    ap.add_argument("--quiet", action="store_true", help="no progress lines")
+    args = ap.parse_args(argv)
+    try:
+        cfg = config_mod.load(args.config)
+        overrides = {k: yaml.safe_load(v) for k, v in config_mod.key_values(args.set, "--set")}
+        cfg = config_mod.with_overrides(cfg, overrides)
+        check(cfg)
+    except ConfigError as err:
+        print(f"wr-jax optimize: error: {err}", file=sys.stderr)
+        return 2
+
+    def progress(e: Evaluation, out: Outcome):
+        print(f"start {e.start} evaluation {out.evaluations}: {cfg.optimize.objective} "
+              f"{e.values[cfg.optimize.objective]:.5g}, lift {e.values['lift']:.4f} N", file=sys.stderr, flush=True)
+
+    try:
+        out = run(cfg, None if args.quiet else progress)
+    except ConfigError as err:
+        print(f"wr-jax optimize: error: {err}", file=sys.stderr)
+        return 2
+    folder = Path(args.out) if args.out else Path("sweeps") / cfg.name / "optimize"
+    written = write(out, folder)
+    print(summary(out))
+    print(f"wrote {folder}/: " + ", ".join(p.name for p in written))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,339 @@
+"""Design derivatives: d(statistic)/d(parameter) by forward-mode AD through the sweep's own rollout.
+
+A design parameter reaches a simulation by two routes: the MJX model's arrays (body
+positions, masses, inertias, geom sizes, the loops' anchors) and the run's ``RunParams`` (the
+frequency, the pad radius of the water wrench, the link lengths of the controller's four-bar).
+The map from a config value to those arrays is the MJCF builder and MuJoCo's compiler —
+Python and C, not JAX — and it is smooth (positions linear in the lengths, inertias
+polynomial), so its derivative is taken by central differences of the compiled arrays in
+float64 (relative step ``BUILDER_STEP``; integer fields must not move).  The rollout — a few
+thousand nonlinear steps — is differentiated exactly by ``jax.jvp`` through
+``rollout.simulate``'s ``while_loop``: the tangents of all parameters at once (a vmap over
+tangents; the primal runs once) and of all points (a vmap over points), one compiled program.
+
+Forward mode, not reverse: the run is a ``while_loop`` (reverse mode would need a
+fixed-length scan with its states stored or recomputed), the parameters are few and the
+statistics fewer still, and each tangent costs about one primal (``benchmarks/sensitivity``).
+
+What the derivative is: that of the time-discretised statistic the sweep reports (the same
+steps, the same fractional-step averaging window).  Where the integrand switches inside a
+step (a pad's hydrostatic term while pushing, the compliant pad folding), the discrete sum's
+derivative misses the motion of the switch within its step; ``docs/design.md`` measures how
+much that is against central differences.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from . import config as config_mod
+from ._mjx import put_model
+from .batch import cast
+from .config import DESIGN_PARAMETERS, Config, ConfigError
+from .engine import dtype_of, precision
+from .grid import Design
+from .groups import group_params, make_groups
+from .model import compile_model
+from .params import RunParams, run_params
+from .rollout import simulate
+
+# The statistics each experiment differentiates: name -> (units, description).
+STATISTICS = {
+    "fixed": {"lift": ("N", "mean total lift"), "thrust": ("N", "mean total thrust"),
+              "power": ("W", "mean mechanical power of both motors"),
+              "lift_per_watt": ("N/W", "lift / power")},
+}
+BUILDER_STEP = 1e-3  # relative step of the builder's central differences (the arrays are smooth in it)
+
+
+def value_of(cfg: Config, key: str) -> float:
+    if key == "pullout_ratio":
+        return float(cfg.water.footpads[cfg.run.footpad])
+    return float(config_mod.get(cfg, key))
+
+
+def at(cfg: Config, key: str, value: float) -> Config:
+    """``cfg`` with the design parameter ``key`` set to ``value`` (validated)."""
+    if key == "pullout_ratio":
+        return config_mod.with_overrides(cfg, {"water.footpads": {**cfg.water.footpads, cfg.run.footpad: value}},
+                                         keep_sweep=False)
+    return config_mod.with_overrides(cfg, {key: value}, keep_sweep=False)
+
+
+def _floats(m):
+    """Float leaves and the rest of an MJX model's pytree, and how to put them back."""
+    leaves, treedef = jax.tree_util.tree_flatten(m)
+    is_float = tuple(bool(jnp.issubdtype(x.dtype, jnp.floating)) for x in leaves)
+    floats = [x for x, f in zip(leaves, is_float, strict=True) if f]
+    rest = [x for x, f in zip(leaves, is_float, strict=True) if not f]
+    return floats, rest, (treedef, is_float)
+
+
+def _merge(floats, rest, spec):
+    treedef, is_float = spec
+    fi, ri = iter(floats), iter(rest)
+    return jax.tree_util.tree_unflatten(treedef, [next(fi) if f else next(ri) for f in is_float])
+
+
+def _model64(c: Config):
+    """The float leaves (numpy float64) and the integer leaves (numpy) of ``c``'s MJX model."""
+    with jax.enable_x64(True):
+        floats, rest, _ = _floats(put_model(compile_model(c)[0]))
+        return [np.asarray(x) for x in floats], [np.asarray(x) for x in rest]
+
+
+def statistics(out: dict, experiment: str) -> dict:
+    """The differentiated statistics from ``rollout.simulate``'s results (one run)."""
+    power = jnp.sum(out["motor_power"])
+    return {"lift": out["lift"], "thrust": out["thrust"], "power": power, "lift_per_watt": out["lift"] / power}
+
+
+_PROGRAMS: dict = {}
+
+
+def _programs(static, spec):
+    """(values, values and tangents) of a batch of points, compiled once per static and model structure."""
+    key = (static, spec)
+    if key not in _PROGRAMS:
+        def value(floats, rest, p):
+            return statistics(simulate(_merge(floats, rest, spec), p, static), static.experiment)
+
+        def with_tangents(floats, rest, p, d_floats, d_p):  # one point; tangents with a leading parameter axis
+            def one(df, dp):
+                return jax.jvp(lambda fl, pp: value(fl, rest, pp), (floats, p), (df, dp))
+
+            return jax.vmap(one, out_axes=(None, 0))(d_floats, d_p)
+
+        _PROGRAMS[key] = (jax.jit(jax.vmap(value, in_axes=(None, None, 0))),
+                          jax.jit(jax.vmap(with_tangents, in_axes=(None, None, 0, None, 0))))
+    return _PROGRAMS[key]
+
+
+@dataclass
+class Slot:
+    """One model of a design and its points (numpy), with the tangents of the parameters asked for."""
+
+    cfg: Config
+    static: object
+    floats: list  # the model's float leaves, float64
+    rest: list  # its integer leaves, at the run's precision
+    spec: tuple  # how to put the leaves back together
+    points: np.ndarray  # design point indices
+    params: RunParams  # (n, ...) the points' RunParams
+    columns: dict  # config key -> per-point values, the traced axes
+    d_floats: list  # (n_params, ...) the model's tangent per parameter
+    d_params: RunParams | None  # (n, n_params, ...) the RunParams' tangent per point and parameter
+
+
+def _shifted(c: Config, columns: dict, key: str, rel: float, n: int):
+    """(config, columns, steps (n,)): the design parameter ``key`` moved by ``rel`` x its value
+    (x 1 where it is 0), on the points' own values where ``key`` is a traced axis."""
+    if key in columns:
+        v = np.asarray(columns[key], float)
+        h = abs(rel) * np.where(v != 0, np.abs(v), 1.0)
+        return c, {**columns, key: v + np.sign(rel) * h}, h
+    if key == "pullout_ratio":  # a RunParams number only (moved by _params_at): the rigid pad's 1 is no edge
+        return c, columns, np.full(n, abs(rel))
+    v = value_of(c, key)
+    h = abs(rel) * (abs(v) if v else 1.0)
+    try:
+        return at(c, key, v + np.sign(rel) * h), columns, np.full(n, h)
+    except ConfigError as err:
+        raise ConfigError(f"derivatives: {key} = {v:g} is at the edge of what is allowed ({err})") from None
+
+
+def _params_at(c: Config, columns: dict, key: str, n: int, base: RunParams, moved: float):
+    """The points' RunParams at ``c``; for ``pullout_ratio``, each point's own ratio moved by ``moved``."""
+    p = run_params(c, columns, n)
+    return replace(p, pullout_ratio=base.pullout_ratio + moved) if key == "pullout_ratio" else p
+
+
+def _tangent(slot_cfg, columns, key, n, base: RunParams, rest):
+    """The model's and the RunParams' tangent for ``key`` by central differences of the builder."""
+    runs = []
+    for rel in (BUILDER_STEP, -BUILDER_STEP):
+        c, cols, h = _shifted(slot_cfg, columns, key, rel, n)
+        floats, ints = _model64(c)
+        if any(not np.array_equal(a, b) for a, b in zip(ints, rest, strict=True)):
+            raise ConfigError(f"derivatives: {key} changes the model's structure (an integer field)")
+        moved = np.sign(rel) * h if key == "pullout_ratio" else 0.0
+        runs.append((floats, _params_at(c, cols, key, n, base, moved)))
+    (fp, pp), (fm, pm) = runs
+    if key in columns:  # a per-point axis leaves the model alone
+        d_floats = [np.zeros_like(a) for a in fp]
+    else:
+        d_floats = [(a - b) / (2 * h[0]) for a, b in zip(fp, fm, strict=True)]
+    d_params = jax.tree.map(lambda a, b: (a - b) / (2 * h.reshape((n,) + (1,) * (a.ndim - 1))), pp, pm)
+    return d_floats, d_params
+
+
+def slots(cfg: Config, design: Design, keys: list[str]) -> list[Slot]:
+    """The design's models with their points, and the tangents of every parameter in ``keys``."""
+    out = []
+    with precision(cfg):
+        groups = make_groups(cfg, design, dtype_of(cfg))
+    for g in groups:
+        for s, c in enumerate(g.cfgs):
+            pos = np.nonzero(g.slots == s)[0]
+            columns = {design.axes[i].key: v[design.index[g.points[pos], i]] for i, v in g.per_point.items()}
+            n = len(pos)
+            _, rest, spec = _floats(g.models[s])
+            rest = [np.asarray(x) for x in rest]
+            floats, _ = _model64(c)
+            params = group_params(g, design, pos)
+            tangents = [_tangent(c, columns, key, n, params, rest) for key in keys]
+            d_floats = [np.stack(col) for col in zip(*(t[0] for t in tangents), strict=True)] if keys else []
+            d_params = jax.tree.map(lambda *x: np.stack(x, axis=1), *(t[1] for t in tangents)) if keys else None
+            out.append(Slot(c, g.static, floats, rest, spec, g.points[pos], params, columns, d_floats, d_params))
+    return out
+
+
+def _chunks(n: int, size: int):
+    return (np.arange(b, min(b + size, n)) for b in range(0, n, size))
+
+
+def _device(tree, dtype, pos=None):
+    return cast(jax.tree.map(lambda x: jnp.asarray(x if pos is None else x[pos]), tree), dtype)
+
+
+def derivatives(cfg: Config, design: Design, keys: list[str], chunk: int = 64) -> tuple[dict, dict]:
+    """(values, derivatives) at every point of ``design``: ``values[stat]`` (n,) and
+    ``derivatives[stat]`` (n, len(keys)), d stat / d parameter in the parameter's units."""
+    keys = [config_mod.design_key(k, 'derivatives') for k in keys]
+    names = list(STATISTICS[_experiment(cfg)])
+    values = {k: np.full(design.n_points, np.nan) for k in names}
+    derivs = {k: np.full((design.n_points, len(keys)), np.nan) for k in names}
+    with precision(cfg):
+        dtype = dtype_of(cfg)
+        for slot in slots(cfg, design, keys):
+            _, tangents = _programs(slot.static, slot.spec)
+            floats, d_floats = _device(slot.floats, dtype), _device(slot.d_floats, dtype)
+            for pos in _chunks(len(slot.points), chunk):
+                primal, tangent = jax.device_get(tangents(floats, slot.rest, _device(slot.params, dtype, pos),
+                                                          d_floats, _device(slot.d_params, dtype, pos)))
+                for k in names:
+                    values[k][slot.points[pos]] = primal[k]
+                    derivs[k][slot.points[pos]] = tangent[k]
+    return values, derivs
+
+
+def finite_differences(cfg: Config, design: Design, keys: list[str], rel_step: float) -> dict:
+    """Central differences of the statistics, shaped as ``derivatives``' second result.
+
+    Each parameter moves by ``rel_step`` x its value (x 1 where it is 0) and the whole
+    pipeline is rebuilt (the MJCF, MuJoCo's compiler, the RunParams); the runs go through the
+    same compiled value program.
+    """
+    keys = [config_mod.design_key(k, 'derivatives') for k in keys]
+    names = list(STATISTICS[_experiment(cfg)])
+    out = {k: np.full((design.n_points, len(keys)), np.nan) for k in names}
+    with precision(cfg):
+        dtype = dtype_of(cfg)
+        for slot in slots(cfg, design, []):
+            value, _ = _programs(slot.static, slot.spec)
+            n = len(slot.points)
+            for j, key in enumerate(keys):
+                runs = []
+                for rel in (rel_step, -rel_step):
+                    c, cols, h = _shifted(slot.cfg, slot.columns, key, rel, n)
+                    floats, _ = _model64(c)
+                    p = _params_at(c, cols, key, n, slot.params, np.sign(rel) * h)
+                    runs.append(jax.device_get(value(_device(floats, dtype), slot.rest, _device(p, dtype))))
+                for k in names:
+                    out[k][slot.points, j] = (runs[0][k] - runs[1][k]) / (2 * h)
+    return out
+
+
+def name_of(statistic: str, key: str) -> str:
+    """The dataset variable of d statistic / d parameter: ``d_lift_d_radius``."""
+    return f"d_{statistic}_d_{DESIGN_PARAMETERS[key][0]}"
+
+
+def variables(cfg: Config) -> dict[str, tuple[str, str, dict]]:
+    """The derivative variables a sweep of ``cfg`` adds: name -> (units, description, attributes)."""
+    out = {}
+    for stat, (units, desc) in STATISTICS.get(cfg.experiment, {}).items():
+        for key in cfg.derivatives:
+            short, p_units = DESIGN_PARAMETERS[key]
+            unit = units if p_units == "1" else f"{units if '/' not in units else f'({units})'}/{p_units}"
+            attrs = {"parameter": key, "statistic": stat}
+            if key not in ("run.frequency", "run.height"):  # the others' value at every point (not swept)
+                attrs["parameter_value"] = value_of(cfg, key)
+            out[name_of(stat, key)] = (unit, f"derivative of the {desc} with respect to {key} "
+                                             "(forward-mode AD through the rollout)", attrs)
+    return out
+
+
+def flat(cfg: Config, design: Design) -> dict[str, np.ndarray]:
+    """The sweep's derivative variables (``variables``) at every point, in design order."""
+    _, derivs = derivatives(cfg, design, cfg.derivatives)
+    return {name_of(stat, key): d[:, j] for stat, d in derivs.items() for j, key in enumerate(cfg.derivatives)}
+
+
+def _experiment(cfg: Config) -> str:
+    if cfg.experiment not in STATISTICS:
+        raise ConfigError(f"derivatives: experiment {cfg.experiment!r} has none (allowed: {', '.join(STATISTICS)})")
+    return cfg.experiment
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m wr_jax.sensitivity [CONFIG] [--params ...]``: AD against central differences at one point."""
+    import argparse
+    import sys
+    import time
+
+    import yaml
+
+    ap = argparse.ArgumentParser(prog="wr_jax.sensitivity", description="Forward-mode derivatives of the "
+                                 "fixed-base statistics at the config's run point, against central differences "
+                                 "of the whole pipeline at several steps (float64).")
+    ap.add_argument("config", nargs="?", default="lift", help="a fixed-experiment config (default: lift)")
+    ap.add_argument("--params", default=",".join(s for s, _ in DESIGN_PARAMETERS.values()),
+                    help="design parameters, comma-separated (default: all)")
+    ap.add_argument("--steps", default="1e-3,1e-4,1e-5", help="relative steps of the central differences")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a setting")
+    args = ap.parse_args(argv)
+    try:
+        cfg = config_mod.load(args.config)
+        over = {k: yaml.safe_load(v) for k, v in config_mod.key_values(args.set, "--set")}
+        cfg = config_mod.with_overrides(cfg, {**over, "sim.precision": "float64"}, keep_sweep=False)
+        keys = [config_mod.design_key(k.strip(), "--params") for k in args.params.split(",")]
+        steps = [float(s) for s in args.steps.split(",")]
+        _experiment(cfg)
+    except (ConfigError, ValueError) as err:
+        print(f"wr_jax.sensitivity: error: {err}", file=sys.stderr)
+        return 2
+    from .grid import design as make_design
+
+    design = make_design(cfg)
+    t = time.perf_counter()
+    values, ad = derivatives(cfg, design, keys)
+    ad_s = time.perf_counter() - t
+    fds = {}
+    for h in steps:
+        t = time.perf_counter()
+        fds[h] = finite_differences(cfg, design, keys, h)
+        fd_s = time.perf_counter() - t
+    r = cfg.run
+    print(f"{cfg.experiment} at {r.frequency:g} Hz, {r.height * 1e3:g} mm, {r.footpad} pad, dt {cfg.sim.timestep:g} s, "
+          f"{cfg.water.n_strips} strips, float64: " + ", ".join(f"{k} {v[0]:.6g}" for k, v in values.items()))
+    print(f"AD (values + {len(keys)} tangents, incl. compile) {ad_s:.1f} s; one set of central differences "
+          f"({2 * len(keys)} runs) {fd_s:.1f} s")
+    head = " | ".join(f"FD {h:g} | rel. diff" for h in steps)
+    print(f"| statistic | parameter | AD | {head} |")
+    print("|---|---|---|" + "---|---|" * len(steps))
+    for stat in values:
+        for j, key in enumerate(keys):
+            a = ad[stat][0, j]
+            cells = " | ".join(f"{fds[h][stat][0, j]:.6g} | {abs(a - fds[h][stat][0, j]) / max(abs(a), 1e-300):.1e}"
+                               for h in steps)
+            print(f"| {stat} | {key} | {a:.6g} | {cells} |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
