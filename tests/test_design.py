@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from conftest import fast_config
@@ -70,6 +72,12 @@ def test_lowering_the_legs_is_lowering_the_body(swept):
     _, ds = swept
     for stat in ("lift", "thrust", "power"):
         np.testing.assert_allclose(ds[f"d_{stat}_d_h_com"].values, -ds[f"d_{stat}_d_height"].values, rtol=1e-6)
+
+
+def test_every_design_parameter_is_documented():
+    text = (Path(__file__).parents[1] / "docs" / "design.md").read_text()
+    for key, (short, _) in config.DESIGN_PARAMETERS.items():
+        assert f"`{short}`" in text and (key == "pullout_ratio" or f"`{key}`" in text), key
 
 
 def test_design_parameters_are_checked():

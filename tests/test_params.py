@@ -93,6 +93,11 @@ TRACED_SAMPLE = {
     "gait.initial_crank_angle": {"start": 0.0, "stop": 40.0},
     "sim.warmup_cycles": {"start": 0.4, "stop": 0.6},
     "robot.inertia.roll": [4e-5, 1e-3],
+    # Geometry: body positions, the pad's size, the loops' anchors and the controller's four-bar
+    # are arrays of the one program.
+    "robot.links.l2": [0.0218, 0.0200],
+    "water.radius": [0.020, 0.018],
+    "robot.h_com": [0.011, 0.013],
 }
 
 

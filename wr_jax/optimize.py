@@ -48,6 +48,7 @@ class Outcome:
     best: Evaluation | None = None
     min_lift: float | None = None
     wall_s: float = 0.0
+    engine_lift: float | None = None  # the optimum's lift from the sweep engine (write's comparison)
 
     @property
     def evaluations(self) -> int:
@@ -167,7 +168,9 @@ def write(out: Outcome, folder: Path) -> list[Path]:
     objective = out.cfg.optimize.objective
     plots.optimize_history([(e.start, e.values[objective]) for e in out.history], objective,
                            folder / "history.png")
-    plots.before_after(_compare(out.cfg, best), out.min_lift, folder / "before_after.png")
+    compare = _compare(out.cfg, best)
+    out.engine_lift = float(compare["optimised"]["lift"][len(compare["optimised"]["lift"]) // 2])
+    plots.before_after(compare, out.min_lift, folder / "before_after.png")
     return [design, folder / "history.csv", folder / "history.png", folder / "before_after.png"]
 
 
@@ -234,6 +237,8 @@ def main(argv: list[str] | None = None) -> int:
     folder = Path(args.out) if args.out else Path("sweeps") / cfg.name / "optimize"
     written = write(out, folder)
     print(summary(out))
+    print(f"  the sweep engine's own run of the optimised design at {cfg.run.frequency:g} Hz "
+          f"(float32): lift {out.engine_lift:.4f} N")
     print(f"wrote {folder}/: " + ", ".join(p.name for p in written))
     return 0
 

@@ -311,12 +311,24 @@ def derivative_names(ds: xr.Dataset, statistic: str = "lift") -> list[str]:
     return [n for n, v in ds.data_vars.items() if v.attrs.get("statistic") == statistic]
 
 
+def elasticity(ds: xr.Dataset, name: str) -> tuple[xr.DataArray, bool]:
+    """(theta / y) dy/dtheta of the derivative variable ``name``, or (1 / y) dy/dtheta where theta is 0
+    (then True: a relative change per unit of the parameter)."""
+    d = ds[name]
+    key = d.attrs["parameter"]
+    theta = {"run.frequency": "frequency", "run.height": "height"}.get(key)
+    theta = d[theta] if theta in d.coords else d.attrs.get("parameter_value", 0.0)
+    per_unit = bool(np.all(np.asarray(theta) == 0))
+    return (1.0 if per_unit else theta) * d / ds[d.attrs["statistic"]], per_unit
+
+
 def sensitivity_map(ds: xr.Dataset, path: Path | None = None, statistic: str = "lift"):
     """Elasticities (theta / y) dy/dtheta of ``statistic`` over (frequency, height), a panel per parameter.
 
     An elasticity is the relative change of the statistic per relative change of the
-    parameter (0.5: 1% more of the parameter gives 0.5% more lift).  The dashed line is where
-    the lift equals the weight.
+    parameter (0.5: 1% more of the parameter gives 0.5% more lift); a parameter whose value is
+    0 (the front-rear phase of a pace) gets the relative change per unit instead.  The dashed
+    line is where the lift equals the weight.
     """
     names = derivative_names(ds, statistic)
     if not names or not {"frequency", "height"} <= set(ds.dims):
@@ -330,15 +342,17 @@ def sensitivity_map(ds: xr.Dataset, path: Path | None = None, statistic: str = "
     for ax, name in zip(axes.flat, names, strict=False):
         d, _ = _first_of_other_axes(ds[name], {"frequency", "height"})
         key = d.attrs["parameter"]
-        theta = {"run.frequency": d["frequency"], "run.height": d["height"]}.get(key, d.attrs.get("parameter_value"))
-        e = (theta * d / y).transpose("height", "frequency").values
+        full, per_unit = elasticity(ds, name)
+        e = _first_of_other_axes(full, {"frequency", "height"})[0].transpose("height", "frequency").values
         lim = np.nanmax(np.abs(e)) if np.isfinite(e).any() else 1.0
         mesh = ax.pcolormesh(_edges(f), _edges(h), e, cmap="RdBu_r", vmin=-lim, vmax=lim)
         fig.colorbar(mesh, ax=ax, shrink=0.85)
         carry = lift.transpose("height", "frequency").values
         if np.nanmin(carry) < ds.attrs["weight_N"] < np.nanmax(carry) and len(f) > 1 and len(h) > 1:
             ax.contour(f, h, carry, levels=[ds.attrs["weight_N"]], colors="k", linestyles="--", linewidths=1)
-        ax.set_title(f"{statistic} elasticity to {key}", fontsize=9)
+        unit = d.attrs["units"].rsplit("/", 1)[-1]
+        ax.set_title(f"relative change of {statistic} per {unit} of {key}" if per_unit
+                     else f"{statistic} elasticity to {key}", fontsize=9)
     for ax in axes.flat[len(names):]:
         ax.set_visible(False)
     for ax in axes[-1]:

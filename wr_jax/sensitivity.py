@@ -200,10 +200,17 @@ def _device(tree, dtype, pos=None):
     return cast(jax.tree.map(lambda x: jnp.asarray(x if pos is None else x[pos]), tree), dtype)
 
 
-def derivatives(cfg: Config, design: Design, keys: list[str], chunk: int = 64) -> tuple[dict, dict]:
+# Points x (1 + tangents) per compiled call.  A call of 30 points x 8 on this 2-core CPU was
+# seen to hang in XLA's thread pool (all threads idle; chunking.py caps the sweep's batches
+# alike); 2 x 9 and 1 x 13 ran.
+MAX_LANES = 64
+
+
+def derivatives(cfg: Config, design: Design, keys: list[str], chunk: int | None = None) -> tuple[dict, dict]:
     """(values, derivatives) at every point of ``design``: ``values[stat]`` (n,) and
     ``derivatives[stat]`` (n, len(keys)), d stat / d parameter in the parameter's units."""
     keys = [config_mod.design_key(k, 'derivatives') for k in keys]
+    chunk = chunk or max(1, MAX_LANES // (1 + len(keys)))
     names = list(STATISTICS[_experiment(cfg)])
     values = {k: np.full(design.n_points, np.nan) for k in names}
     derivs = {k: np.full((design.n_points, len(keys)), np.nan) for k in names}
@@ -312,7 +319,10 @@ def main(argv: list[str] | None = None) -> int:
     design = make_design(cfg)
     t = time.perf_counter()
     values, ad = derivatives(cfg, design, keys)
-    ad_s = time.perf_counter() - t
+    first_s = time.perf_counter() - t
+    t = time.perf_counter()
+    derivatives(cfg, design, keys)
+    again_s = time.perf_counter() - t
     fds = {}
     for h in steps:
         t = time.perf_counter()
@@ -321,15 +331,19 @@ def main(argv: list[str] | None = None) -> int:
     r = cfg.run
     print(f"{cfg.experiment} at {r.frequency:g} Hz, {r.height * 1e3:g} mm, {r.footpad} pad, dt {cfg.sim.timestep:g} s, "
           f"{cfg.water.n_strips} strips, float64: " + ", ".join(f"{k} {v[0]:.6g}" for k, v in values.items()))
-    print(f"AD (values + {len(keys)} tangents, incl. compile) {ad_s:.1f} s; one set of central differences "
-          f"({2 * len(keys)} runs) {fd_s:.1f} s")
+    print(f"AD (values + {len(keys)} tangents): {first_s:.1f} s with the compile, {again_s:.2f} s again; one set of "
+          f"central differences ({2 * len(keys)} runs, compiled) {fd_s:.2f} s")
     head = " | ".join(f"FD {h:g} | rel. diff" for h in steps)
     print(f"| statistic | parameter | AD | {head} |")
     print("|---|---|---|" + "---|---|" * len(steps))
     for stat in values:
         for j, key in enumerate(keys):
             a = ad[stat][0, j]
-            cells = " | ".join(f"{fds[h][stat][0, j]:.6g} | {abs(a - fds[h][stat][0, j]) / max(abs(a), 1e-300):.1e}"
+            # A derivative that is 0 (the welded torso's mass): both below 1e-8 statistic / parameter.
+            theta = abs(value_of(cfg, key)) or 1.0
+            zero = 1e-8 * abs(values[stat][0]) / theta
+            cells = " | ".join(f"{fds[h][stat][0, j]:.6g} | " + ("both 0" if max(abs(a), abs(fds[h][stat][0, j])) < zero
+                                                                 else f"{abs(a - fds[h][stat][0, j]) / abs(a):.1e}")
                                for h in steps)
             print(f"| {stat} | {key} | {a:.6g} | {cells} |")
     return 0
