@@ -104,7 +104,6 @@ class RunParams:
     # From the model's geometry (link lengths, h_com, pad radius): a model axis, one value per model.
     reach: Any = _from(convert=_reach, doc="m, COM height above which no pad reaches the water")
 
-
     @property
     def link_lengths(self) -> LinkLengths:
         """The four-bar's lengths as the closed-form kinematics takes them (traced where the leaf is)."""
