@@ -79,10 +79,11 @@ def _merge(floats, rest, spec):
     return jax.tree_util.tree_unflatten(treedef, [next(fi) if f else next(ri) for f in is_float])
 
 
-def _model64(c: Config):
-    """The float leaves (numpy float64) and the integer leaves (numpy) of ``c``'s MJX model."""
+def _model64(c: Config, mj=None):
+    """The float leaves (numpy float64) and the integer leaves (numpy) of ``c``'s MJX model
+    (``mj``: ``c`` already compiled by MuJoCo)."""
     with jax.enable_x64(True):
-        floats, rest, _ = _floats(put_model(compile_model(c)[0]))
+        floats, rest, _ = _floats(put_model(compile_model(c)[0] if mj is None else mj))
         return [np.asarray(x) for x in floats], [np.asarray(x) for x in rest]
 
 
@@ -183,7 +184,7 @@ def slots(cfg: Config, design: Design, keys: list[str]) -> list[Slot]:
             n = len(pos)
             _, rest, spec = _floats(g.models[s])
             rest = [np.asarray(x) for x in rest]
-            floats, _ = _model64(c)
+            floats, _ = _model64(c, g.mj_models[s])  # the group compiled it already
             params = group_params(g, design, pos)
             tangents = [_tangent(c, columns, key, n, params, rest) for key in keys]
             d_floats = [np.stack(col) for col in zip(*(t[0] for t in tangents), strict=True)] if keys else []
