@@ -1,7 +1,8 @@
-"""One command line: ``wr-jax {sweep,report,render,explore,optimize,plot,export,info} ...`` (also ``python -m wr_jax``).
+"""One command line: ``wr-jax {sweep,report,render,explore,optimize,uncertainty,plot,export,info} ...``.
 
-``sweep``, ``report``, ``render``, ``explore`` and ``optimize`` are ``python -m wr_jax.sweep``,
-``wr_jax.report``, ``wr_jax.film``, ``wr_jax.explore`` and ``wr_jax.optimize``;
+Also ``python -m wr_jax``.  ``sweep``, ``report``, ``render``, ``explore``, ``optimize`` and
+``uncertainty`` are ``python -m wr_jax.sweep``, ``wr_jax.report``, ``wr_jax.film``,
+``wr_jax.explore``, ``wr_jax.optimize`` and ``wr_jax.uncertainty``;
 ``plot`` redraws an existing dataset's figures; ``export`` writes it as a tidy CSV (one row per
 point, vector variables as one column per label); ``info`` prints versions, devices, the
 compilation cache and the shipped configs.  Exit status 2 for input that cannot be used.
@@ -106,13 +107,16 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     ap = argparse.ArgumentParser(prog="wr-jax", description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--version", action="version", version=f"wr_jax {_version()}")
-    sub = ap.add_subparsers(dest="command", metavar="{sweep,report,render,explore,optimize,plot,export,info}")
+    sub = ap.add_subparsers(dest="command",
+                            metavar="{sweep,report,render,explore,optimize,uncertainty,plot,export,info}")
     sub.add_parser("sweep", help="run a sweep (python -m wr_jax.sweep; 'wr-jax sweep --help')", add_help=False)
     sub.add_parser("report", help="the validation report (python -m wr_jax.report)", add_help=False)
     sub.add_parser("render", help="a film of simulated points ('wr-jax render --help')", add_help=False)
     sub.add_parser("explore", help="an interactive HTML page of a results.nc ('wr-jax explore --help')",
                    add_help=False)
     sub.add_parser("optimize", help="gradient-based design ('wr-jax optimize --help')", add_help=False)
+    sub.add_parser("uncertainty", help="Sobol indices and bands of the uncertain physics ('wr-jax uncertainty "
+                   "--help')", add_help=False)
     p = sub.add_parser("plot", help="redraw the figures of a results.nc")
     p.add_argument("results")
     p.add_argument("--out", help="directory for the figures (default: beside the dataset)")
@@ -120,7 +124,8 @@ def main(argv: list[str] | None = None) -> int:
     e.add_argument("results")
     e.add_argument("--out", help="CSV file (default: the dataset's name with .csv)")
     sub.add_parser("info", help="versions, devices, the compilation cache, the shipped configs")
-    own = {"sweep": "sweep", "report": "report", "render": "film", "explore": "explore", "optimize": "optimize"}
+    own = {"sweep": "sweep", "report": "report", "render": "film", "explore": "explore", "optimize": "optimize",
+           "uncertainty": "uncertainty"}
     if argv and argv[0] in own:  # their own parsers take the rest as is
         from importlib import import_module
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import difflib
 import math
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, get_origin
 
 import numpy as np
 import yaml
@@ -429,6 +429,35 @@ class Optimize(_Frozen):
         return out
 
 
+UNCERTAIN_STATISTICS = ("lift", "thrust", "lift_max", "lift_min", "pitch_moment")
+
+
+class Uncertainty(_Frozen):
+    """Global sensitivity of the map to what the paper only estimates (``wr-jax uncertainty``).
+
+    Every point of the sweep's grid runs the same Saltelli sample of ``parameters`` (SALib);
+    the dataset holds each point's Sobol indices and the central ``band`` of the statistic.
+    """
+
+    parameters: dict[str, Any] = Field(
+        default_factory=dict, description="setting (dotted key or alias) -> {start, stop} (drawn uniformly) or a "
+        "list of readings (equally likely)")
+    samples: int = Field(64, ge=8, le=65536, description="Saltelli base samples N (a power of two): N (D + 2) "
+                         "runs per map point for D parameters")
+    seed: int = Field(0, ge=0, description="seed of the Sobol scrambling and of the bootstrap")
+    statistic: Literal[UNCERTAIN_STATISTICS] = Field(  # type: ignore[valid-type]
+        "lift", description="the fixed-base statistic whose uncertainty is analysed")
+    band: float = Field(0.9, gt=0, lt=1, description="central probability of the drawn band (0.9: 5-95%)")
+
+    @field_validator("samples")
+    @classmethod
+    def _power_of_two(cls, v):
+        if v & (v - 1):
+            raise ValueError(f"samples = {v}: Saltelli's Sobol points are balanced only in powers of two "
+                             f"(e.g. {1 << v.bit_length()})")
+        return v
+
+
 class Config(_Frozen):
     name: str = Field("run", description="the study's name (default output sweeps/<name>/; a YAML file's stem)",
                       json_schema_extra=NOT_SWEPT)
@@ -462,6 +491,7 @@ class Config(_Frozen):
         "adds as d_<statistic>_d_<parameter> (forward-mode AD; the fixed experiment of the full model)",
         json_schema_extra=NOT_SWEPT)
     optimize: Optimize = Field(Optimize(), json_schema_extra=NOT_SWEPT)
+    uncertainty: Uncertainty = Field(Uncertainty(), json_schema_extra=NOT_SWEPT)
 
     @field_validator("derivatives")
     @classmethod
@@ -623,6 +653,8 @@ def resolve_axis(axis: str, where: str = "sweep.") -> str:
             did = f"; did you mean {'.'.join(parts[:i] + [hint[0]])!r}?" if hint else ""
             raise ConfigError(f"{where}{axis}: no such setting {key!r}{did}")
         ann = fields[p].annotation
+        if get_origin(ann) is dict and i == len(parts) - 2:  # one entry of a name -> number table
+            return key  # (water.footpads.compliant: that footpad's pull-out ratio)
         if i < len(parts) - 1:
             if not (isinstance(ann, type) and issubclass(ann, BaseModel)):
                 raise ConfigError(f"{where}{axis}: {'.'.join(parts[: i + 1])!r} is not a section")
@@ -636,6 +668,8 @@ def is_sweepable(key: str) -> bool:
     """False for the settings (or sections) marked NOT_SWEPT along the dotted ``key``'s path."""
     model: Any = Config
     for p in key.split("."):
+        if not (isinstance(model, type) and issubclass(model, BaseModel)):
+            break  # an entry of a table (water.footpads.<name>)
         info = model.model_fields[p]
         if (info.json_schema_extra or {}).get("sweepable") is False:
             return False
@@ -647,7 +681,7 @@ def get(cfg: Config, key: str) -> Any:
     """The value of a dotted key (``"robot.inertia.roll"``)."""
     node: Any = cfg
     for p in key.split("."):
-        node = getattr(node, p)
+        node = node[p] if isinstance(node, dict) else getattr(node, p)
     return node
 
 

@@ -26,7 +26,7 @@ class Axis:
     values: tuple[Any, ...]
 
 
-def _values(name: str, spec, sampled: bool = False) -> list | Range:
+def _values(name: str, spec, sampled: bool = False, section: str = "sweep") -> list | Range:
     """Checked values of a list axis, or the Range itself when points are sampled from it."""
     if isinstance(spec, dict):
         try:
@@ -35,60 +35,65 @@ def _values(name: str, spec, sampled: bool = False) -> list | Range:
             e = err.errors()[0]
             where = ".".join(str(p) for p in e["loc"])
             raise ConfigError(
-                f"sweep.{name}.{where}: {e['msg']} (got {e.get('input')!r}); a range is {{start, stop, num >= 1}}"
+                f"{section}.{name}.{where}: {e['msg']} (got {e.get('input')!r}); a range is {{start, stop, num >= 1}}"
             ) from None
     elif not isinstance(spec, list):
-        raise ConfigError(f"sweep.{name}: {spec!r} is neither a list of values nor {{start, stop, num}}")
+        raise ConfigError(f"{section}.{name}: {spec!r} is neither a list of values nor {{start, stop, num}}")
     if isinstance(spec, Range):
         for field in ("start", "stop"):
             v = getattr(spec, field)
             if not math.isfinite(v):
-                raise ConfigError(f"sweep.{name}.{field}: {v} is not a finite number")
+                raise ConfigError(f"{section}.{name}.{field}: {v} is not a finite number")
         if sampled:
             return spec
         if spec.num is None:
-            raise ConfigError(f"sweep.{name}.num: Field required for a full grid (sampling.method: grid); "
+            raise ConfigError(f"{section}.{name}.num: Field required for a full grid (sampling.method: grid); "
                               "a range is {start, stop, num >= 1}")
         # 12 significant digits: 0.05, not 0.049999999999999996, so ds.sel(height=0.05) works.
         return [float(f"{v:.12g}") for v in np.linspace(spec.start, spec.stop, spec.num)]
     if len(spec) == 0:
-        raise ConfigError(f"sweep.{name}: the list of values is empty (give at least one value)")
+        raise ConfigError(f"{section}.{name}: the list of values is empty (give at least one value)")
     return list(spec)
 
 
 def axes(cfg: Config) -> list[Axis]:
     """The sweep axes of a full grid over ``cfg``, each value validated against the config schema."""
-    return [a for a, _ in _checked_axes(cfg, sampled=False)]
+    return [a for a, _ in checked_axes(cfg, sampled=False)]
 
 
-def _checked_axes(cfg: Config, sampled: bool) -> list[tuple[Axis, Range | None]]:
-    """(axis, its range when sampled) pairs; a sampled range is checked at both ends."""
+def checked_axes(cfg: Config, sampled: bool, spec_of: dict | None = None,
+                  where: str = "sweep") -> list[tuple[Axis, Range | None]]:
+    """(axis, its range when sampled) pairs; a sampled range is checked at both ends.
+
+    ``spec_of`` (default ``cfg.sweep``) maps axis names to their specs; ``where`` names that
+    mapping in messages (``uncertainty.parameters`` draws its parameters the same way).
+    """
     out = []
-    for name, spec in cfg.sweep.items():
-        key = resolve_axis(name)
+    for name, spec in (cfg.sweep if spec_of is None else spec_of).items():
+        key = resolve_axis(name, f"{where}.")
         if key.startswith("sampling."):
-            raise ConfigError(f"sweep.{name}: the sampling settings choose the points; they cannot be swept")
+            raise ConfigError(f"{where}.{name}: the sampling settings choose the points; they cannot be swept")
         if not is_sweepable(key):
-            raise ConfigError(f"sweep.{name}: {key} chooses how the sweep runs, not what it simulates; "
+            raise ConfigError(f"{where}.{name}: {key} chooses how the sweep runs, not what it simulates; "
                               "it cannot be swept (run one config per value)")
-        vals = _values(name, spec, sampled)
+        vals = _values(name, spec, sampled, where)
         rng = vals if isinstance(vals, Range) else None
         if rng is not None:
             vals = [rng.start, rng.stop]
         for i, v in enumerate(vals):
-            where = f"sweep.{name}.{('start', 'stop')[i]}" if rng else f"sweep.{name}[{i}]"
+            at = f"{where}.{name}.{('start', 'stop')[i]}" if rng else f"{where}.{name}[{i}]"
             if isinstance(v, float) and not math.isfinite(v):
-                raise ConfigError(f"{where}: {v} is not a finite number")
+                raise ConfigError(f"{at}: {v} is not a finite number")
             try:
                 with_overrides(cfg, {key: v})
             except ConfigError as err:
-                raise ConfigError(f"{where} = {v!r}: {err}") from None
+                raise ConfigError(f"{at} = {v!r}: {err}") from None
         if rng is None and len(set(map(repr, vals))) != len(vals):
-            raise ConfigError(f"sweep.{name}: values {vals} repeat; each value may appear once")
+            raise ConfigError(f"{where}.{name}: values {vals} repeat; each value may appear once")
         out.append((Axis(name, key, tuple(vals)), rng))
     names = [AXIS_ALIASES.get(a.name, a.name) for a, _ in out]
     if len(set(names)) != len(names):
-        raise ConfigError(f"sweep: an axis is given twice (as an alias and as its dotted key): {names}")
+        raise ConfigError(f"{where}: an axis is given twice (as an alias and as its dotted key): {names}")
     return out
 
 
@@ -133,7 +138,7 @@ def design(cfg: Config) -> Design:
     if s.method == "grid":
         ax = axes(cfg)
         return Design(ax, index_grid(ax))
-    pairs = _checked_axes(cfg, sampled=True)
+    pairs = checked_axes(cfg, sampled=True)
     if not pairs:
         raise ConfigError(f"sampling.method {s.method!r}: the sweep has no axes to sample")
     u = unit_samples(s.method, s.samples, len(pairs), s.seed)

@@ -111,6 +111,13 @@ class RunParams:
 
 
 SOURCES: dict[str, str] = {k: f.name for f in fields(RunParams) for k in f.metadata["sources"]}
+# A footpad's own ratio (``water.footpads.compliant``) is traced too: it feeds ``pullout_ratio`` at
+# the points that run that footpad (an uncertainty study draws it per point).
+FOOTPAD_RATIO = "water.footpads."
+
+
+def _is_source(key: str) -> bool:
+    return key in SOURCES or key.startswith(FOOTPAD_RATIO)
 
 
 class Static(NamedTuple):
@@ -139,7 +146,7 @@ def run_params(cfg: Config, columns: dict[str, np.ndarray] | None = None, n: int
     columns = columns or {}
     if n is None:
         n = len(next(iter(columns.values()))) if columns else 1
-    unknown = set(columns) - set(SOURCES)
+    unknown = {k for k in columns if not _is_source(k)}
     if unknown:
         raise ValueError(f"not traced per point: {sorted(unknown)} (traced keys: {sorted(SOURCES)})")
     values = {}
@@ -148,6 +155,11 @@ def run_params(cfg: Config, columns: dict[str, np.ndarray] | None = None, n: int
         cols = [np.asarray(columns[k]) if k in columns else np.full(n, get(cfg, k)) for k in srcs]
         v = np.asarray(convert(cfg, *cols) if convert else cols[0], float)
         values[f.name] = np.broadcast_to(v, (n, *v.shape[1:])).copy() if v.ndim else np.full(n, float(v))
+    footpad = np.asarray(columns.get("run.footpad", np.full(n, cfg.run.footpad)))
+    for key, ratio in columns.items():
+        if key.startswith(FOOTPAD_RATIO):
+            here = footpad == key[len(FOOTPAD_RATIO):]
+            values["pullout_ratio"][here] = np.asarray(ratio, float)[here]
     return RunParams(**values)
 
 
@@ -157,7 +169,7 @@ def is_traced_per_point(cfg: Config, key: str, values) -> bool:
     It must feed a RunParams field and leave the MJCF as it is (``water.gravity`` and
     ``water.radius`` feed both: they are model axes, stacked).
     """
-    if key not in SOURCES:
+    if not _is_source(key):
         return False
     base = build_mjcf(cfg)
     probes = {repr(v): v for v in (values[0], values[-1])}.values()

@@ -403,3 +403,81 @@ def before_after(designs: dict, min_lift: float | None, path: Path | None = None
         ax.legend(fontsize=8)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def _map_layout(da: xr.DataArray) -> tuple[str, str | None, list]:
+    """(x dim, curve dim or None, footpads or [None]) of a map: height on x unless it has one value."""
+    x = "height" if "height" in da.dims and (da.sizes["height"] > 1 or "frequency" not in da.dims) else "frequency"
+    curve = next((d for d in ("frequency", "height") if d in da.dims and d != x), None)
+    pads = list(da["footpad"].values) if "footpad" in da.dims else [None]
+    return x, curve, pads
+
+
+def _x_values(da: xr.DataArray, x: str) -> tuple[np.ndarray, str]:
+    if x == "height":
+        return da[x].values * 1e3, "COM height above the water (mm)"
+    return da[x].values, "frequency (Hz)"
+
+
+def uncertainty_band(ds: xr.Dataset, path: Path | None = None):
+    """The nominal map with the drawn band (``uncertainty.band``) of the statistic, per footpad."""
+    stat = ds.attrs["uncertainty_statistic"]
+    keep = {"height", "frequency", "footpad"}
+    nominal, note = _first_of_other_axes(ds[stat], keep)
+    low, _ = _first_of_other_axes(ds[f"{stat}_low"], keep)
+    high, _ = _first_of_other_axes(ds[f"{stat}_high"], keep)
+    x, curve, pads = _map_layout(nominal)
+    values = list(nominal[curve].values) if curve else [None]
+    fig, axes = plt.subplots(1, len(pads), figsize=(5.2 * len(pads), 4.2), sharey=True, squeeze=False)
+    colors = plt.cm.viridis(np.linspace(0, 0.95, len(values)))
+    xs, xlabel = _x_values(nominal, x)
+    for ax, pad in zip(axes[0], pads, strict=True):
+        for color, v in zip(colors, values, strict=True):
+            sel = {k: w for k, w in (("footpad", pad), (curve, v)) if k is not None and w is not None}
+            ax.fill_between(xs, low.sel(sel).values, high.sel(sel).values, color=color, alpha=0.25, lw=0)
+            label = (f"{v:g} Hz" if curve == "frequency" else f"{v * 1e3:g} mm") if v is not None else "nominal"
+            ax.plot(xs, nominal.sel(sel).values, "o-", ms=3, color=color, label=label)
+        if stat.startswith("lift"):
+            ax.axhline(ds.attrs["weight_N"], color="k", ls="--", lw=1, label=f"weight {ds.attrs['weight_N']:.3f} N")
+        ax.set_xlabel(xlabel)
+        ax.set_title(f"{pad} footpad" if pad is not None else stat)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel(f"{stat} ({ds[stat].attrs['units']}): nominal, {ds.attrs['uncertainty_band']:.0%} band")
+    axes[0][-1].legend(fontsize=8, ncol=2)
+    fig.suptitle(f"drawn: {', '.join(ds['parameter'].values)}" + (f"; {note}" if note else ""), fontsize=9)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def sobol_indices(ds: xr.Dataset, path: Path | None = None):
+    """Total (solid, with its bootstrap interval) and first-order (dashed) Sobol indices over the map's x axis."""
+    keep = {"height", "frequency", "footpad", "parameter"}
+    st, note = _first_of_other_axes(ds["ST"], keep)
+    s1, _ = _first_of_other_axes(ds["S1"], keep)
+    conf, _ = _first_of_other_axes(ds["ST_conf"], keep)
+    x, curve, pads = _map_layout(st)
+    if curve:  # one curve value only: the middle one
+        mid = st[curve].values[len(st[curve]) // 2]
+        st, s1, conf = (a.sel({curve: mid}) for a in (st, s1, conf))
+        note = ", ".join(filter(None, [note, f"{curve} = {mid:g}"]))
+    fig, axes = plt.subplots(1, len(pads), figsize=(5.2 * len(pads), 4.2), sharey=True, squeeze=False)
+    xs, xlabel = _x_values(st, x)
+    for ax, pad in zip(axes[0], pads, strict=True):
+        sel = {"footpad": pad} if pad is not None else {}
+        for j, name in enumerate(ds["parameter"].values):
+            color = f"C{j}"
+            t = st.sel({**sel, "parameter": name}).values
+            c = conf.sel({**sel, "parameter": name}).values
+            ax.fill_between(xs, t - c, t + c, color=color, alpha=0.15, lw=0)
+            ax.plot(xs, t, "o-", ms=3, color=color, label=f"{name} (total)")
+            ax.plot(xs, s1.sel({**sel, "parameter": name}).values, "--", color=color, lw=1)
+        ax.set_xlabel(xlabel)
+        ax.set_ylim(-0.05, 1.05)
+        ax.set_title(f"{pad} footpad" if pad is not None else "Sobol indices")
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel(f"Sobol index of {ds.attrs['uncertainty_statistic']} (dashed: first order)")
+    axes[0][-1].legend(fontsize=7)
+    if note:
+        fig.suptitle(note, fontsize=9)
+    fig.tight_layout()
+    return _save(fig, path)
