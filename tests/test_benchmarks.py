@@ -49,3 +49,17 @@ def test_render_benchmark_times_a_tiny_film():
     r = render.measure(cases=[((64, 48), ("side",))], duration=0.03)
     (case,) = r["cases"]
     assert r["frames"] == 9 and case["render_s_per_film_s"] > 0 and case["mp4_mb"] > 0 and case["gif_mb"] > 0
+
+
+def test_roofline_counts_one_step_of_the_batch_and_lists_kernels(tmp_path):
+    from benchmarks import roofline
+
+    short = roofline.measure(2, 200, trace_dir=tmp_path / "trace", log=lambda m: None)
+    long = roofline.measure(2, 400, log=lambda m: None)
+    # XLA's cost analysis counts the while body once: per env-step figures independent of the horizon.
+    assert short["flops_per_env_step"] > 0 and short["bytes_per_env_step"] > 0
+    assert long["flops_per_env_step"] == short["flops_per_env_step"]
+    assert long["bytes_per_env_step"] == short["bytes_per_env_step"]
+    shares = [k["share"] for k in short["top_kernels"]]
+    assert shares and all(0 < s <= 1 for s in shares) and shares == sorted(shares, reverse=True)
+    assert roofline.peak_for("NVIDIA H100 80GB HBM3")["bytes_per_s"] == 3.35e12 and roofline.peak_for("cpu") is None
