@@ -14,6 +14,8 @@ from wr_jax import config, engine, grid
 # Compiled programs are cached for the whole test session (subprocesses inherit it) in a fresh
 # directory: fast, and nothing is written into the user's own cache.
 os.environ.setdefault("WR_JAX_CACHE_DIR", tempfile.mkdtemp(prefix="wr_jax_test_cache_"))
+# Measured rates (--dry-run's estimate) likewise go to a file of the session, not the user's.
+os.environ.setdefault("WR_JAX_RATES", os.path.join(tempfile.mkdtemp(prefix="wr_jax_test_rates_"), "rates.json"))
 
 # Under CI the property tests draw the same examples every run (a red CI is then reproducible).
 settings.register_profile("ci", derandomize=True, print_blob=True)

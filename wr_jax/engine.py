@@ -18,7 +18,7 @@ import numpy as np
 from jax.experimental import multihost_utils
 from tqdm import tqdm
 
-from . import batch, compile_cache, native
+from . import batch, compile_cache, native, rates
 from . import config as config_mod
 from .chunking import sim_bytes
 from .config import Config
@@ -60,8 +60,9 @@ def precision(cfg: Config):
 STOP = {"requested": False}
 
 
-# Measured on the 2-core CPU (benchmarks/): used only for --dry-run's estimate.
-CPU_ENV_STEPS_PER_S, CPU_COMPILE_S = 25_000.0, 20.0
+# --dry-run's estimate of derivatives (docs/design.md, 2-core CPU): a tangent costs about two
+# primal runs, and the float64 jvp program compiles once (~120 s measured).
+TANGENT_COST, DERIVATIVE_COMPILE_S = 2.0, 120.0
 RESULT_BYTES_PER_POINT = 96  # the fixed experiment's statistics (float32); the others fewer
 
 
@@ -73,6 +74,13 @@ def plan(cfg: Config, design: Design | list[Axis]) -> dict:
         groups = make_groups(cfg, design, dtype)
         chunk_mb = max(g.size * sim_bytes(g.models[0], dtype) for g in groups) / 2**20
     steps = sum(int(g.n_steps.sum()) for g in groups)
+    rate, compile_s, source = rates.lookup(jax.default_backend(), jax.local_devices()[0].device_kind,
+                                           max(g.size for g in groups))
+    estimate = len(groups) * compile_s + steps / rate
+    if cfg.derivatives:
+        estimate += DERIVATIVE_COMPILE_S + TANGENT_COST * len(cfg.derivatives) * steps / rate
+        source += (f"; derivatives: {TANGENT_COST:g} runs a tangent + {DERIVATIVE_COMPILE_S:.0f} s compile, "
+                   "a rule of thumb")
     return {
         "points": design.n_points,
         "compiled_groups": len(groups),
@@ -82,7 +90,8 @@ def plan(cfg: Config, design: Design | list[Axis]) -> dict:
         "chunk_memory_mb": chunk_mb,
         "result_memory_mb": design.n_points * RESULT_BYTES_PER_POINT / 2**20,
         "env_steps_max": steps,
-        "estimate_s": len(groups) * CPU_COMPILE_S + steps / CPU_ENV_STEPS_PER_S,
+        "estimate_s": estimate,
+        "estimate_source": source,
     }
 
 
@@ -102,7 +111,11 @@ def run(cfg: Config, design: Design | list[Axis], quiet: bool = False,
     """
     compile_cache.configure(cfg.sim.compile_cache)
     with precision(cfg):
-        return _run(cfg, as_design(design), quiet, store)
+        flat, info = _run(cfg, as_design(design), quiet, store)
+    if jax.process_index() == 0 and info.env_steps:
+        rates.record(info.platform, info.device_kind, info.chunk_size, info.env_steps_per_s,
+                     info.compile_s if info.compiles else None, info.run_s)
+    return flat, info
 
 
 def _run(cfg: Config, design: Design, quiet: bool, store) -> tuple[dict[str, np.ndarray], RunInfo]:

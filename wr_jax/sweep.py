@@ -193,7 +193,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"{p['compiled_groups']} compiled program(s), {p['models']} model(s); "
                   f"{p['chunks']} chunk(s) of up to {p['chunk_size']} (~{p['chunk_memory_mb']:.0f} MB each); "
                   f"results ~{p['result_memory_mb']:.1f} MB; at most {p['env_steps_max']:,} env-steps; "
-                  f"estimate {p['estimate_s']:.0f} s on the 2-core CPU; output {out}/")
+                  f"estimate {p['estimate_s']:.0f} s ({p['estimate_source']}); output {out}/")
             return 0
     except config_mod.ConfigError as err:
         print(f"wr_jax.sweep: error: {err}", file=sys.stderr)
