@@ -144,3 +144,9 @@ def test_one_command_line_plots_exports_and_informs(tmp_path):
     dry = subprocess.run([*run, "sweep", "lift", "--dry-run"], capture_output=True, text=True, timeout=120,
                          cwd=tmp_path)
     assert dry.returncode == 0 and dry.stdout.startswith("lift: 270 grid points"), dry.stderr
+
+
+def test_summary_labels_unset_axis_values():
+    from wr_jax.sweep import _label
+
+    assert [_label(v) for v in (None, float("nan"), 0.02, 7, "rigid")] == ["null", "null", "0.02", "7", "rigid"]

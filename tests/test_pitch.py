@@ -8,6 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
 from wr_jax import config, pitch_model, traces
 from wr_jax.model import compile_model
@@ -113,6 +114,44 @@ def test_initial_pitch_is_traced_for_free_bodies():
 def test_a_plate_needs_a_tail():
     with pytest.raises(config.ConfigError, match=r"robot.tail.*plate_radius = 0.03 needs a tail"):
         config.from_dict({"robot": {"tail": {"plate_radius": 0.03}}})
+
+
+def _tail_angle(cfg, seconds: float, start: float = 0.0) -> np.ndarray:
+    """The sprung tail's root angle every step of a native run (torso welded: the tail moves alone)."""
+    mj, _ = compile_model(cfg)
+    j = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, "tail_hinge")
+    d = mujoco.MjData(mj)
+    d.qpos[mj.jnt_qposadr[j]] = start
+    out = []
+    for _ in range(int(seconds / mj.opt.timestep)):
+        mujoco.mj_step(mj, d)
+        out.append(d.qpos[mj.jnt_qposadr[j]])
+    return np.array(out)
+
+
+def test_sprung_tail_sags_to_its_static_balance_and_swings_at_its_frequency():
+    m, length, g, k = 0.005, 0.15, 9.81, 0.02
+    tail = {"length": length, "mass": m, "stiffness": k}
+    # Balance: k (theta - ref) + m g L cos(theta) = 0 (nose-up positive angles raise the tip); the
+    # preload ref = m g L / k puts it at the rigid pose. Started 0.3 rad off, the tail returns there.
+    ref = m * g * length / k
+    balance = brentq(lambda th: k * (th - ref) + m * g * length * math.cos(th), -1.5, 1.5)
+    assert abs(balance) < 1e-12
+    sag = _tail_angle(config.from_dict({"robot": {"tail": {**tail, "damping": 0.002}}}), 3.0, start=-0.3)
+    assert abs(sag[-1] - balance) < 1e-5  # rad
+    # Small swings about the balance: I = m L^2 + 2/5 m r^2, stiffness k - m g L sin(theta0).
+    inertia = m * length**2 + 0.4 * m * 0.004**2
+    omega = math.sqrt((k - m * g * length * math.sin(balance)) / inertia)
+    swing = _tail_angle(config.from_dict({"robot": {"tail": tail}}), 2.0, start=balance + 0.005) - balance
+    assert np.abs(swing).max() == pytest.approx(0.005, rel=1e-2)  # undamped: the amplitude stays
+    ups = np.nonzero((swing[:-1] < 0) & (swing[1:] >= 0))[0]
+    period = (ups[-1] - ups[0]) / (len(ups) - 1) * 5e-4
+    assert period == pytest.approx(2 * math.pi / omega, rel=2e-3)  # 0.471 s; Euler and the step's grid
+
+
+def test_sprung_tail_needs_a_mass():
+    with pytest.raises(config.ConfigError, match="a sprung tail needs a length and a tip mass"):
+        config.from_dict({"robot": {"tail": {"length": 0.15, "stiffness": 0.02}}})
 
 
 def test_the_tail_plate_pushes_the_tail_up_and_holds_the_pitch():

@@ -91,7 +91,8 @@ class LinkMass(_Frozen):
 
 
 class Tail(_Frozen):
-    """A passive rigid tail (issue 16): a massless rod from the torso's rear end; a mass and a plate at its tip."""
+    """A passive tail (issue 16): a massless rod from the torso's rear end, rigid or on a sprung hinge; a mass and a
+    plate at its tip."""
 
     length: float = Field(0.0, ge=0, le=1.0, description="rod length behind the torso's rear end (m); 0: no tail")
     mass: float = Field(0.0, ge=0, le=1.0, description="point mass at the tip (kg), added to robot.mass")
@@ -99,6 +100,11 @@ class Tail(_Frozen):
     radius: float = Field(0.004, gt=0, description="the tip mass's sphere radius (m; its own inertia)")
     plate_radius: float = Field(0.0, ge=0, le=0.1, description="a horizontal drag plate at the tip (m; 0: none); "
                                 "the water acts on it like on a rigid pad whose stroke face looks down")
+    stiffness: float | None = Field(None, gt=0, le=100.0, description="a torsion spring at the tail's root about "
+                                    "the pitch axis (N m/rad), preloaded to hold the rigid pose in still air; null: "
+                                    "rigid tail")
+    damping: float = Field(0.0, ge=0, le=10.0, description="the root hinge's viscous damping (N m s/rad); a rigid "
+                           "tail (stiffness null) has no hinge to damp, so a sweep may mix both")
 
 
     @model_validator(mode="after")
@@ -106,6 +112,9 @@ class Tail(_Frozen):
         if self.plate_radius > 0 and self.length == 0:
             raise ValueError(f"plate_radius = {self.plate_radius} needs a tail: set robot.tail.length > 0 "
                              "(or plate_radius 0)")
+        if self.stiffness is not None and (self.length == 0 or self.mass == 0):
+            raise ValueError(f"stiffness = {self.stiffness}: a sprung tail needs a length and a tip mass (a hinged "
+                             f"massless rod has no dynamics); got length {self.length}, mass {self.mass}")
         return self
 
 

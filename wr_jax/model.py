@@ -151,8 +151,14 @@ def build_mjcf(cfg: Config, torso_inertia=None) -> str:
         <geom type="cylinder" size="{t.plate_radius:.9g} 0.0005" pos="{-t.length:.9g} 0 {-t.drop:.9g}" mass="0"
               rgba="0.2 0.5 0.9 0.6"/>
         <site name="tail_plate" pos="{-t.length:.9g} 0 {-t.drop:.9g}" xyaxes="1 0 0 0 -1 0"/>"""
+    # A sprung tail: a pitch hinge at the root, its spring preloaded so that in still air the tail
+    # balances at the rigid pose (qpos 0): the tip's weight pulls with -m g L about the hinge, so
+    # the spring's rest angle is m g L / k.  Stiffness then changes the compliance, not the pose.
+    hinge = "" if t.stiffness is None else f"""
+        <joint name="tail_hinge" type="hinge" axis="0 1 0" stiffness="{t.stiffness:.9g}" damping="{t.damping:.9g}"
+               springref="{t.mass * w.gravity * t.length / t.stiffness:.9g}" armature="0"/>"""
     tail = "" if t.length == 0 else f"""
-      <body name="tail" pos="{-r.length / 2:.9g} 0 0">
+      <body name="tail" pos="{-r.length / 2:.9g} 0 0">{hinge}
         <geom type="capsule" size="0.0015" fromto="0 0 0 {-t.length:.9g} 0 {-t.drop:.9g}" mass="0"
               rgba="0.3 0.3 0.3 1"/>
         <geom type="sphere" size="{t.radius:.9g}" pos="{-t.length:.9g} 0 {-t.drop:.9g}" mass="{t.mass:.9g}"

@@ -55,6 +55,13 @@ def _first(da, keep: set[str]):
     return da.isel({d: 0 for d in da.dims if d not in keep})
 
 
+def _label(v) -> str:
+    """An axis value as the summary prints it (null: an unset option, e.g. a rigid tail's stiffness)."""
+    if v is None or (isinstance(v, float) and v != v):
+        return "null"
+    return f"{v:g}" if isinstance(v, int | float | np.number) else str(v)
+
+
 def highlights(ds) -> list[str]:
     """The end-of-run summary of each experiment, for a grid over the axes it needs."""
     from . import claims
@@ -94,7 +101,7 @@ def highlights(ds) -> list[str]:
             for v in ds[dim].values:
                 f = ds["failure_time"].sel({dim: v}).values
                 span = f"{np.nanmin(f):.3f}-{np.nanmax(f):.3f} s" if np.isfinite(f).any() else "-"
-                ranges.append(f"{v:g}: {span}")
+                ranges.append(f"{_label(v)}: {span}")
             lines.append(f"  time to failure by {dim}: " + ", ".join(ranges))
         steady = ds["outcome"].values == 0
         if steady.any():
