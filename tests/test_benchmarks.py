@@ -63,3 +63,15 @@ def test_roofline_counts_one_step_of_the_batch_and_lists_kernels(tmp_path):
     shares = [k["share"] for k in short["top_kernels"]]
     assert shares and all(0 < s <= 1 for s in shares) and shares == sorted(shares, reverse=True)
     assert roofline.peak_for("NVIDIA H100 80GB HBM3")["bytes_per_s"] == 3.35e12 and roofline.peak_for("cpu") is None
+
+
+def test_reduced_benchmark_times_both_paths(tmp_path):
+    import json
+
+    from benchmarks import reduced as reduced_bench
+
+    assert reduced_bench.main(["--points", "400", "--out", str(tmp_path / "r.json")]) == 0
+    res = json.loads((tmp_path / "r.json").read_text())
+    assert res["points"] == res["frequencies"] * res["heights"] * 2 and res["points"] >= 300
+    assert res["shared"]["run_s"] > 0 and res["per_point"]["run_s"] > 0
+    assert max(res["difference"].values()) <= 1e-6

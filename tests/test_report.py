@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from wr_jax import claims, pendulum, reduced, report
+from wr_jax import claims, config, pendulum, reduced, report
 
 
 def _curve(freqs, heights, values):
@@ -90,6 +90,21 @@ def test_reduced_matches_mjx_on_a_small_grid(tiny_sweep):
                  zip(ax, np.stack(np.unravel_index(np.arange(8), (2, 2, 2))), strict=True))
     red = reduced.fixed_base(cfg, f.astype(float), h.astype(float), pad.astype(str))
     assert np.max(np.abs(red["lift"] - flat["lift"]) / np.abs(flat["lift"])) < 0.032
+
+
+def test_reduced_shared_series_equal_the_per_point_path():
+    # The map's series shared across frequencies (f^2 drag + hydrostatic) against each point's own;
+    # issue 19's bar: 1e-6 of the largest value (2.2e-7 to 4.4e-7 measured, float32 rounding).
+    cfg = config.from_dict({"gait": {"front_rear_phase": 90}})
+    f, h, p = np.meshgrid(np.linspace(5, 13, 12), np.linspace(0.02, 0.09, 6), ["rigid", "compliant"], indexing="ij")
+    own = reduced.fixed_base(cfg, f, h, p, shared=False)
+    shared = reduced.fixed_base(cfg, f, h, p)  # a grid: the shared path by default
+    for k in ("lift", "thrust", "lift_max", "lift_min"):
+        assert np.max(np.abs(shared[k] - own[k])) <= 1e-6 * np.max(np.abs(own[k])), k
+    rng = np.random.default_rng(0)  # every point its own height: the per-point path, same numbers
+    fr, hr = rng.uniform(5, 13, 8), rng.uniform(0.02, 0.09, 8)
+    assert np.array_equal(reduced.fixed_base(cfg, fr, hr, "rigid")["lift"],
+                          reduced.fixed_base(cfg, fr, hr, "rigid", shared=False)["lift"])
 
 
 def test_report_films_are_made_and_listed(tmp_path):

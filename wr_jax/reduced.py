@@ -92,16 +92,66 @@ def _fixed(frequency, height, ratio, direction, cfg_key, shifts, n_samples, n_st
     return jax.lax.map(one, (frequency, height, ratio), batch_size=batch)
 
 
-def fixed_base(cfg: Config, frequency, height, footpad, n_samples: int = 128) -> dict[str, np.ndarray]:
-    """Cycle-mean lift and thrust (N) and lift extrema of the four legs, vectorised over points."""
+# The drag part of the shared path is computed at this frequency and scaled by (f / F_REF)^2.
+F_REF = 10.0
+
+
+@partial(jax.jit, static_argnames=("n_samples", "n_strips", "cfg_key", "shifts"))
+def _fixed_shared(scale, pair, height, ratio, direction, cfg_key, shifts, n_samples, n_strips):
+    """The fixed base over a grid: one pair of series per (height, ratio), every frequency from them.
+
+    At an ideal crank speed every velocity is the crank speed times a function of the angle, so a
+    pad's pressure is f^2 (drag) + 2 g d (hydrostatic), and where it acts (the wet pieces, the
+    sign of v_n that folds the compliant pad or opens the cavity) does not depend on f.  The
+    four legs' series at F_REF with and without gravity give both parts exactly.
+    """
+    links, x_o, h_com = cfg_key[:3]
+    dry = cfg_key[:6] + (0.0,) + cfg_key[7:]  # gravity 0: the drag part alone
+    phi = direction * jnp.arange(n_samples) * (2 * jnp.pi / n_samples)
+    kin = jax.vmap(lambda a: _pad_state(a, links, x_o, h_com))(phi)
+    omega = direction * 2 * jnp.pi * F_REF
+
+    def four_legs(h, q, key):
+        series = jax.vmap(lambda *k: _wrench_at(*k, omega, h, 0.0, q, key, n_strips))(*kin)
+        return sum(jnp.roll(series, -s, axis=0) for s in shifts)  # (n_samples, 3)
+
+    drag = jax.vmap(lambda h, q: four_legs(h, q, dry))(height, ratio)
+    hydro = jax.vmap(lambda h, q: four_legs(h, q, cfg_key))(height, ratio) - drag
+    d_mean, h_mean = drag.mean(axis=1), hydro.mean(axis=1)  # (pairs, 3)
+    lift = scale * d_mean[pair, 2] + h_mean[pair, 2]
+    thrust = scale * d_mean[pair, 0] + h_mean[pair, 0]
+    series = scale[:, None] * drag[pair, :, 2] + hydro[pair, :, 2]  # (points, n_samples)
+    return lift, thrust, series.max(axis=1), series.min(axis=1)
+
+
+def fixed_base(cfg: Config, frequency, height, footpad, n_samples: int = 128,
+               shared: bool | None = None) -> dict[str, np.ndarray]:
+    """Cycle-mean lift and thrust (N) and lift extrema of the four legs, vectorised over points.
+
+    ``shared`` (default: when the points hold at most half as many distinct (height, footpad)
+    pairs, as a grid over frequency does) computes each pair's series once for every frequency
+    (``_fixed_shared``); otherwise every point computes its own (``_fixed``).  Both give the same
+    numbers up to float32 rounding (tests/test_report.py).
+    """
     frequency, height, footpad = np.broadcast_arrays(np.asarray(frequency, float), np.asarray(height, float),
                                                      np.asarray(footpad))
     ratio = cfg.water.pullout_ratio(footpad)
     # Leg phases as whole sample shifts (exact for pace and trot with an even n_samples).
     shifts = tuple(int(s) for s in np.round(leg_phases(cfg.gait) / (2 * np.pi) * n_samples).astype(int) % n_samples)
-    lift, thrust, lmax, lmin = _fixed(jnp.asarray(frequency.ravel(), jnp.float32), jnp.asarray(height.ravel()),
-                                      jnp.asarray(ratio.ravel()), float(cfg.gait.crank_direction), _cfg_tuple(cfg),
-                                      shifts, n_samples, cfg.water.n_strips, min(1024, frequency.size))
+    pairs, pair = np.unique(np.stack([height.ravel(), ratio.ravel()], axis=-1), axis=0, return_inverse=True)
+    if shared is None:
+        shared = 2 * len(pairs) <= frequency.size
+    if shared:
+        scale = (frequency.ravel() / F_REF) ** 2
+        lift, thrust, lmax, lmin = _fixed_shared(
+            jnp.asarray(scale, jnp.float32), jnp.asarray(pair.reshape(-1)), jnp.asarray(pairs[:, 0], jnp.float32),
+            jnp.asarray(pairs[:, 1], jnp.float32), float(cfg.gait.crank_direction), _cfg_tuple(cfg), shifts,
+            n_samples, cfg.water.n_strips)
+    else:
+        lift, thrust, lmax, lmin = _fixed(jnp.asarray(frequency.ravel(), jnp.float32), jnp.asarray(height.ravel()),
+                                          jnp.asarray(ratio.ravel()), float(cfg.gait.crank_direction),
+                                          _cfg_tuple(cfg), shifts, n_samples, cfg.water.n_strips,
+                                          min(1024, frequency.size))
     shape = frequency.shape
     return {k: np.asarray(v).reshape(shape) for k, v in
             (("lift", lift), ("thrust", thrust), ("lift_max", lmax), ("lift_min", lmin))}
