@@ -11,8 +11,8 @@ from conftest import fast_config
 from wr_jax import config, grid, optimize, sensitivity
 from wr_jax.search import grid_search
 
-# Two points, eight parameters, float64: the derivative program compiles once for the module.
-KEYS = ["frequency", "height", "radius", "l2", "l5", "front_rear_phase", "h_com", "drag_coefficient"]
+# Two points, nine parameters, float64: the derivative program compiles once for the module.
+KEYS = ["frequency", "height", "radius", "l2", "l5", "front_rear_phase", "h_com", "pad_angle", "drag_coefficient"]
 # Central differences at this relative step (the builder's own tangents use 1e-3).
 FD_STEP = 1e-4
 # Claims of docs/design.md (python -m wr_jax.sensitivity): AD equals central differences to 1%

@@ -112,3 +112,39 @@ def test_configured_inertias_are_the_assembled_robots():
     # The prototype's legs hold ~1.9e-5 of its 3.99e-5: a value below the legs' share is refused.
     with pytest.raises(config.ConfigError, match=r"robot.inertia.roll = 1e-05 kg m\^2 is the whole robot's"):
         compile_model(fast_config(experiment="roll", robot={"inertia": {"roll": 1e-5}}))
+
+
+def test_pad_angle_turns_the_stroke_face_about_the_hinge():
+    """The compiled pad's normal is the closed form's at theta3 + alpha; 0 is the paper's pad, bit for bit."""
+    from wr_jax.kinematics import pad_axes_torso
+    from wr_jax.model import build_mjcf, leg_reference_angles
+
+    base = config.from_dict({})
+    tilted = config.with_overrides(base, {"robot.pad_angle": 20.0})
+    assert build_mjcf(config.with_overrides(base, {"robot.pad_angle": 0.0})) == build_mjcf(base)
+    mj, lay = compile_model(tilted)
+    d = mujoco.MjData(mj)
+    mujoco.mj_kinematics(mj, d)
+    torso = d.xmat[1].reshape(3, 3)
+    for k, phi in enumerate(leg_reference_angles(base.gait.left_right_phase)):
+        theta3 = float(leg_pose(phi, links_of(base)).coupler_angle)
+        n = torso.T @ d.site_xmat[lay.pad_site[k]].reshape(3, 3)[:, 2]
+        expected = np.asarray(pad_axes_torso(theta3, np.radians(20.0)))[:, 2]
+        np.testing.assert_allclose(n, expected, atol=1e-8)
+        untilted = np.asarray(pad_axes_torso(theta3))[:, 2]
+        assert np.degrees(np.arccos(np.clip(n @ untilted, -1, 1))) == pytest.approx(20.0, abs=1e-5)  # 9 digits
+
+
+def test_pad_angle_moves_lift_the_same_in_mjx_and_the_reduced_model():
+    from wr_jax import reduced
+
+    out = {}
+    for angle in (0.0, 15.0):
+        cfg = fast_config(robot={"pad_angle": angle}, run={"frequency": 9.7, "height": 0.05})
+        flat, _ = engine.run(cfg, grid.design(cfg), quiet=True)
+        red = reduced.fixed_base(cfg, 9.7, 0.05, "rigid")
+        out[angle] = (float(flat["lift"][0]), float(red["lift"]))
+    (m0, r0), (m1, r1) = out[0.0], out[15.0]
+    assert abs(m1 - m0) > 0.02 * abs(m0)  # the tilt matters
+    # Both models see the tilt alike: their lift changes agree to the models' own 3.2% (docs/validation.md).
+    assert (m1 - m0) == pytest.approx(r1 - r0, rel=0.1)

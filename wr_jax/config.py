@@ -127,6 +127,9 @@ class Robot(_Frozen):
     width: float = Field(0.0632, gt=0, description="body width (m), for the torso geom only")
     l_com: float = Field(0.129, description="COM ahead of the rear crank axis (m)")
     h_com: float = Field(0.011, description="crank axes below the COM (m)")
+    pad_angle: float = Field(0.0, ge=-45.0, le=45.0, description="the pad's mounting angle on the coupler (deg), "
+                             "about the hinge axis in the coupler angle's sense; 0: the paper's pad, normal as "
+                             "Fig. 3 draws it")
     leg_width: float = Field(0.05375, gt=0, description="W_a: lateral distance between leg planes (m)")
     crank_armature: float = Field(
         1e-7, ge=0, description="reflected rotor inertia on each crank (kg m^2); keeps M well conditioned"
@@ -394,6 +397,7 @@ DESIGN_PARAMETERS = {
     "robot.links.l5": ("l5", "m"),
     "gait.front_rear_phase": ("front_rear_phase", "deg"),
     "robot.h_com": ("h_com", "m"),
+    "robot.pad_angle": ("pad_angle", "deg"),
     "robot.l_com": ("l_com", "m"),
     "robot.mass": ("mass", "kg"),
     "water.drag_coefficient": ("drag_coefficient", "1"),

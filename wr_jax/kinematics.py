@@ -66,13 +66,14 @@ def pad_normal(coupler_angle):
     return jnp.stack([jnp.sin(coupler_angle), -jnp.cos(coupler_angle)], axis=-1)
 
 
-def pad_axes_torso(coupler_angle):
+def pad_axes_torso(coupler_angle, mount=0.0):
     """Pad axes (..., 3, 3) in the torso frame: columns lateral (+y), in-plane, stroke-face normal.
 
     The mechanism plane's (u, z) maps to the torso's (x, z) as x = x_O - u (u points rearward),
-    so the normal (n_u, n_z) becomes (-n_u, 0, n_z).
+    so the normal (n_u, n_z) becomes (-n_u, 0, n_z).  ``mount`` (rad, ``robot.pad_angle``) turns
+    the pad on the coupler about the hinge axis, in the coupler angle's own sense.
     """
-    n_uz = pad_normal(coupler_angle)
+    n_uz = pad_normal(coupler_angle + mount)
     n = jnp.stack([-n_uz[..., 0], jnp.zeros_like(n_uz[..., 0]), n_uz[..., 1]], axis=-1)
     lateral = jnp.broadcast_to(jnp.array([0.0, 1.0, 0.0], n.dtype), n.shape)
     return jnp.stack([lateral, jnp.cross(n, lateral), n], axis=-1)

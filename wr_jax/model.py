@@ -99,7 +99,7 @@ def build_mjcf(cfg: Config, torso_inertia=None) -> str:
     def leg_bodies(leg: int, side_y: float):
         pose = leg_pose(phi_ref[leg], links)
         a, b, f = (np.asarray(p) for p in (pose.crank_pin, pose.rocker_pin, pose.foot))
-        lateral, yaxis, n = np.asarray(pad_axes_torso(pose.coupler_angle)).T
+        lateral, yaxis, n = np.asarray(pad_axes_torso(pose.coupler_angle, np.radians(r.pad_angle))).T
         name = LEGS[leg]
         coupler = f"""
           <body name="{name}_coupler" pos="{-a[0]:.9g} {side_y:.9g} {a[1]:.9g}">

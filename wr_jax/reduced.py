@@ -31,7 +31,7 @@ from .model import leg_phases, links_of
 from .water import foot_wrench
 
 
-def _pad_state(phi, links: LinkLengths, x_o: float, h_com: float):
+def _pad_state(phi, links: LinkLengths, x_o: float, h_com: float, mount: float = 0.0):
     """Pad centre (3,), axes (3, 3), d(centre)/d(phi) (3,) and d(theta3)/d(phi) in the torso frame."""
 
     def geom(p):
@@ -39,13 +39,13 @@ def _pad_state(phi, links: LinkLengths, x_o: float, h_com: float):
         return to_torso(pose.foot, x_o, h_com), pose.coupler_angle
 
     (centre, theta3), (dcentre, dtheta3) = jax.jvp(geom, (phi,), (jnp.ones_like(phi),))
-    return centre, pad_axes_torso(theta3), dcentre, dtheta3
+    return centre, pad_axes_torso(theta3, mount), dcentre, dtheta3
 
 
 def leg_force(phi, omega, height, body_velocity, ratio, cfg_tuple, n_strips):
     """Water force (3,) on one pad at crank angle phi, crank speed omega (rad/s), COM height (m)."""
-    links, x_o, h_com, radius, cd, rho, g, stroke, band = cfg_tuple
-    centre, rot, dcentre, dtheta3 = _pad_state(phi, links, x_o, h_com)
+    links, x_o, h_com, radius, cd, rho, g, stroke, band, mount = cfg_tuple
+    centre, rot, dcentre, dtheta3 = _pad_state(phi, links, x_o, h_com, mount)
     pos = centre + jnp.array([0.0, 0.0, 1.0]) * height
     vel = dcentre * omega + jnp.array([0.0, 0.0, 1.0]) * body_velocity
     # A hinge about +y increases the (u, z) angle, so the pad's angular velocity is +y dtheta3/dt.
@@ -59,12 +59,12 @@ def leg_force(phi, omega, height, body_velocity, ratio, cfg_tuple, n_strips):
 def _cfg_tuple(cfg: Config):
     r, w = cfg.robot, cfg.water
     return (links_of(cfg), r.links.l7 - r.l_com, r.h_com, w.radius, w.drag_coefficient, w.density, w.gravity,
-            float(w.hydrostatic == "stroke"), float(w.compliant_shape == "band"))
+            float(w.hydrostatic == "stroke"), float(w.compliant_shape == "band"), float(np.radians(r.pad_angle)))
 
 
 def _wrench_at(centre, rot, dcentre, dtheta3, omega, height, body_velocity, ratio, cfg_tuple, n_strips):
     """Water force (3,) on a pad with precomputed kinematics (per unit crank speed)."""
-    _, _, _, radius, cd, rho, g, stroke, band = cfg_tuple
+    _, _, _, radius, cd, rho, g, stroke, band, _ = cfg_tuple
     up = jnp.array([0.0, 0.0, 1.0])
     f, _ = foot_wrench(centre + up * height, rot, dcentre * omega + up * body_velocity,
                        jnp.array([0.0, 1.0, 0.0]) * dtheta3 * omega, radius=radius, drag_coefficient=cd, density=rho,
@@ -79,7 +79,7 @@ def _fixed(frequency, height, ratio, direction, cfg_key, shifts, n_samples, n_st
     links, x_o, h_com = cfg_tuple[:3]
     phi = direction * jnp.arange(n_samples) * (2 * jnp.pi / n_samples)
     # The leg's path is the same for every point: its kinematics are computed once.
-    kin = jax.vmap(lambda a: _pad_state(a, links, x_o, h_com))(phi)
+    kin = jax.vmap(lambda a: _pad_state(a, links, x_o, h_com, cfg_tuple[9]))(phi)
 
     def one(x):
         f, h, q = x
@@ -108,7 +108,7 @@ def _fixed_shared(scale, pair, height, ratio, direction, cfg_key, shifts, n_samp
     links, x_o, h_com = cfg_key[:3]
     dry = cfg_key[:6] + (0.0,) + cfg_key[7:]  # gravity 0: the drag part alone
     phi = direction * jnp.arange(n_samples) * (2 * jnp.pi / n_samples)
-    kin = jax.vmap(lambda a: _pad_state(a, links, x_o, h_com))(phi)
+    kin = jax.vmap(lambda a: _pad_state(a, links, x_o, h_com, cfg_key[9]))(phi)
     omega = direction * 2 * jnp.pi * F_REF
 
     def four_legs(h, q, key):

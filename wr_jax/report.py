@@ -92,7 +92,7 @@ def foot_path_figure(cfg: config_mod.Config, frequency: float, height: float, pa
     pose = leg_pose(phi, links)
     foot = np.asarray(pose.foot)
     x, z = -foot[:, 0] * 100, (foot[:, 1] - r.h_com + height) * 100  # cm ahead of the crank, above water
-    n = np.asarray(pad_axes_torso(pose.coupler_angle))[:, [0, 2], 2]  # stroke-face normal, torso (x, z)
+    n = np.asarray(pad_axes_torso(pose.coupler_angle, np.radians(r.pad_angle)))[:, [0, 2], 2]  # normal, (x, z)
     v = np.gradient(np.stack([x, z], axis=1), phi, axis=0) * cfg.gait.crank_direction
     speed = np.linalg.norm(v, axis=1) / 100 * 2 * np.pi * frequency  # m/s
     align = np.abs(np.sum(n * v, axis=1)) / np.linalg.norm(v, axis=1)
