@@ -605,6 +605,22 @@ def key_values(items: list[str], flag: str) -> list[tuple[str, str]]:
     return out
 
 
+def set_values(items: list[str], flag: str = "--set") -> dict[str, Any]:
+    """``--set KEY=VALUE`` items as overrides, each value read as YAML (``0.02``, ``[7, 9]``, ``null``)."""
+    out = {}
+    for key, raw in key_values(items, flag):
+        try:
+            out[key] = yaml.safe_load(raw)
+        except yaml.YAMLError:
+            raise ConfigError(f"{flag} {key}={raw!r}: the value is not valid YAML") from None
+    return out
+
+
+def load_with(path_or_name: str | Path, sets: list[str]) -> Config:
+    """A config file (or shipped name) with the command line's ``--set KEY=VALUE`` overrides applied."""
+    return with_overrides(load(path_or_name), set_values(sets))
+
+
 # The configs shipped with the source (a checkout or an editable install).
 SHIPPED = Path(__file__).resolve().parents[1] / "configs"
 

@@ -217,9 +217,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
     args = ap.parse_args(argv)
     try:
-        cfg = config_mod.load(args.config)
-        overrides = {k: yaml.safe_load(v) for k, v in config_mod.key_values(args.set, "--set")}
-        cfg = config_mod.with_overrides(cfg, overrides)
+        cfg = config_mod.load_with(args.config, args.set)
         check(cfg)
     except ConfigError as err:
         print(f"wr-jax optimize: error: {err}", file=sys.stderr)

@@ -31,7 +31,6 @@ import sys
 
 import mujoco
 import numpy as np
-import yaml
 
 from . import config as config_mod
 from .experiments import pitch as pitch_exp
@@ -105,9 +104,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="override a setting, e.g. --set robot.tail.length=0 (the Table I robot)")
     args = ap.parse_args(argv)
     try:
-        cfg = config_mod.load(args.config)
-        overrides = {k: yaml.safe_load(v) for k, v in config_mod.key_values(args.set, "--set")}
-        cfg = config_mod.with_overrides(cfg, overrides)
+        cfg = config_mod.load_with(args.config, args.set)
         if cfg.experiment != "pitch":
             raise config_mod.ConfigError(f"experiment: {cfg.experiment!r}; the reduced pitch model compares with "
                                          "experiment: pitch (e.g. configs/pitch.yaml)")

@@ -294,7 +294,6 @@ def main(argv: list[str] | None = None) -> int:
     import sys
     import time
 
-    import yaml
 
     ap = argparse.ArgumentParser(prog="wr_jax.sensitivity", description="Forward-mode derivatives of the "
                                  "fixed-base statistics at the config's run point, against central differences "
@@ -307,7 +306,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         cfg = config_mod.load(args.config)
-        over = {k: yaml.safe_load(v) for k, v in config_mod.key_values(args.set, "--set")}
+        over = config_mod.set_values(args.set)
         cfg = config_mod.with_overrides(cfg, {**over, "sim.precision": "float64"}, keep_sweep=False)
         keys = [config_mod.design_key(k.strip(), "--params") for k in args.params.split(",")]
         steps = [float(s) for s in args.steps.split(",")]
