@@ -40,6 +40,7 @@ def test_lift_curve_measures_on_a_hand_made_map():
     assert claims.heights_where(gain) == pytest.approx([0.05, 0.06])
 
 
+@pytest.mark.slow  # ~4 min: the whole quick report (CI ran it on 730e83c: passed); python -m pytest -m slow
 def test_quick_report_values_come_from_its_datasets(tmp_path):
     res = report.build(tmp_path, quick=True, log=lambda m: None)
     rows, m = res["claims"], res["measures"]

@@ -197,6 +197,7 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+@pytest.mark.slow  # ~65 s: two processes compiling on two cores (CI ran it on 730e83c: passed)
 def test_two_processes_on_localhost_merge_into_one_dataset(sweep_file, reference, tmp_path):
     out, port = tmp_path / "out", _free_port()
     procs = [subprocess.Popen(_cli(sweep_file, "--out", out, "--coordinator", f"localhost:{port}",
