@@ -86,6 +86,13 @@ def test_a_footpads_ratio_is_traced_and_equals_its_own_config():
         assert lift[1, j] == pytest.approx(float(ref["lift"][0]), rel=1e-5)  # float32, other batch shape
 
 
+def test_bootstrap_intervals_are_reproducible():
+    params = [uncertainty.Parameter("a", "a", 0.0, 1.0), uncertainty.Parameter("b", "b", 0.0, 1.0)]
+    y = np.random.default_rng(1).random(16 * 4)
+    first, again = uncertainty.indices(y, params, 0), uncertainty.indices(y, params, 0)
+    assert all(np.array_equal(first[k], again[k]) for k in first)
+
+
 def test_readings_are_equally_likely():
     p = uncertainty.Parameter("water.hydrostatic", "water.hydrostatic", readings=("always", "stroke"))
     assert list(p.values(np.array([0.0, 0.49, 0.5, 0.999, 1.0]))) == ["always", "always", "stroke", "stroke",

@@ -133,7 +133,8 @@ def indices(y: np.ndarray, params: list[Parameter], seed: int) -> dict[str, np.n
     if not np.all(np.isfinite(y)) or np.ptp(y) == 0:
         nan = np.full(len(params), np.nan)
         return {"S1": nan, "S1_conf": nan, "ST": nan, "ST_conf": nan}
-    res = sobol.analyze(problem(params), y, calc_second_order=False, seed=seed)
+    # SALib seeds its bootstrap only for a truthy seed (0 would mean numpy's global state): seed + 1.
+    res = sobol.analyze(problem(params), y, calc_second_order=False, seed=seed + 1)
     return {k: np.asarray(res[k], float) for k in ("S1", "S1_conf", "ST", "ST_conf")}
 
 
