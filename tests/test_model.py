@@ -148,3 +148,35 @@ def test_pad_angle_moves_lift_the_same_in_mjx_and_the_reduced_model():
     assert abs(m1 - m0) > 0.02 * abs(m0)  # the tilt matters
     # Both models see the tilt alike: their lift changes agree to the models' own 3.2% (docs/validation.md).
     assert (m1 - m0) == pytest.approx(r1 - r0, rel=0.1)
+
+
+def test_rear_pair_takes_its_own_crank_height_and_pad_angle():
+    """robot.rear: the rear shaft and rockers sit at their own depth, the rear pads at their own angle (closed
+    form per pair, MuJoCo's kinematics at the reference pose); null is the front's value, MJCF bit for bit."""
+    from wr_jax.kinematics import pad_axes_torso
+    from wr_jax.model import build_mjcf, leg_reference_angles
+
+    base = config.from_dict({})
+    assert build_mjcf(config.with_overrides(base, {"robot.rear.h_com": base.robot.h_com,
+                                                   "robot.rear.pad_angle": base.robot.pad_angle})) == build_mjcf(base)
+    cfg = config.with_overrides(base, {"robot.pad_angle": 5.0, "robot.rear.h_com": 0.02,
+                                       "robot.rear.pad_angle": -12.0})
+    mj, lay = compile_model(cfg)
+    d = mujoco.MjData(mj)
+    mujoco.mj_kinematics(mj, d)
+    r = cfg.robot
+    for k, (name, phi) in enumerate(zip(LEGS, leg_reference_angles(base.gait.left_right_phase), strict=True)):
+        rear = name.startswith("rear")
+        depth, angle = (0.02, -12.0) if rear else (r.h_com, 5.0)
+        pose = leg_pose(phi, links_of(cfg))
+        foot = np.asarray(pose.foot)
+        x_o = -r.l_com if rear else r.links.l7 - r.l_com
+        side = r.leg_width / 2 * (1 if "left" in name else -1)
+        np.testing.assert_allclose(d.site_xpos[lay.pad_site[k]], [x_o - foot[0], side, -depth + foot[1]], atol=1e-8)
+        n = d.site_xmat[lay.pad_site[k]].reshape(3, 3)[:, 2]
+        np.testing.assert_allclose(n, np.asarray(pad_axes_torso(float(pose.coupler_angle), np.radians(angle)))[:, 2],
+                                   atol=1e-8)
+    with pytest.raises(config.ConfigError, match="model: reduced needs the rear pair like the front"):
+        from wr_jax import reduced
+
+        reduced.fixed_base(cfg, 9.0, 0.05, "rigid")

@@ -14,6 +14,8 @@ from wr_jax import config, pitch_model, traces
 from wr_jax.model import compile_model
 from wr_jax.search import grid_search
 
+FAST_PITCH = {"sim": {"warmup_cycles": 0.5, "average_cycles": 1}}
+
 
 def _ode_failure(m0, k, inertia, limit, t_end=5.0):
     """The linear model integrated numerically: first time |theta| reaches the limit (NaN if never)."""
@@ -171,3 +173,60 @@ def test_the_tail_plate_pushes_the_tail_up_and_holds_the_pitch():
 def test_pitch_model_refuses_bad_input(args, needle, capsys):
     assert pitch_model.main(args) == 2
     assert needle in capsys.readouterr().err
+
+
+def test_rear_pair_set_lower_is_the_rear_legs_run_lower():
+    """robot.rear.h_com deeper by d = the rear legs of the unchanged robot at a COM height d lower (the fixed
+    base's water sees only where the pads are); the front legs keep the unchanged robot's lift."""
+    h, d, run = 0.05, 0.006, {"frequency": 9.7}
+    ref = grid_search({**FAST_PITCH, "run": run, "sweep": {"height": [h, h - d]}}, quiet=True, explorer=False)
+    low = grid_search({**FAST_PITCH, "run": {**run, "height": h}, "robot": {"rear": {"h_com": 0.011 + d}}},
+                      quiet=True, explorer=False)
+    legs, same = low["leg_lift"].values.reshape(4), ref["leg_lift"].values
+    assert abs(same[1, 2:] / same[0, 2:] - 1).min() > 0.03  # 6 mm matters
+    # float32 programs of two different models: 6.1e-6 measured.
+    np.testing.assert_allclose(legs[:2], same[0, :2], rtol=2e-5)
+    np.testing.assert_allclose(legs[2:], same[1, 2:], rtol=2e-5)
+
+
+def test_symmetric_load_cancels_the_lift_moment_but_not_the_thrusts():
+    """COM midway between the crank axes: the pairs' lifts pull with equal and opposite arms, so the water's
+    pitch moment does not depend on the wheelbase l7.  With the pairs in phase (pace) that holds at every
+    instant (max and min too); 90 degrees apart only on average.  What is left is not zero (0.17 N m nose up
+    at 9.7 Hz, 50 mm): the thrust acts below the COM and each pad lifts ahead of its own crank axis — why a
+    symmetric load does not give a level mean in this robot (docs/pitch.md)."""
+    out = {}
+    for l7 in (0.17325, 0.21):
+        ds = grid_search({**FAST_PITCH, "run": {"frequency": 9.7, "height": 0.05},
+                          "robot": {"links": {"l7": l7}, "l_com": l7 / 2}, "sweep": {"gait": [0.0, 90.0]}},
+                         quiet=True, explorer=False)
+        out[l7] = {k: ds[k].values for k in ("pitch_moment", "pitch_moment_max", "pitch_moment_min")}
+    a, b = out[0.17325], out[0.21]
+    np.testing.assert_allclose(b["pitch_moment"], a["pitch_moment"], rtol=1e-4)  # 2.1e-5 measured
+    for k in ("pitch_moment_max", "pitch_moment_min"):
+        assert b[k][0] == pytest.approx(a[k][0], rel=1e-4)  # pace: 4.1e-6 measured
+        assert abs(b[k][1] / a[k][1] - 1) > 0.05  # 90 degrees: 7.7% and 20% apart
+    assert (a["pitch_moment"] > 0.1).all()
+
+
+def test_pitch_map_draws_over_another_axis_when_the_com_is_not_swept(tmp_path):
+    """The map's x axis: the COM offset where swept, else the first other numeric axis with its units."""
+    import matplotlib.pyplot as plt
+    import xarray as xr
+
+    from wr_jax import plots, search
+
+    coords = {"frequency": [7.0, 9.0], "robot.rear.pad_angle": [-40.0, 0.0], "footpad": ["rigid"]}
+    ds = xr.Dataset({"outcome": (tuple(coords), np.array([[[0], [2]], [[2], [2]]])),
+                     "failure_time": (tuple(coords), np.array([[[np.nan], [0.1]], [[0.2], [0.1]]]))},
+                    coords=coords, attrs={"experiment": "pitch"})
+    ds["robot.rear.pad_angle"].attrs["units"] = "deg"
+    assert plots.pitch_x_axis(ds) == "robot.rear.pad_angle"
+    assert "pitch_map.png" in search.written_figures(ds)
+    fig = plots.pitch_map(ds)
+    assert fig.axes[0].get_xlabel() == "rear.pad_angle (deg)"
+    plt.close(fig)
+    with_com = ds.expand_dims(com=[0.1, 0.2]).transpose("frequency", "robot.rear.pad_angle", "footpad", "com")
+    assert plots.pitch_x_axis(with_com) == "com"
+    assert plots.pitch_x_axis(ds.isel({"robot.rear.pad_angle": [0]})) is None  # frequency alone: no map
+    assert "pitch_map.png" not in search.written_figures(ds.isel({"robot.rear.pad_angle": [0]}))

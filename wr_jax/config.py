@@ -118,6 +118,14 @@ class Tail(_Frozen):
         return self
 
 
+class Rear(_Frozen):
+    """The rear pair's own geometry (issue 16), to tune the pitch: null = the front pair's value."""
+
+    h_com: float | None = Field(None, description="rear crank axis below the COM (m); null: robot.h_com")
+    pad_angle: float | None = Field(None, ge=-45.0, le=45.0, description="the rear pads' mounting angle (deg); "
+                                    "null: robot.pad_angle")
+
+
 class Robot(_Frozen):
     mass: float = Field(0.06163, gt=0, description="total mass (kg); the torso gets the rest")
     inertia: Inertia = Inertia()
@@ -126,10 +134,11 @@ class Robot(_Frozen):
     length: float = Field(0.30, gt=0, description="body length (m), for the torso geom only")
     width: float = Field(0.0632, gt=0, description="body width (m), for the torso geom only")
     l_com: float = Field(0.129, description="COM ahead of the rear crank axis (m)")
-    h_com: float = Field(0.011, description="crank axes below the COM (m)")
+    h_com: float = Field(0.011, description="crank axes below the COM (m); the rear's may differ (robot.rear)")
     pad_angle: float = Field(0.0, ge=-45.0, le=45.0, description="the pad's mounting angle on the coupler (deg), "
                              "about the hinge axis in the coupler angle's sense; 0: the paper's pad, normal as "
-                             "Fig. 3 draws it")
+                             "Fig. 3 draws it; the rear pads' may differ (robot.rear)")
+    rear: Rear = Rear()
     leg_width: float = Field(0.05375, gt=0, description="W_a: lateral distance between leg planes (m)")
     crank_armature: float = Field(
         1e-7, ge=0, description="reflected rotor inertia on each crank (kg m^2); keeps M well conditioned"
@@ -143,6 +152,16 @@ class Robot(_Frozen):
         if legs >= self.mass:
             raise ValueError(f"robot.mass = {self.mass} kg is not more than the leg parts' {legs:.5g} kg")
         return self
+
+    @property
+    def crank_heights(self) -> tuple[float, float]:
+        """(front, rear) crank axis below the COM (m)."""
+        return self.h_com, self.h_com if self.rear.h_com is None else self.rear.h_com
+
+    @property
+    def pad_angles(self) -> tuple[float, float]:
+        """(front, rear) pad mounting angle (deg)."""
+        return self.pad_angle, self.pad_angle if self.rear.pad_angle is None else self.rear.pad_angle
 
     @property
     def torso_mass(self) -> float:
@@ -519,6 +538,14 @@ class Config(_Frozen):
         if self.derivatives and (self.experiment != "fixed" or self.model != "full" or self.backend != "mjx"):
             raise ValueError(f"derivatives need experiment fixed, model full and backend mjx "
                              f"(this config: {self.experiment}, {self.model}, {self.backend})")
+        return self
+
+    @model_validator(mode="after")
+    def _reduced_pairs_alike(self):
+        r = self.robot
+        if self.model == "reduced" and (r.crank_heights[0] != r.crank_heights[1] or r.pad_angles[0] != r.pad_angles[1]):
+            raise ValueError(f"model: reduced needs the rear pair like the front (robot.rear = {r.rear.model_dump()}; "
+                             "allowed: null or the front's robot.h_com / robot.pad_angle; or model: full)")
         return self
 
     @model_validator(mode="after")

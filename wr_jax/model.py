@@ -2,9 +2,10 @@
 
 Frames: world and torso x forward, y left, z up; the torso frame sits at the robot's COM.  Each
 leg lives in a vertical plane y = +-W_a/2 whose (u, z) coordinates (see ``kinematics``) map to
-the torso as x = x_O - u, z = -h_com + z, with x_O the crank axis (front: l7 - l_com,
-rear: -l_com).  Every body is written at the reference pose (all cranks at their reference
-angle, every joint zero), so the loop closures hold exactly at qpos = 0.
+the torso as x = x_O - u, z = -h + z, with x_O the crank axis (front: l7 - l_com,
+rear: -l_com) and h its depth below the COM (``robot.crank_heights``: front, rear).  Every body
+is written at the reference pose (all cranks at their reference angle, every joint zero), so the
+loop closures hold exactly at qpos = 0.
 
 One motor drives one *shaft* body carrying the left and the right crank arm, which is what
 "double-sided four-bar" means mechanically: one hinge, arms ``gait.left_right_phase`` apart.
@@ -99,7 +100,8 @@ def build_mjcf(cfg: Config, torso_inertia=None) -> str:
     def leg_bodies(leg: int, side_y: float):
         pose = leg_pose(phi_ref[leg], links)
         a, b, f = (np.asarray(p) for p in (pose.crank_pin, pose.rocker_pin, pose.foot))
-        lateral, yaxis, n = np.asarray(pad_axes_torso(pose.coupler_angle, np.radians(r.pad_angle))).T
+        mount = np.radians(r.pad_angles[LEG_MOTOR[leg]])
+        lateral, yaxis, n = np.asarray(pad_axes_torso(pose.coupler_angle, mount)).T
         name = LEGS[leg]
         coupler = f"""
           <body name="{name}_coupler" pos="{-a[0]:.9g} {side_y:.9g} {a[1]:.9g}">
@@ -113,6 +115,7 @@ def build_mjcf(cfg: Config, torso_inertia=None) -> str:
 
     def mechanism(m: int, x_o: float) -> tuple[str, str, str]:
         arms, rockers, loops = [], [], []
+        depth = r.crank_heights[m]
         for side, side_y in ((0, half_w), (1, -half_w)):
             leg = 2 * m + side
             coupler, a, b = leg_bodies(leg, side_y)
@@ -122,7 +125,7 @@ def build_mjcf(cfg: Config, torso_inertia=None) -> str:
             )
             c = np.array([links.l1, 0.0])
             rockers.append(f"""
-      <body name="{LEGS[leg]}_rocker" pos="{x_o - links.l1:.9g} {side_y:.9g} {-r.h_com:.9g}">
+      <body name="{LEGS[leg]}_rocker" pos="{x_o - links.l1:.9g} {side_y:.9g} {-depth:.9g}">
         <joint name="{LEGS[leg]}_rocker" type="hinge" axis="0 1 0"/>
         <geom type="capsule" size="0.002" fromto="0 0 0 {_xz(b - c)}" mass="{lm.rocker:.9g}"/>
       </body>""")
@@ -131,7 +134,7 @@ def build_mjcf(cfg: Config, torso_inertia=None) -> str:
                 f' anchor="{_xz(b - a)}"/>'
             )
         shaft = f"""
-      <body name="{MOTORS[m]}_shaft" pos="{x_o:.9g} 0 {-r.h_com:.9g}">
+      <body name="{MOTORS[m]}_shaft" pos="{x_o:.9g} 0 {-depth:.9g}">
         <joint name="{MOTORS[m]}_crank" type="hinge" axis="0 1 0" armature="{r.crank_armature:.9g}"/>
         {"".join(arms)}
       </body>"""
@@ -285,7 +288,7 @@ def _ancestors(mj: mujoco.MjModel, body: int) -> list[int]:
 def reach(cfg: Config) -> float:
     """COM height at which the lowest pad point just touches the surface (torso level)."""
     foot = np.asarray(leg_pose(np.linspace(0, 2 * np.pi, 721), links_of(cfg)).foot)
-    return float(cfg.robot.h_com - foot[:, 1].min() + cfg.water.radius)
+    return float(max(cfg.robot.crank_heights) - foot[:, 1].min() + cfg.water.radius)
 
 
 def legs_inertia(mj: mujoco.MjModel) -> np.ndarray:

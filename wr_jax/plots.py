@@ -247,20 +247,39 @@ def pitch_trajectories(tr: xr.Dataset, path: Path | None = None):
     return _trajectories(tr, "pitch", 180 / np.pi, "pitch angle, nose up (deg)", (-45, 45), path, ylim=(-90, 90))
 
 
+def _fmt(v) -> str:
+    """An axis value for a title: numbers compact, names as they are."""
+    return f"{v:g}" if isinstance(v, (int, float, np.number)) else str(v)
+
+
+def pitch_x_axis(ds: xr.Dataset) -> str | None:
+    """The pitch map's x axis: the COM offset where it is swept, else the first other numeric swept axis."""
+    dims = [d for d in ds["outcome"].dims if d != "frequency"] if "outcome" in ds else []
+    for d in ("com", "robot.l_com", *dims):
+        if d in dims and ds.sizes[d] > 1 and np.issubdtype(ds[d].dtype, np.number):
+            return d
+    return None
+
+
 def pitch_map(ds: xr.Dataset, path: Path | None = None):
-    """Outcome and time to failure over (COM offset x frequency), a panel per other categorical setting."""
-    com = "com" if "com" in ds["outcome"].dims else "robot.l_com"
-    keep = {com, "frequency"}
+    """Outcome and time to failure over (x axis x frequency), a panel per other small setting; x is the COM
+    offset where it is swept, else the first other numeric axis (a pad angle, a crank height)."""
+    xaxis = pitch_x_axis(ds)
+    keep = {xaxis, "frequency"}
     panels = [d for d in ds["outcome"].dims if d not in keep and ds.sizes[d] <= 4]
     out, note = _first_of_other_axes(ds["outcome"], keep | set(panels))
     fail = ds["failure_time"].sel({d: out[d].values for d in out.dims if d in ds["failure_time"].dims})
     labels = [dict(zip(panels, v, strict=True)) for v in np.ndindex(*[ds.sizes[d] for d in panels])] or [{}]
+    units = ds[xaxis].attrs.get("units", "")
+    scale = 1e3 if units == "m" else 1.0  # lengths in mm
+    xlabel = ("COM ahead of the rear crank axis" if xaxis in ("com", "robot.l_com") else xaxis.removeprefix("robot."))
+    xlabel += f" ({'mm' if units == 'm' else units})" if units else ""
     fig, axes = plt.subplots(1, len(labels), figsize=(4.6 * len(labels), 4), squeeze=False, sharey=True)
     t_max = float(np.nanmax(fail.values)) if np.isfinite(fail.values).any() else 1.0
     for ax, idx in zip(axes[0], labels, strict=True):
-        o = out.isel(idx).transpose("frequency", com)
-        f = fail.isel(idx).transpose("frequency", com)
-        x, y = o[com].values * 1e3, o["frequency"].values
+        o = out.isel(idx).transpose("frequency", xaxis)
+        f = fail.isel(idx).transpose("frequency", xaxis)
+        x, y = o[xaxis].values * scale, o["frequency"].values
         mesh = ax.pcolormesh(_edges(x), _edges(y), np.where(o.values == 0, np.nan, f.values), cmap="viridis",
                              vmin=0, vmax=t_max)
         for code, mark, colour in ((0, "o", "tab:green"), (1, "v", "tab:red"), (2, "^", "tab:orange"),
@@ -269,8 +288,9 @@ def pitch_map(ds: xr.Dataset, path: Path | None = None):
             if len(yy):
                 ax.plot(x[xx], y[yy], mark, color=colour, ms=7, ls="",
                         label={0: "steady", 1: "nose down", 2: "nose up", 3: "sank"}[code])
-        ax.set_xlabel("COM ahead of the rear crank axis (mm)")
-        ax.set_title(", ".join(f"{d.split('.')[-1]} {ds[d].values[i]:g}" for d, i in idx.items()), fontsize=8)
+        ax.set_xlabel(xlabel)
+        ax.set_title(", ".join(f"{d.removeprefix('robot.')} {_fmt(ds[d].values[i])}" for d, i in idx.items()),
+                     fontsize=8)
     axes[0][0].set_ylabel("running frequency (Hz)")
     fig.colorbar(mesh, ax=axes[0].tolist(), label="time to failure (s)")
     seen = {h.get_label(): h for ax in axes[0] for h in ax.get_legend_handles_labels()[0]}

@@ -24,7 +24,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .config import Config
+from .config import Config, ConfigError
 from .experiments import vertical as settle
 from .kinematics import LinkLengths, leg_pose, pad_axes_torso, to_torso
 from .model import leg_phases, links_of
@@ -58,6 +58,10 @@ def leg_force(phi, omega, height, body_velocity, ratio, cfg_tuple, n_strips):
 
 def _cfg_tuple(cfg: Config):
     r, w = cfg.robot, cfg.water
+    if r.rear.h_com not in (None, r.h_com) or r.rear.pad_angle not in (None, r.pad_angle):
+        # One leg's series stands for all four: the pairs must be alike.
+        raise ConfigError(f"model: reduced needs the rear pair like the front: robot.rear = {r.rear.model_dump()} "
+                          "(allowed: null or the front's robot.h_com / robot.pad_angle; use model: full)")
     return (links_of(cfg), r.links.l7 - r.l_com, r.h_com, w.radius, w.drag_coefficient, w.density, w.gravity,
             float(w.hydrostatic == "stroke"), float(w.compliant_shape == "band"), float(np.radians(r.pad_angle)))
 
@@ -203,7 +207,6 @@ def vertical(cfg: Config, frequency, height, footpad, velocity=0.0) -> dict[str,
 
 def run_grid(cfg: Config, design) -> dict[str, np.ndarray]:
     """Flat per-point results (design order) of ``model: reduced`` over the run axes of the sweep."""
-    from .config import ConfigError
     from .grid import as_design
 
     design = as_design(design)

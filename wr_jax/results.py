@@ -29,7 +29,9 @@ EXTRA_DIMS = {"leg_lift": ("leg", list(LEGS)),
 COORD_UNITS = {"frequency": "Hz", "height": "m", "velocity": "m/s", "roll": "deg",
                "inertia": "kg m^2", "robot.inertia.roll": "kg m^2", "gait": "deg or name", "robot.mass": "kg",
                "pitch": "deg", "speed": "m/s", "com": "m", "robot.l_com": "m", "robot.tail.length": "m",
-               "robot.tail.mass": "kg", "robot.inertia.pitch": "kg m^2", "gait.front_rear_phase": "deg"}
+               "robot.tail.mass": "kg", "robot.inertia.pitch": "kg m^2", "gait.front_rear_phase": "deg",
+               "robot.h_com": "m", "robot.rear.h_com": "m", "robot.pad_angle": "deg", "robot.rear.pad_angle": "deg",
+               "robot.tail.plate_radius": "m", "robot.tail.stiffness": "N m/rad"}
 
 
 def _coords(design: Design) -> tuple[list[str], list[int], dict]:

@@ -25,8 +25,8 @@ FIGURES = {
         ("pendulum.png", plots.pendulum, {"f_max"}),
         ("roll_map.png", plots.roll_map, {"frequency", "inertia"}),
     ],
-    "pitch": [("pitch_map.png", plots.pitch_map, {"frequency", "com"})],
-    "free": [("pitch_map.png", plots.pitch_map, {"frequency", "com"}),
+    "pitch": [("pitch_map.png", plots.pitch_map, {"frequency", "pitch_x"})],
+    "free": [("pitch_map.png", plots.pitch_map, {"frequency", "pitch_x"}),
              ("forward_speed.png", plots.forward_speed, {"frequency"})],
 }
 TRAJECTORY_FIGURES = {"vertical": ("height_vs_time.png", plots.height_trajectories),
@@ -106,4 +106,5 @@ def _interactive() -> bool:
 def written_figures(ds: xr.Dataset) -> list[str]:
     """Names of the figures ``grid_search`` draws for this dataset."""
     have = set(ds.dims) | set(ds.data_vars) | ({"derivatives"} if plots.derivative_names(ds) else set())
+    have |= {"pitch_x"} if plots.pitch_x_axis(ds) else set()  # the pitch map's x: the COM offset or another axis
     return [name for name, _, need in FIGURES[ds.attrs["experiment"]] if need <= have]

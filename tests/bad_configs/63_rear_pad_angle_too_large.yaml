@@ -1,0 +1,2 @@
+# expect: robot.rear.pad_angle
+robot: {rear: {pad_angle: 60}}
