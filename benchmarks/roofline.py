@@ -1,6 +1,6 @@
 """Where one chunk's time goes: XLA's cost analysis, a roofline fraction and the top kernels.
 
-``python -m benchmarks.roofline [--batch N] [--steps N] [--out FILE] [--trace-dir DIR]``
+``python -m benchmarks.roofline [--batch N] [--steps N] [--out FILE] [--trace-dir DIR] [--set KEY=VALUE]``
 
 For the suite's workload (10 Hz fixed base, both pads, 16 strips) at one batch size:
 
@@ -28,7 +28,7 @@ from pathlib import Path
 import jax
 
 from wr_jax import batch as wr_batch
-from wr_jax import engine, grid
+from wr_jax import config, engine, grid
 
 from .suite import _workload, write_result
 
@@ -74,8 +74,8 @@ def top_kernels(trace_dir: Path, n: int = 12) -> list[dict]:
     return [{"name": k, "us": v, "share": v / total} for k, v in top] if total else []
 
 
-def measure(batch: int, steps: int, trace_dir: Path | None = None, log=print) -> dict:
-    cfg = _workload(batch, steps)
+def measure(batch: int, steps: int, trace_dir: Path | None = None, log=print, overrides: dict | None = None) -> dict:
+    cfg = _workload(batch, steps, overrides)
     ax = grid.axes(cfg)
     program, info = _program_of(cfg, ax)
     c = cost(program)
@@ -87,7 +87,7 @@ def measure(batch: int, steps: int, trace_dir: Path | None = None, log=print) ->
            "steps": steps, "env_steps_per_s": rate, "compile_s": info.compile_s,
            "flops_per_env_step": c["flops"] / batch, "bytes_per_env_step": c["bytes_accessed"] / batch,
            "transcendentals_per_env_step": c["transcendentals"] / batch,
-           "bytes_per_sim": info.bytes_per_sim}
+           "bytes_per_sim": info.bytes_per_sim, "overrides": overrides or {}}
     out["achieved_bytes_per_s"] = rate * out["bytes_per_env_step"]
     out["achieved_flops"] = rate * out["flops_per_env_step"]
     peak = peak_for(dev.device_kind)
@@ -121,14 +121,17 @@ def main(argv=None) -> int:
     ap.add_argument("--profile", action="store_true", help="also trace one run and list the top kernels")
     ap.add_argument("--trace-dir", help="where the profile goes (default a temporary folder)")
     ap.add_argument("--out", help="JSON file (default benchmarks/results/roofline-<time>.json)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a setting of the workload, e.g. --set sim.matmul_precision=default")
     args = ap.parse_args(argv)
+    overrides = config.set_values(args.set)
     log = lambda m: print(m, file=sys.stderr, flush=True)  # noqa: E731
     res = []
     for b in args.batch:
         trace = None
         if args.profile and b == args.batch[-1]:
             trace = Path(args.trace_dir) if args.trace_dir else Path(tempfile.mkdtemp(prefix="wr_trace_"))
-        res.append(measure(b, args.steps, trace, log))
+        res.append(measure(b, args.steps, trace, log, overrides))
     write_result({"roofline": res}, args.out, "roofline")
     return 0
 

@@ -33,7 +33,7 @@ def _workload(batch: int, steps: int, overrides: dict | None = None, backend: st
     cycles = steps * dt * FREQ
     if cycles < 1:
         raise ValueError(f"{steps} steps of {dt} s are less than one 10 Hz cycle")
-    heights = np.round(np.linspace(0.03, 0.08, max(batch // 2, 1)), 6).tolist()
+    heights = np.round(np.linspace(0.03, 0.08, max(batch // 2, 1)), 9).tolist()  # distinct up to 131 k
     pads = ["rigid", "compliant"] if batch > 1 else ["rigid"]
     cfg = config.from_dict({"backend": backend, "run": {"frequency": FREQ},
                             "sim": {"chunk_size": batch, "warmup_cycles": cycles - 1, "average_cycles": 1}})

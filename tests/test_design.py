@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from conftest import fast_config
 
-from wr_jax import config, grid, optimize, sensitivity
+from wr_jax import config, engine, grid, optimize, sensitivity
 from wr_jax.search import grid_search
 
 # Two points, nine parameters, float64: the derivative program compiles once for the module.
@@ -103,3 +103,21 @@ def test_optimize_improves_the_objective_and_keeps_the_constraint(tmp_path):
     assert all(p.exists() for p in written)
     again = config.load(tmp_path / "design.yaml")
     assert again.water.radius == pytest.approx(best.theta[0]) and again.robot.links.l2 == pytest.approx(best.theta[1])
+
+
+@pytest.mark.slow
+def test_lowest_frequency_that_carries_the_weight_is_where_the_lift_crosses_it():
+    """objective: frequency at a fixed height: the optimum is the root of lift(f) = weight, which the sweep
+    engine's own lift confirms from both sides (0.05 Hz below: short of the weight; above: over it)."""
+    cfg = fast_config(run={"frequency": 9.0, "height": 0.05},
+                      optimize={"objective": "frequency", "goal": "minimize", "bounds": {"frequency": [5.0, 12.0]},
+                                "starts": 1, "max_iterations": 20})
+    out = optimize.run(cfg)
+    best = out.best
+    assert best.gradient["frequency"].tolist() == [1.0]
+    assert best.values["lift"] == pytest.approx(out.min_lift, rel=1e-4)
+    f = best.values["frequency"]
+    swept = config.with_overrides(cfg, {}, keep_sweep=False).model_copy(
+        update={"sweep": {"frequency": [round(f - 0.05, 4), round(f + 0.05, 4)]}})
+    flat, _ = engine.run(swept, grid.design(swept), quiet=True)
+    assert flat["lift"][0] < out.min_lift < flat["lift"][1]

@@ -83,3 +83,14 @@ def test_native_backend_matches_mjx(tiny_sweep):
     for k in ("lift", "thrust", "lift_max", "lift_min"):
         np.testing.assert_allclose(nat[k], flat[k], atol=2e-3 * scale, err_msg=k)
     assert nat["loop_gap_max"].max() < 0.5e-3
+
+
+def test_float32_matrix_products_are_traced_at_full_precision():
+    """sim.matmul_precision (default highest) reaches every dot of the compiled sweep program: a GPU's
+    default is TF32, under which the 2 ms step of configs/million.yaml diverged (benchmarks/README.md)."""
+    cfg = fast_config(sweep={"frequency": [9.0]})
+    engine.run(cfg, grid.design(cfg), quiet=True)
+    programs = [p for k, p in batch._COMPILED.items() if k[-1] == "highest"]
+    dots = [line for p in programs for line in p.as_text().splitlines() if " dot(" in line]
+    assert programs and dots
+    assert all("operand_precision={highest,highest}" in line for line in dots), dots[0]

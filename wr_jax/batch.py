@@ -78,7 +78,9 @@ def compiled(static: Static, varying, *args, before_compile=None):
     come from the persistent compilation cache on disk).
     """
     shapes = tuple((x.shape, str(x.dtype)) for x in jax.tree_util.tree_leaves(args))
-    key = (static, varying, jax.tree_util.tree_structure(args), shapes, jax.local_device_count())
+    # The matmul precision is read at trace time (engine.precision's context): part of the key.
+    key = (static, varying, jax.tree_util.tree_structure(args), shapes, jax.local_device_count(),
+           jax.config.jax_default_matmul_precision)
     if key in _COMPILED:
         return _COMPILED[key], False
     if before_compile is not None:

@@ -256,6 +256,12 @@ class Sim(_Frozen):
         True, description="add the -Jdot qdot term MJX's connect rows lack (see rollout)"
     )
     precision: Literal["float32", "float64"] = Field("float32", json_schema_extra=NOT_SWEPT)
+    # On NVIDIA GPUs XLA's default float32 matrix product is TF32 (10-bit mantissa): at a 2 ms step
+    # (configs/million.yaml) 999 997 of 10^6 runs went non-finite on an H100, all finite at highest,
+    # which cost 1.7% of the speed there (benchmarks/README.md).  A CPU computes float32 in full either way.
+    matmul_precision: Literal["highest", "default"] = Field(
+        "highest", description="float32 matrix products: highest (full float32) or default (the device's: TF32 "
+        "on NVIDIA GPUs); no effect on a CPU", json_schema_extra=NOT_SWEPT)
     warmup_cycles: float = Field(1.0, ge=0, description="crank cycles discarded before averaging")
     average_cycles: int = Field(3, ge=1, description="whole crank cycles averaged over")
     chunk_size: int | Literal["auto"] = Field("auto", description="simulations per compiled batch",
@@ -437,8 +443,9 @@ def design_key(name: str, where: str = "") -> str:
 class Optimize(_Frozen):
     """Gradient-based design (``wr-jax optimize``): a statistic at the run point, within bounds."""
 
-    objective: Literal["lift", "thrust", "power", "lift_per_watt"] = Field(
-        "lift_per_watt", description="the fixed-base statistic to optimise (power: both motors, W)")
+    objective: Literal["lift", "thrust", "power", "lift_per_watt", "frequency"] = Field(
+        "lift_per_watt", description="the fixed-base statistic to optimise (power: both motors, W), or the running "
+        "frequency itself (then a design parameter in bounds: with min_lift, the lowest frequency that carries it)")
     goal: Literal["maximize", "minimize"] = Field("maximize", description="maximise or minimise the objective")
     bounds: dict[str, tuple[float, float]] = Field(
         default_factory=dict, description="design parameter (key or short name) -> [low, high], in its units")
@@ -459,6 +466,13 @@ class Optimize(_Frozen):
                 raise ValueError(f"{name} = [{lo}, {hi}]: low must be below high")
             out[key] = (lo, hi)
         return out
+
+    @model_validator(mode="after")
+    def _frequency_is_free(self):
+        if self.objective == "frequency" and "run.frequency" not in self.bounds:
+            raise ValueError(f"objective: frequency needs frequency in bounds (got {', '.join(self.bounds) or 'none'}; "
+                             "e.g. bounds: {frequency: [5, 12], height: [0.03, 0.08]})")
+        return self
 
 
 UNCERTAIN_STATISTICS = ("lift", "thrust", "lift_max", "lift_min", "pitch_moment")

@@ -50,9 +50,12 @@ def dtype_of(cfg: Config):
     return jnp.float64 if cfg.sim.precision == "float64" else jnp.float32
 
 
+@contextlib.contextmanager
 def precision(cfg: Config):
-    """A context in which JAX computes at the config's precision (float64 needs x64 on, only there)."""
-    return jax.enable_x64(cfg.sim.precision == "float64")
+    """A context in which JAX traces and computes at the config's precision: float64 needs x64 on (only
+    there), and float32 matrix products at ``sim.matmul_precision`` (a GPU's default is TF32)."""
+    with jax.enable_x64(cfg.sim.precision == "float64"), jax.default_matmul_precision(cfg.sim.matmul_precision):
+        yield
 
 
 # Set by the command line's Ctrl-C handler: the chunk loop stops after the chunk in flight (an

@@ -3,6 +3,8 @@
 The objective (``optimize.objective``, e.g. lift per watt) and the constraint lift >= the
 weight (``optimize.min_lift``) are fixed-base statistics at the config's run point
 (frequency, COM height, footpad); the design parameters are those in ``optimize.bounds``.
+The objective may be the running frequency itself (a parameter then): with the frequency and
+the height free, the lowest frequency at which the lift reaches the weight at some height.
 Each evaluation is one run of the compiled jvp program (``wr_jax.sensitivity``): the values
 and their exact derivatives with respect to every parameter, so SLSQP (scipy.optimize) gets
 the objective's and the constraint's gradients for the price of about one run per parameter.
@@ -76,8 +78,12 @@ def evaluate(cfg: Config, keys: list[str], theta, start: int = 0) -> Evaluation:
 
     c = _point(cfg, keys, theta)
     values, derivs = derivatives(c, design(c), keys)
-    return Evaluation(start, np.asarray(theta, float), {k: float(v[0]) for k, v in values.items()},
-                      {k: np.asarray(d[0], float) for k, d in derivs.items()})
+    values = {k: float(v[0]) for k, v in values.items()}
+    gradient = {k: np.asarray(d[0], float) for k, d in derivs.items()}
+    # The frequency as an objective: its own value, gradient the unit vector of its parameter.
+    values["frequency"] = float(c.run.frequency)
+    gradient["frequency"] = np.array([float(k == "run.frequency") for k in keys])
+    return Evaluation(start, np.asarray(theta, float), values, gradient)
 
 
 def starts(cfg: Config, keys: list[str]) -> np.ndarray:
@@ -169,7 +175,8 @@ def write(out: Outcome, folder: Path) -> list[Path]:
     plots.optimize_history([(e.start, e.values[objective]) for e in out.history], objective,
                            folder / "history.png")
     compare = _compare(out.cfg, best)
-    out.engine_lift = float(compare["optimised"]["lift"][len(compare["optimised"]["lift"]) // 2])
+    at_best = np.argmin(abs(compare["optimised"]["frequency"] - best.run.frequency))
+    out.engine_lift = float(compare["optimised"]["lift"][at_best])
     plots.before_after(compare, out.min_lift, folder / "before_after.png")
     return [design, folder / "history.csv", folder / "history.png", folder / "before_after.png"]
 
@@ -182,7 +189,8 @@ def _compare(start: Config, best: Config, n_freq: int = 7) -> dict:
     from .model import links_of
 
     f0 = start.run.frequency
-    freqs = np.linspace(0.7 * f0, 1.3 * f0, n_freq).round(3).tolist()
+    # Around the start's frequency, and the optimum's own (the engine's check of it).
+    freqs = sorted({*np.linspace(0.7 * f0, 1.3 * f0, n_freq).round(3).tolist(), round(best.run.frequency, 6)})
     out = {}
     for label, c in (("start", start), ("optimised", best)):
         foot = np.asarray(leg_pose(np.linspace(0, 2 * np.pi, 181), links_of(c)).foot)
@@ -195,7 +203,7 @@ def _compare(start: Config, best: Config, n_freq: int = 7) -> dict:
 def summary(out: Outcome) -> str:
     opt = out.cfg.optimize
     first, best = out.history[0], out.best
-    units = {"lift": "N", "thrust": "N", "power": "W", "lift_per_watt": "N/W"}[opt.objective]
+    units = {"lift": "N", "thrust": "N", "power": "W", "lift_per_watt": "N/W", "frequency": "Hz"}[opt.objective]
     lines = [f"{opt.goal} {opt.objective}: {first.values[opt.objective]:.5g} -> {best.values[opt.objective]:.5g} "
              f"{units} ({out.evaluations} evaluations, {len(out.ends)} starts, {out.wall_s:.1f} s)"]
     for j, key in enumerate(out.keys):
@@ -235,7 +243,7 @@ def main(argv: list[str] | None = None) -> int:
     folder = Path(args.out) if args.out else Path("sweeps") / cfg.name / "optimize"
     written = write(out, folder)
     print(summary(out))
-    print(f"  the sweep engine's own run of the optimised design at {cfg.run.frequency:g} Hz "
+    print(f"  the sweep engine's own run of the optimised design at {out.best.values['frequency']:.5g} Hz "
           f"(float32): lift {out.engine_lift:.4f} N")
     print(f"wrote {folder}/: " + ", ".join(p.name for p in written))
     return 0

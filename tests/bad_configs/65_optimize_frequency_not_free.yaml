@@ -1,0 +1,3 @@
+# expect: objective: frequency needs frequency in bounds
+experiment: fixed
+optimize: {objective: frequency, goal: minimize, bounds: {radius: [0.015, 0.025]}}
