@@ -121,3 +121,22 @@ def test_lowest_frequency_that_carries_the_weight_is_where_the_lift_crosses_it()
         update={"sweep": {"frequency": [round(f - 0.05, 4), round(f + 0.05, 4)]}})
     flat, _ = engine.run(swept, grid.design(swept), quiet=True)
     assert flat["lift"][0] < out.min_lift < flat["lift"][1]
+
+
+def test_free_body_steady_height_derivatives():
+    """vertical: the crank axes lower by d and the start higher by d is the same run, d higher — so
+    d steady height / d h_com + d / d initial height = 1 (two routes: the compiled model's moved bodies, the
+    traced start); the start is nearly forgotten after 1 s; AD = central differences for the pad radius and
+    the mass (same compiled program, float64)."""
+    cfg = config.from_dict({"experiment": "vertical", "sim": {"precision": "float64"},
+                            "run": {"frequency": 9.7, "height": 0.074}, "vertical": {"max_time": 1.0}})
+    design = grid.design(cfg)
+    keys = ["robot.h_com", "run.height", "water.radius", "robot.mass"]
+    values, ad = sensitivity.derivatives(cfg, design, keys)
+    fd = sensitivity.finite_differences(cfg, design, keys, 1e-4)["steady_height"][0]
+    d = ad["steady_height"][0]
+    assert 0.07 < values["steady_height"][0] < 0.08  # docs/vertical.md: 73.3 mm at 9 Hz, 76.5 at 10 Hz
+    assert d[0] + d[1] == pytest.approx(1.0, abs=1e-5)  # 4.2e-7 measured (1.5 s)
+    assert abs(d[1]) < 0.05
+    np.testing.assert_allclose(d[2:], fd[2:], rtol=1e-3)  # 5e-6, 1.4e-5 measured
+    assert d[2] > 0 > d[3]  # a larger pad rides higher, a heavier body lower

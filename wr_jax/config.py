@@ -534,7 +534,7 @@ class Config(_Frozen):
     sampling: Sampling = Field(Sampling(), json_schema_extra=NOT_SWEPT)
     derivatives: list[str] = Field(
         default_factory=list, description="design parameters (keys or short names) whose derivatives the sweep "
-        "adds as d_<statistic>_d_<parameter> (forward-mode AD; the fixed experiment of the full model)",
+        "adds as d_<statistic>_d_<parameter> (forward-mode AD; the fixed and vertical experiments of the full model)",
         json_schema_extra=NOT_SWEPT)
     optimize: Optimize = Field(Optimize(), json_schema_extra=NOT_SWEPT)
     uncertainty: Uncertainty = Field(Uncertainty(), json_schema_extra=NOT_SWEPT)
@@ -549,9 +549,15 @@ class Config(_Frozen):
 
     @model_validator(mode="after")
     def _derivatives_possible(self):
-        if self.derivatives and (self.experiment != "fixed" or self.model != "full" or self.backend != "mjx"):
-            raise ValueError(f"derivatives need experiment fixed, model full and backend mjx "
+        if self.derivatives and (self.experiment not in ("fixed", "vertical") or self.model != "full"
+                                 or self.backend != "mjx"):
+            raise ValueError(f"derivatives need experiment fixed or vertical, model full and backend mjx "
                              f"(this config: {self.experiment}, {self.model}, {self.backend})")
+        if self.experiment == "vertical" and "run.frequency" in self.derivatives:
+            # docs/design.md: over a free body's long run the pads' entry and exit times drift with the
+            # frequency, which the time-stepped derivative does not follow (AD and differences disagree).
+            raise ValueError("derivatives: run.frequency of the vertical experiment's steady height is not offered "
+                             "(the pad events' drift over the run; docs/design.md): sweep frequency instead")
         return self
 
     @model_validator(mode="after")

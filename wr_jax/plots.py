@@ -113,7 +113,8 @@ def steady_height(ds: xr.Dataset, path: Path | None = None, min_initial: float =
     ax.set_title(f"steady state from initial heights >= {min_initial * 1e3:.0f} mm" + (f"\n{note}" if note else ""),
                  fontsize=9)
     ax.grid(alpha=0.3)
-    ax.legend()
+    if ax.get_legend_handles_labels()[0]:  # one unnamed footpad: nothing to tell apart
+        ax.legend()
     fig.tight_layout()
     return _save(fig, path)
 

@@ -35,6 +35,7 @@ from ._mjx import put_model
 from .batch import cast
 from .config import DESIGN_PARAMETERS, Config, ConfigError
 from .engine import dtype_of, precision
+from .experiments import vertical
 from .grid import Design
 from .groups import group_params, make_groups
 from .model import compile_model
@@ -46,7 +47,12 @@ STATISTICS = {
     "fixed": {"lift": ("N", "mean total lift"), "thrust": ("N", "mean total thrust"),
               "power": ("W", "mean mechanical power of both motors"),
               "lift_per_watt": ("N/W", "lift / power")},
+    # The free body: run to vertical.max_time without the settle stop (a stop at a detected cycle
+    # is a jump in time that a derivative cannot follow); the mean height over its last cycles.
+    "vertical": {"steady_height": ("m", "steady COM height (its mean over the last sim.average_cycles crank "
+                                  "cycles before vertical.max_time: end_height)")},
 }
+NEVER_SETTLES = 2**30  # settle_cycles of the free body's derivative runs
 BUILDER_STEP = 1e-3  # relative step of the builder's central differences (the arrays are smooth in it)
 
 
@@ -89,6 +95,8 @@ def _model64(c: Config, mj=None):
 
 def statistics(out: dict, experiment: str) -> dict:
     """The differentiated statistics from ``rollout.simulate``'s results (one run)."""
+    if experiment == "vertical":  # NaN where the body sank (no steady height to move)
+        return {"steady_height": jnp.where(out["outcome"] == vertical.SANK, jnp.nan, out["end_height"])}
     power = jnp.sum(out["motor_power"])
     return {"lift": out["lift"], "thrust": out["thrust"], "power": power, "lift_per_watt": out["lift"] / power}
 
@@ -101,6 +109,8 @@ def _programs(static, spec):
     key = (static, spec)
     if key not in _PROGRAMS:
         def value(floats, rest, p):
+            if static.experiment == "vertical":  # never "settled": every run goes to max_time
+                p = replace(p, settle_cycles=jnp.full_like(p.settle_cycles, NEVER_SETTLES))
             return statistics(simulate(_merge(floats, rest, spec), p, static), static.experiment)
 
         def with_tangents(floats, rest, p, d_floats, d_p):  # one point; tangents with a leading parameter axis

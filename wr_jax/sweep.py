@@ -117,10 +117,12 @@ def highlights(ds) -> list[str]:
             lines.append(f"largest forward speed reached, every run: {np.nanmin(v):.2f}-{np.nanmax(v):.2f} m/s")
     from .plots import derivative_names, elasticity
 
-    for name in derivative_names(ds):
+    stat = "steady_height" if exp == "vertical" else "lift"
+    for name in derivative_names(ds, stat):
         e, per_unit = elasticity(ds, name)
         what = "relative change per unit" if per_unit else "elasticity"
-        lines.append(f"  lift {what} to {ds[name].attrs['parameter']}: {float(e.min()):.3g} .. {float(e.max()):.3g}")
+        lines.append(f"  {stat.replace('_', ' ')} {what} to {ds[name].attrs['parameter']}: {float(e.min()):.3g} .. "
+                     f"{float(e.max()):.3g}")
     if exp == "roll" and "min_inertia" in ds:
         lines.append("pendulum minimum roll inertia: " + ", ".join(
             f"{f:g} Hz {v:.2e}" for f, v in zip(ds["frequency"].values, ds["min_inertia"].values, strict=True))

@@ -1,3 +1,3 @@
-# expect: derivatives need experiment fixed, model full
+# expect: derivatives need experiment fixed or vertical, model full
 experiment: roll
 derivatives: [radius]

@@ -37,6 +37,8 @@ VARIABLES = {
     "min_height": ("m", "lowest COM height reached"),
     "max_height": ("m", "highest COM height reached"),
     "final_height": ("m", "cycle-mean COM height of the last whole cycle"),
+    "end_height": ("m", "mean COM height over the last sim.average_cycles crank cycles before vertical.max_time "
+                   "(NaN for a run that ended earlier: settled, sank); the derivatives' steady height"),
     "tracking_error_rms": ("1", "RMS crank-speed error relative to the command (worse motor), whole run"),
     "loop_gap_max": common.VARIABLES["loop_gap_max"],
     "sim_time": ("s", "simulated time when the run ended"),
@@ -62,6 +64,8 @@ class VerticalStats(NamedTuple):
     sank: jax.Array
     t_end: jax.Array
     health: common.Health  # tracking and loop gap over the whole run
+    end_sum: jax.Array  # step-weighted height over the window before max_time (fractional steps at its edges)
+    end_w: jax.Array
 
 
 def init(dtype) -> VerticalStats:
@@ -73,6 +77,7 @@ def init(dtype) -> VerticalStats:
         cycle_min=jnp.full((), jnp.inf, dtype), last_mean=nan, last_amp=nan, stable=jnp.int32(0),
         settled=f, settle_time=nan, min_height=jnp.full((), jnp.inf, dtype),
         max_height=jnp.full((), -jnp.inf, dtype), flew=f, sank=f, t_end=z, health=common.health_init(dtype),
+        end_sum=z, end_w=z,
     )
 
 
@@ -121,7 +126,12 @@ def update(acc: VerticalStats, out, t, dt, params, state_ok) -> VerticalStats:
     acc = observe(acc, out.height, t, params.frequency, params.settle_tolerance,
                   params.settle_cycles.astype(jnp.int32), params.sink_height, params.reach)
     finite = state_ok & jnp.isfinite(out.pad_force).all() & jnp.isfinite(out.height)
-    return acc._replace(t_end=t + dt, health=common.health_update(acc.health, out, 1.0, finite))
+    # The last average_cycles before max_time, the step's overlap with it as its weight: smooth in the
+    # frequency and the horizon (as the fixed base's window), so a derivative follows the window's edges.
+    t1 = params.max_time
+    w = jnp.clip(jnp.minimum(t + dt, t1) - jnp.maximum(t, t1 - params.average_cycles / params.frequency), 0.0, dt) / dt
+    return acc._replace(t_end=t + dt, health=common.health_update(acc.health, out, 1.0, finite),
+                        end_sum=acc.end_sum + w * out.height, end_w=acc.end_w + w)
 
 
 def classify(acc: VerticalStats):
@@ -144,6 +154,8 @@ def finalize(acc: VerticalStats, params) -> dict[str, jax.Array]:
         "min_height": acc.min_height,
         "max_height": acc.max_height,
         "final_height": acc.last_mean,
+        # Complete only if the run reached max_time (the window's weights then sum to its length / dt).
+        "end_height": jnp.where(acc.t_end >= params.max_time, acc.end_sum / jnp.maximum(acc.end_w, 1e-30), nan),
     }, health["valid"])
     return {"outcome": outcome, **physics, "tracking_error_rms": health["tracking_error_rms"],
             "loop_gap_max": health["loop_gap_max"], "sim_time": acc.t_end, "valid": health["valid"],

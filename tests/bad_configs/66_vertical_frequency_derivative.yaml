@@ -1,0 +1,3 @@
+# expect: derivatives: run.frequency of the vertical experiment
+experiment: vertical
+derivatives: [frequency, radius]
