@@ -1,6 +1,6 @@
 """Gradient-based design against a grid search over the same parameters, in one run.
 
-``python -m benchmarks.design [CONFIG] [--grid 5,9] [--out FILE]``
+``python -m benchmarks.design [CONFIG] [--grid 5,9] [--batched] [--out FILE]``
 
 The gradient side is ``wr-jax optimize CONFIG`` (SLSQP with forward-mode gradients, its
 starts one after another).  The grid side runs every combination of ``--grid`` values per
@@ -59,19 +59,26 @@ def main(argv=None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("config", nargs="?", default="configs/design.yaml")
     ap.add_argument("--grid", default="5,9", help="grid values per parameter, comma-separated runs")
+    ap.add_argument("--batched", action="store_true", help="also the gradient with optimize.batch_starts (the "
+                    "starts together, one derivative call per round)")
     ap.add_argument("--out", help="JSON file (default benchmarks/results/design-<date>.json)")
     args = ap.parse_args(argv)
     cfg = config.load(args.config)
     optimize.check(cfg)
     res = {"config": args.config, "gradient": gradient(cfg), "grid": [grid_search(cfg, int(n))
-                                                                      for n in args.grid.split(",")]}
+                                                                      for n in args.grid.split(",") if n]}
     g = res["gradient"]
+    if args.batched:
+        b = res["gradient_batched"] = gradient(config.with_overrides(cfg, {"optimize.batch_starts": True}))
     print(f"{cfg.optimize.goal} {cfg.optimize.objective} over {', '.join(cfg.optimize.bounds)} "
           f"(lift >= {cfg.optimize.min_lift}) at {cfg.run.frequency:g} Hz, {cfg.run.height * 1e3:g} mm")
     print("| method | simulations | objective | lift (N) | wall s (compile incl.) |\n|---|---|---|---|---|")
     print(f"| gradient (SLSQP, {cfg.optimize.starts} starts) | {g['evaluations']} evaluations = "
           f"{g['simulations_equivalent']} sim-equivalents | {g['objective']:.5g} | {g['lift']:.4f} | "
           f"{g['wall_s']:.1f} |")
+    if args.batched:
+        print(f"| gradient, starts batched | {b['evaluations']} evaluations = {b['simulations_equivalent']} "
+              f"sim-equivalents | {b['objective']:.5g} | {b['lift']:.4f} | {b['wall_s']:.1f} |")
     for r in res["grid"]:
         print(f"| grid {r['per_axis']}^{len(cfg.optimize.bounds)} | {r['simulations']} | {r['objective']:.5g} | "
               f"{r['lift']:.4f} | {r['wall_s']:.1f} |")
@@ -79,6 +86,8 @@ def main(argv=None) -> int:
         sims = r["simulations"] / g["simulations_equivalent"]
         print(f"grid {r['per_axis']}: objective {r['objective'] / g['objective'] - 1:+.2%} vs gradient, "
               f"wall time x{r['wall_s'] / g['wall_s']:.2f}, simulations x{sims:.2f}")
+    if args.batched:
+        print(f"starts batched: wall time x{b['wall_s'] / g['wall_s']:.2f} of one after another")
     write_result(res, args.out, "design")
     return 0
 

@@ -140,3 +140,31 @@ def test_free_body_steady_height_derivatives():
     assert abs(d[1]) < 0.05
     np.testing.assert_allclose(d[2:], fd[2:], rtol=1e-3)  # 5e-6, 1.4e-5 measured
     assert d[2] > 0 > d[3]  # a larger pad rides higher, a heavier body lower
+
+
+@pytest.mark.slow
+def test_designs_of_different_geometry_share_one_derivative_call():
+    """derivatives_at: two designs (other pad radius and crank) in one compiled call, one model per point,
+    equal each design's own derivative run (float32: the two programs round differently)."""
+    base = fast_config(run={"frequency": 9.7, "height": 0.05})
+    cfgs = [base, config.with_overrides(base, {"water.radius": 0.023, "robot.links.l2": 0.02})]
+    keys = ["radius", "l2"]
+    together = sensitivity.derivatives_at(cfgs, keys)
+    for c, (values, derivs) in zip(cfgs, together, strict=True):
+        alone_values, alone = sensitivity.derivatives(c, grid.design(c), keys)
+        np.testing.assert_allclose(values["lift"], alone_values["lift"], rtol=1e-5)
+        np.testing.assert_allclose(derivs["lift"], alone["lift"], rtol=1e-4)
+    assert abs(together[1][0]["lift"][0] / together[0][0]["lift"][0] - 1) > 0.1  # the designs differ
+
+
+@pytest.mark.slow
+def test_batched_starts_follow_the_same_paths_as_one_after_another():
+    cfg = fast_config(run={"frequency": 9.0, "height": 0.05},
+                      optimize={"bounds": {"radius": [0.014, 0.026], "l2": [0.017, 0.026]}, "starts": 2,
+                                "max_iterations": 4})
+    alone = optimize.run(cfg)
+    together = optimize.run(config.with_overrides(cfg, {"optimize.batch_starts": True}))
+    assert len(together.history) == len(alone.history)
+    for a, b in zip(alone.ends, together.ends, strict=True):
+        np.testing.assert_allclose(b.theta, a.theta, rtol=1e-3)
+        assert b.values["lift_per_watt"] == pytest.approx(a.values["lift_per_watt"], rel=1e-4)

@@ -455,6 +455,9 @@ class Optimize(_Frozen):
                         "within the bounds")
     seed: int = Field(0, ge=0, description="seed of the starting designs' draw")
     max_iterations: int = Field(25, ge=1, le=1000, description="SLSQP iterations per start")
+    batch_starts: bool = Field(False, description="advance the starts together, each round's designs in one "
+                               "compiled derivative call (worth it where lanes are cheap: a GPU); false: one start "
+                               "after another; the same optimisation paths either way")
 
     @field_validator("bounds")
     @classmethod

@@ -9,7 +9,8 @@ Each evaluation is one run of the compiled jvp program (``wr_jax.sensitivity``):
 and their exact derivatives with respect to every parameter, so SLSQP (scipy.optimize) gets
 the objective's and the constraint's gradients for the price of about one run per parameter.
 Parameters are scaled to [0, 1] within their bounds.  Several starts (the config's own design,
-then uniform draws) run one after another; the best feasible end point wins.
+then uniform draws) run one after another, or together (``optimize.batch_starts``: one batched
+derivative call per round); the best feasible end point wins.
 
 Output (``--out``, default ``sweeps/<name>/optimize/``): ``design.yaml`` (the config with the
 optimised values: sweep it like any other), ``history.csv`` (every evaluation),
@@ -22,6 +23,7 @@ from __future__ import annotations
 import argparse
 import csv
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -78,12 +80,7 @@ def evaluate(cfg: Config, keys: list[str], theta, start: int = 0) -> Evaluation:
 
     c = _point(cfg, keys, theta)
     values, derivs = derivatives(c, design(c), keys)
-    values = {k: float(v[0]) for k, v in values.items()}
-    gradient = {k: np.asarray(d[0], float) for k, d in derivs.items()}
-    # The frequency as an objective: its own value, gradient the unit vector of its parameter.
-    values["frequency"] = float(c.run.frequency)
-    gradient["frequency"] = np.array([float(k == "run.frequency") for k in keys])
-    return Evaluation(start, np.asarray(theta, float), values, gradient)
+    return _evaluation(c, keys, theta, start, values, derivs)
 
 
 def starts(cfg: Config, keys: list[str]) -> np.ndarray:
@@ -111,10 +108,118 @@ def check(cfg: Config) -> None:
             raise ConfigError(f"optimize.bounds: the design at {where} is not a valid robot: {err}") from None
 
 
-def run(cfg: Config, progress=None) -> Outcome:
-    """Optimise from every start; the best end point that meets the lift constraint (or the best of all)."""
+def evaluate_batch(cfg: Config, keys: list[str], thetas, starts_of: list[int], size: int) -> list[Evaluation]:
+    """``evaluate`` at several designs in compiled calls of ``size`` designs each (padded with the
+    first: the program keeps one shape, so it compiles once)."""
+    from .sensitivity import MAX_LANES, derivatives_at
+
+    size = max(1, min(size, MAX_LANES // (1 + len(keys))))
+    out = []
+    for b in range(0, len(thetas), size):
+        chunk = [_point(cfg, keys, th) for th in thetas[b:b + size]]
+        results = derivatives_at(chunk + [chunk[0]] * (size - len(chunk)), keys)[:len(chunk)]
+        for c, th, s, (values, derivs) in zip(chunk, thetas[b:b + size], starts_of[b:b + size], results,
+                                             strict=True):
+            out.append(_evaluation(c, keys, th, s, values, derivs))
+    return out
+
+
+def _evaluation(c: Config, keys, theta, start, values, derivs) -> Evaluation:
+    values = {k: float(v[0]) for k, v in values.items()}
+    gradient = {k: np.asarray(d[0], float) for k, d in derivs.items()}
+    # The frequency as an objective: its own value, gradient the unit vector of its parameter.
+    values["frequency"] = float(c.run.frequency)
+    gradient["frequency"] = np.array([float(k == "run.frequency") for k in keys])
+    return Evaluation(start, np.asarray(theta, float), values, gradient)
+
+
+def _descend(cfg: Config, keys, lo, hi, theta0, ev, min_lift) -> Evaluation:
+    """One start's SLSQP from ``theta0``; ``ev(u)`` evaluates the design at scaled parameters ``u``."""
     from scipy.optimize import minimize
 
+    opt = cfg.optimize
+    sign = -1.0 if opt.goal == "maximize" else 1.0
+    cache: dict = {}
+
+    def at(u):
+        k = tuple(np.round(u, 12))
+        if k not in cache:
+            cache[k] = ev(np.asarray(u, float))
+        return cache[k]
+
+    def fun(u):
+        e = at(u)
+        return sign * e.values[opt.objective], sign * e.gradient[opt.objective] * (hi - lo)
+
+    cons = []
+    if min_lift is not None:
+        cons = [{"type": "ineq", "fun": lambda u: at(u).values["lift"] - min_lift,
+                 "jac": lambda u: at(u).gradient["lift"] * (hi - lo)}]
+    res = minimize(fun, (theta0 - lo) / (hi - lo), jac=True, method="SLSQP", bounds=[(0.0, 1.0)] * len(keys),
+                   constraints=cons, options={"maxiter": opt.max_iterations, "ftol": 1e-9})
+    return at(np.clip(res.x, 0.0, 1.0))
+
+
+def _lockstep(cfg: Config, keys, lo, hi, thetas, record, min_lift) -> list[Evaluation]:
+    """Every start's SLSQP in a thread of its own; the designs they all wait on go to one batched
+    derivative call per round (``evaluate_batch``), made here, so JAX runs on this thread only.
+    (SciPy's SLSQP keeps its state per call: scipy >= 1.17.)"""
+    n = len(thetas)
+    cond = threading.Condition()
+    asked: dict = {}  # start -> the design it waits on
+    answers: dict = {}  # start -> its Evaluation (or the exception to raise there)
+    alive, ends, failed = set(range(n)), [None] * n, []
+
+    def ev(s, u):
+        with cond:
+            asked[s] = u
+            cond.notify_all()
+            cond.wait_for(lambda: s in answers)
+            got = answers.pop(s)
+        if isinstance(got, BaseException):
+            raise got
+        return got
+
+    def worker(s):
+        try:
+            ends[s] = _descend(cfg, keys, lo, hi, thetas[s], lambda u: ev(s, u), min_lift)
+        except BaseException as err:  # noqa: BLE001 - raised again below, on the calling thread
+            failed.append(err)
+        finally:
+            with cond:
+                alive.discard(s)
+                cond.notify_all()
+
+    threads = [threading.Thread(target=worker, args=(s,), daemon=True) for s in range(n)]
+    for t in threads:
+        t.start()
+    while True:
+        with cond:  # a round: every start still running waits on a design
+            cond.wait_for(lambda: not answers and set(asked) == alive)
+            if not alive:
+                break
+            batch = sorted(asked.items())
+            asked.clear()
+        try:
+            got = evaluate_batch(cfg, keys, [lo + u * (hi - lo) for _, u in batch], [s for s, _ in batch], n)
+            got = [record(e) for e in got]
+        except BaseException as err:  # noqa: BLE001 - handed to every waiting start
+            got = [err] * len(batch)
+        with cond:
+            answers.update({s: e for (s, _), e in zip(batch, got, strict=True)})
+            cond.notify_all()
+    for t in threads:
+        t.join()
+    if failed:
+        raise failed[0]
+    return ends
+
+
+def run(cfg: Config, progress=None) -> Outcome:
+    """Optimise from every start; the best end point that meets the lift constraint (or the best of all).
+
+    ``optimize.batch_starts``: the starts advance together, each round's designs in one compiled call;
+    otherwise one start after another (the same SLSQP paths either way)."""
     check(cfg)
     opt = cfg.optimize
     keys = list(opt.bounds)
@@ -122,29 +227,20 @@ def run(cfg: Config, progress=None) -> Outcome:
     sign = -1.0 if opt.goal == "maximize" else 1.0
     out = Outcome(cfg, keys, min_lift=_min_lift(cfg))
     t0 = time.perf_counter()
-    for s, theta0 in enumerate(starts(cfg, keys)):
-        cache: dict = {}
 
-        def at(u, s=s, cache=cache):
-            k = tuple(np.round(u, 12))
-            if k not in cache:
-                cache[k] = evaluate(cfg, keys, lo + np.asarray(u) * (hi - lo), s)
-                out.history.append(cache[k])
-                if progress:
-                    progress(cache[k], out)
-            return cache[k]
+    def record(e: Evaluation) -> Evaluation:
+        out.history.append(e)
+        if progress:
+            progress(e, out)
+        return e
 
-        def fun(u):
-            e = at(u)
-            return sign * e.values[opt.objective], sign * e.gradient[opt.objective] * (hi - lo)
-
-        cons = []
-        if out.min_lift is not None:
-            cons = [{"type": "ineq", "fun": lambda u: at(u).values["lift"] - out.min_lift,
-                     "jac": lambda u: at(u).gradient["lift"] * (hi - lo)}]
-        res = minimize(fun, (theta0 - lo) / (hi - lo), jac=True, method="SLSQP", bounds=[(0.0, 1.0)] * len(keys),
-                       constraints=cons, options={"maxiter": opt.max_iterations, "ftol": 1e-9})
-        out.ends.append(at(np.clip(res.x, 0.0, 1.0)))
+    thetas = starts(cfg, keys)
+    if opt.batch_starts and len(thetas) > 1:
+        out.ends = _lockstep(cfg, keys, lo, hi, thetas, record, out.min_lift)
+    else:
+        for s, theta0 in enumerate(thetas):
+            out.ends.append(_descend(cfg, keys, lo, hi, theta0,
+                                     lambda u, s=s: record(evaluate(cfg, keys, lo + u * (hi - lo), s)), out.min_lift))
     out.wall_s = time.perf_counter() - t0
     feasible = [e for e in out.ends if out.min_lift is None or e.values["lift"] >= out.min_lift * (1 - 1e-6)]
     pool = feasible or out.ends

@@ -120,7 +120,9 @@ def _programs(static, spec):
             return jax.vmap(one, out_axes=(None, 0))(d_floats, d_p)
 
         _PROGRAMS[key] = (jax.jit(jax.vmap(value, in_axes=(None, None, 0))),
-                          jax.jit(jax.vmap(with_tangents, in_axes=(None, None, 0, None, 0))))
+                          jax.jit(jax.vmap(with_tangents, in_axes=(None, None, 0, None, 0))),
+                          # one model per point: designs of different geometry in one call
+                          jax.jit(jax.vmap(with_tangents, in_axes=(0, None, 0, 0, 0))))
     return _PROGRAMS[key]
 
 
@@ -228,7 +230,7 @@ def derivatives(cfg: Config, design: Design, keys: list[str], chunk: int | None 
     with precision(cfg):
         dtype = dtype_of(cfg)
         for slot in slots(cfg, design, keys):
-            _, tangents = _programs(slot.static, slot.spec)
+            _, tangents, _ = _programs(slot.static, slot.spec)
             floats, d_floats = _device(slot.floats, dtype), _device(slot.d_floats, dtype)
             for pos in _chunks(len(slot.points), chunk):
                 primal, tangent = jax.device_get(tangents(floats, slot.rest, _device(slot.params, dtype, pos),
@@ -237,6 +239,36 @@ def derivatives(cfg: Config, design: Design, keys: list[str], chunk: int | None 
                     values[k][slot.points[pos]] = primal[k]
                     derivs[k][slot.points[pos]] = tangent[k]
     return values, derivs
+
+
+def derivatives_at(cfgs: list[Config], keys: list[str]) -> list[tuple[dict, dict]]:
+    """(values, derivatives) at the run point of each config, all in one compiled call (one model per
+    point): designs that differ in their numbers only, as an optimiser's starts do.  Each result is
+    shaped as ``derivatives``' for a one-point design."""
+    from .grid import design
+
+    keys = [config_mod.design_key(k, 'derivatives') for k in keys]
+    names = list(STATISTICS[_experiment(cfgs[0])])
+    with precision(cfgs[0]):
+        dtype = dtype_of(cfgs[0])
+        sl = [slots(c, design(c), keys)[0] for c in cfgs]
+        first = sl[0]
+        for s in sl[1:]:
+            if s.static != first.static or s.spec != first.spec or any(
+                    not np.array_equal(a, b) for a, b in zip(s.rest, first.rest, strict=True)):
+                raise ConfigError("derivatives: these designs differ in the model's structure; run them apart")
+        _, _, program = _programs(first.static, first.spec)
+
+        def stack(trees, join):
+            return jax.tree.map(lambda *x: join(x), *trees)
+
+        primal, tangent = jax.device_get(program(
+            _device(stack([s.floats for s in sl], np.stack), dtype), first.rest,
+            _device(stack([s.params for s in sl], np.concatenate), dtype),
+            _device(stack([s.d_floats for s in sl], np.stack), dtype),
+            _device(stack([s.d_params for s in sl], np.concatenate), dtype)))
+    return [({k: primal[k][i:i + 1] for k in names}, {k: tangent[k][i:i + 1] for k in names})
+            for i in range(len(cfgs))]
 
 
 def finite_differences(cfg: Config, design: Design, keys: list[str], rel_step: float) -> dict:
@@ -252,7 +284,7 @@ def finite_differences(cfg: Config, design: Design, keys: list[str], rel_step: f
     with precision(cfg):
         dtype = dtype_of(cfg)
         for slot in slots(cfg, design, []):
-            value, _ = _programs(slot.static, slot.spec)
+            value, _, _ = _programs(slot.static, slot.spec)
             n = len(slot.points)
             for j, key in enumerate(keys):
                 runs = []
