@@ -164,6 +164,14 @@ class Robot(_Frozen):
         return self.pad_angle, self.pad_angle if self.rear.pad_angle is None else self.rear.pad_angle
 
     @property
+    def pairs_unlike(self) -> str:
+        """Why the rear pair differs from the front ('' when alike): what ``model: reduced`` refuses."""
+        if self.crank_heights[0] == self.crank_heights[1] and self.pad_angles[0] == self.pad_angles[1]:
+            return ""
+        return (f"model: reduced needs the rear pair like the front (robot.rear = {self.rear.model_dump()}; "
+                "allowed: null or the front's robot.h_com / robot.pad_angle; or model: full)")
+
+    @property
     def torso_mass(self) -> float:
         lm = self.link_mass
         return self.mass - 2 * lm.crank - 4 * (lm.coupler + lm.rocker + lm.pad)
@@ -565,10 +573,8 @@ class Config(_Frozen):
 
     @model_validator(mode="after")
     def _reduced_pairs_alike(self):
-        r = self.robot
-        if self.model == "reduced" and (r.crank_heights[0] != r.crank_heights[1] or r.pad_angles[0] != r.pad_angles[1]):
-            raise ValueError(f"model: reduced needs the rear pair like the front (robot.rear = {r.rear.model_dump()}; "
-                             "allowed: null or the front's robot.h_com / robot.pad_angle; or model: full)")
+        if self.model == "reduced" and self.robot.pairs_unlike:
+            raise ValueError(self.robot.pairs_unlike)
         return self
 
     @model_validator(mode="after")

@@ -58,10 +58,8 @@ def leg_force(phi, omega, height, body_velocity, ratio, cfg_tuple, n_strips):
 
 def _cfg_tuple(cfg: Config):
     r, w = cfg.robot, cfg.water
-    if r.rear.h_com not in (None, r.h_com) or r.rear.pad_angle not in (None, r.pad_angle):
-        # One leg's series stands for all four: the pairs must be alike.
-        raise ConfigError(f"model: reduced needs the rear pair like the front: robot.rear = {r.rear.model_dump()} "
-                          "(allowed: null or the front's robot.h_com / robot.pad_angle; use model: full)")
+    if r.pairs_unlike:  # one leg's series stands for all four: the pairs must be alike
+        raise ConfigError(r.pairs_unlike)
     return (links_of(cfg), r.links.l7 - r.l_com, r.h_com, w.radius, w.drag_coefficient, w.density, w.gravity,
             float(w.hydrostatic == "stroke"), float(w.compliant_shape == "band"), float(np.radians(r.pad_angle)))
 
