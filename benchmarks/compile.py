@@ -1,10 +1,13 @@
 """Time to a first result: cold and warm compiles, import and ``--help`` time, in child processes.
 
-``python -m benchmarks.compile [--out FILE]``
+``python -m benchmarks.compile [--baseline REV] [--repeat N] [--out FILE]``
 
-Cold: a fresh, empty compilation cache (``WR_JAX_CACHE_DIR``); warm: a second process over
-the same cache.  Compile times are the dataset's own ``compile_s`` (the ahead-of-time
-``lower().compile()``, or the cache read); the bit-identity of the two datasets is checked.
+Cold: a fresh, empty cache directory (``WR_JAX_CACHE_DIR``: JAX's compiled programs and our
+exported ones); warm: a second process over the same cache.  Compile times are the dataset's
+own ``compile_s`` (trace, export and XLA compile, or the cache reads); the bit-identity of the
+two datasets is checked.  ``--baseline REV`` runs the same cases on a git worktree of REV,
+interleaved with this tree's (one run, same machine: the ratios are what to read on a noisy
+CPU); ``--repeat N`` keeps the best of N of each figure.
 """
 
 from __future__ import annotations
@@ -22,61 +25,109 @@ import xarray as xr
 from .scale import sweep
 from .suite import write_result
 
+ROOT = Path(__file__).resolve().parents[1]
 ONE_POINT = "sim: {warmup_cycles: 0.5, average_cycles: 1}\nsweep: {frequency: [9.0]}\n"
+CASES = {"lift map": "configs/lift.yaml", "1-point sweep": None}  # None: ONE_POINT
 
 
-def cold_and_warm(config: str, work: Path) -> dict:
-    """Run ``config`` twice in fresh processes over one new cache: compile, wall, and equality."""
+def cold_and_warm(config: str, work: Path, tree: Path = ROOT) -> dict:
+    """Run ``config`` twice in fresh processes of ``tree`` over one new cache: compile, wall, lift."""
     env = {"WR_JAX_CACHE_DIR": str(work / "cache")}
     out = {}
     for run in ("cold", "warm"):
-        r = sweep(config, work / run, env=env)
+        r = sweep(config, work / run, env=env, cwd=tree)
         ds = xr.load_dataset(work / run / "results.nc", engine="h5netcdf")
         out[run] = {"compile_s": float(ds.attrs["compile_s"]), "wall_s": r["wall_s"],
-                    "cache_entries": len(list((work / "cache").glob("*-cache")))}
+                    "cache_entries": len(list((work / "cache").glob("*-cache"))),
+                    "program_files": len(list((work / "cache" / "programs").glob("*.jaxexport")))}
         out[run + "_lift"] = ds["lift"].values
-    out["bit_identical"] = bool(np.array_equal(out.pop("cold_lift"), out.pop("warm_lift"), equal_nan=True))
+    out["bit_identical"] = bool(np.array_equal(out["cold_lift"], out.pop("warm_lift"), equal_nan=True))
+    out["lift"] = out.pop("cold_lift")
     return out
 
 
-def _wall(cmd: list[str]) -> float:
+def _wall(cmd: list[str], cwd: Path) -> float:
     t = time.perf_counter()
-    subprocess.run(cmd, check=True, capture_output=True)
+    subprocess.run(cmd, check=True, capture_output=True, cwd=cwd)
     return time.perf_counter() - t
 
 
-def run(log=print) -> dict:
-    res = {"python": sys.version.split()[0]}
+def _best(runs: list[dict]) -> dict:
+    """The best (smallest) of each figure over repeated runs; identical only if every run was."""
+    return {"cold": {k: min(r["cold"][k] for r in runs) for k in runs[0]["cold"]},
+            "warm": {k: min(r["warm"][k] for r in runs) for k in runs[0]["warm"]},
+            "bit_identical": all(r["bit_identical"] for r in runs), "lift": runs[0]["lift"], "repeats": len(runs)}
+
+
+def run(baseline: str | None = None, repeat: int = 1, log=print) -> dict:
+    res = {"python": sys.version.split()[0], "trees": {}}
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
+        trees = {"this tree": ROOT}
+        if baseline:
+            trees = {f"baseline {baseline}": work / "baseline", **trees}
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(work / "baseline"), baseline],
+                           check=True, capture_output=True)
         one = work / "one.yaml"
         one.write_text(ONE_POINT)
-        for name, cfg in (("lift map", "configs/lift.yaml"), ("1-point sweep", str(one))):
-            log(f"compile: {name}")
-            res[name] = cold_and_warm(cfg, work / name.replace(" ", "_"))
-        res["import_s"] = min(_wall([sys.executable, "-c", "import wr_jax"]) for _ in range(3))
-        res["help_s"] = min(_wall([sys.executable, "-m", "wr_jax.sweep", "--help"]) for _ in range(3))
+        try:
+            runs: dict = {label: {case: [] for case in CASES} for label in trees}
+            for case, cfg in CASES.items():
+                for r in range(repeat):
+                    for label, tree in trees.items():  # interleaved: both trees see the same machine
+                        log(f"compile: {case}, {label}, run {r + 1}/{repeat}")
+                        where = work / f"{label}-{case}-{r}".replace(" ", "_")
+                        runs[label][case].append(cold_and_warm(cfg or str(one), where, tree))
+            for label, tree in trees.items():
+                res["trees"][label] = {case: _best(runs[label][case]) for case in CASES}
+                res["trees"][label]["import_s"] = min(_wall([sys.executable, "-c", "import wr_jax"], tree)
+                                                      for _ in range(3))
+                res["trees"][label]["help_s"] = min(_wall([sys.executable, "-m", "wr_jax.sweep", "--help"], tree)
+                                                    for _ in range(3))
+        finally:
+            if baseline:
+                subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(work / "baseline")],
+                               check=False, capture_output=True)
+    if baseline:  # how far the two trees' float32 lift maps are apart (a changed program rounds differently)
+        a, b = (res["trees"][k]["lift map"]["lift"] for k in res["trees"])
+        res["lift_max_rel_diff"] = float(np.nanmax(np.abs(a - b) / np.abs(b)))
+    for t in res["trees"].values():
+        for case in CASES:
+            t[case]["lift"] = None  # not for the JSON
     return res
 
 
 def table(res: dict) -> str:
-    lines = ["| case | cold compile (s) | warm compile (s) | cold wall (s) | warm wall (s) | bit-identical |",
-             "|---|---|---|---|---|---|"]
-    for name in ("lift map", "1-point sweep"):
-        r = res[name]
-        same = "yes" if r["bit_identical"] else "NO"
-        lines.append(f"| {name} | {r['cold']['compile_s']:.1f} | {r['warm']['compile_s']:.2f} | "
-                     f"{r['cold']['wall_s']:.1f} | {r['warm']['wall_s']:.1f} | {same} |")
-    lines.append(f"\nimport wr_jax: {res['import_s']:.1f} s; python -m wr_jax.sweep --help: {res['help_s']:.1f} s "
-                 "(best of 3, fresh processes)")
+    lines = ["| tree | case | cold compile (s) | warm compile (s) | cold wall (s) | warm wall (s) | bit-identical |",
+             "|---|---|---|---|---|---|---|"]
+    for label, t in res["trees"].items():
+        for case in CASES:
+            r = t[case]
+            same = "yes" if r["bit_identical"] else "NO"
+            lines.append(f"| {label} | {case} | {r['cold']['compile_s']:.1f} | {r['warm']['compile_s']:.2f} | "
+                         f"{r['cold']['wall_s']:.1f} | {r['warm']['wall_s']:.1f} | {same} |")
+    if len(res["trees"]) == 2:
+        (_, a), (_, b) = res["trees"].items()
+        for case in CASES:
+            cold, warm = (b[case][k]["compile_s"] / a[case][k]["compile_s"] for k in ("cold", "warm"))
+            lines.append(f"\n{case}: this tree / baseline = {cold:.2f} (cold compile), {warm:.2f} (warm)")
+        lines.append(f"lift maps of the two trees differ by at most {res['lift_max_rel_diff']:.1e} relative")
+    for label, t in res["trees"].items():
+        lines.append(f"\n{label}: import wr_jax {t['import_s']:.2f} s; "
+                     f"python -m wr_jax.sweep --help {t['help_s']:.2f} s (best of 3, fresh processes)")
+    reps = {r[c]["repeats"] for r in res["trees"].values() for c in CASES}
+    lines.append(f"(best of {max(reps)} run(s) each)")
     return "\n".join(lines)
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="benchmarks.compile", description=__doc__)
+    ap = argparse.ArgumentParser(prog="benchmarks.compile", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--baseline", metavar="REV", help="also measure git revision REV (a temporary worktree)")
+    ap.add_argument("--repeat", type=int, default=1, help="runs of each case; the best is kept (default 1)")
     ap.add_argument("--out", help="JSON file (default benchmarks/results/compile-<time>.json)")
     args = ap.parse_args(argv)
-    res = run(log=lambda m: print(m, file=sys.stderr, flush=True))
+    res = run(args.baseline, max(args.repeat, 1), log=lambda m: print(m, file=sys.stderr, flush=True))
     print(table(res))
     write_result(res, args.out, "compile")
     return 0

@@ -24,12 +24,12 @@ import xarray as xr
 from .suite import write_result
 
 
-def sweep(config: str, out: Path, *args: str, env: dict | None = None) -> dict:
-    """Run the sweep CLI once; wall time, the child's peak RSS and its dataset's attributes."""
+def sweep(config: str, out: Path, *args: str, env: dict | None = None, cwd: Path | None = None) -> dict:
+    """Run the sweep CLI once (in ``cwd``: that tree's wr_jax); wall time, peak RSS, stdout's tail."""
     t = time.perf_counter()
     with tempfile.TemporaryFile() as so, tempfile.TemporaryFile() as se:  # files: a full pipe cannot block
         proc = subprocess.Popen([sys.executable, "-m", "wr_jax.sweep", config, "--out", str(out), "--quiet", *args],
-                                env={**os.environ, **(env or {})}, stdout=so, stderr=se)
+                                env={**os.environ, **(env or {})}, stdout=so, stderr=se, cwd=cwd)
         _, status, usage = os.wait4(proc.pid, 0)
         proc.returncode = os.waitstatus_to_exitcode(status)
         wall = time.perf_counter() - t

@@ -40,8 +40,9 @@ def test_compile_benchmark_reads_the_cache_back(tmp_path):
     cfg = tmp_path / "one.yaml"
     cfg.write_text(compile_bench.ONE_POINT)
     r = compile_bench.cold_and_warm(str(cfg), tmp_path)
-    # The warm process found the cold one's program and compiled nothing new.
+    # The warm process found the cold one's programs (exported and compiled) and made nothing new.
     assert r["cold"]["cache_entries"] > 0 and r["warm"]["cache_entries"] == r["cold"]["cache_entries"]
+    assert r["cold"]["program_files"] == r["warm"]["program_files"] == 1
     assert r["bit_identical"]
 
 

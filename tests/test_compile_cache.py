@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import jax
 import numpy as np
 from conftest import fast_config
 
@@ -25,7 +26,11 @@ def test_where_the_cache_lives(monkeypatch, tmp_path):
     assert compile_cache.cache_dir("off") is None
 
 
-def test_a_cached_program_gives_bit_identical_results(tmp_path):
+def _must_not_trace(*args):
+    raise AssertionError("the batch program was traced although its exported file was there")
+
+
+def test_a_cached_program_gives_bit_identical_results(tmp_path, monkeypatch):
     where = tmp_path / "cache"
     base = {"sweep": {"frequency": [9.0], "height": [0.05]}}
     off = fast_config(sim={"compile_cache": "off"}, **base)
@@ -37,11 +42,51 @@ def test_a_cached_program_gives_bit_identical_results(tmp_path):
         cold, _ = engine.run(on, grid.axes(on), quiet=True)
         entries = list(where.glob("*-cache"))
         assert entries, "the compiled batch program was not written to the cache"
+        programs = list((where / "programs").glob("*.jaxexport"))
+        assert len(programs) == 1, "the exported batch program was not written"
         batch.clear_cache()  # a new process in all but name: the program comes from the files
-        warm, _ = engine.run(on, grid.axes(on), quiet=True)
+        with monkeypatch.context() as mp:  # read back, not traced: tracing would need the carry's shapes
+            mp.setattr(batch, "_carry_avals", _must_not_trace)
+            warm, _ = engine.run(on, grid.axes(on), quiet=True)
         assert sorted(where.glob("*-cache")) == sorted(entries)  # read back, nothing compiled anew
+        assert list((where / "programs").glob("*.jaxexport")) == programs
         for k in plain:
             np.testing.assert_array_equal(cold[k], plain[k], err_msg=k)
             np.testing.assert_array_equal(warm[k], plain[k], err_msg=k)
     finally:
         compile_cache.configure("auto")  # back to the session's cache (conftest)
+
+
+def test_an_unreadable_program_file_is_traced_anew(tmp_path, capfd):
+    where = tmp_path / "cache"
+    cfg = fast_config(sim={"compile_cache": str(where)}, sweep={"frequency": [9.0], "height": [0.05]})
+    try:
+        batch.clear_cache()
+        first, _ = engine.run(cfg, grid.axes(cfg), quiet=True)
+        (program,) = (where / "programs").glob("*.jaxexport")
+        program.write_bytes(program.read_bytes()[:1000])  # a truncated file (a full disk, a kill)
+        batch.clear_cache()
+        again, _ = engine.run(cfg, grid.axes(cfg), quiet=True)
+        assert "ignoring unreadable cached program" in capfd.readouterr().err
+        np.testing.assert_array_equal(again["lift"], first["lift"])
+        assert program.stat().st_size > 1000  # written anew
+    finally:
+        compile_cache.configure("auto")
+
+
+def test_program_names_are_the_same_in_every_process_and_change_with_the_code(monkeypatch):
+    """The file name of a program is a digest of what shapes it; MJX's static arrays sit in
+    wrappers whose repr is an address, so the name must be built from their contents."""
+    from wr_jax._mjx import put_model
+    from wr_jax.model import compile_model
+
+    cfg = fast_config()
+    trees = [jax.tree_util.tree_structure(put_model(compile_model(cfg)[0])) for _ in range(2)]
+    text = compile_cache._canonical(trees[0])
+    assert " at 0x" not in text and text == compile_cache._canonical(trees[1])
+    assert " at 0x" in repr(trees[0])  # what a plain repr would have put in the name
+    name = compile_cache.program_key(trees[0], (3, 4))
+    assert name == compile_cache.program_key(trees[1], (3, 4)) != compile_cache.program_key(trees[0], (3, 5))
+    monkeypatch.setitem(compile_cache._ACTIVE, "source", "another version of the package")
+    assert compile_cache.program_key(trees[0], (3, 4)) != name
+    assert compile_cache.program_key(object()) is None  # known only by its address: never cached

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import jax
 import numpy as np
+import pytest
 from conftest import fast_config
 from mujoco import mjx
 
@@ -29,6 +30,7 @@ def test_vmapped_equals_looped(tiny_sweep):
         cols = {"run.frequency": [f], "run.height": [h], "run.footpad": [pad]}
         p = jax.tree.map(lambda x: np.float32(x[0]), run_params(cfg, cols))
         alone = one(p)
+        assert int(alone["steps"]) == flat["steps"][i]  # a point that is done stops in the batch too
         for k in ("lift", "thrust", "lift_max", "lift_min", "loop_gap_max"):
             np.testing.assert_allclose(float(alone[k]), flat[k][i], rtol=BATCH_RTOL, atol=1e-6, err_msg=k)
 
@@ -94,3 +96,56 @@ def test_float32_matrix_products_are_traced_at_full_precision():
     dots = [line for p in programs for line in p.as_text().splitlines() if " dot(" in line]
     assert programs and dots
     assert all("operand_precision={highest,highest}" in line for line in dots), dots[0]
+
+
+def _one_program(cfg):
+    """The compiled batch program of ``cfg``'s single group and its chunk's arguments."""
+    seen = {}
+    compiled = batch.compiled
+
+    def grab(static, varying, *args, before_compile=None):
+        seen["args"] = args
+        seen["program"], fresh = compiled(static, varying, *args)
+        return seen["program"], fresh
+
+    batch.compiled, saved = grab, batch.compiled
+    try:
+        with engine.precision(cfg):
+            engine.run(cfg, grid.axes(cfg), quiet=True)
+    finally:
+        batch.compiled = saved
+    return seen["program"], seen["args"]
+
+
+def test_a_chunk_run_in_segments_is_the_chunk_run_at_once():
+    # Two frequencies: the 12 Hz run is done first and must keep its state while 7 Hz goes on.
+    cfg = fast_config(sweep={"frequency": [7.0, 12.0], "height": [0.05]})
+    program, args = _one_program(cfg)
+    whole = program(*args, segment_steps=10**6)
+    seen = []
+    parts = program(*args, segment_steps=37, on_segment=lambda steps, going: seen.append((steps, going)))
+    for k in whole:
+        np.testing.assert_array_equal(parts[k], whole[k], err_msg=k)
+    steps, going = zip(*seen, strict=True)
+    assert steps == tuple(37 * (i + 1) for i in range(len(seen))) and going[-1] == 0
+    assert going[0] == 2 and 1 in going  # both running, then only the slower one
+    assert steps[-2] < int(whole["steps"].max()) <= steps[-1]
+
+    def stop(steps, going):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):  # a stop between segments ends the chunk there
+        program(*args, segment_steps=37, on_segment=stop)
+
+
+def test_progress_within_a_chunk_is_logged(capfd, monkeypatch):
+    monkeypatch.setattr(engine._Progress, "LOG_EVERY_S", 0.0)
+    monkeypatch.setattr(batch.ChunkProgram, "FIRST_SEGMENT", 50)
+    monkeypatch.setattr(batch.ChunkProgram, "SEGMENT_S", 1e-9)  # the smallest segments: 8 steps
+    cfg = fast_config(sweep={"frequency": [9.0], "height": [0.05]})
+    flat, _ = engine.run(cfg, grid.axes(cfg), quiet=False)
+    lines = [x for x in capfd.readouterr().err.splitlines() if ": step " in x]
+    total = int(flat["steps"][0])
+    assert lines[0].startswith(f"chunk 1/1: step 50/{total}, 1 of 1 going")
+    assert lines[1].startswith(f"chunk 1/1: step 58/{total}, 1 of 1 going")
+    assert len(lines) == (total - 50 + 7) // 8  # every segment but the last (nothing left going)

@@ -1,4 +1,4 @@
-"""The batch room: stacked models, ``jit(vmap(simulate))`` sharded over devices, the compile cache.
+"""The batch room: stacked models, the batch program (= vmap(simulate), run in segments), sharding, compiling.
 
 Nothing here knows about configs or designs: a batch is a stacked MJX model, per-point
 ``RunParams`` and each point's model slot.
@@ -6,13 +6,16 @@ Nothing here knows about configs or designs: a batch is a stacked MJX model, per
 
 from __future__ import annotations
 
+import time
+
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from . import compile_cache
 from ._mjx import mjx
 from .params import Static
-from .rollout import simulate
+from .rollout import batch_advance, batch_start
 
 _COMPILED: dict = {}
 
@@ -38,9 +41,16 @@ def stack_models(models: list[mjx.Model]):
 
 
 def select_model(stacked: mjx.Model, varying: tuple[bool, ...], slot) -> mjx.Model:
-    """The model of one slot of a stacked model (``slot`` may be traced)."""
+    """The model of one slot of a stacked model (``slot`` may be traced; an array of slots gives
+    the varying leaves a leading axis of one model per slot)."""
     leaves, treedef = jax.tree_util.tree_flatten(stacked)
     return jax.tree_util.tree_unflatten(treedef, [x[slot] if v else x for x, v in zip(leaves, varying, strict=True)])
+
+
+def model_axes(stacked: mjx.Model, varying: tuple[bool, ...]):
+    """vmap's ``in_axes`` for the models of a batch: 0 where the stacked model varies, else None."""
+    treedef = jax.tree_util.tree_structure(stacked)
+    return jax.tree_util.tree_unflatten(treedef, [0 if v else None for v in varying])
 
 
 def _shardings():
@@ -50,17 +60,26 @@ def _shardings():
             jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("batch")))
 
 
-def _program(static: Static, varying: tuple[bool, ...]):
-    """jit(vmap(simulate)); with several local devices the batch axis is sharded over a 1-D mesh."""
+def _segment(static: Static, varying: tuple[bool, ...]):
+    """The batch program: (stacked models, params, slots, carry, first?, until) -> (carry, results, going).
 
-    def one(m, p, slot):
-        return simulate(select_model(m, varying, slot), p, static)
+    ``first``: start from t = 0 (the carry passed in is ignored); ``until``: the step count at
+    which this call stops (see ``rollout.batch_advance``).
+    """
+    def segment(m, p, slots, carry, first, until):
+        models = select_model(m, varying, slots)  # the varying leaves gathered: one model per point
+        axes = model_axes(m, varying)
+        carry = jax.lax.cond(first, lambda: batch_start(models, axes, p, static), lambda: carry)
+        return batch_advance(models, axes, p, carry, until, static)
 
-    batched = jax.vmap(one, in_axes=(None, 0, 0))
-    if jax.local_device_count() == 1:
-        return jax.jit(batched)
-    whole, batch = _shardings()
-    return jax.jit(batched, in_shardings=(whole, batch, batch), out_shardings=batch)
+    return segment
+
+
+def _carry_avals(static: Static, varying, args):
+    """Shapes and dtypes of the loop's carry for a chunk's arguments (traces the start)."""
+    m, p, slots = args
+    return jax.eval_shape(lambda m, p, s: batch_start(select_model(m, varying, s), model_axes(m, varying), p, static),
+                          m, p, slots)
 
 
 def place(stacked, params, slots):
@@ -72,7 +91,7 @@ def place(stacked, params, slots):
 
 
 def compiled(static: Static, varying, *args, before_compile=None):
-    """(ahead-of-time compiled batch program, freshly compiled?), cached by everything that shapes it.
+    """(compiled batch program (:class:`ChunkProgram`), freshly compiled?), cached by everything that shapes it.
 
     ``before_compile()`` is called when the program is not in this process's cache (it may still
     come from the persistent compilation cache on disk).
@@ -85,8 +104,82 @@ def compiled(static: Static, varying, *args, before_compile=None):
         return _COMPILED[key], False
     if before_compile is not None:
         before_compile()
-    _COMPILED[key] = _program(static, varying).lower(*args).compile()
+    _COMPILED[key] = _build(static, varying, args, key)
     return _COMPILED[key], True
+
+
+class ChunkProgram:
+    """A compiled batch program, run in segments of steps: ``program(stacked, params, slots)``.
+
+    Between segments the host learns how many points are still going, so a chunk shows its
+    progress (``on_segment(steps so far, points going)``) and may be stopped (the callback
+    raises).  Segments are sized to last about ``SEGMENT_S`` seconds.  The arithmetic does not
+    depend on where the segments fall (the carry passes between them unchanged).
+    """
+
+    SEGMENT_S = 1.0
+    FIRST_SEGMENT = 64  # steps
+
+    def __init__(self, executable, carry_avals):
+        self.executable = executable
+        self.carry_avals = carry_avals
+
+    def __call__(self, *args, on_segment=None, segment_steps: int | None = None):
+        leaves = jax.tree_util.tree_leaves(args)
+        carry = [jnp.zeros(a.shape, a.dtype) for a in self.carry_avals]
+        until, steps, first = 0, segment_steps or self.FIRST_SEGMENT, True
+        while True:
+            until += steps
+            t = time.perf_counter()
+            carry, results, going = self.executable(*leaves, *carry, np.bool_(first), np.int32(until))
+            going, first = int(going), False
+            if on_segment is not None:
+                on_segment(until, going)
+            if going == 0:
+                return results
+            if segment_steps is None:  # aim at SEGMENT_S a segment: progress about once a second
+                rate = steps / max(time.perf_counter() - t, 1e-6)
+                steps = int(np.clip(rate * self.SEGMENT_S, 8, 4 * steps))
+
+    def memory_analysis(self):
+        return self.executable.memory_analysis()
+
+    def __getattr__(self, name):  # cost_analysis, as_text ...: the executable's
+        return getattr(self.executable, name)
+
+
+def _build(static: Static, varying, args, key) -> ChunkProgram:
+    """Compile the batch program; on one device through ``jax.export`` (compile_cache's program files).
+
+    The exported program is compiled whether it was just traced or read back, so a run with
+    the cache and one without compile the same module: bit-identical results.
+    """
+    leaves, tree = jax.tree_util.tree_flatten(args)
+    n_args = len(leaves)
+    segment = _segment(static, varying)
+    name = compile_cache.program_key(static.layout._key(), static[1:], key[1:])
+    exported = compile_cache.load_program(name) if jax.local_device_count() == 1 else None
+    if exported is not None:
+        carry_avals = exported.in_avals[n_args:-2]
+        return ChunkProgram(jax.jit(exported.call).lower(*leaves, *carry_avals, np.bool_(True), np.int32(0))
+                            .compile(), carry_avals)
+    carry_leaves, carry_tree = jax.tree_util.tree_flatten(_carry_avals(static, varying, args))
+
+    def flat(*xs):
+        carry = jax.tree_util.tree_unflatten(carry_tree, xs[n_args:-2])
+        carry, results, going = segment(*jax.tree_util.tree_unflatten(tree, xs[:n_args]), carry, *xs[-2:])
+        return jax.tree_util.tree_leaves(carry), results, going
+
+    spec = (*leaves, *carry_leaves, np.bool_(True), np.int32(0))
+    if jax.local_device_count() > 1:  # sharded over a 1-D mesh: traced each time (no export of shardings)
+        whole, batch = _shardings()
+        n_model = len(jax.tree_util.tree_leaves(args[0]))
+        ins = (whole,) * n_model + (batch,) * (n_args - n_model + len(carry_leaves)) + (whole, whole)
+        program = jax.jit(flat, in_shardings=ins, out_shardings=(batch, batch, whole))
+        return ChunkProgram(program.lower(*spec).compile(), carry_leaves)
+    exported = jax.export.export(jax.jit(flat))(*spec)
+    compile_cache.save_program(name, exported)
+    return ChunkProgram(jax.jit(exported.call).lower(*spec).compile(), carry_leaves)
 
 
 def clear_cache() -> None:

@@ -4,15 +4,27 @@ Where it lives (first that applies): ``sim.compile_cache`` when it is a path or 
 environment variable ``WR_JAX_CACHE_DIR`` (a path, or ``off``); else the per-user cache
 directory ``$XDG_CACHE_HOME/wr_jax/jax`` (``~/.cache/wr_jax/jax``).  A cached program is the
 same XLA executable, so results are bit-identical with and without it.
+
+JAX looks its cache up by the lowered program, so a warm run still traces and lowers the whole
+rollout in Python first (~2-3 s of this CPU's 3 s).  The batch programs are therefore kept a
+step earlier as well: ``programs/`` beside JAX's entries holds each one's exported StableHLO
+(``jax.export``), under a digest of everything that shapes it — the static settings, the
+argument shapes, the device, the precision, the versions of jax, jaxlib and mujoco, and the
+source of this package (an edit to any module is a new program).  A warm run reads it back and
+compiles it (JAX's cache: a file read) without tracing.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import sys
 from pathlib import Path
 
 import jax
+import jaxlib
+import mujoco
+import numpy as np
 from jax.experimental.compilation_cache import compilation_cache
 
 ENV = "WR_JAX_CACHE_DIR"
@@ -54,3 +66,75 @@ def configure(setting: str = "auto") -> Path | None:
     jax.config.update("jax_compilation_cache_max_size", MAX_BYTES)
     _ACTIVE["dir"] = where
     return where
+
+
+def _source_digest() -> str:
+    """sha256 of this package's modules: a program exported by other code is never read back."""
+    if "source" not in _ACTIVE:
+        h = hashlib.sha256()
+        for f in sorted(Path(__file__).parent.rglob("*.py")):
+            h.update(f.relative_to(Path(__file__).parent).as_posix().encode() + f.read_bytes())
+        _ACTIVE["source"] = h.hexdigest()
+    return _ACTIVE["source"]
+
+
+def _canonical(x) -> str:
+    """A text for ``x`` that is the same in every process: pytree structures walked node by
+    node, numpy arrays written whole (MJX keeps its static arrays in hashable wrappers whose
+    repr is an address)."""
+    if isinstance(x, jax.tree_util.PyTreeDef):
+        if x.num_nodes == 1 and x.num_leaves <= 1:
+            return "*" if x.num_leaves else repr(x)
+        kind, data = x.node_data()
+        return f"{kind.__module__}.{kind.__qualname__}({_canonical(data)};{','.join(map(_canonical, x.children()))})"
+    if isinstance(getattr(x, "array", None), np.ndarray):
+        x = x.array
+    if isinstance(x, np.ndarray):
+        return f"{x.dtype}{x.shape}{hashlib.sha256(np.ascontiguousarray(x).tobytes()).hexdigest()}"
+    if isinstance(x, (tuple, list)):
+        return "(" + ",".join(map(_canonical, x)) + ")"
+    if isinstance(x, dict):
+        return "{" + ",".join(f"{_canonical(k)}:{_canonical(v)}" for k, v in x.items()) + "}"
+    return repr(x)
+
+
+def program_key(*parts) -> str | None:
+    """A file name for a program shaped by ``parts`` on this machine and code (None: no stable
+    name, so the program is traced each time)."""
+    dev = jax.local_devices()[0]
+    ident = _canonical((parts, jax.__version__, jaxlib.__version__, mujoco.__version__, dev.platform, dev.device_kind,
+                        jax.config.jax_enable_x64, _source_digest()))
+    if " at 0x" in ident:  # an object known only by its address: no name is the same tomorrow
+        return None
+    return hashlib.sha256(ident.encode()).hexdigest()[:40]
+
+
+def _program_file(key: str | None) -> Path | None:
+    where = _ACTIVE.get("dir")
+    return None if where is None or key is None else where / "programs" / f"{key}.jaxexport"
+
+
+def load_program(key: str | None):
+    """The exported program of ``key`` from the cache (None when absent, off, or unreadable)."""
+    path = _program_file(key)
+    if path is None or not path.is_file():
+        return None
+    try:
+        return jax.export.deserialize(bytearray(path.read_bytes()))
+    except Exception as err:  # a truncated or foreign file: trace anew (and overwrite it)
+        print(f"wr_jax: ignoring unreadable cached program {str(path)!r} ({type(err).__name__})", file=sys.stderr)
+        return None
+
+
+def save_program(key: str | None, exported) -> None:
+    """Write an exported program under ``key`` (atomically; silently skipped when off or unwritable)."""
+    path = _program_file(key)
+    if path is None:
+        return
+    tmp = path.with_suffix(f".{os.getpid()}.tmp")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp.write_bytes(exported.serialize())
+        os.replace(tmp, path)
+    except (OSError, ImportError):  # unwritable, or no flatbuffers (serialization's): trace next time
+        tmp.unlink(missing_ok=True)

@@ -30,11 +30,14 @@ from .model import Layout
 def joint_coordinates(shaft, layout: Layout, links: LinkLengths):
     """(nv,) joint coordinates of the mechanism dofs at shaft angles ``shaft`` (2,); others 0."""
     phi_ref = jnp.asarray(layout.leg_phi_ref, shaft.dtype)
-    q = jnp.zeros(layout.nv, shaft.dtype)
-    for leg in range(4):
-        s = shaft[layout.leg_motor[leg]]
-        q = q.at[layout.leg_dofs[leg]].set(leg_joint_angles(phi_ref[leg] + s, phi_ref[leg], links))
-    return q
+    # The four legs at once (the leg functions broadcast over leading axes): one traced copy of
+    # the four-bar, not four, in every step's feedforward and its two derivatives.
+    angles = leg_joint_angles(phi_ref + shaft[jnp.asarray(layout.leg_motor)], phi_ref, links)
+    # Two legs share each crank dof; a scatter with repeated indices has no defined winner, so
+    # each crank takes its last leg's value (what a loop over the legs wrote).
+    last = [max(k for k in range(4) if layout.leg_motor[k] == mot) for mot in sorted(set(layout.leg_motor))]
+    return (jnp.zeros(layout.nv, shaft.dtype).at[layout.leg_dofs[:, 1:]].set(angles[:, 1:])
+            .at[layout.leg_dofs[last, 0]].set(angles[last, 0]))
 
 
 def kinematic_basis(shaft, shaft_vel, layout: Layout, links: LinkLengths):

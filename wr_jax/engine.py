@@ -164,6 +164,7 @@ class _Progress:
     who: str
     total: int
     quiet: bool
+    LOG_EVERY_S = 10.0  # within a chunk, without a terminal: a line this often
 
     def compiling(self, size: int) -> None:
         if not self.quiet:  # the first minute of a cold start, so it is never silent
@@ -172,6 +173,24 @@ class _Progress:
     def compiled(self, size: int, seconds: float) -> None:
         if not self.quiet:
             self.bar.write(f"{self.who}compiled a batch of {size} in {seconds:.1f} s", file=sys.stderr)
+
+    def within(self, chunk: int, total_steps: int, runs: int):
+        """The callback of one chunk's segments: its steps so far on the bar (or a log line every
+        ``LOG_EVERY_S`` seconds without a terminal); a requested stop ends the chunk here."""
+        start = last = time.perf_counter()
+
+        def on_segment(steps: int, going: int) -> None:
+            nonlocal last
+            if STOP["requested"]:
+                raise KeyboardInterrupt
+            where = f"chunk {chunk}/{self.total}: step {min(steps, total_steps)}/{total_steps}, {going} of {runs} going"
+            if not self.bar.disable:
+                self.bar.set_postfix_str(where)
+            elif not self.quiet and going and time.perf_counter() - last >= self.LOG_EVERY_S:
+                last = time.perf_counter()
+                print(f"{self.who}{where} ({last - start:.0f} s)", file=sys.stderr, flush=True)
+
+        return on_segment
 
     def chunk_done(self, info: RunInfo, runs: int, steps: int, elapsed: float) -> None:
         self.bar.update(1)
@@ -212,7 +231,8 @@ def _run_group(gi: int, g: Group, design: Design, todo: list[int], dtype, info: 
                 if fresh:
                     progress.compiled(g.size, time.perf_counter() - t)
             t = time.perf_counter()
-            out = jax.block_until_ready(program(stacked, p_chunk, s_chunk))
+            out = jax.block_until_ready(program(stacked, p_chunk, s_chunk, on_segment=progress.within(
+                info.chunks + 1, int(g.n_steps[pos].max()), len(pos))))
         elapsed = time.perf_counter() - t
         out = {k: np.asarray(v)[: len(pos)] for k, v in out.items()}
         out.update({k: v[g.slots[pos]] for k, v in g.slot_values.items()})

@@ -11,6 +11,7 @@ above the water (translation invariance) and lets height be a traced, batched nu
 
 from __future__ import annotations
 
+import functools
 from typing import NamedTuple
 
 import jax
@@ -102,16 +103,12 @@ def _close_loops_exactly(m: mjx.Model, d: mjx.Data, layout: Layout) -> mjx.Data:
     centripetal term (~ omega^2 l2) opens the loops by ~1 mm at 7 Hz.  C MuJoCo >= 3.7 adds
     it; we add it here (rows 3i..3i+2 belong to equality i, the only constraints present).
     """
-    b = layout.loop_bodies
-    anchors = loop_anchors(m.eq_data, layout)
-    acc = []
-    for i in range(b.shape[0]):
-        p1 = d.xpos[b[i, 0]] + d.xmat[b[i, 0]] @ anchors[i, 0]
-        p2 = d.xpos[b[i, 1]] + d.xmat[b[i, 1]] @ anchors[i, 1]
-        j1, _ = jac_dot(m, d, p1, b[i, 0])
-        j2, _ = jac_dot(m, d, p2, b[i, 1])
-        acc.append((j1 - j2).T @ d.qvel)
-    aref = d._impl.efc_aref.at[: 3 * b.shape[0]].add(-jnp.concatenate(acc))
+    b = jnp.asarray(layout.loop_bodies)  # (loops, 2): the coupler and the rocker of each loop
+    points = d.xpos[b] + jnp.einsum("lkij,lkj->lki", d.xmat[b], loop_anchors(m.eq_data, layout))
+    # All eight anchor points in one vmapped call (one traced copy of MJX's Jacobian, not eight).
+    jd = jax.vmap(jax.vmap(lambda p, body: jac_dot(m, d, p, body)[0]))(points, b)  # (loops, 2, nv, 3)
+    acc = jnp.einsum("lvi,v->li", jd[:, 0] - jd[:, 1], d.qvel)
+    aref = d._impl.efc_aref.at[: 3 * b.shape[0]].add(-acc.reshape(-1))
     return d.tree_replace({"_impl.efc_aref": aref})
 
 
@@ -195,30 +192,81 @@ def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static) -> tup
     return integrate[static.integrator](m, d), out
 
 
+# One simulation's loop in four pure pieces (carry = (mjx.Data, statistics, step index)), so that
+# ``simulate`` (one run) and ``simulate_batch`` (a batch, the loop outside the vmap) share them.
+
+def _init(m: mjx.Model, params: RunParams, static: Static):
+    d0 = initial_data(m, params, static)
+    return d0, experiments.get(static.experiment).init(d0.qpos.dtype), jnp.int32(0)
+
+
+def _going(m: mjx.Model, params: RunParams, carry, static: Static):
+    _, acc, k = carry
+    t = k.astype(m.opt.timestep.dtype) * m.opt.timestep
+    return ~experiments.get(static.experiment).done(acc, t, params) & acc.health.finite
+
+
+def _advance(m: mjx.Model, params: RunParams, carry, static: Static):
+    d, acc, k = carry
+    dt = m.opt.timestep
+    t = k.astype(dt.dtype) * dt
+    d_next, out = step(m, d, t, params, static)
+    ok = jnp.isfinite(d_next.qpos).all() & jnp.isfinite(d_next.qvel).all()
+    return d_next, experiments.get(static.experiment).update(acc, out, t, dt, params, ok), k + 1
+
+
+def _results(m: mjx.Model, params: RunParams, carry, static: Static):
+    _, acc, k = carry
+    return {**experiments.get(static.experiment).finalize(acc, params), "steps": k}
+
+
 def simulate(m: mjx.Model, params: RunParams, static: Static) -> dict[str, jax.Array]:
     """Run one simulation to its experiment's end; return the run's statistics.
 
     A ``while_loop`` rather than a fixed-length scan: each run stops when its experiment says
     (the averaging window's end, a settled or sunk body), and a run that goes non-finite stops
-    at once.  Under vmap the batch runs until its last member is done.
+    at once.
     """
-    exp = experiments.get(static.experiment)
-    dt = m.opt.timestep
-    d0 = initial_data(m, params, static)
+    carry = jax.lax.while_loop(lambda c: _going(m, params, c, static), lambda c: _advance(m, params, c, static),
+                               _init(m, params, static))
+    return _results(m, params, carry, static)
 
-    def cond(carry):
-        _, acc, k = carry
-        return ~exp.done(acc, k.astype(dt.dtype) * dt, params) & acc.health.finite
 
-    def body(carry):
-        d, acc, k = carry
-        t = k.astype(dt.dtype) * dt
-        d_next, out = step(m, d, t, params, static)
-        ok = jnp.isfinite(d_next.qpos).all() & jnp.isfinite(d_next.qvel).all()
-        return d_next, exp.update(acc, out, t, dt, params, ok), k + 1
+def batch_start(m: mjx.Model, model_axes, params: RunParams, static: Static):
+    """The loop's carry at t = 0 for every point of a batch.
 
-    _, acc, k = jax.lax.while_loop(cond, body, (d0, exp.init(d0.qpos.dtype), jnp.int32(0)))
-    return {**exp.finalize(acc, params), "steps": k}
+    ``m`` holds one model per point along axis 0 where ``model_axes`` (a pytree of 0 / None
+    like ``m``) says 0; ``params`` has a leading batch axis.
+    """
+    return jax.vmap(functools.partial(_init, static=static), in_axes=(model_axes, 0))(m, params)
+
+
+def batch_advance(m: mjx.Model, model_axes, params: RunParams, carry, until, static: Static):
+    """Advance a batch until each point is done or has taken ``until`` steps.
+
+    Returns (carry, the results of every point as they stand, how many points are still going).
+    Called from step 0 with ``until`` past every horizon it is ``vmap(simulate)``: a point that
+    is done keeps its state (the select ``vmap(while_loop)`` inserts), the same arithmetic.
+    Called with increasing ``until`` it runs the batch in segments, so the host can show
+    progress and stop between them.  Why the loop is outside the vmap: JAX's batching rule of
+    a ``while_loop`` re-batches the body's jaxpr until the carry's batched-ness reaches a fixed
+    point (three passes over ~19 000 equations here), which was two thirds of the trace time.
+    """
+    def going(m1, p1, carry, static):
+        return _going(m1, p1, carry, static) & (carry[2] < until)
+
+    def step_unless_stopped(m1, p1, carry, static):
+        new = _advance(m1, p1, carry, static)
+        keep = going(m1, p1, carry, static)
+        return jax.tree.map(lambda a, b: jnp.where(keep, a, b), new, carry)
+
+    def over_batch(piece):
+        return jax.vmap(functools.partial(piece, static=static), in_axes=(model_axes, 0, 0))
+
+    carry = jax.lax.while_loop(lambda c: over_batch(going)(m, params, c).any(),
+                               lambda c: over_batch(step_unless_stopped)(m, params, c), carry)
+    still = over_batch(_going)(m, params, carry)
+    return carry, over_batch(_results)(m, params, carry), jnp.sum(still, dtype=jnp.int32)
 
 
 def track(m: mjx.Model, params: RunParams, static: Static, n_frames: int, every: int = 1):
