@@ -27,8 +27,9 @@ from pathlib import Path
 import xarray as xr
 from benchmarks.scale import sweep
 out = {}
-for name, config, extra in (("lift", "configs/lift.yaml", ()), ("million", "configs/million.yaml", ("--yes",)),
-                            ("sobol", "/tmp/sobol.yaml", ())):
+# lift_warm: the lift map again in a fresh process (its program read back from the cache).
+for name, config, extra in (("lift", "configs/lift.yaml", ()), ("lift_warm", "configs/lift.yaml", ()),
+                            ("million", "configs/million.yaml", ("--yes",)), ("sobol", "/tmp/sobol.yaml", ())):
     r = sweep(config, Path(f"/tmp/{name}"), "--no-explorer", *extra)
     ds = xr.open_dataset(f"/tmp/{name}/results.nc", engine="h5netcdf")
     r.update({k: ds.attrs[k] for k in ("n_points", "env_steps", "compile_s", "run_s", "env_steps_per_s",

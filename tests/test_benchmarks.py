@@ -46,6 +46,16 @@ def test_compile_benchmark_reads_the_cache_back(tmp_path):
     assert r["bit_identical"]
 
 
+@pytest.mark.slow  # two fresh processes, each compiling the batch program (~40 s)
+def test_ab_benchmark_runs_both_trees(tmp_path):
+    from benchmarks import ab
+
+    res = ab.run(ab.ROOT, [2], 200, log=lambda m: None)  # this tree as its own baseline
+    (row,) = res["rows"]
+    assert row["baseline"]["flops_per_env_step"] == row["this tree"]["flops_per_env_step"] > 0
+    assert row["ratio"] > 0 and "| 2 |" in ab.table(res, "itself")
+
+
 def test_render_benchmark_times_a_tiny_film():
     from benchmarks import render
 

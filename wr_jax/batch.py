@@ -120,13 +120,19 @@ class ChunkProgram:
     SEGMENT_S = 1.0
     FIRST_SEGMENT = 64  # steps
 
-    def __init__(self, executable, carry_avals):
+    def __init__(self, executable, carry_avals, carry_sharding=None):
         self.executable = executable
         self.carry_avals = carry_avals
+        # The first call's (ignored) carry, made on the device by one small program: one eager
+        # jnp.zeros per leaf would compile a program per distinct shape (seconds on a GPU).
+        shapes = [(a.shape, a.dtype) for a in carry_avals]
+        self._zeros = jax.jit(lambda: [jnp.zeros(s, d) for s, d in shapes],
+                              out_shardings=None if carry_sharding is None else [carry_sharding] * len(shapes))
+        self._zeros()  # compiled here, with the program, not inside the first chunk
 
     def __call__(self, *args, on_segment=None, segment_steps: int | None = None):
         leaves = jax.tree_util.tree_leaves(args)
-        carry = [jnp.zeros(a.shape, a.dtype) for a in self.carry_avals]
+        carry = self._zeros()
         until, steps, first = 0, segment_steps or self.FIRST_SEGMENT, True
         while True:
             until += steps
@@ -176,7 +182,7 @@ def _build(static: Static, varying, args, key) -> ChunkProgram:
         n_model = len(jax.tree_util.tree_leaves(args[0]))
         ins = (whole,) * n_model + (batch,) * (n_args - n_model + len(carry_leaves)) + (whole, whole)
         program = jax.jit(flat, in_shardings=ins, out_shardings=(batch, batch, whole))
-        return ChunkProgram(program.lower(*spec).compile(), carry_leaves)
+        return ChunkProgram(program.lower(*spec).compile(), carry_leaves, batch)
     exported = jax.export.export(jax.jit(flat))(*spec)
     compile_cache.save_program(name, exported)
     return ChunkProgram(jax.jit(exported.call).lower(*spec).compile(), carry_leaves)

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from .kinematics import LinkLengths, leg_joint_angles
 from .model import Layout
@@ -32,12 +33,13 @@ def joint_coordinates(shaft, layout: Layout, links: LinkLengths):
     phi_ref = jnp.asarray(layout.leg_phi_ref, shaft.dtype)
     # The four legs at once (the leg functions broadcast over leading axes): one traced copy of
     # the four-bar, not four, in every step's feedforward and its two derivatives.
-    angles = leg_joint_angles(phi_ref + shaft[jnp.asarray(layout.leg_motor)], phi_ref, links)
-    # Two legs share each crank dof; a scatter with repeated indices has no defined winner, so
-    # each crank takes its last leg's value (what a loop over the legs wrote).
-    last = [max(k for k in range(4) if layout.leg_motor[k] == mot) for mot in sorted(set(layout.leg_motor))]
-    return (jnp.zeros(layout.nv, shaft.dtype).at[layout.leg_dofs[:, 1:]].set(angles[:, 1:])
-            .at[layout.leg_dofs[last, 0]].set(angles[last, 0]))
+    angles = leg_joint_angles(phi_ref + shaft[jnp.asarray(layout.leg_motor)], phi_ref, links)  # (4, 3)
+    # Placed by a gather with constant indices (no scatter: a batched scatter is slow on GPUs).
+    # Two legs share each crank dof; it takes the value of the later leg, as a loop would write.
+    source = np.full(layout.nv, 12)  # index into the flattened angles; 12 = the appended zero
+    for leg in range(4):
+        source[layout.leg_dofs[leg]] = 3 * leg + np.arange(3)
+    return jnp.concatenate([angles.reshape(-1), jnp.zeros(1, angles.dtype)])[source]
 
 
 def kinematic_basis(shaft, shaft_vel, layout: Layout, links: LinkLengths):

@@ -103,12 +103,19 @@ def _close_loops_exactly(m: mjx.Model, d: mjx.Data, layout: Layout) -> mjx.Data:
     centripetal term (~ omega^2 l2) opens the loops by ~1 mm at 7 Hz.  C MuJoCo >= 3.7 adds
     it; we add it here (rows 3i..3i+2 belong to equality i, the only constraints present).
     """
-    b = jnp.asarray(layout.loop_bodies)  # (loops, 2): the coupler and the rocker of each loop
-    points = d.xpos[b] + jnp.einsum("lkij,lkj->lki", d.xmat[b], loop_anchors(m.eq_data, layout))
-    # All eight anchor points in one vmapped call (one traced copy of MJX's Jacobian, not eight).
-    jd = jax.vmap(jax.vmap(lambda p, body: jac_dot(m, d, p, body)[0]))(points, b)  # (loops, 2, nv, 3)
-    acc = jnp.einsum("lvi,v->li", jd[:, 0] - jd[:, 1], d.qvel)
-    aref = d._impl.efc_aref.at[: 3 * b.shape[0]].add(-acc.reshape(-1))
+    b = layout.loop_bodies
+    anchors = loop_anchors(m.eq_data, layout)
+    acc = []
+    # One call per anchor with the body as a Python int: MJX's Jacobian then folds the body's
+    # dof mask into constants.  (vmapped over the eight anchors, the mask is recomputed every
+    # step from a traced body id: 15% slower on an H200, benchmarks/README.md.)
+    for i in range(b.shape[0]):
+        p1 = d.xpos[b[i, 0]] + d.xmat[b[i, 0]] @ anchors[i, 0]
+        p2 = d.xpos[b[i, 1]] + d.xmat[b[i, 1]] @ anchors[i, 1]
+        j1, _ = jac_dot(m, d, p1, int(b[i, 0]))
+        j2, _ = jac_dot(m, d, p2, int(b[i, 1]))
+        acc.append((j1 - j2).T @ d.qvel)
+    aref = d._impl.efc_aref.at[: 3 * b.shape[0]].add(-jnp.concatenate(acc))
     return d.tree_replace({"_impl.efc_aref": aref})
 
 
