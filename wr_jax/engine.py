@@ -58,8 +58,9 @@ def precision(cfg: Config):
         yield
 
 
-# Set by the command line's Ctrl-C handler: the chunk loop stops after the chunk in flight (an
-# exception raised asynchronously inside XLA or a file write could be swallowed or corrupt one).
+# Set by the command line's Ctrl-C handler: the chunk in flight stops at its next segment (about
+# a second) and is dropped; the finished chunks stay saved (an exception raised asynchronously
+# inside XLA or a file write could be swallowed or corrupt one).
 STOP = {"requested": False}
 
 

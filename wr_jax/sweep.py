@@ -221,7 +221,7 @@ def main(argv: list[str] | None = None) -> int:
     from .results import summary
     from .search import grid_search, written_figures
 
-    def stop(signum, frame):  # first Ctrl-C: finish the chunk in flight, save it, stop; a second one: at once
+    def stop(signum, frame):  # first Ctrl-C: stop at the next segment, keep the saved chunks; a second: at once
         engine.STOP["requested"] = True
         signal.signal(signal.SIGINT, signal.default_int_handler)
 
