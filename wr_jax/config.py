@@ -275,8 +275,9 @@ class Sim(_Frozen):
     chunk_size: int | Literal["auto"] = Field("auto", description="simulations per compiled batch",
                                               json_schema_extra=NOT_SWEPT)
     compile_cache: str = Field(
-        "auto", description="JAX's persistent compilation cache: auto (WR_JAX_CACHE_DIR, else "
-        "~/.cache/wr_jax/jax), off, or a directory (wr_jax.compile_cache)", json_schema_extra=NOT_SWEPT)
+        "auto", description="where compiled (JAX's persistent cache) and exported batch programs are "
+        "kept: auto (WR_JAX_CACHE_DIR, else ~/.cache/wr_jax/jax), off, or a directory "
+        "(wr_jax.compile_cache)", json_schema_extra=NOT_SWEPT)
     memory_budget_mb: float | Literal["auto"] = Field(
         "auto", description="device memory one chunk's simulations may use (MB); auto: half the "
         "accelerator's memory, or a quarter of the host's RAM on a CPU (wr_jax.chunking.memory_budget)",
