@@ -19,6 +19,12 @@ from .rollout import batch_advance, batch_start
 
 _COMPILED: dict = {}
 
+# XLA options for the batch program on a CPU: XLA's newer fusion emitters compile this program
+# in about twice the time of the classic ones for the same run time (measured on the 2-core CPU:
+# 28.5/31.0 s vs 15.9/15.0 s compile, 42.4/40.2 k vs 40.4/41.3 k env-steps/s; float64 results
+# equal to 4.9e-15, float32 lift maps to 3.3e-5 relative; benchmarks/README.md).
+CPU_COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
+
 
 def cast(tree, dtype):
     """Floating leaves of ``tree`` as ``dtype`` (integers and flags kept)."""
@@ -167,8 +173,8 @@ def _build(static: Static, varying, args, key) -> ChunkProgram:
     exported = compile_cache.load_program(name) if jax.local_device_count() == 1 else None
     if exported is not None:
         carry_avals = exported.in_avals[n_args:-2]
-        return ChunkProgram(jax.jit(exported.call).lower(*leaves, *carry_avals, np.bool_(True), np.int32(0))
-                            .compile(), carry_avals)
+        return ChunkProgram(_compile(jax.jit(exported.call).lower(*leaves, *carry_avals, np.bool_(True),
+                                                                  np.int32(0))), carry_avals)
     carry_leaves, carry_tree = jax.tree_util.tree_flatten(_carry_avals(static, varying, args))
 
     def flat(*xs):
@@ -182,10 +188,16 @@ def _build(static: Static, varying, args, key) -> ChunkProgram:
         n_model = len(jax.tree_util.tree_leaves(args[0]))
         ins = (whole,) * n_model + (batch,) * (n_args - n_model + len(carry_leaves)) + (whole, whole)
         program = jax.jit(flat, in_shardings=ins, out_shardings=(batch, batch, whole))
-        return ChunkProgram(program.lower(*spec).compile(), carry_leaves, batch)
+        return ChunkProgram(_compile(program.lower(*spec)), carry_leaves, batch)
     exported = jax.export.export(jax.jit(flat))(*spec)
     compile_cache.save_program(name, exported)
-    return ChunkProgram(jax.jit(exported.call).lower(*spec).compile(), carry_leaves)
+    return ChunkProgram(_compile(jax.jit(exported.call).lower(*spec)), carry_leaves)
+
+
+def _compile(lowered):
+    """XLA's compile of a lowered batch program (with ``CPU_COMPILER_OPTIONS`` on a CPU)."""
+    cpu = jax.local_devices()[0].platform == "cpu"
+    return lowered.compile(compiler_options=CPU_COMPILER_OPTIONS) if cpu else lowered.compile()
 
 
 def clear_cache() -> None:
