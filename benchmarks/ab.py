@@ -5,7 +5,7 @@
 For each batch size the baseline and this tree each run ``benchmarks.roofline.measure`` (the
 suite's workload: env-steps/s as the best of two runs, compile, XLA's flops and bytes per
 env-step) in a fresh process with the compile cache off, one after the other, and the ratio is
-printed.  ``--baseline REV`` extracts REV's ``wr_jax/`` with ``git archive``; on a machine
+printed.  ``--baseline REV`` extracts REV's ``wr_jax/`` (and ``configs/``) with ``git archive``; on a machine
 without the history (the GPU device) pass an extracted copy as ``--baseline-tree``.
 
 XLA's bytes count the program's inputs and outputs once besides one loop body: since the batch
@@ -36,6 +36,15 @@ r = roofline.measure({batch}, {steps}, log=lambda m: None)
 print(json.dumps({{k: r[k] for k in ("device", "env_steps_per_s", "compile_s", "flops_per_env_step",
                                     "bytes_per_env_step")}}))
 """
+
+
+def extract(rev: str, dest: Path) -> Path:
+    """``wr_jax/`` and ``configs/`` of git revision ``rev`` written into ``dest`` (a baseline tree)."""
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "wr_jax", "configs"],
+                             check=True, capture_output=True).stdout
+    dest.mkdir(parents=True, exist_ok=True)
+    subprocess.run(["tar", "-x", "-C", str(dest)], input=archive, check=True)
+    return dest
 
 
 def measure(tree: Path, batch: int, steps: int) -> dict:
@@ -82,11 +91,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     log = lambda m: print(m, file=sys.stderr, flush=True)  # noqa: E731
     with tempfile.TemporaryDirectory() as tmp:
-        tree = Path(args.baseline_tree).resolve() if args.baseline_tree else Path(tmp)
-        if args.baseline:
-            archive = subprocess.run(["git", "-C", str(ROOT), "archive", args.baseline, "wr_jax"],
-                                     check=True, capture_output=True).stdout
-            subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
+        tree = Path(args.baseline_tree).resolve() if args.baseline_tree else extract(args.baseline, Path(tmp))
         res = run(tree, args.batch, args.steps, log)
     res["baseline"] = args.baseline or args.baseline_tree
     print(table(res, res["baseline"]))

@@ -5,7 +5,7 @@
 Cold: a fresh, empty cache directory (``WR_JAX_CACHE_DIR``: JAX's compiled programs and our
 exported ones); warm: a second process over the same cache.  Compile times are the dataset's
 own ``compile_s`` (trace, export and XLA compile, or the cache reads); the bit-identity of the
-two datasets is checked.  ``--baseline REV`` runs the same cases on a git worktree of REV,
+two datasets is checked.  ``--baseline REV`` runs the same cases on REV's ``wr_jax/`` and ``configs/`` (git archive),
 interleaved with this tree's (one run, same machine: the ratios are what to read on a noisy
 CPU); ``--repeat N`` keeps the best of N of each figure.
 """
@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from .ab import extract
 from .scale import sweep
 from .suite import write_result
 
@@ -65,29 +66,22 @@ def run(baseline: str | None = None, repeat: int = 1, log=print) -> dict:
         work = Path(tmp)
         trees = {"this tree": ROOT}
         if baseline:
-            trees = {f"baseline {baseline}": work / "baseline", **trees}
-            subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(work / "baseline"), baseline],
-                           check=True, capture_output=True)
+            trees = {f"baseline {baseline}": extract(baseline, work / "baseline"), **trees}
         one = work / "one.yaml"
         one.write_text(ONE_POINT)
-        try:
-            runs: dict = {label: {case: [] for case in CASES} for label in trees}
-            for case, cfg in CASES.items():
-                for r in range(repeat):
-                    for label, tree in trees.items():  # interleaved: both trees see the same machine
-                        log(f"compile: {case}, {label}, run {r + 1}/{repeat}")
-                        where = work / f"{label}-{case}-{r}".replace(" ", "_")
-                        runs[label][case].append(cold_and_warm(cfg or str(one), where, tree))
-            for label, tree in trees.items():
-                res["trees"][label] = {case: _best(runs[label][case]) for case in CASES}
-                res["trees"][label]["import_s"] = min(_wall([sys.executable, "-c", "import wr_jax"], tree)
-                                                      for _ in range(3))
-                res["trees"][label]["help_s"] = min(_wall([sys.executable, "-m", "wr_jax.sweep", "--help"], tree)
-                                                    for _ in range(3))
-        finally:
-            if baseline:
-                subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(work / "baseline")],
-                               check=False, capture_output=True)
+        runs: dict = {label: {case: [] for case in CASES} for label in trees}
+        for case, cfg in CASES.items():
+            for r in range(repeat):
+                for label, tree in trees.items():  # interleaved: both trees see the same machine
+                    log(f"compile: {case}, {label}, run {r + 1}/{repeat}")
+                    where = work / f"{label}-{case}-{r}".replace(" ", "_")
+                    runs[label][case].append(cold_and_warm(cfg or str(one), where, tree))
+        for label, tree in trees.items():
+            res["trees"][label] = {case: _best(runs[label][case]) for case in CASES}
+            res["trees"][label]["import_s"] = min(_wall([sys.executable, "-c", "import wr_jax"], tree)
+                                                  for _ in range(3))
+            res["trees"][label]["help_s"] = min(_wall([sys.executable, "-m", "wr_jax.sweep", "--help"], tree)
+                                                for _ in range(3))
     if baseline:  # how far the two trees' float32 lift maps are apart (a changed program rounds differently)
         a, b = (res["trees"][k]["lift map"]["lift"] for k in res["trees"])
         res["lift_max_rel_diff"] = float(np.nanmax(np.abs(a - b) / np.abs(b)))
@@ -123,7 +117,7 @@ def table(res: dict) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="benchmarks.compile", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--baseline", metavar="REV", help="also measure git revision REV (a temporary worktree)")
+    ap.add_argument("--baseline", metavar="REV", help="also measure git revision REV (extracted with git archive)")
     ap.add_argument("--repeat", type=int, default=1, help="runs of each case; the best is kept (default 1)")
     ap.add_argument("--out", help="JSON file (default benchmarks/results/compile-<time>.json)")
     args = ap.parse_args(argv)

@@ -20,8 +20,8 @@ from .rollout import batch_advance, batch_start
 _COMPILED: dict = {}
 
 # XLA options for the batch program on a CPU: XLA's newer fusion emitters compile this program
-# in about twice the time of the classic ones for the same run time (measured on the 2-core CPU:
-# 28.5/31.0 s vs 15.9/15.0 s compile, 42.4/40.2 k vs 40.4/41.3 k env-steps/s; float64 results
+# in about twice the time of the classic ones for the same run time (`python -m benchmarks.ab
+# --baseline dbfcd8c`: compile 31.4 s vs 15.1 s, 39 600 vs 38 284 env-steps/s; float64 results
 # equal to 4.9e-15, float32 lift maps to 3.3e-5 relative; benchmarks/README.md).
 CPU_COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
 
@@ -153,10 +153,7 @@ class ChunkProgram:
                 rate = steps / max(time.perf_counter() - t, 1e-6)
                 steps = int(np.clip(rate * self.SEGMENT_S, 8, 4 * steps))
 
-    def memory_analysis(self):
-        return self.executable.memory_analysis()
-
-    def __getattr__(self, name):  # cost_analysis, as_text ...: the executable's
+    def __getattr__(self, name):  # memory_analysis, cost_analysis, as_text ...: the executable's
         return getattr(self.executable, name)
 
 
