@@ -19,7 +19,7 @@ from wr_jax.config import Config
 from wr_jax.control import kinematic_basis
 from wr_jax.model import compile_model, links_of
 from wr_jax.params import run_params, static_of
-from wr_jax.rollout import initial_state
+from wr_jax.signals import initial_state
 from wr_jax.water import foot_wrench_numpy
 
 

@@ -527,8 +527,9 @@ class Config(_Frozen):
         "full", description="full: the 3-D robot under MJX or C MuJoCo; reduced: closed-form legs at ideal "
         "crank speed (wr_jax.reduced), fixed or vertical experiments", json_schema_extra=NOT_SWEPT
     )
-    backend: Literal["mjx", "native"] = Field(
-        "mjx", description="mjx: JAX/MJX, jit + vmap; native: C MuJoCo on all cores (mujoco.batch)",
+    backend: Literal["mjx", "native", "minimal"] = Field(
+        "mjx", description="mjx: JAX/MJX, jit + vmap; native: C MuJoCo on all cores (mujoco.batch); minimal: "
+        "JAX in minimal coordinates, the loops closed in closed form (wr_jax.minimal, docs/minimal.md)",
         json_schema_extra=NOT_SWEPT
     )
     robot: Robot = Robot()

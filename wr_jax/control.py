@@ -59,22 +59,24 @@ def reference(t, frequency, phase0, direction):
     return phase0 + omega * t, jnp.full_like(phase0, omega)
 
 
-def motor_torque(mass_matrix, bias, q_water, shaft, shaft_vel, t, params, layout, links, feedforward=True):
-    """Motor torques (2,) in N m for the current state.
+def motor_torque(mass_matrix, bias, q_water, shaft, shaft_vel, t, params, basis, feedforward=True):
+    """Motor torques (2,) in N m for the current state, in any generalized coordinates (n of them).
 
     Args:
-      mass_matrix: (nv, nv) joint-space inertia M.
-      bias: (nv,) c = Coriolis, centrifugal and gravity forces (MuJoCo's qfrc_bias).
-      q_water: (nv,) generalized water force of this step.
+      mass_matrix: (n, n) joint-space inertia M.
+      bias: (n,) c = Coriolis, centrifugal and gravity forces (MuJoCo's qfrc_bias).
+      q_water: (n,) generalized water force of this step.
       shaft, shaft_vel: (2,) measured shaft angles (rad) and speeds (rad/s).
       t: time (s).
       params: the run's :class:`~wr_jax.params.RunParams`.
+      basis: (G, dG/dt omega) of the coordinates: :func:`kinematic_basis` for MuJoCo's joints; a
+        selection and zeros where the shaft angles are coordinates themselves (``wr_jax.minimal``).
       feedforward: if False, only the inertia-scaled feedback G^T M G a_cmd is applied.
     """
     phi_d, omega_d = reference(t, params.frequency, params.phase0, params.direction)
     wn = params.natural_frequency
     a_cmd = wn * wn * (phi_d - shaft) + 2.0 * wn * (omega_d - shaft_vel)
-    g, bias_acc = kinematic_basis(shaft, shaft_vel, layout, links)
+    g, bias_acc = basis
     if not feedforward:
         return g.T @ mass_matrix @ g @ a_cmd
     return g.T @ (mass_matrix @ (g @ a_cmd + bias_acc) + bias - q_water)

@@ -20,10 +20,9 @@ from tqdm import tqdm
 
 from . import batch, compile_cache, native, rates
 from . import config as config_mod
-from .chunking import sim_bytes
 from .config import Config
 from .grid import Axis, Design, as_design
-from .groups import Group, group_params, make_groups
+from .groups import Group, group_params, make_groups, model_bytes
 
 
 @dataclass
@@ -76,10 +75,10 @@ def plan(cfg: Config, design: Design | list[Axis]) -> dict:
     with precision(cfg):
         dtype = dtype_of(cfg)
         groups = make_groups(cfg, design, dtype)
-        chunk_mb = max(g.size * sim_bytes(g.models[0], dtype) for g in groups) / 2**20
+        chunk_mb = max(g.size * model_bytes(g, dtype) for g in groups) / 2**20
     steps = sum(int(g.n_steps.sum()) for g in groups)
     rate, compile_s, source = rates.lookup(jax.default_backend(), jax.local_devices()[0].device_kind,
-                                           max(g.size for g in groups))
+                                           max(g.size for g in groups), cfg.backend)
     estimate = len(groups) * compile_s + steps / rate
     if cfg.derivatives:
         estimate += DERIVATIVE_COMPILE_S + TANGENT_COST * len(cfg.derivatives) * steps / rate
@@ -118,7 +117,7 @@ def run(cfg: Config, design: Design | list[Axis], quiet: bool = False,
         flat, info = _run(cfg, as_design(design), quiet, store)
     if jax.process_index() == 0 and info.env_steps:
         rates.record(info.platform, info.device_kind, info.chunk_size, info.env_steps_per_s,
-                     info.compile_s if info.compiles else None, info.run_s)
+                     info.compile_s if info.compiles else None, info.run_s, cfg.backend)
     return flat, info
 
 

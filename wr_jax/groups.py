@@ -16,7 +16,7 @@ import jax
 import numpy as np
 
 from . import config as config_mod
-from . import experiments
+from . import experiments, minimal
 from ._mjx import put_model
 from .chunking import chunk_len, sim_bytes
 from .config import Config
@@ -80,7 +80,7 @@ def make_groups(cfg: Config, design: Design, dtype) -> list[Group]:
         c = config_mod.with_overrides(cfg, {ax[i].key: ax[i].values[j] for i, j in zip(model_cols, combo, strict=True)},
                                       keep_sweep=False)
         mj, lay = compile_model(c)
-        m = put_model(mj, device=device)
+        m = minimal.from_mujoco(mj, lay) if c.backend == "minimal" else put_model(mj, device=device)
         st = static_of(c, lay)
         # Native C MuJoCo steps a chunk in lock step: one time step per group there.
         key = (st, jax.tree_util.tree_structure(m), c.sim.timestep if c.backend == "native" else None)
@@ -104,8 +104,13 @@ def make_groups(cfg: Config, design: Design, dtype) -> list[Group]:
             for pos in (np.arange(b, min(b + _BLOCK, len(g.points))) for b in range(0, len(g.points), _BLOCK))])
         order = np.argsort(-n_steps, kind="stable")  # similar horizons share a chunk
         g.points, g.slots, g.n_steps = g.points[order], g.slots[order], n_steps[order]
-        g.size = chunk_len(g.cfg, len(g.points), sim_bytes(g.models[0], dtype))
+        g.size = chunk_len(g.cfg, len(g.points), model_bytes(g, dtype))
     return list(groups.values())
+
+
+def model_bytes(g: Group, dtype) -> int:
+    """Working memory of one simulation of a group (the minimal backend's: MJX's, an upper bound)."""
+    return sim_bytes(put_model(g.mj_models[0]) if g.cfg.backend == "minimal" else g.models[0], dtype)
 
 
 def _as_read(cfg: Config, key: str, values: np.ndarray) -> np.ndarray:

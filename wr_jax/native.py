@@ -27,7 +27,8 @@ from mujoco import batch as mj_batch
 
 from . import experiments
 from .params import RunParams, Static
-from .rollout import forces, initial_state, loop_anchors
+from .rollout import forces, loop_anchors
+from .signals import initial_state
 
 FIELDS = ("site_xpos", "site_xmat", "cdof", "subtree_com", "xpos", "xmat", "xipos", "qpos", "qvel", "qfrc_bias")
 

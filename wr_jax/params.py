@@ -129,12 +129,13 @@ class Static(NamedTuple):
     integrator: str
     exact_loops: bool = True
     experiment: str = "fixed"
+    backend: str = "mjx"  # config ``backend``: whose state and step the loop runs (rollout._backend)
 
 
 def static_of(cfg: Config, layout: Layout) -> Static:
     """The static settings of ``cfg`` for a model compiled with ``layout``."""
     return Static(layout, cfg.water.n_strips, cfg.control.feedforward, cfg.sim.integrator,
-                  cfg.sim.exact_loops, cfg.experiment)
+                  cfg.sim.exact_loops, cfg.experiment, cfg.backend)
 
 
 def run_params(cfg: Config, columns: dict[str, np.ndarray] | None = None, n: int | None = None) -> RunParams:

@@ -28,8 +28,9 @@ def path() -> Path | None:
     return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "wr_jax" / "rates.json"
 
 
-def machine(platform: str, device_kind: str) -> str:
-    return f"{platform}/{device_kind}/{os.cpu_count()} cpus"
+def machine(platform: str, device_kind: str, backend: str = "mjx") -> str:
+    """The key of a machine and backend (each backend has its own rate; MJX's key names none)."""
+    return f"{platform}/{device_kind}/{os.cpu_count()} cpus" + ("" if backend == "mjx" else f"/{backend}")
 
 
 def _bucket(chunk: int) -> int:
@@ -44,13 +45,13 @@ def _load(p: Path) -> dict:
 
 
 def record(platform: str, device_kind: str, chunk_size: int, env_steps_per_s: float, compile_s: float | None,
-           run_s: float) -> None:
+           run_s: float, backend: str = "mjx") -> None:
     """Keep this run's rate (and its compile time, when it compiled) for the machine and chunk size."""
     p = path()
     if p is None or run_s < MIN_RUN_S or not env_steps_per_s > 0:
         return
     data = _load(p)
-    entry = data.setdefault(machine(platform, device_kind), {})
+    entry = data.setdefault(machine(platform, device_kind, backend), {})
     entry[str(_bucket(chunk_size))] = {"env_steps_per_s": env_steps_per_s, "date": time.strftime("%Y-%m-%d")}
     if compile_s:
         entry["compile_s"] = compile_s
@@ -63,10 +64,10 @@ def record(platform: str, device_kind: str, chunk_size: int, env_steps_per_s: fl
         pass
 
 
-def lookup(platform: str, device_kind: str, chunk_size: int) -> tuple[float, float, str]:
+def lookup(platform: str, device_kind: str, chunk_size: int, backend: str = "mjx") -> tuple[float, float, str]:
     """(env-steps/s, compile s, where they come from) for a run of ``chunk_size`` on this machine."""
     p = path()
-    entry = _load(p).get(machine(platform, device_kind), {}) if p is not None else {}
+    entry = _load(p).get(machine(platform, device_kind, backend), {}) if p is not None else {}
     sizes = sorted(int(k) for k in entry if k.isdigit())
     if not sizes:
         return (DEFAULT["env_steps_per_s"], DEFAULT["compile_s"],

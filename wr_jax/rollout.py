@@ -12,36 +12,15 @@ above the water (translation invariance) and lets height be a traced, batched nu
 from __future__ import annotations
 
 import functools
-from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 
-from . import control, experiments
+from . import control, experiments, minimal
 from ._mjx import jac_dot, mjx
 from .model import Layout
 from .params import RunParams, Static
-from .water import foot_wrench
-
-
-class StepOut(NamedTuple):
-    """Per-step signals, taken at the start of the step."""
-
-    pad_force: jax.Array  # (4, 3) N
-    pad_pos: jax.Array  # (4, 3) m, relative to the free surface
-    pad_vel: jax.Array  # (4, 3) m/s
-    torque: jax.Array  # (2,) N m
-    shaft: jax.Array  # (2,) rad
-    shaft_vel: jax.Array  # (2,) rad/s
-    omega_ref: jax.Array  # (2,) rad/s
-    loop_gap: jax.Array  # (4,) m
-    roll_moment: jax.Array  # water moment about the COM's x axis, N m
-    height: jax.Array  # COM height above the free surface, m
-    roll_angle: jax.Array  # torso roll, rad (0 when the torso cannot roll)
-    pitch_angle: jax.Array  # torso pitch, nose up, rad (0 when the torso cannot pitch)
-    pitch_moment: jax.Array  # water moment about the COM's pitch (y) axis, nose up, N m
-    surge_velocity: jax.Array  # torso forward velocity, m/s (0 when it cannot surge)
-    tail_force: jax.Array  # (3,) water force on the tail's plate, N (0 without one; not in pad_force)
+from .signals import Kinematics, StepOut, initial_state, signals
 
 
 def initial_data(m: mjx.Model, params: RunParams, static: Static) -> mjx.Data:
@@ -49,27 +28,6 @@ def initial_data(m: mjx.Model, params: RunParams, static: Static) -> mjx.Data:
     d = mjx.make_data(m)
     q, qvel = initial_state(params, static, d.qpos.dtype)
     return d.replace(qpos=d.qpos.at[: q.shape[0]].set(q), qvel=qvel.astype(d.qvel.dtype))
-
-
-def initial_state(params: RunParams, static: Static, dtype) -> tuple[jax.Array, jax.Array]:
-    """(qpos, qvel) at t = 0 (all joints are 1-dof, so qpos and qvel are both (nv,))."""
-    phase0 = params.phase0.astype(dtype)
-    omega = jnp.full_like(phase0, params.direction * 2.0 * jnp.pi * params.frequency)
-    links = params.link_lengths
-    q = control.joint_coordinates(phase0, static.layout, links)
-    g, _ = control.kinematic_basis(phase0, omega, static.layout, links)
-    qvel = g @ omega
-    z = static.layout.torso_z_dof
-    if z >= 0:  # free body: the slide's coordinate is the COM height (all joints 1-dof: qpos ~ dofs)
-        q = q.at[z].set(params.height)
-        qvel = qvel.at[z].set(params.velocity)
-    if static.layout.torso_roll_dof >= 0:
-        q = q.at[static.layout.torso_roll_dof].set(params.roll0)
-    if static.layout.torso_pitch_dof >= 0:  # the hinge turns the nose down for a positive coordinate
-        q = q.at[static.layout.torso_pitch_dof].set(-params.pitch0)
-    if static.layout.torso_x_dof >= 0:
-        qvel = qvel.at[static.layout.torso_x_dof].set(params.speed)
-    return q.astype(dtype), qvel.astype(dtype)
 
 
 def _pad_jacobians(d: mjx.Data, layout: Layout, points, dof_mask=None):
@@ -120,7 +78,7 @@ def _close_loops_exactly(m: mjx.Model, d: mjx.Data, layout: Layout) -> mjx.Data:
 
 
 def forces(d, mass_matrix, t, params: RunParams, static: Static, anchors) -> tuple[jax.Array, jax.Array, StepOut]:
-    """Motor torques, generalized water force and the step's signals from the current state.
+    """Motor torques, generalized water force and the step's signals from MuJoCo's current state.
 
     ``anchors`` are the loops' closure points (:func:`loop_anchors`).
     ``d`` needs the position- and velocity-stage fields (site_xpos, site_xmat, cdof,
@@ -129,52 +87,22 @@ def forces(d, mass_matrix, t, params: RunParams, static: Static, anchors) -> tup
     """
     layout = static.layout
     pos = d.site_xpos[layout.pad_site]
-    rot = d.site_xmat[layout.pad_site]
     jacp, jacr = _pad_jacobians(d, layout, pos)
-    lin_vel = jnp.einsum("kvi,v->ki", jacp, d.qvel)
-    ang_vel = jnp.einsum("kvi,v->ki", jacr, d.qvel)
-    # Fixed torso at the origin: shift by the height so the water is at z = 0.  Free body: the
-    # slide's coordinate already is the height.
-    shift = params.height if layout.torso_z_dof < 0 else 0.0
-    surface = jnp.array([0.0, 0.0, 1.0], pos.dtype) * shift
-
-    def water(p, r, v, w, radius, pullout_ratio):  # the same strip wrench for the pads and the tail's plate
-        return foot_wrench(p, r, v, w, radius=radius, drag_coefficient=params.drag_coefficient,
-                           density=params.density, gravity=params.gravity, pullout_radius_ratio=pullout_ratio,
-                           n_strips=static.n_strips, hydrostatic_stroke=params.hydrostatic_stroke,
-                           compliant_band=params.compliant_band)
-
-    wrench = jax.vmap(lambda p, r, v, w: water(p, r, v, w, params.radius, params.pullout_ratio))
-    force, torque = wrench(pos + surface, rot, lin_vel, ang_vel)
-    q_water = jnp.einsum("kvi,ki->v", jacp, force) + jnp.einsum("kvi,ki->v", jacr, torque)
-    tail_force = jnp.zeros(3, pos.dtype)
-    extra_moment = jnp.zeros(3, pos.dtype)
-    if layout.tail_site >= 0:  # the tail's plate: a rigid pad (pull-out ratio 1) of its own radius
+    zero = jnp.zeros((), pos.dtype)
+    tail = {}
+    if layout.tail_site >= 0:
         tp = d.site_xpos[layout.tail_site][None]
         tj, tr = _pad_jacobians(d, layout, tp, layout.tail_dof_mask[None])
-        tail_force, tail_torque = water(tp[0] + surface, d.site_xmat[layout.tail_site], tj[0].T @ d.qvel,
-                                        tr[0].T @ d.qvel, params.tail_radius, 1.0)
-        q_water = q_water + tj[0] @ tail_force + tr[0] @ tail_torque
-        extra_moment = jnp.cross(tp[0] - d.xipos[1], tail_force) + tail_torque
-
-    shaft = d.qpos[layout.crank_dof]
-    shaft_vel = d.qvel[layout.crank_dof]
-    tau = control.motor_torque(
-        mass_matrix, d.qfrc_bias, q_water, shaft, shaft_vel, t, params,
-        layout, params.link_lengths, static.feedforward,
-    )
-    _, omega_ref = control.reference(t, params.frequency, params.phase0, params.direction)
-
-    com = d.xipos[1]
-    moment = jnp.sum(jnp.cross(pos - com, force) + torque, axis=0) + extra_moment
-    zero = jnp.zeros((), pos.dtype)
-    roll_angle = d.qpos[layout.torso_roll_dof] if layout.torso_roll_dof >= 0 else zero
-    pitch_angle = -d.qpos[layout.torso_pitch_dof] if layout.torso_pitch_dof >= 0 else zero
-    surge = d.qvel[layout.torso_x_dof] if layout.torso_x_dof >= 0 else zero
-    out = StepOut(force, pos + surface, lin_vel, tau, shaft, shaft_vel, omega_ref, _loop_gaps(d, layout, anchors),
-                  moment[0], com[2] + shift, roll_angle, pitch_angle, -moment[1], surge, tail_force)
-
-    return tau, q_water, out
+        tail = dict(tail_pos=tp[0], tail_rot=d.site_xmat[layout.tail_site], tail_jacp=tj[0], tail_jacr=tr[0])
+    kin = Kinematics(
+        pos, d.site_xmat[layout.pad_site], jacp, jacr, d.qvel, d.xipos[1],
+        d.qpos[layout.crank_dof], d.qvel[layout.crank_dof],
+        d.qpos[layout.torso_roll_dof] if layout.torso_roll_dof >= 0 else zero,
+        -d.qpos[layout.torso_pitch_dof] if layout.torso_pitch_dof >= 0 else zero,
+        d.qvel[layout.torso_x_dof] if layout.torso_x_dof >= 0 else zero,
+        _loop_gaps(d, layout, anchors), **tail)
+    basis = control.kinematic_basis(kin.shaft, kin.shaft_vel, layout, params.link_lengths)
+    return signals(kin, mass_matrix, d.qfrc_bias, basis, t, params, static)
 
 
 def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static) -> tuple[mjx.Data, StepOut]:
@@ -199,30 +127,41 @@ def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static) -> tup
     return integrate[static.integrator](m, d), out
 
 
-# One simulation's loop in four pure pieces (carry = (mjx.Data, statistics, step index)), so that
-# ``simulate`` (one run) and ``simulate_batch`` (a batch, the loop outside the vmap) share them.
+# One simulation's loop in four pure pieces (carry = (state, statistics, step index)), so that
+# ``simulate`` (one run) and ``batch_advance`` (a batch, the loop outside the vmap) share them.
+# The state and the step are the backend's: MJX's (an ``mjx.Data``) or the minimal-coordinate
+# one's (``wr_jax.minimal``, its model a ``MinimalModel``).
 
-def _init(m: mjx.Model, params: RunParams, static: Static):
-    d0 = initial_data(m, params, static)
+def _backend(static: Static):
+    """(initial state, step, time step of a model) of ``static.backend``."""
+    if static.backend == "minimal":
+        return minimal.initial_data, minimal.step, lambda m: m.timestep
+    return initial_data, step, lambda m: m.opt.timestep
+
+
+def _init(m, params: RunParams, static: Static):
+    d0 = _backend(static)[0](m, params, static)
     return d0, experiments.get(static.experiment).init(d0.qpos.dtype), jnp.int32(0)
 
 
-def _going(m: mjx.Model, params: RunParams, carry, static: Static):
+def _going(m, params: RunParams, carry, static: Static):
     _, acc, k = carry
-    t = k.astype(m.opt.timestep.dtype) * m.opt.timestep
+    dt = _backend(static)[2](m)
+    t = k.astype(dt.dtype) * dt
     return ~experiments.get(static.experiment).done(acc, t, params) & acc.health.finite
 
 
-def _advance(m: mjx.Model, params: RunParams, carry, static: Static):
+def _advance(m, params: RunParams, carry, static: Static):
     d, acc, k = carry
-    dt = m.opt.timestep
+    _, advance, timestep = _backend(static)
+    dt = timestep(m)
     t = k.astype(dt.dtype) * dt
-    d_next, out = step(m, d, t, params, static)
+    d_next, out = advance(m, d, t, params, static)
     ok = jnp.isfinite(d_next.qpos).all() & jnp.isfinite(d_next.qvel).all()
     return d_next, experiments.get(static.experiment).update(acc, out, t, dt, params, ok), k + 1
 
 
-def _results(m: mjx.Model, params: RunParams, carry, static: Static):
+def _results(m, params: RunParams, carry, static: Static):
     _, acc, k = carry
     return {**experiments.get(static.experiment).finalize(acc, params), "steps": k}
 

@@ -17,7 +17,8 @@ from .config import Config
 from .engine import dtype_of, precision
 from .model import Layout, compile_model
 from .params import run_params, static_of
-from .rollout import StepOut, track
+from .rollout import track
+from .signals import StepOut
 
 _TRACK: dict = {}
 

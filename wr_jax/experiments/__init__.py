@@ -6,7 +6,7 @@ Each experiment is a module with the same small protocol (names at module level)
 - ``OUTCOMES``: outcome code -> name, or ``None`` when the experiment has no outcome classes;
 - ``init(dtype) -> Stats``: the running statistics at t = 0 (a NamedTuple of arrays);
 - ``update(stats, out, t, dt, params, state_ok) -> Stats``: fold the step [t, t + dt), ``out``
-  being the step's ``rollout.StepOut``;
+  being the step's ``signals.StepOut``;
 - ``done(stats, t, params)``: whether the run may stop (the loop also stops when non-finite);
 - ``horizon(params)``: the longest simulated time (s) a run needs (numpy in, numpy out);
 - ``finalize(stats, params) -> dict``: the results, with ``valid`` and ``reason`` from

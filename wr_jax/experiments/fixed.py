@@ -91,7 +91,7 @@ def done(stats: FixedStats, t, params):
 
 
 def update(stats: FixedStats, out, t, dt, params, state_ok) -> FixedStats:
-    """Fold the signals of the step [t, t + dt) (a ``rollout.StepOut``) into the statistics."""
+    """Fold the signals of the step [t, t + dt) (a ``signals.StepOut``) into the statistics."""
     t0, t1 = window(params)
     w = jnp.clip(jnp.minimum(t + dt, t1) - jnp.maximum(t, t0), 0.0, dt) / dt
     leg_lift = out.pad_force[:, 2]

@@ -122,7 +122,7 @@ def observe(acc: VerticalStats, height, t, frequency, tolerance, n_stable, sink,
 
 
 def update(acc: VerticalStats, out, t, dt, params, state_ok) -> VerticalStats:
-    """Fold the step [t, t + dt) (a ``rollout.StepOut``) into the statistics."""
+    """Fold the step [t, t + dt) (a ``signals.StepOut``) into the statistics."""
     acc = observe(acc, out.height, t, params.frequency, params.settle_tolerance,
                   params.settle_cycles.astype(jnp.int32), params.sink_height, params.reach)
     finite = state_ok & jnp.isfinite(out.pad_force).all() & jnp.isfinite(out.height)

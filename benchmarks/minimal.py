@@ -1,0 +1,118 @@
+"""The minimal-coordinate backend against MJX: agreement on the default configs, convergence, speed.
+
+``python -m benchmarks.minimal [--quick] [--out FILE]``
+
+1. **Lift** (configs/lift.yaml's map): MJX at its defaults, and at finer time steps with the
+   loop closures made stiffer in step (the limit in which MJX's soft constraints become the
+   minimal backend's exact ones), against the minimal backend at its default 0.5 ms.  The
+   differences are taken pointwise where the lift is at least ``LIFT_FLOOR`` of the map's
+   largest (near-zero lifts at the top of the map have no meaningful relative error).
+2. **The minimal backend's own time-step convergence**: 0.5 ms against 0.125 ms on the same map.
+3. **Steady height** (configs/height.yaml) and the **roll outcomes** (configs/roll.yaml), MJX
+   defaults against minimal.
+4. **Speed**: env-steps/s of both backends on the suite's batch-256 workload, in this run.
+
+Every run is float64 (the differences are the dynamics', not float32 rounding) except the
+speed, which is at the default float32.  ``--quick`` shrinks the maps (a smoke run).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+from wr_jax import config, engine, grid
+
+from .suite import measure, write_result
+
+LIFT_FLOOR = 0.1
+# MJX's refinement path: (time step s, loop solref timeconst s, solimp): timeconst = 2 dt (MuJoCo's
+# floor) and the impedance nearer 1 as the step shrinks.
+MJX_PATH = [(5e-4, None, None), (2.5e-4, 5e-4, (0.999, 0.9999, 0.001)), (1.25e-4, 2.5e-4, (0.999, 0.9999, 0.001))]
+
+
+def _run(path: str, backend: str, sim: dict | None = None, sweep: dict | None = None) -> dict:
+    cfg = config.load(path)
+    over = {"backend": backend, "sim.precision": "float64", **{f"sim.{k}": v for k, v in (sim or {}).items()}}
+    cfg = config.with_overrides(cfg, over)
+    if sweep is not None:
+        cfg = cfg.model_copy(update={"sweep": sweep})
+    flat, info = engine.run(cfg, grid.axes(cfg), quiet=True)
+    return flat
+
+
+def lift_difference(a, ref) -> dict:
+    """Pointwise |a - ref| / |ref| where |ref| >= LIFT_FLOOR of the largest; and the largest difference
+    relative to the largest lift."""
+    a, ref = np.asarray(a), np.asarray(ref)
+    big = np.abs(ref) >= LIFT_FLOOR * np.abs(ref).max()
+    rel = np.abs(a - ref)[big] / np.abs(ref)[big]
+    return {"max_rel": float(rel.max()), "median_rel": float(np.median(rel)), "points": int(big.sum()),
+            "max_over_largest": float(np.abs(a - ref).max() / np.abs(ref).max())}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="benchmarks.minimal", description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="small maps (a smoke run)")
+    ap.add_argument("--out", help="JSON file (default benchmarks/results/minimal-<time>.json)")
+    args = ap.parse_args(argv)
+    log = lambda m: print(m, flush=True)  # noqa: E731
+    lift_sweep = {"frequency": [7.0, 13.0], "height": [0.04, 0.06], "footpad": ["rigid", "compliant"]} \
+        if args.quick else None
+    out: dict = {"quick": args.quick, "lift_floor": LIFT_FLOOR}
+
+    minimal = _run("configs/lift.yaml", "minimal", sweep=lift_sweep)
+    fine = _run("configs/lift.yaml", "minimal", {"timestep": 1.25e-4}, lift_sweep)
+    out["minimal_dt"] = lift_difference(minimal["lift"], fine["lift"])
+    log(f"minimal 0.5 ms vs 0.125 ms: lift max {out['minimal_dt']['max_rel']:.2e} relative "
+        f"({out['minimal_dt']['points']} points)")
+    out["lift"] = []
+    for dt, tc, imp in MJX_PATH:
+        sim = {"timestep": dt, **({"solref": [tc, 1.0], "solimp": list(imp)} if tc else {})}
+        mjx = _run("configs/lift.yaml", "mjx", sim, lift_sweep)
+        row = {"timestep": dt, "solref": tc, "solimp": imp, **lift_difference(mjx["lift"], minimal["lift"]),
+               "loop_gap_max_mm": float(np.nanmax(mjx["loop_gap_max"]) * 1e3),
+               "tracking_error_rms_max": float(np.nanmax(mjx["tracking_error_rms"]))}
+        out["lift"].append(row)
+        log(f"mjx dt {dt * 1e3:.3g} ms solref {tc} solimp {imp}: lift vs minimal max {row['max_rel']:.2%}, "
+            f"median {row['median_rel']:.2%}; loop gap {row['loop_gap_max_mm']:.3f} mm")
+
+    height_sweep = {"frequency": [5.0, 9.0, 13.0], "height": [0.05], "velocity": [0.0],
+                    "footpad": ["rigid", "compliant"]} if args.quick else None
+    h = {b: _run("configs/height.yaml", b, sweep=height_sweep) for b in ("mjx", "minimal")}
+    both = (h["mjx"]["outcome"] == 0) & (h["minimal"]["outcome"] == 0)
+    dh = np.abs(h["mjx"]["steady_height"] - h["minimal"]["steady_height"])[both]
+    out["height"] = {"points": int(len(both)), "settled_both": int(both.sum()),
+                     "same_outcome": int((h["mjx"]["outcome"] == h["minimal"]["outcome"]).sum()),
+                     "max_mm": float(dh.max() * 1e3) if dh.size else float("nan"),
+                     "median_mm": float(np.median(dh) * 1e3) if dh.size else float("nan")}
+    log(f"steady height: {out['height']['same_outcome']}/{out['height']['points']} same outcome; settled in both "
+        f"{out['height']['settled_both']}: max difference {out['height']['max_mm']:.3f} mm, "
+        f"median {out['height']['median_mm']:.3f} mm")
+
+    roll_sweep = {"inertia": [3.99e-5, 1.2e-3], "frequency": [7.0, 12.0], "gait": ["pace"]} if args.quick else None
+    r = {b: _run("configs/roll.yaml", b, sweep=roll_sweep) for b in ("mjx", "minimal")}
+    same = r["mjx"]["outcome"] == r["minimal"]["outcome"]
+    out["roll"] = {"points": int(len(same)), "same_outcome": int(same.sum()),
+                   "capsized_mjx": int((r["mjx"]["outcome"] == 1).sum()),
+                   "capsized_minimal": int((r["minimal"]["outcome"] == 1).sum())}
+    log(f"roll: {out['roll']['same_outcome']}/{out['roll']['points']} same outcome (capsized: mjx "
+        f"{out['roll']['capsized_mjx']}, minimal {out['roll']['capsized_minimal']})")
+
+    out["speed"] = {}
+    for b in ("mjx", "minimal"):
+        res = measure(256, 200, {"sim.compile_cache": "off"}, backend=b, repeats=2)
+        out["speed"][b] = {k: res[k] for k in ("env_steps_per_s", "compile_s", "run_s", "device")}
+    ratio = out["speed"]["minimal"]["env_steps_per_s"] / out["speed"]["mjx"]["env_steps_per_s"]
+    out["speed"]["minimal_over_mjx"] = ratio
+    log(f"speed, batch 256 float32: mjx {out['speed']['mjx']['env_steps_per_s']:,.0f}, minimal "
+        f"{out['speed']['minimal']['env_steps_per_s']:,.0f} env-steps/s ({ratio:.2f}x); compile mjx "
+        f"{out['speed']['mjx']['compile_s']:.1f} s, minimal {out['speed']['minimal']['compile_s']:.1f} s")
+    write_result(out, args.out, "minimal")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,125 @@
+"""What a step computes from the kinematics, whatever the backend: water wrench, motor torques, signals.
+
+MJX (``rollout``), C MuJoCo (``native``) and the minimal-coordinate backend (``minimal``) each
+compute the pads' positions, frames and Jacobians in their own coordinates and pass them here
+as :class:`Kinematics`; the water (``water.foot_wrench``), the controller (``control``) and the
+per-step signals the experiments fold (:class:`StepOut`) are written once.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from . import control
+from .params import RunParams, Static
+from .water import foot_wrench
+
+
+class StepOut(NamedTuple):
+    """Per-step signals, taken at the start of the step."""
+
+    pad_force: jax.Array  # (4, 3) N
+    pad_pos: jax.Array  # (4, 3) m, relative to the free surface
+    pad_vel: jax.Array  # (4, 3) m/s
+    torque: jax.Array  # (2,) N m
+    shaft: jax.Array  # (2,) rad
+    shaft_vel: jax.Array  # (2,) rad/s
+    omega_ref: jax.Array  # (2,) rad/s
+    loop_gap: jax.Array  # (4,) m
+    roll_moment: jax.Array  # water moment about the COM's x axis, N m
+    height: jax.Array  # COM height above the free surface, m
+    roll_angle: jax.Array  # torso roll, rad (0 when the torso cannot roll)
+    pitch_angle: jax.Array  # torso pitch, nose up, rad (0 when the torso cannot pitch)
+    pitch_moment: jax.Array  # water moment about the COM's pitch (y) axis, nose up, N m
+    surge_velocity: jax.Array  # torso forward velocity, m/s (0 when it cannot surge)
+    tail_force: jax.Array  # (3,) water force on the tail's plate, N (0 without one; not in pad_force)
+
+
+def initial_state(params: RunParams, static: Static, dtype) -> tuple[jax.Array, jax.Array]:
+    """(qpos, qvel) at t = 0 (all joints are 1-dof, so qpos and qvel are both (nv,))."""
+    phase0 = params.phase0.astype(dtype)
+    omega = jnp.full_like(phase0, params.direction * 2.0 * jnp.pi * params.frequency)
+    links = params.link_lengths
+    q = control.joint_coordinates(phase0, static.layout, links)
+    g, _ = control.kinematic_basis(phase0, omega, static.layout, links)
+    qvel = g @ omega
+    z = static.layout.torso_z_dof
+    if z >= 0:  # free body: the slide's coordinate is the COM height (all joints 1-dof: qpos ~ dofs)
+        q = q.at[z].set(params.height)
+        qvel = qvel.at[z].set(params.velocity)
+    if static.layout.torso_roll_dof >= 0:
+        q = q.at[static.layout.torso_roll_dof].set(params.roll0)
+    if static.layout.torso_pitch_dof >= 0:  # the hinge turns the nose down for a positive coordinate
+        q = q.at[static.layout.torso_pitch_dof].set(-params.pitch0)
+    if static.layout.torso_x_dof >= 0:
+        qvel = qvel.at[static.layout.torso_x_dof].set(params.speed)
+    return q.astype(dtype), qvel.astype(dtype)
+
+
+class Kinematics(NamedTuple):
+    """What the water and the controller read of a state, in a backend's generalized coordinates (n).
+
+    Jacobians are (k, n, 3): translational of the point, rotational of its body.
+    """
+
+    pad_pos: jax.Array  # (4, 3) pad centres, world (torso at the origin when fixed)
+    pad_rot: jax.Array  # (4, 3, 3) pad frames (column 3: the stroke-face normal)
+    pad_jacp: jax.Array  # (4, n, 3)
+    pad_jacr: jax.Array  # (4, n, 3)
+    qvel: jax.Array  # (n,)
+    com: jax.Array  # (3,) the torso's COM
+    shaft: jax.Array  # (2,) rad
+    shaft_vel: jax.Array  # (2,) rad/s
+    roll_angle: jax.Array
+    pitch_angle: jax.Array  # nose up
+    surge_velocity: jax.Array
+    loop_gap: jax.Array  # (4,) m
+    tail_pos: jax.Array | None = None  # (3,) the tail's plate, when there is one; its frame and
+    tail_rot: jax.Array | None = None  # (3, 3) Jacobians (n, 3) below
+    tail_jacp: jax.Array | None = None
+    tail_jacr: jax.Array | None = None
+
+
+def signals(kin: Kinematics, mass_matrix, bias, basis, t, params: RunParams,
+            static: Static) -> tuple[jax.Array, jax.Array, StepOut]:
+    """Motor torques (2,), generalized water force (n,) and the step's signals: every backend's.
+
+    ``mass_matrix`` (n, n), ``bias`` (n,: Coriolis, centrifugal, gravity) and ``basis`` (the
+    shafts' G and dG/dt omega, :func:`control.motor_torque`) are in the coordinates of ``kin``.
+    """
+    pos, jacp, jacr = kin.pad_pos, kin.pad_jacp, kin.pad_jacr
+    lin_vel = jnp.einsum("kvi,v->ki", jacp, kin.qvel)
+    ang_vel = jnp.einsum("kvi,v->ki", jacr, kin.qvel)
+    # Fixed torso at the origin: shift by the height so the water is at z = 0.  Free body: the
+    # slide's coordinate already is the height.
+    shift = params.height if static.layout.torso_z_dof < 0 else 0.0
+    surface = jnp.array([0.0, 0.0, 1.0], pos.dtype) * shift
+
+    def water(p, r, v, w, radius, pullout_ratio):  # the same strip wrench for the pads and the tail's plate
+        return foot_wrench(p, r, v, w, radius=radius, drag_coefficient=params.drag_coefficient,
+                           density=params.density, gravity=params.gravity, pullout_radius_ratio=pullout_ratio,
+                           n_strips=static.n_strips, hydrostatic_stroke=params.hydrostatic_stroke,
+                           compliant_band=params.compliant_band)
+
+    wrench = jax.vmap(lambda p, r, v, w: water(p, r, v, w, params.radius, params.pullout_ratio))
+    force, torque = wrench(pos + surface, kin.pad_rot, lin_vel, ang_vel)
+    q_water = jnp.einsum("kvi,ki->v", jacp, force) + jnp.einsum("kvi,ki->v", jacr, torque)
+    tail_force = jnp.zeros(3, pos.dtype)
+    extra_moment = jnp.zeros(3, pos.dtype)
+    if kin.tail_pos is not None:  # the tail's plate: a rigid pad (pull-out ratio 1) of its own radius
+        tail_force, tail_torque = water(kin.tail_pos + surface, kin.tail_rot, kin.tail_jacp.T @ kin.qvel,
+                                        kin.tail_jacr.T @ kin.qvel, params.tail_radius, 1.0)
+        q_water = q_water + kin.tail_jacp @ tail_force + kin.tail_jacr @ tail_torque
+        extra_moment = jnp.cross(kin.tail_pos - kin.com, tail_force) + tail_torque
+
+    tau = control.motor_torque(mass_matrix, bias, q_water, kin.shaft, kin.shaft_vel, t, params, basis,
+                               static.feedforward)
+    _, omega_ref = control.reference(t, params.frequency, params.phase0, params.direction)
+    moment = jnp.sum(jnp.cross(pos - kin.com, force) + torque, axis=0) + extra_moment
+    out = StepOut(force, pos + surface, lin_vel, tau, kin.shaft, kin.shaft_vel, omega_ref, kin.loop_gap,
+                  moment[0], kin.com[2] + shift, kin.roll_angle, kin.pitch_angle, -moment[1], kin.surge_velocity,
+                  tail_force)
+    return tau, q_water, out
