@@ -10,7 +10,8 @@
 2. **The minimal backend's own time-step convergence**: 0.5 ms against 0.125 ms on the same map.
 3. **Steady height** (configs/height.yaml) and the **roll outcomes** (configs/roll.yaml), MJX
    defaults against minimal.
-4. **Speed**: env-steps/s of both backends on the suite's batch-256 workload, in this run.
+4. **Speed**: env-steps/s of both backends on the suite's batch-256 workload, in this run, and
+   where one step's time goes (``breakdown``: each part jitted and vmapped over the batch alone).
 
 Every run is float64 (the differences are the dynamics', not float32 rounding) except the
 speed, which is at the default float32.  ``--quick`` shrinks the maps (a smoke run).
@@ -20,10 +21,17 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 
-from wr_jax import config, engine, grid
+from wr_jax import batch, config, engine, grid, minimal, rollout
+from wr_jax._mjx import put_model
+from wr_jax.model import compile_model
+from wr_jax.params import run_params, static_of
+from wr_jax.signals import Kinematics, signals
 
 from .suite import measure, write_result
 
@@ -53,16 +61,55 @@ def lift_difference(a, ref) -> dict:
             "max_over_largest": float(np.abs(a - ref).max() / np.abs(ref).max())}
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="benchmarks.minimal", description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="small maps (a smoke run)")
-    ap.add_argument("--out", help="JSON file (default benchmarks/results/minimal-<time>.json)")
-    args = ap.parse_args(argv)
-    log = lambda m: print(m, flush=True)  # noqa: E731
-    lift_sweep = {"frequency": [7.0, 13.0], "height": [0.04, 0.06], "footpad": ["rigid", "compliant"]} \
-        if args.quick else None
-    out: dict = {"quick": args.quick, "lift_floor": LIFT_FLOOR}
+def _ms(fn, *args, repeats: int = 200) -> float:
+    """Milliseconds per call of jitted ``fn`` (after its compile)."""
+    fn = jax.jit(fn)
+    jax.block_until_ready(fn(*args))
+    t = time.perf_counter()
+    for _ in range(repeats):
+        out = fn(*args)
+    jax.block_until_ready(out)
+    return (time.perf_counter() - t) / repeats * 1e3
 
+
+def breakdown(n: int = 256) -> dict:
+    """ms per step of a batch of ``n`` (float32, default config): MJX's whole step, the minimal
+    backend's whole step, its dynamics alone, and the water wrench with the controller alone
+    (``signals.signals`` on the minimal backend's kinematics: the part both backends share)."""
+    cfg = config.from_dict({})
+    mj, lay = compile_model(cfg)
+    p = batch.cast(jax.tree.map(lambda x: jnp.asarray(np.repeat(x[:1], n, 0)), run_params(cfg)), jnp.float32)
+    t0 = jnp.float32(0.01)
+    st = static_of(cfg, lay)
+    m = batch.cast(put_model(mj), jnp.float32)
+    d0 = jax.vmap(lambda q: rollout.initial_data(m, q, st))(p)
+    mm = batch.cast(jax.tree.map(jnp.asarray, minimal.from_mujoco(mj, lay)), jnp.float32)
+    sm = st._replace(backend="minimal")
+    s0 = jax.vmap(lambda q: minimal.initial_data(mm, q, sm))(p)
+
+    def dyn(s, q):
+        return minimal.dynamics(mm, s, lay, q.link_lengths)
+
+    m_r, c_r, _, _, sites, com = jax.jit(jax.vmap(dyn))(s0, p)  # the shared part's inputs, precomputed
+
+    def shared(s, q, m_r, c_r, sites, com):  # the water wrench, the controller and the signals
+        sx, sr, jp, jr = sites
+        zero = jnp.zeros((), s.qpos.dtype)
+        kin = Kinematics(sx[:4], sr[:4], jp[:4], jr[:4], s.qvel, com, s.qpos[:2], s.qvel[:2], zero, zero, zero,
+                         jnp.zeros(4, s.qpos.dtype))
+        nr = s.qpos.shape[0]
+        return signals(kin, m_r, c_r, (jnp.eye(nr, 2, dtype=s.qpos.dtype), jnp.zeros(nr, s.qpos.dtype)), t0, q, sm)
+
+    return {
+        "batch": n,
+        "mjx_step_ms": _ms(jax.vmap(lambda d, q: rollout.step(m, d, t0, q, st)), d0, p),
+        "minimal_step_ms": _ms(jax.vmap(lambda s, q: minimal.step(mm, s, t0, q, sm)), s0, p),
+        "minimal_dynamics_ms": _ms(jax.vmap(dyn), s0, p),
+        "water_and_control_ms": _ms(jax.vmap(shared), s0, p, m_r, c_r, sites, com),
+    }
+
+
+def _lift_part(out: dict, lift_sweep, log) -> None:
     minimal = _run("configs/lift.yaml", "minimal", sweep=lift_sweep)
     fine = _run("configs/lift.yaml", "minimal", {"timestep": 1.25e-4}, lift_sweep)
     out["minimal_dt"] = lift_difference(minimal["lift"], fine["lift"])
@@ -79,8 +126,11 @@ def main(argv=None) -> int:
         log(f"mjx dt {dt * 1e3:.3g} ms solref {tc} solimp {imp}: lift vs minimal max {row['max_rel']:.2%}, "
             f"median {row['median_rel']:.2%}; loop gap {row['loop_gap_max_mm']:.3f} mm")
 
+
+
+def _height_part(out: dict, quick: bool, log) -> None:
     height_sweep = {"frequency": [5.0, 9.0, 13.0], "height": [0.05], "velocity": [0.0],
-                    "footpad": ["rigid", "compliant"]} if args.quick else None
+                    "footpad": ["rigid", "compliant"]} if quick else None
     h = {b: _run("configs/height.yaml", b, sweep=height_sweep) for b in ("mjx", "minimal")}
     both = (h["mjx"]["outcome"] == 0) & (h["minimal"]["outcome"] == 0)
     dh = np.abs(h["mjx"]["steady_height"] - h["minimal"]["steady_height"])[both]
@@ -92,7 +142,10 @@ def main(argv=None) -> int:
         f"{out['height']['settled_both']}: max difference {out['height']['max_mm']:.3f} mm, "
         f"median {out['height']['median_mm']:.3f} mm")
 
-    roll_sweep = {"inertia": [3.99e-5, 1.2e-3], "frequency": [7.0, 12.0], "gait": ["pace"]} if args.quick else None
+
+
+def _roll_part(out: dict, quick: bool, log) -> None:
+    roll_sweep = {"inertia": [3.99e-5, 1.2e-3], "frequency": [7.0, 12.0], "gait": ["pace"]} if quick else None
     r = {b: _run("configs/roll.yaml", b, sweep=roll_sweep) for b in ("mjx", "minimal")}
     same = r["mjx"]["outcome"] == r["minimal"]["outcome"]
     out["roll"] = {"points": int(len(same)), "same_outcome": int(same.sum()),
@@ -101,6 +154,9 @@ def main(argv=None) -> int:
     log(f"roll: {out['roll']['same_outcome']}/{out['roll']['points']} same outcome (capsized: mjx "
         f"{out['roll']['capsized_mjx']}, minimal {out['roll']['capsized_minimal']})")
 
+
+
+def _speed_part(out: dict, log) -> None:
     out["speed"] = {}
     for b in ("mjx", "minimal"):
         res = measure(256, 200, {"sim.compile_cache": "off"}, backend=b, repeats=2)
@@ -110,6 +166,33 @@ def main(argv=None) -> int:
     log(f"speed, batch 256 float32: mjx {out['speed']['mjx']['env_steps_per_s']:,.0f}, minimal "
         f"{out['speed']['minimal']['env_steps_per_s']:,.0f} env-steps/s ({ratio:.2f}x); compile mjx "
         f"{out['speed']['mjx']['compile_s']:.1f} s, minimal {out['speed']['minimal']['compile_s']:.1f} s")
+    b = out["breakdown"] = breakdown()
+    log(f"one step of {b['batch']} (ms): mjx {b['mjx_step_ms']:.2f}, minimal {b['minimal_step_ms']:.2f} = dynamics "
+        f"{b['minimal_dynamics_ms']:.2f} + water wrench, controller and signals {b['water_and_control_ms']:.2f}")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="benchmarks.minimal", description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="small maps (a smoke run)")
+    ap.add_argument("--out", help="JSON file (default benchmarks/results/minimal-<time>.json)")
+    ap.add_argument("--parts", default="lift,height,roll,speed", help="comma-separated: lift, height, roll, speed")
+    args = ap.parse_args(argv)
+    parts = set(args.parts.split(","))
+    if not parts <= {"lift", "height", "roll", "speed"}:
+        ap.error(f"--parts {args.parts!r}: allowed are lift, height, roll, speed")
+    log = lambda m: print(m, flush=True)  # noqa: E731
+    lift_sweep = {"frequency": [7.0, 13.0], "height": [0.04, 0.06], "footpad": ["rigid", "compliant"]} \
+        if args.quick else None
+    out: dict = {"quick": args.quick, "lift_floor": LIFT_FLOOR}
+
+    if "lift" in parts:
+        _lift_part(out, lift_sweep, log)
+    if "height" in parts:
+        _height_part(out, args.quick, log)
+    if "roll" in parts:
+        _roll_part(out, args.quick, log)
+    if "speed" in parts:
+        _speed_part(out, log)
     write_result(out, args.out, "minimal")
     return 0
 

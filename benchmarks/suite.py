@@ -1,4 +1,4 @@
-"""The benchmark suite: baseline, native backend and MJX side by side, in one run.
+"""The benchmark suite: baseline, native backend, MJX and the minimal-coordinate backend side by side, in one run.
 
 Every measurement runs the same model (configs' defaults), time step and water wrench on a
 fixed-base workload of 10 Hz runs spread over heights 30-80 mm and both footpads, for
@@ -122,6 +122,11 @@ def run_suite(quick: bool = True, gpu: bool = False, batches=None, log=print) ->
         out["mjx"].append(r)
         log(f"mjx (c) batch {b}: {r['env_steps_per_s']:,.0f} env-steps/s, compile {r['compile_s']:.1f} s, "
             f"peak RSS {r['peak_rss_mb']:.0f} MB")
+    out["minimal"] = []
+    for b in sizes:
+        r = measure(b, steps, backend="minimal")
+        out["minimal"].append(r)
+        log(f"minimal (d) batch {b}: {r['env_steps_per_s']:,.0f} env-steps/s, compile {r['compile_s']:.1f} s")
     ref_batch = 128 if not gpu else sizes[-1]
     reference = next((r for r in out["mjx"] if r["batch"] == ref_batch), out["mjx"][-1])
     settings = [{"sim.iterations": 2, "sim.ls_iterations": 4}, {"sim.iterations": 4, "sim.ls_iterations": 4},
@@ -146,11 +151,13 @@ def run_suite(quick: bool = True, gpu: bool = False, batches=None, log=print) ->
     log(f"lift map ({out['lift_map']['points']} points): wall {out['lift_map']['wall_s']:.1f} s")
     best_mjx = max(r["env_steps_per_s"] for r in out["mjx"])
     out["best_mjx_env_steps_per_s"] = best_mjx
+    out["minimal_over_mjx"] = max(r["env_steps_per_s"] for r in out["minimal"]) / best_mjx
     if not gpu:
         base = out["baseline"]["env_steps_per_s"]
         nat = max(r["env_steps_per_s"] for r in out["native"])
         out["ratios"] = {"mjx_over_baseline": best_mjx / base, "mjx_over_native": best_mjx / nat,
                          "native_over_baseline": nat / base}
-        log("ratios: " + ", ".join(f"{k} {v:.1f}" for k, v in out["ratios"].items()))
+        out["ratios"]["minimal_over_mjx"] = out["minimal_over_mjx"]
+        log("ratios: " + ", ".join(f"{k} {v:.2f}" for k, v in out["ratios"].items()))
     out["peak_rss_mb"] = peak_rss_mb()
     return out

@@ -1,6 +1,6 @@
 """Minimal-coordinate backend (``backend: minimal``): loops closed in closed form, equations of motion by autodiff.
 
-MJX carries every joint of the robot (13 to 17 dofs) and holds the four loops closed with 12
+MJX carries every joint of the robot (10 to 14 dofs) and holds the four loops closed with 12
 constraint rows and a solver step.  Here the coordinates are only the ones that are free:
 the two shaft angles, then the torso's free joints and a sprung tail's hinge in dof order
 (fixed base 2, vertical 3, roll and pitch 4, free 5).  Every other joint angle is the closed-form
