@@ -143,7 +143,7 @@ def joint_q(mm: MinimalModel, r, layout: Layout, links):
 
 
 # (Written as broadcast multiply-and-sum instead, these products and the sums over bodies ran
-# 3x slower on the CPU, batch 256.)
+# slower on the CPU at batch 256: docs/minimal.md, Speed.)
 def _mm(a, b):
     """a @ b over the last two axes."""
     return a @ b
