@@ -8,8 +8,9 @@
    differences are taken pointwise where the lift is at least ``LIFT_FLOOR`` of the map's
    largest (near-zero lifts at the top of the map have no meaningful relative error).
 2. **The minimal backend's own time-step convergence**: 0.5 ms against 0.125 ms on the same map.
-3. **Steady height** (configs/height.yaml) and the **roll outcomes** (configs/roll.yaml), MJX
-   defaults against minimal.
+3. **Steady height** (configs/height.yaml), the **roll outcomes** (configs/roll.yaml) and the
+   **pitch** outcomes and mean pitch (configs/pitch.yaml: a tail, with and without its plate),
+   MJX defaults against minimal.
 4. **Speed**: env-steps/s of both backends on the suite's batch-256 workload, in this run, and
    where one step's time goes (``breakdown``: each part jitted and vmapped over the batch alone).
 
@@ -35,6 +36,7 @@ from wr_jax.signals import Kinematics, signals
 
 from .suite import measure, write_result
 
+PARTS = ("lift", "height", "roll", "pitch", "speed")
 LIFT_FLOOR = 0.1
 # MJX's refinement path: (time step s, loop solref timeconst s, solimp): timeconst = 2 dt (MuJoCo's
 # floor) and the impedance nearer 1 as the step shrinks.
@@ -148,12 +150,33 @@ def _roll_part(out: dict, quick: bool, log) -> None:
     roll_sweep = {"inertia": [3.99e-5, 1.2e-3], "frequency": [7.0, 12.0], "gait": ["pace"]} if quick else None
     r = {b: _run("configs/roll.yaml", b, sweep=roll_sweep) for b in ("mjx", "minimal")}
     same = r["mjx"]["outcome"] == r["minimal"]["outcome"]
+    stable = {b: r[b]["outcome"] == 0 for b in r}
     out["roll"] = {"points": int(len(same)), "same_outcome": int(same.sum()),
+                   "same_stable_or_failed": int((stable["mjx"] == stable["minimal"]).sum()),
                    "capsized_mjx": int((r["mjx"]["outcome"] == 1).sum()),
                    "capsized_minimal": int((r["minimal"]["outcome"] == 1).sum())}
-    log(f"roll: {out['roll']['same_outcome']}/{out['roll']['points']} same outcome (capsized: mjx "
+    log(f"roll: {out['roll']['same_outcome']}/{out['roll']['points']} same outcome, "
+        f"{out['roll']['same_stable_or_failed']} same stable/failed (capsized: mjx "
         f"{out['roll']['capsized_mjx']}, minimal {out['roll']['capsized_minimal']})")
 
+
+
+def _pitch_part(out: dict, quick: bool, log) -> None:
+    pitch_sweep = {"frequency": [9.0], "com": [0.129], "gait.front_rear_phase": [0.0],
+                   "robot.tail.plate_radius": [0.0, 0.03]} if quick else None
+    r = {b: _run("configs/pitch.yaml", b, sweep=pitch_sweep) for b in ("mjx", "minimal")}
+    same = r["mjx"]["outcome"] == r["minimal"]["outcome"]
+    steady = (r["mjx"]["outcome"] == 0) & (r["minimal"]["outcome"] == 0)
+    dp = np.degrees(np.abs(r["mjx"]["pitch_mean"] - r["minimal"]["pitch_mean"]))[steady]
+    out["pitch"] = {"points": int(len(same)), "same_outcome": int(same.sum()), "steady_both": int(steady.sum()),
+                    "pitch_mean_max_deg": float(dp.max()) if dp.size else float("nan"),
+                    "pitch_mean_median_deg": float(np.median(dp)) if dp.size else float("nan"),
+                    "pitch_mean_range_deg": [float(np.degrees(np.nanmin(r["minimal"]["pitch_mean"][steady]))),
+                                             float(np.degrees(np.nanmax(r["minimal"]["pitch_mean"][steady])))]
+                    if steady.any() else []}
+    p = out["pitch"]
+    log(f"pitch: {p['same_outcome']}/{p['points']} same outcome; steady in both {p['steady_both']}: mean pitch "
+        f"differs by max {p['pitch_mean_max_deg']:.2f} deg, median {p['pitch_mean_median_deg']:.2f} deg")
 
 
 def _speed_part(out: dict, log) -> None:
@@ -175,11 +198,11 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="benchmarks.minimal", description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small maps (a smoke run)")
     ap.add_argument("--out", help="JSON file (default benchmarks/results/minimal-<time>.json)")
-    ap.add_argument("--parts", default="lift,height,roll,speed", help="comma-separated: lift, height, roll, speed")
+    ap.add_argument("--parts", default=",".join(PARTS), help=f"comma-separated: {', '.join(PARTS)}")
     args = ap.parse_args(argv)
     parts = set(args.parts.split(","))
-    if not parts <= {"lift", "height", "roll", "speed"}:
-        ap.error(f"--parts {args.parts!r}: allowed are lift, height, roll, speed")
+    if not parts <= set(PARTS):
+        ap.error(f"--parts {args.parts!r}: allowed are {', '.join(PARTS)}")
     log = lambda m: print(m, flush=True)  # noqa: E731
     lift_sweep = {"frequency": [7.0, 13.0], "height": [0.04, 0.06], "footpad": ["rigid", "compliant"]} \
         if args.quick else None
@@ -191,6 +214,8 @@ def main(argv=None) -> int:
         _height_part(out, args.quick, log)
     if "roll" in parts:
         _roll_part(out, args.quick, log)
+    if "pitch" in parts:
+        _pitch_part(out, args.quick, log)
     if "speed" in parts:
         _speed_part(out, log)
     write_result(out, args.out, "minimal")

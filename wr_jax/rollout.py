@@ -1,6 +1,7 @@
-"""One simulation of the robot on water under MJX: the step, the loop, the running statistics.
+"""One simulation of the robot on water: MJX's step, and the loop (with its running statistics) of either JAX backend.
 
-Written for one robot; the engine vmaps it once at the top.  The step uses fresh kinematics:
+Written for one robot; the batch program vmaps the step inside the loop.  The loop runs MJX's
+step or the minimal-coordinate one (``wr_jax.minimal``), as ``Static.backend`` says.  The step uses fresh kinematics:
 the water wrench and the motor torques of step k are computed from the state at t_k and
 applied in the same step (``mjx.step`` would apply forces computed from the previous state).
 

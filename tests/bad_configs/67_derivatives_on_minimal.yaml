@@ -1,0 +1,3 @@
+# expect: backend mjx
+backend: minimal
+derivatives: [frequency]
