@@ -28,7 +28,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from wr_jax import batch, config, engine, grid, minimal, rollout
+from wr_jax import batch, config, engine, grid, minimal, reduced, rollout
 from wr_jax._mjx import put_model
 from wr_jax.model import compile_model
 from wr_jax.params import run_params, static_of
@@ -117,6 +117,21 @@ def _lift_part(out: dict, lift_sweep, log) -> None:
     out["minimal_dt"] = lift_difference(minimal["lift"], fine["lift"])
     log(f"minimal 0.5 ms vs 0.125 ms: lift max {out['minimal_dt']['max_rel']:.2e} relative "
         f"({out['minimal_dt']['points']} points)")
+    # The reduced-order model (ideal crank speed, cycle means by quadrature over n crank angles)
+    # on the same points: exact loops both, so what differs is the crank's tracking and the legs'
+    # inertia in the controller's work, and the two time discretisations.
+    cfg = config.load("configs/lift.yaml")
+    if lift_sweep is not None:
+        cfg = cfg.model_copy(update={"sweep": lift_sweep})
+    ax = grid.axes(cfg)
+    idx = grid.index_grid(ax)
+    col = {a.key: np.asarray(a.values)[idx[:, i]] for i, a in enumerate(ax)}
+    f, h, pad = col["run.frequency"], col["run.height"], col["run.footpad"]
+    for n in (128, 512):
+        red = reduced.fixed_base(cfg, f, h, pad, n_samples=n)
+        out[f"reduced_{n}"] = lift_difference(red["lift"], minimal["lift"])
+        log(f"reduced ({n} crank angles) vs minimal: lift max {out[f'reduced_{n}']['max_rel']:.2e}, median "
+            f"{out[f'reduced_{n}']['median_rel']:.2e}")
     out["lift"] = []
     for dt, tc, imp in MJX_PATH:
         sim = {"timestep": dt, **({"solref": [tc, 1.0], "solimp": list(imp)} if tc else {})}

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from conftest import fast_config
 
-from wr_jax import config, engine, grid, minimal
+from wr_jax import config, engine, grid, minimal, reduced
 from wr_jax.model import compile_model
 from wr_jax.params import run_params, static_of
 from wr_jax.rollout import simulate
@@ -38,8 +38,8 @@ def _at_random_state(case: str, seed: int = 0):
     def joint_q(x):
         return minimal.joint_q(mm, x, lay, links)
 
-    g = np.asarray(jax.jacfwd(joint_q)(r))
-    qdd0 = np.asarray(jax.jvp(lambda x: jax.jvp(joint_q, (x,), (rd,))[1], (r,), (rd,))[1])
+    g = np.asarray(jax.jit(jax.jacfwd(joint_q))(r))
+    qdd0 = np.asarray(jax.jit(lambda x, v: jax.jvp(lambda y: jax.jvp(joint_q, (y,), (v,))[1], (x,), (v,))[1])(r, rd))
     d = mujoco.MjData(mj)
     d.qpos[:] = np.asarray(joint_q(r))
     d.qvel[:] = g @ np.asarray(rd)
@@ -47,12 +47,17 @@ def _at_random_state(case: str, seed: int = 0):
     return mj, d, lay, links, mm, minimal.State(r, rd), g, qdd0
 
 
+def _dynamics(mm, state, lay, links):
+    """``minimal.dynamics`` compiled (op by op it takes ~30 s a model)."""
+    return jax.jit(minimal.dynamics, static_argnums=2)(mm, state, lay, links)
+
+
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_equations_of_motion_equal_mujoco(x64, case):
     # Kane's equations by autodiff against C MuJoCo's (CRB mass matrix, RNE bias) projected on the
     # closed-form loops: M_r = G^T M G, c_r = G^T (M qdd0 + qfrc_bias), passive = G^T qfrc_passive.
     mj, d, lay, links, mm, state, g, qdd0 = _at_random_state(case)
-    m_r, c_r, passive, damping, _, com = minimal.dynamics(mm, state, lay, links)
+    m_r, c_r, passive, damping, _, com = _dynamics(mm, state, lay, links)
     full = np.zeros((mj.nv, mj.nv))
     mujoco.mj_fullM(mj, d, full)
     np.testing.assert_allclose(m_r, g.T @ full @ g, rtol=1e-11, atol=1e-15)
@@ -68,7 +73,7 @@ def test_velocity_terms_equal_mujoco_without_gravity(x64):
     mj.opt.gravity[:] = 0.0
     mujoco.mj_forward(mj, d)
     mm = minimal.MinimalModel(**{**mm.__dict__, "gravity": jnp.zeros(3)})
-    _, c_r, *_ = minimal.dynamics(mm, state, lay, links)
+    _, c_r, *_ = _dynamics(mm, state, lay, links)
     full = np.zeros((mj.nv, mj.nv))
     mujoco.mj_fullM(mj, d, full)
     expected = g.T @ (full @ qdd0 + d.qfrc_bias)
@@ -79,7 +84,7 @@ def test_velocity_terms_equal_mujoco_without_gravity(x64):
 @pytest.mark.parametrize("case", ["fixed", "sprung_tail"])
 def test_pad_kinematics_equal_mujoco(x64, case):
     mj, d, lay, links, mm, state, g, _ = _at_random_state(case, seed=1)
-    *_, (pos, rot, jacp, jacr), _ = minimal.dynamics(mm, state, lay, links)
+    *_, (pos, rot, jacp, jacr), _ = _dynamics(mm, state, lay, links)
     sites = [*lay.pad_site, *([lay.tail_site] if lay.tail_site >= 0 else [])]
     assert pos.shape[0] == len(sites)
     for k, s in enumerate(sites):
@@ -131,6 +136,17 @@ def _lift(backend: str, **sim) -> np.ndarray:
 # benchmarks.minimal (configs/lift.yaml, float64, docs/minimal.md): the minimal backend at 0.5 ms is
 # within 4.1e-4 of its 0.125 ms lift; held here at 0.5 ms against 0.25 ms.
 MINIMAL_DT_RTOL = 4.1e-4
+
+
+# benchmarks.minimal: the reduced-order model (ideal crank speed, 128 crank angles) is within
+# 8.0e-4 of the minimal backend's lift over the lift map: two independent models with exact loops.
+REDUCED_RTOL = 8.0e-4
+
+
+def test_reduced_model_equals_minimal():
+    cfg = config.from_dict({})
+    red = reduced.fixed_base(cfg, [7.0, 13.0], [0.04, 0.04], ["rigid", "rigid"])
+    np.testing.assert_allclose(red["lift"], _lift("minimal"), rtol=REDUCED_RTOL)
 
 
 def test_minimal_time_step_converged():

@@ -33,7 +33,7 @@ def joint_coordinates(shaft, layout: Layout, links: LinkLengths):
     phi_ref = jnp.asarray(layout.leg_phi_ref, shaft.dtype)
     # The four legs at once (the leg functions broadcast over leading axes): one traced copy of
     # the four-bar, not four, in every step's feedforward and its two derivatives.
-    angles = leg_joint_angles(phi_ref + shaft[jnp.asarray(layout.leg_motor)], phi_ref, links)  # (4, 3)
+    angles = leg_joint_angles(phi_ref + shaft[np.asarray(layout.leg_motor, np.int32)], phi_ref, links)  # (4, 3)
     # Placed by a gather with constant indices (no scatter: a batched scatter is slow on GPUs).
     # Two legs share each crank dof; it takes the value of the later leg, as a loop would write.
     source = np.full(layout.nv, 12)  # index into the flattened angles; 12 = the appended zero

@@ -131,7 +131,7 @@ def _levels(mj: mujoco.MjModel) -> tuple:
 
 def coordinate_index(mm: MinimalModel, layout: Layout) -> np.ndarray:
     """The dof of each coordinate: the two shafts' crank dofs, then the free dofs."""
-    return np.concatenate([np.asarray(layout.crank_dof), np.asarray(mm.free_dofs, int)]).astype(int)
+    return np.concatenate([np.asarray(layout.crank_dof), np.asarray(mm.free_dofs, int)]).astype(np.int32)
 
 
 def joint_q(mm: MinimalModel, r, layout: Layout, links):
@@ -179,13 +179,13 @@ def body_frames(mm: MinimalModel, q):
     pos, rot = jnp.zeros((1, 3), dtype), jnp.eye(3, dtype=dtype)[None]  # rows in ``order``: the world first
     order = [0]
     for bodies, slots in mm.levels:
-        b = np.asarray(bodies)
-        rows = np.asarray([order.index(mm.parent[i]) for i in bodies])
+        b = np.asarray(bodies, np.int32)  # int32 indices: int64 ones warn in a process that ran x64 before
+        rows = np.asarray([order.index(mm.parent[i]) for i in bodies], np.int32)
         m = _mm(rot[rows], mm.body_rot[b])
         x = pos[rows] + _mv(rot[rows], mm.body_pos[b])
         for joints in slots:  # the k-th joint of each body of the level (nj: none)
-            j = np.asarray(joints)
-            dof = np.asarray([mm.jnt_dof[i] if i < nj else len(q) for i in joints])
+            j = np.asarray(joints, np.int32)
+            dof = np.asarray([mm.jnt_dof[i] if i < nj else len(q) for i in joints], np.int32)
             slide = np.asarray([i < nj and mm.jnt_slide[i] for i in joints], float)
             qj, ax, jp = q_ext[dof], axes[j], anchors[j]
             x = x + _mv(m, ax) * (qj * slide)[:, None]
@@ -194,7 +194,7 @@ def body_frames(mm: MinimalModel, q):
             x = anchor - _mv(m, jp)
         pos, rot = jnp.concatenate([pos, x]), jnp.concatenate([rot, m])
         order += list(bodies)
-    back = np.argsort(order)  # rows back into body order
+    back = np.argsort(order).astype(np.int32)  # rows back into body order
     return pos[back], rot[back]
 
 
@@ -236,9 +236,10 @@ def _poses(mm: MinimalModel, layout: Layout, links, sites):
         x, m = body_frames(mm, q)
         com = x[1:] + _mv(m[1:], mm.body_ipos[1:])
         frame = _mm(m[1:], mm.body_irot[1:])
-        sb = np.asarray([mm.site_body[s] for s in sites], int)
-        sx = x[sb] + _mv(m[sb], mm.site_pos[np.asarray(sites, int)])
-        sm = _mm(m[sb], mm.site_rot[np.asarray(sites, int)])
+        sb = np.asarray([mm.site_body[s] for s in sites], np.int32)
+        si = np.asarray(sites, np.int32)
+        sx = x[sb] + _mv(m[sb], mm.site_pos[si])
+        sm = _mm(m[sb], mm.site_rot[si])
         return com, frame, sx, sm, q
     return poses
 
