@@ -22,8 +22,9 @@ the same experiments.  Integration is MuJoCo's semi-implicit Euler with the join
 implicit (both ``sim.integrator`` values: the motors are set from outside, so damping is the
 only velocity derivative either integrator would take).
 
-It is both a fast path and an independent check of MJX's dynamics (tests/test_minimal.py,
-docs/minimal.md).
+It compiles in half MJX's time, runs at about MJX's rate on a CPU, and is an independent check
+of MJX's dynamics: MJX converges to it as its time step and loop softness shrink
+(tests/test_minimal.py, docs/minimal.md).
 """
 
 from __future__ import annotations
