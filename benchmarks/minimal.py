@@ -158,7 +158,24 @@ def _height_part(out: dict, quick: bool, log) -> None:
     log(f"steady height: {out['height']['same_outcome']}/{out['height']['points']} same outcome; settled in both "
         f"{out['height']['settled_both']}: max difference {out['height']['max_mm']:.3f} mm, "
         f"median {out['height']['median_mm']:.3f} mm")
-
+    if not dh.size:
+        return
+    # The worst point again, MJX along its refinement path: does the difference shrink as for lift?
+    cfg = config.load("configs/height.yaml")
+    if height_sweep is not None:
+        cfg = cfg.model_copy(update={"sweep": height_sweep})
+    ax = grid.axes(cfg)
+    worst = int(np.nonzero(both)[0][np.argmax(dh)])
+    point = {a.key: [a.values[j]] for a, j in zip(ax, grid.index_grid(ax)[worst], strict=True)}
+    out["height"]["worst_point"] = {k: v[0] for k, v in point.items()}
+    out["height"]["worst_mjx_path_mm"] = []
+    for dt, tc, imp in MJX_PATH:
+        sim = {"timestep": dt, **({"solref": [tc, 1.0], "solimp": list(imp)} if tc else {})}
+        m = _run("configs/height.yaml", "mjx", sim, point)
+        diff = float(abs(m["steady_height"][0] - h["minimal"]["steady_height"][worst]) * 1e3)
+        out["height"]["worst_mjx_path_mm"].append(diff)
+        log(f"  worst point {out['height']['worst_point']}: mjx dt {dt * 1e3:.3g} ms differs by {diff:.3f} mm "
+            f"(outcome {int(m['outcome'][0])})")
 
 
 def _roll_part(out: dict, quick: bool, log) -> None:
