@@ -26,6 +26,17 @@ def test_where_the_cache_lives(monkeypatch, tmp_path):
     assert compile_cache.cache_dir("off") is None
 
 
+def test_off_as_yaml_reads_it(tmp_path):
+    # A bare `off` is YAML's false: in a file and on the command line it still switches the cache off.
+    from wr_jax import config
+
+    assert config.set_values(["sim.compile_cache=off"]) == {"sim.compile_cache": False}
+    assert config.with_overrides(config.from_dict({}), {"sim.compile_cache": False}).sim.compile_cache == "off"
+    path = tmp_path / "c.yaml"
+    path.write_text("sim: {compile_cache: off}\n")
+    assert config.load(path).sim.compile_cache == "off"
+
+
 def _must_not_trace(*args):
     raise AssertionError("the batch program was traced although its exported file was there")
 

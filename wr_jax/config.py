@@ -284,6 +284,12 @@ class Sim(_Frozen):
         json_schema_extra=NOT_SWEPT,
     )
 
+    @field_validator("compile_cache", mode="before")
+    @classmethod
+    def _cache_off(cls, v):
+        # YAML reads a bare `off` (`--set sim.compile_cache=off`, `compile_cache: off`) as false.
+        return "off" if v is False else v
+
     @field_validator("solref")
     @classmethod
     def _solref(cls, v):
