@@ -32,7 +32,7 @@ from wr_jax import batch, config, engine, grid, minimal, reduced, rollout
 from wr_jax._mjx import put_model
 from wr_jax.model import compile_model
 from wr_jax.params import run_params, static_of
-from wr_jax.signals import Kinematics, signals
+from wr_jax.signals import signals
 
 from .suite import measure, write_result
 
@@ -95,12 +95,7 @@ def breakdown(n: int = 256) -> dict:
     m_r, c_r, _, _, sites, com = jax.jit(jax.vmap(dyn))(s0, p)  # the shared part's inputs, precomputed
 
     def shared(s, q, m_r, c_r, sites, com):  # the water wrench, the controller and the signals
-        sx, sr, jp, jr = sites
-        zero = jnp.zeros((), s.qpos.dtype)
-        kin = Kinematics(sx[:4], sr[:4], jp[:4], jr[:4], s.qvel, com, s.qpos[:2], s.qvel[:2], zero, zero, zero,
-                         jnp.zeros(4, s.qpos.dtype))
-        nr = s.qpos.shape[0]
-        return signals(kin, m_r, c_r, (jnp.eye(nr, 2, dtype=s.qpos.dtype), jnp.zeros(nr, s.qpos.dtype)), t0, q, sm)
+        return signals(minimal.kinematics(mm, s, lay, sites, com), m_r, c_r, minimal.shaft_basis(s), t0, q, sm)
 
     return {
         "batch": n,

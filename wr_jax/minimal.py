@@ -285,11 +285,9 @@ def initial_data(mm: MinimalModel, params: RunParams, static: Static) -> State:
     return State(q[idx], qvel[idx])
 
 
-def step(mm: MinimalModel, state: State, t, params: RunParams, static: Static) -> tuple[State, StepOut]:
-    """Advance one time step from ``t`` with fresh water forces and motor torques (as ``rollout.step``)."""
-    layout = static.layout
-    links = params.link_lengths
-    m_r, c_r, passive, damping, (sx, sm, jp, jr), com = dynamics(mm, state, layout, links)
+def kinematics(mm: MinimalModel, state: State, layout: Layout, sites, com) -> Kinematics:
+    """What the shared water/controller step reads (``signals.Kinematics``), from ``dynamics``' sites and COM."""
+    sx, sm, jp, jr = sites
     idx = coordinate_index(mm, layout)
     zero = jnp.zeros((), state.qpos.dtype)
 
@@ -299,14 +297,24 @@ def step(mm: MinimalModel, state: State, t, params: RunParams, static: Static) -
     tail = {}
     if layout.tail_site >= 0:
         tail = dict(tail_pos=sx[4], tail_rot=sm[4], tail_jacp=jp[4], tail_jacr=jr[4])
-    kin = Kinematics(sx[:4], sm[:4], jp[:4], jr[:4], state.qvel, com, state.qpos[:2], state.qvel[:2],
-                     coord(layout.torso_roll_dof, state.qpos), -coord(layout.torso_pitch_dof, state.qpos),
-                     coord(layout.torso_x_dof, state.qvel), jnp.zeros(4, state.qpos.dtype), **tail)
+    return Kinematics(sx[:4], sm[:4], jp[:4], jr[:4], state.qvel, com, state.qpos[:2], state.qvel[:2],
+                      coord(layout.torso_roll_dof, state.qpos), -coord(layout.torso_pitch_dof, state.qpos),
+                      coord(layout.torso_x_dof, state.qvel), jnp.zeros(4, state.qpos.dtype), **tail)
+
+
+def shaft_basis(state: State):
+    """The controller's basis in these coordinates: G selects the shafts (coordinates 0 and 1), dG/dt = 0."""
     nr = state.qpos.shape[0]
-    shafts = jnp.eye(nr, 2, dtype=state.qpos.dtype)  # the shaft angles are coordinates 0 and 1
-    tau, q_water, out = signals(kin, m_r, c_r, (shafts, jnp.zeros(nr, state.qpos.dtype)), t, params, static)
+    return jnp.eye(nr, 2, dtype=state.qpos.dtype), jnp.zeros(nr, state.qpos.dtype)
+
+
+def step(mm: MinimalModel, state: State, t, params: RunParams, static: Static) -> tuple[State, StepOut]:
+    """Advance one time step from ``t`` with fresh water forces and motor torques (as ``rollout.step``)."""
+    m_r, c_r, passive, damping, sites, com = dynamics(mm, state, static.layout, params.link_lengths)
+    basis = shaft_basis(state)
+    tau, q_water, out = signals(kinematics(mm, state, static.layout, sites, com), m_r, c_r, basis, t, params, static)
     dt = mm.timestep
-    force = q_water + shafts @ tau + passive - c_r
+    force = q_water + basis[0] @ tau + passive - c_r
     qacc = jnp.linalg.solve(m_r + dt * damping, force)
     qvel = state.qvel + dt * qacc
     return State(state.qpos + dt * qvel, qvel), out
