@@ -92,7 +92,7 @@ def test_float32_matrix_products_are_traced_at_full_precision():
     default is TF32, under which the 2 ms step of configs/million.yaml diverged (benchmarks/README.md)."""
     cfg = fast_config(sweep={"frequency": [9.0]})
     engine.run(cfg, grid.design(cfg), quiet=True)
-    programs = [p for k, p in batch._COMPILED.items() if k[-1] == "highest"]
+    programs = [p for (k, _), p in batch._COMPILED.items() if k[-1] == "highest"]
     dots = [line for p in programs for line in p.as_text().splitlines() if " dot(" in line]
     assert programs and dots
     assert all("operand_precision={highest,highest}" in line for line in dots), dots[0]
@@ -103,9 +103,9 @@ def _one_program(cfg):
     seen = {}
     compiled = batch.compiled
 
-    def grab(static, varying, *args, before_compile=None):
+    def grab(static, varying, *args, optimize="run", before_compile=None):
         seen["args"] = args
-        seen["program"], fresh = compiled(static, varying, *args)
+        seen["program"], fresh = compiled(static, varying, *args, optimize=optimize)
         return seen["program"], fresh
 
     batch.compiled, saved = grab, batch.compiled

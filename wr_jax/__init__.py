@@ -13,6 +13,9 @@ if sys.platform.startswith("linux") and "mujoco" not in sys.modules:
     # display (Mesa on a CPU, the driver on a GPU).  A user's own MUJOCO_GL wins.
     os.environ.setdefault("MUJOCO_GL", "egl")
 
+# One JAX device per CPU core, set before JAX starts its CPU backend (wr_jax.cpu_devices).
+import_module(".cpu_devices", __name__).apply()
+
 _PUBLIC = {
     "Config": ("config", "Config"),
     "ConfigError": ("config", "ConfigError"),

@@ -24,6 +24,10 @@ _COMPILED: dict = {}
 # --baseline dbfcd8c`: compile 31.4 s vs 15.1 s, 39 600 vs 38 284 env-steps/s; float64 results
 # equal to 4.9e-15, float32 lift maps to 3.3e-5 relative; benchmarks/README.md).
 CPU_COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
+# ``optimize="compile"``: XLA's backend optimisation level 0.  On this CPU the batch program then
+# compiles in ~60% of the time and simulates ~2.4x slower (``python -m benchmarks.compile``): the
+# better choice where the simulation is short (``groups.optimization``).
+COMPILE_FAST_OPTIONS = {"xla_backend_optimization_level": 0}
 
 
 def cast(tree, dtype):
@@ -96,8 +100,10 @@ def place(stacked, params, slots):
     return jax.device_put(stacked, whole), jax.device_put(params, batch), jax.device_put(slots, batch)
 
 
-def compiled(static: Static, varying, *args, before_compile=None):
+def compiled(static: Static, varying, *args, optimize: str = "run", before_compile=None):
     """(compiled batch program (:class:`ChunkProgram`), freshly compiled?), cached by everything that shapes it.
+
+    ``optimize``: "run" (XLA's full optimisation) or "compile" (``COMPILE_FAST_OPTIONS``).
 
     ``before_compile()`` is called when the program is not in this process's cache (it may still
     come from the persistent compilation cache on disk).
@@ -106,12 +112,12 @@ def compiled(static: Static, varying, *args, before_compile=None):
     # The matmul precision is read at trace time (engine.precision's context): part of the key.
     key = (static, varying, jax.tree_util.tree_structure(args), shapes, jax.local_device_count(),
            jax.config.jax_default_matmul_precision)
-    if key in _COMPILED:
-        return _COMPILED[key], False
+    if (key, optimize) in _COMPILED:
+        return _COMPILED[key, optimize], False
     if before_compile is not None:
         before_compile()
-    _COMPILED[key] = _build(static, varying, args, key)
-    return _COMPILED[key], True
+    _COMPILED[key, optimize] = _build(static, varying, args, key, optimize)
+    return _COMPILED[key, optimize], True
 
 
 class ChunkProgram:
@@ -157,21 +163,25 @@ class ChunkProgram:
         return getattr(self.executable, name)
 
 
-def _build(static: Static, varying, args, key) -> ChunkProgram:
-    """Compile the batch program; on one device through ``jax.export`` (compile_cache's program files).
+def _build(static: Static, varying, args, key, optimize: str) -> ChunkProgram:
+    """Compile the batch program through ``jax.export`` (compile_cache's program files).
 
     The exported program is compiled whether it was just traced or read back, so a run with
-    the cache and one without compile the same module: bit-identical results.
+    the cache and one without compile the same module: bit-identical results.  Over several
+    local devices the program is exported with its shardings (a 1-D mesh over the batch): the
+    device count is part of its name.  The exported program does not depend on ``optimize``
+    (only XLA's compile of it does).
     """
     leaves, tree = jax.tree_util.tree_flatten(args)
     n_args = len(leaves)
-    segment = _segment(static, varying)
+    shard = _io_shardings(len(jax.tree_util.tree_leaves(args[0])), n_args)
     name = compile_cache.program_key(static.layout._key(), static[1:], key[1:])
-    exported = compile_cache.load_program(name) if jax.local_device_count() == 1 else None
+    exported = compile_cache.load_program(name)
     if exported is not None:
         carry_avals = exported.in_avals[n_args:-2]
-        return ChunkProgram(_compile(jax.jit(exported.call).lower(*leaves, *carry_avals, np.bool_(True),
-                                                                  np.int32(0))), carry_avals)
+        return _program(exported, (*leaves, *carry_avals, np.bool_(True), np.int32(0)), carry_avals, shard,
+                        optimize)
+    segment = _segment(static, varying)
     carry_leaves, carry_tree = jax.tree_util.tree_flatten(_carry_avals(static, varying, args))
 
     def flat(*xs):
@@ -180,21 +190,40 @@ def _build(static: Static, varying, args, key) -> ChunkProgram:
         return jax.tree_util.tree_leaves(carry), results, going
 
     spec = (*leaves, *carry_leaves, np.bool_(True), np.int32(0))
-    if jax.local_device_count() > 1:  # sharded over a 1-D mesh: traced each time (no export of shardings)
-        whole, batch = _shardings()
-        n_model = len(jax.tree_util.tree_leaves(args[0]))
-        ins = (whole,) * n_model + (batch,) * (n_args - n_model + len(carry_leaves)) + (whole, whole)
-        program = jax.jit(flat, in_shardings=ins, out_shardings=(batch, batch, whole))
-        return ChunkProgram(_compile(program.lower(*spec)), carry_leaves, batch)
-    exported = jax.export.export(jax.jit(flat))(*spec)
+    program = jax.jit(flat) if shard is None else jax.jit(flat, in_shardings=shard[0](len(carry_leaves)),
+                                                          out_shardings=shard[1])
+    exported = jax.export.export(program)(*spec)
     compile_cache.save_program(name, exported)
-    return ChunkProgram(_compile(jax.jit(exported.call).lower(*spec)), carry_leaves)
+    return _program(exported, spec, carry_leaves, shard, optimize)
 
 
-def _compile(lowered):
-    """XLA's compile of a lowered batch program (with ``CPU_COMPILER_OPTIONS`` on a CPU)."""
-    cpu = jax.local_devices()[0].platform == "cpu"
-    return lowered.compile(compiler_options=CPU_COMPILER_OPTIONS) if cpu else lowered.compile()
+def _io_shardings(n_model: int, n_args: int):
+    """None on one device; else (carry count -> in_shardings, out_shardings) of the batch program:
+    the models replicated, parameters, slots and carry split over the batch, the flags whole."""
+    if jax.local_device_count() == 1:
+        return None
+    whole, batch = _shardings()
+    return (lambda n_carry: (whole,) * n_model + (batch,) * (n_args - n_model + n_carry) + (whole, whole),
+            (batch, batch, whole))
+
+
+def _program(exported, spec, carry_avals, shard, optimize: str) -> ChunkProgram:
+    """XLA's compile of an exported batch program for arguments ``spec``."""
+    if shard is None:
+        return ChunkProgram(compile_lowered(jax.jit(exported.call).lower(*spec), optimize), carry_avals)
+    call = jax.jit(exported.call, in_shardings=shard[0](len(carry_avals)), out_shardings=shard[1])
+    return ChunkProgram(compile_lowered(call.lower(*spec), optimize), carry_avals, shard[1][0])
+
+
+def compile_lowered(lowered, optimize: str = "run"):
+    """XLA's compile of a lowered program: ``CPU_COMPILER_OPTIONS`` on a CPU, and
+    ``COMPILE_FAST_OPTIONS`` for ``optimize="compile"``."""
+    options = dict(CPU_COMPILER_OPTIONS) if jax.local_devices()[0].platform == "cpu" else {}
+    if optimize == "compile":
+        options.update(COMPILE_FAST_OPTIONS)
+    elif optimize != "run":
+        raise ValueError(f"optimize={optimize!r}: expected 'run' or 'compile'")
+    return lowered.compile(compiler_options=options or None)
 
 
 def clear_cache() -> None:

@@ -278,6 +278,11 @@ class Sim(_Frozen):
         "auto", description="where compiled (JAX's persistent cache) and exported batch programs are "
         "kept: auto (WR_JAX_CACHE_DIR, else ~/.cache/wr_jax/jax), off, or a directory "
         "(wr_jax.compile_cache)", json_schema_extra=NOT_SWEPT)
+    optimize_for: Literal["auto", "run", "compile"] = Field(
+        "auto", description="what XLA optimises a batch program for: run (fully: the fastest simulation), "
+        "compile (optimisation level 0: ~40% shorter compile, ~2.4x slower simulation on a CPU), or auto "
+        "(compile for a group of at most 20 000 env-steps on a CPU when sim.chunk_size is auto, else run; "
+        "wr_jax.groups.optimization)", json_schema_extra=NOT_SWEPT)
     memory_budget_mb: float | Literal["auto"] = Field(
         "auto", description="device memory one chunk's simulations may use (MB); auto: half the "
         "accelerator's memory, or a quarter of the host's RAM on a CPU (wr_jax.chunking.memory_budget)",

@@ -18,7 +18,7 @@ import numpy as np
 from jax.experimental import multihost_utils
 from tqdm import tqdm
 
-from . import batch, compile_cache, native, rates
+from . import batch, compile_cache, cpu_devices, native, rates
 from . import config as config_mod
 from .config import Config
 from .grid import Axis, Design, as_design
@@ -36,6 +36,7 @@ class RunInfo:
     chunk_size: int = 0
     bytes_per_sim: float = 0.0  # XLA's memory analysis of the compiled batch, per simulation
     processes: int = 1
+    devices: int = 1  # local devices each chunk is split over (wr_jax.cpu_devices on a CPU)
     platform: str = ""
     device_kind: str = ""
     compiles: int = 0  # programs compiled in this call (0 when all came from the cache)
@@ -113,6 +114,7 @@ def run(cfg: Config, design: Design | list[Axis], quiet: bool = False,
     chunks from the shared store, so each returns the whole result.
     """
     compile_cache.configure(cfg.sim.compile_cache)
+    cpu_devices.check()
     with precision(cfg):
         flat, info = _run(cfg, as_design(design), quiet, store)
     if jax.process_index() == 0 and info.env_steps:
@@ -127,7 +129,7 @@ def _run(cfg: Config, design: Design, quiet: bool, store) -> tuple[dict[str, np.
     if nproc > 1 and store is None:
         raise config_mod.ConfigError(
             f"a run over {nproc} processes needs an output directory all of them share (--out / out=)")
-    info = RunInfo(n_points=n, processes=nproc, platform=jax.default_backend(),
+    info = RunInfo(n_points=n, processes=nproc, devices=jax.local_device_count(), platform=jax.default_backend(),
                    device_kind=jax.local_devices()[0].device_kind)
     groups = make_groups(cfg, design, dtype)
     info.chunk_size = max(g.size for g in groups)
@@ -144,10 +146,21 @@ def _run(cfg: Config, design: Design, quiet: bool, store) -> tuple[dict[str, np.
         bar.write(f"{who}resuming: {len(tasks[pid::nproc]) - len(mine)} chunk(s) already done", file=sys.stderr)
     progress = _Progress(bar, who, len(mine), quiet)
     with contextlib.closing(bar):
-        for gi, g in enumerate(groups):
-            todo = [c for gj, c in mine if gj == gi]
-            if todo:
-                _run_group(gi, g, design, todo, dtype, info, results, store, progress)
+        busy = sorted({gi for gi, _ in mine})
+        t = time.perf_counter()
+        programs = compile_groups([groups[gi] for gi in busy], design, dtype, progress)
+        programs = {busy[k]: v for k, v in programs.items()}
+        if programs:
+            info.compile_s += time.perf_counter() - t  # the wall time: programs compile side by side
+            info.compiles += sum(fresh for _, fresh, _ in programs.values())
+        for gi, (program, _, _) in programs.items():
+            mem = program.memory_analysis()
+            if mem is not None:
+                used = mem.temp_size_in_bytes + mem.argument_size_in_bytes + mem.output_size_in_bytes
+                info.bytes_per_sim = max(info.bytes_per_sim, used / groups[gi].size)
+        for gi in busy:
+            _run_group(gi, groups[gi], design, [c for gj, c in mine if gj == gi], dtype, info, results, store,
+                       progress, programs.get(gi, (None,))[0])
     if nproc > 1:
         multihost_utils.sync_global_devices("wr_jax: every chunk is stored")
     simulated = set(mine)
@@ -166,9 +179,10 @@ class _Progress:
     quiet: bool
     LOG_EVERY_S = 10.0  # within a chunk, without a terminal: a line this often
 
-    def compiling(self, size: int) -> None:
+    def compiling(self, size: int, optimize: str = "run") -> None:
         if not self.quiet:  # the first minute of a cold start, so it is never silent
-            self.bar.write(f"{self.who}compiling a batch of {size} simulations ...", file=sys.stderr)
+            how = " (optimised for compile time)" if optimize == "compile" else ""
+            self.bar.write(f"{self.who}compiling a batch of {size} simulations{how} ...", file=sys.stderr)
 
     def compiled(self, size: int, seconds: float) -> None:
         if not self.quiet:
@@ -183,6 +197,9 @@ class _Progress:
             nonlocal last
             if STOP["requested"]:
                 raise KeyboardInterrupt
+            # The padding repeats the chunk's last run, whose horizon is its shortest: while it is
+            # going, every run is (exact unless a run stops early before it).
+            going = min(going, runs)
             where = f"chunk {chunk}/{self.total}: step {min(steps, total_steps)}/{total_steps}, {going} of {runs} going"
             if not self.bar.disable:
                 self.bar.set_postfix_str(where)
@@ -201,37 +218,60 @@ class _Progress:
                   f"{steps / elapsed:,.0f} env-steps/s, ETA {eta:.0f} s", file=sys.stderr, flush=True)
 
 
+def _rows(g: Group, c: int) -> tuple[np.ndarray, np.ndarray]:
+    """Positions of chunk ``c``, and the same padded with copies of its last point to the chunk
+    length (one compiled shape for all chunks)."""
+    pos = g.chunk(c)
+    return pos, np.concatenate([pos, np.repeat(pos[-1:], g.size - len(pos))])
+
+
+def _device_args(g: Group, design: Design, rows: np.ndarray, dtype, stacked):
+    p_chunk = jax.tree.map(lambda x: jnp.asarray(x, dtype), group_params(g, design, rows))
+    return batch.place(stacked, p_chunk, jnp.asarray(g.slots[rows]))
+
+
+def _stacked(g: Group, dtype):
+    return batch.stack_models([batch.cast(m, dtype) for m in g.models])
+
+
+def _compile_group(g: Group, design: Design, dtype, progress: _Progress | None = None):
+    """(program, freshly compiled?, seconds) of a JAX group; its shapes are its chunks'."""
+    t = time.perf_counter()
+    with precision(g.cfg):
+        stacked, varying = _stacked(g, dtype)
+        args = _device_args(g, design, _rows(g, 0)[1], dtype, stacked)
+        program, fresh = batch.compiled(g.static, varying, *args, optimize=g.optimize, before_compile=(
+            None if progress is None else lambda: progress.compiling(g.size, g.optimize)))
+    seconds = time.perf_counter() - t
+    if fresh and progress is not None:
+        progress.compiled(g.size, seconds)
+    return program, fresh, seconds
+
+
+def compile_groups(groups: list[Group], design: Design, dtype, progress: _Progress | None = None) -> dict:
+    """Compile the JAX groups' programs, one after another: group index -> (program, fresh, s).
+
+    (Side by side in two threads they took as long on the 2-core CPU: XLA's compile of one
+    program already keeps both cores busy.)
+    """
+    return {gi: _compile_group(g, design, dtype, progress) for gi, g in enumerate(groups) if g.cfg.backend != "native"}
+
+
 def _run_group(gi: int, g: Group, design: Design, todo: list[int], dtype, info: RunInfo, results: dict, store,
-               progress: _Progress) -> None:
-    """Simulate chunks ``todo`` of one group, storing and scattering each as it finishes."""
-    stacked, varying = batch.stack_models([batch.cast(m, dtype) for m in g.models])
-    program = None
+               progress: _Progress, program) -> None:
+    """Simulate chunks ``todo`` of one group with its compiled ``program`` (None on native),
+    storing and scattering each as it finishes."""
+    stacked = _stacked(g, dtype)[0] if program is not None else None
     for c in todo:
-        pos = g.chunk(c)
-        # Pad the last chunk with copies of its last point: one compiled shape for all chunks.
-        rows = np.concatenate([pos, np.repeat(pos[-1:], g.size - len(pos))])
-        params = group_params(g, design, rows)
-        if g.cfg.backend == "native":
-            t = time.perf_counter()
-            out = native.run_chunk([g.mj_models[i] for i in g.slots[rows]], params, g.static,
-                                   int(g.n_steps[pos].max()), dtype)
+        pos, rows = _rows(g, c)
+        t = time.perf_counter()
+        if program is None:
+            out = native.run_chunk([g.mj_models[i] for i in g.slots[rows]], group_params(g, design, rows),
+                                   g.static, int(g.n_steps[pos].max()), dtype)
         else:
-            p_chunk = jax.tree.map(lambda x: jnp.asarray(x, dtype), params)
-            stacked, p_chunk, s_chunk = batch.place(stacked, p_chunk, jnp.asarray(g.slots[rows]))
-            if program is None:
-                t = time.perf_counter()
-                program, fresh = batch.compiled(g.static, varying, stacked, p_chunk, s_chunk,
-                                                before_compile=lambda: progress.compiling(g.size))
-                info.compile_s += time.perf_counter() - t
-                info.compiles += int(fresh)
-                mem = program.memory_analysis()
-                if mem is not None:
-                    used = mem.temp_size_in_bytes + mem.argument_size_in_bytes + mem.output_size_in_bytes
-                    info.bytes_per_sim = max(info.bytes_per_sim, used / g.size)
-                if fresh:
-                    progress.compiled(g.size, time.perf_counter() - t)
+            args = _device_args(g, design, rows, dtype, stacked)
             t = time.perf_counter()
-            out = jax.block_until_ready(program(stacked, p_chunk, s_chunk, on_segment=progress.within(
+            out = jax.block_until_ready(program(*args, on_segment=progress.within(
                 info.chunks + 1, int(g.n_steps[pos].max()), len(pos))))
         elapsed = time.perf_counter() - t
         out = {k: np.asarray(v)[: len(pos)] for k, v in out.items()}

@@ -45,6 +45,7 @@ class Group:
     n_steps: np.ndarray = None  # steps each point needs
     slot_values: dict = field(default_factory=dict)  # experiment.model_values per slot, name -> (n_slots,)
     size: int = 0  # chunk length
+    optimize: str = "run"  # what XLA optimises the group's program for (``optimization``)
 
     @property
     def n_chunks(self) -> int:
@@ -105,7 +106,29 @@ def make_groups(cfg: Config, design: Design, dtype) -> list[Group]:
         order = np.argsort(-n_steps, kind="stable")  # similar horizons share a chunk
         g.points, g.slots, g.n_steps = g.points[order], g.slots[order], n_steps[order]
         g.size = chunk_len(g.cfg, len(g.points), model_bytes(g, dtype))
+        g.optimize = optimization(g.cfg, int(g.n_steps.sum()))
     return list(groups.values())
+
+
+# ``sim.optimize_for: auto``'s bound: at most this many env-steps in a group, a CPU compiles its
+# program for compile time.  Measured on the 2-core CPU (benchmarks/README.md, "time to a first
+# result"): level 0 saves ~4-5 s of a ~10 s compile and costs ~5e-5 s an env-step on one device,
+# so 20 000 env-steps (the 1-point sweep's 1 500, the quick report's small studies) give up at
+# most ~1 s of a warm run, where no compile is saved.
+AUTO_COMPILE_STEPS = 20_000
+
+
+def optimization(cfg: Config, env_steps: int) -> str:
+    """``sim.optimize_for`` resolved for a group (or a recorded run) of ``env_steps`` steps.
+
+    Auto picks "compile" only where the chunk length is auto: a point's result then depends on
+    its study anyway (the batch shape), while an explicit ``sim.chunk_size`` keeps it
+    independent of how many others run (the two programs differ at float32 rounding).
+    """
+    if cfg.sim.optimize_for != "auto":
+        return cfg.sim.optimize_for
+    small = env_steps <= AUTO_COMPILE_STEPS and cfg.sim.chunk_size == "auto"
+    return "compile" if small and jax.default_backend() == "cpu" else "run"
 
 
 def model_bytes(g: Group, dtype) -> int:

@@ -76,6 +76,10 @@ def _configs(quick: bool) -> dict[str, config_mod.Config]:
                                                 "roll.trajectories": roll.roll.trajectories[:1]})
         fast = {"sim.warmup_cycles": 0.5, "sim.average_cycles": 1}
         lift, conv_dt, conv_strips = (config_mod.with_overrides(c, fast) for c in (lift, conv_dt, conv_strips))
+        # Seconds of simulation behind ~8 programs to compile: each compiled for compile time.
+        lift, height, roll, conv_dt, conv_strips, pitch = (
+            config_mod.with_overrides(c, {"sim.optimize_for": "compile"})
+            for c in (lift, height, roll, conv_dt, conv_strips, pitch))
     base = {"lift": lift, "height": height, "roll": roll, "conv_dt": conv_dt, "conv_strips": conv_strips,
             "pitch": pitch}
     return {k: c.model_copy(update={"sweep": sweeps[k], "name": k}) for k, c in base.items()}
@@ -347,7 +351,7 @@ def build(out: Path, quick: bool = False, log=print, resume: bool = False, films
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="wr_jax.report", description=__doc__)
     ap.add_argument("--out", default="sweeps/paper", help="output directory (default sweeps/paper/)")
-    ap.add_argument("--quick", action="store_true", help="small grids and no films (for tests)")
+    ap.add_argument("--quick", action="store_true", help="small grids, no films, programs compiled for compile time (a check in ~1.5 min)")
     ap.add_argument("--films", action=argparse.BooleanOptionalAction, default=None,
                     help="render the report's films (default: on, off with --quick)")
     ap.add_argument("--resume", action="store_true",

@@ -142,6 +142,7 @@ def to_dataset(cfg: Config, design: Design | list[Axis], flat: dict[str, np.ndar
         "chunk_size": info.chunk_size,
         "bytes_per_sim": info.bytes_per_sim,
         "processes": info.processes,
+        "devices": info.devices,
         "sampling": cfg.sampling.method,
     }
     return xr.Dataset(data_vars, coords=coords, attrs=attrs)

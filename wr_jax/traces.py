@@ -12,9 +12,10 @@ import numpy as np
 from . import config as config_mod
 from . import experiments
 from ._mjx import put_model
-from .batch import cast
+from .batch import cast, compile_lowered
 from .config import Config
 from .engine import dtype_of, precision
+from .groups import optimization
 from .model import Layout, compile_model
 from .params import run_params, static_of
 from .rollout import track
@@ -64,9 +65,12 @@ def record(c: Config, n_frames: int, every: int = 1) -> Track:
         m = cast(put_model(mj, device=jax.local_devices()[0]), dtype)
         static = static_of(c, lay)
         p = jax.tree.map(lambda x: jnp.asarray(x[0], dtype), run_params(c))
-        key = (static, n_frames, every, str(dtype))
-        if key not in _TRACK:
-            _TRACK[key] = jax.jit(lambda m, p, static=static: track(m, p, static, n_frames, every))
+        optimize = optimization(c, n_frames * every)
+        shapes = tuple((x.shape, str(x.dtype)) for x in jax.tree_util.tree_leaves((m, p)))
+        key = (static, jax.tree_util.tree_structure((m, p)), shapes, n_frames, every, optimize)
+        if key not in _TRACK:  # compiled with the batch program's XLA options (batch.compile_lowered)
+            program = jax.jit(lambda m, p, static=static: track(m, p, static, n_frames, every))
+            _TRACK[key] = compile_lowered(program.lower(m, p), optimize)
         qpos, qvel, out = jax.device_get(_TRACK[key](m, p))
     surface = -c.run.height if lay.torso_z_dof < 0 else 0.0  # the fixed torso sits at the origin
     time = np.arange(n_frames) * every * c.sim.timestep

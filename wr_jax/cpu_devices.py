@@ -1,0 +1,48 @@
+"""How many devices JAX makes of the host CPU: one per core by default (``WR_JAX_CPU_DEVICES``).
+
+XLA runs one program on one CPU device with its own intra-op threads; split over one device
+per core (a 1-D mesh over the batch, ``batch._shardings``), each device runs its share of the
+batch in a thread of its own.  On this 2-core CPU that ran the MJX batch 1.89x faster
+(``python -m benchmarks.cpu_devices``; benchmarks/README.md).  Results differ from one
+device's at float32 rounding (XLA vectorises each device's share of the batch as a batch of
+that size), as they already do between batch sizes.
+
+The count must be known before JAX starts its CPU backend, so it is set through ``XLA_FLAGS``
+when ``wr_jax`` is imported, which imports no JAX.  ``WR_JAX_CPU_DEVICES``: ``auto`` (default:
+the cores this process may run on) or a whole number (``1``: XLA's own threading on one device).
+A device count already in ``XLA_FLAGS`` wins, and a process whose JAX computed before
+``wr_jax`` was imported keeps the devices it started with.  No effect on an accelerator: the
+count applies to the CPU platform only.
+"""
+
+from __future__ import annotations
+
+import os
+
+ENV = "WR_JAX_CPU_DEVICES"
+FLAG = "--xla_force_host_platform_device_count"
+
+
+def wanted(raw: str | None = None) -> int | None:
+    """The device count ``WR_JAX_CPU_DEVICES`` asks for (None: not a valid setting)."""
+    raw = (os.environ.get(ENV, "") if raw is None else raw).strip().lower() or "auto"
+    if raw == "auto":
+        return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return int(raw) if raw.isdigit() and int(raw) >= 1 else None
+
+
+def apply() -> None:
+    """Put the device count into ``XLA_FLAGS`` unless it holds one already (or the setting is bad:
+    ``check`` reports that when a run starts)."""
+    flags = os.environ.get("XLA_FLAGS", "")
+    n = wanted()
+    if n is not None and n > 1 and FLAG not in flags:
+        os.environ["XLA_FLAGS"] = f"{flags} {FLAG}={n}".strip()
+
+
+def check() -> None:
+    """Raise ``ConfigError`` for a ``WR_JAX_CPU_DEVICES`` that is neither auto nor a whole number >= 1."""
+    if wanted() is None:
+        from .config import ConfigError
+
+        raise ConfigError(f"environment {ENV}={os.environ.get(ENV)!r}: expected auto or a whole number >= 1")
