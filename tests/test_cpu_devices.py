@@ -55,8 +55,8 @@ def test_importing_wr_jax_gives_one_device_per_core():
 
 def test_a_bad_device_setting_is_a_config_error(tmp_path):
     (tmp_path / "c.yaml").write_text("sweep: {frequency: [9.0]}\n")
-    proc = subprocess.run([sys.executable, "-m", "wr_jax.sweep", str(tmp_path / "c.yaml"), "--out", str(tmp_path / "o")],
-                          capture_output=True, text=True, env={**os.environ, cpu_devices.ENV: "lots"}, timeout=600)
+    cmd = [sys.executable, "-m", "wr_jax.sweep", str(tmp_path / "c.yaml"), "--out", str(tmp_path / "o")]
+    proc = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, cpu_devices.ENV: "lots"}, timeout=600)
     assert proc.returncode == 2, proc.stderr
     assert "WR_JAX_CPU_DEVICES='lots'" in proc.stderr and "Traceback" not in proc.stderr
     assert not (tmp_path / "o").exists()
