@@ -352,7 +352,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="wr_jax.report", description=__doc__)
     ap.add_argument("--out", default="sweeps/paper", help="output directory (default sweeps/paper/)")
     ap.add_argument("--quick", action="store_true",
-                    help="small grids, no films, programs compiled for compile time (a check in ~1.5 min)")
+                    help="small grids, no films, programs compiled for compile time (a check in under 2 min)")
     ap.add_argument("--films", action=argparse.BooleanOptionalAction, default=None,
                     help="render the report's films (default: on, off with --quick)")
     ap.add_argument("--resume", action="store_true",
