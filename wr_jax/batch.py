@@ -24,9 +24,9 @@ _COMPILED: dict = {}
 # --baseline dbfcd8c`: compile 31.4 s vs 15.1 s, 39 600 vs 38 284 env-steps/s; float64 results
 # equal to 4.9e-15, float32 lift maps to 3.3e-5 relative; benchmarks/README.md).
 CPU_COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
-# ``optimize="compile"``: XLA's backend optimisation level 0.  On this CPU the batch program then
-# compiles in ~60% of the time and simulates ~2.4x slower (``python -m benchmarks.compile``): the
-# better choice where the simulation is short (``groups.optimization``).
+# ``optimize="compile"``: XLA's backend optimisation level 0.  On this CPU the quick report's batch
+# programs then compiled in 64% of the time and simulated 2.4x slower (benchmarks/README.md, "time
+# to a first result"): the better choice where the simulation is short (``groups.optimization``).
 COMPILE_FAST_OPTIONS = {"xla_backend_optimization_level": 0}
 
 

@@ -280,7 +280,7 @@ class Sim(_Frozen):
         "(wr_jax.compile_cache)", json_schema_extra=NOT_SWEPT)
     optimize_for: Literal["auto", "run", "compile"] = Field(
         "auto", description="what XLA optimises a batch program for: run (fully: the fastest simulation), "
-        "compile (optimisation level 0: ~40% shorter compile, ~2.4x slower simulation on a CPU), or auto "
+        "compile (optimisation level 0: up to ~35% shorter compile, ~2.4x slower simulation on a CPU), or auto "
         "(compile for a group of at most 20 000 env-steps on a CPU when sim.chunk_size is auto, else run; "
         "wr_jax.groups.optimization)", json_schema_extra=NOT_SWEPT)
     memory_budget_mb: float | Literal["auto"] = Field(

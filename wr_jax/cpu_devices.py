@@ -2,8 +2,8 @@
 
 XLA runs one program on one CPU device with its own intra-op threads; split over one device
 per core (a 1-D mesh over the batch, ``batch._shardings``), each device runs its share of the
-batch in a thread of its own.  On this 2-core CPU that ran the MJX batch 1.89x faster
-(``python -m benchmarks.cpu_devices``; benchmarks/README.md).  Results differ from one
+batch in a thread of its own.  On this 2-core CPU that ran the MJX batch 1.66x faster
+(``python -m benchmarks.cpu_devices``, best of two rounds; benchmarks/README.md).  Results differ from one
 device's at float32 rounding (XLA vectorises each device's share of the batch as a batch of
 that size), as they already do between batch sizes.
 

@@ -151,7 +151,7 @@ def _run(cfg: Config, design: Design, quiet: bool, store) -> tuple[dict[str, np.
         programs = compile_groups([groups[gi] for gi in busy], design, dtype, progress)
         programs = {busy[k]: v for k, v in programs.items()}
         if programs:
-            info.compile_s += time.perf_counter() - t  # the wall time: programs compile side by side
+            info.compile_s += time.perf_counter() - t
             info.compiles += sum(fresh for _, fresh, _ in programs.values())
         for gi, (program, _, _) in programs.items():
             mem = program.memory_analysis()
@@ -249,10 +249,10 @@ def _compile_group(g: Group, design: Design, dtype, progress: _Progress | None =
 
 
 def compile_groups(groups: list[Group], design: Design, dtype, progress: _Progress | None = None) -> dict:
-    """Compile the JAX groups' programs, one after another: group index -> (program, fresh, s).
+    """Compile the JAX groups' programs before any simulates: group index -> (program, fresh, s).
 
-    (Side by side in two threads they took as long on the 2-core CPU: XLA's compile of one
-    program already keeps both cores busy.)
+    One after another: side by side in two threads they took as long on the 2-core CPU (XLA's
+    compile of one program already keeps both cores busy; benchmarks/README.md).
     """
     return {gi: _compile_group(g, design, dtype, progress) for gi, g in enumerate(groups) if g.cfg.backend != "native"}
 
