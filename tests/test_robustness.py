@@ -71,8 +71,11 @@ def test_diverging_points_leave_the_rest_bit_identical():
     bad = fast_config(**common, sweep={"water.density": [1000.0, 1e5, 1e12], "frequency": [7.0, 9.0]})
     flat, _ = engine.run(bad, grid.axes(bad), quiet=True)
     reason = flat["reason"].reshape(3, 2)
-    # (the heavy water opens the loops at 7 Hz before the tracking check; it loses tracking at 9 Hz)
-    assert np.all(reason[0] == OK) and list(reason[1]) == [LOOP_GAP, TRACKING] and np.all(reason[2] == NONFINITE)
+    # The heavy water opens the loops at 7 Hz before the tracking check; at 9 Hz both limits are
+    # crossed within a few steps of each other, and which is first depends on float32 rounding
+    # (tracking on one CPU device, the loop gap on two: each vectorises its share of the chunk).
+    assert np.all(reason[0] == OK) and reason[1][0] == LOOP_GAP and reason[1][1] in (LOOP_GAP, TRACKING)
+    assert np.all(reason[2] == NONFINITE)
     assert np.all(np.isnan(flat["lift"].reshape(3, 2)[1:])) and not flat["valid"].reshape(3, 2)[1:].any()
     good = fast_config(**common, sweep={"water.density": [1000.0], "frequency": [7.0, 9.0]})
     alone, _ = engine.run(good, grid.axes(good), quiet=True)
