@@ -164,7 +164,20 @@ def test_batched_starts_follow_the_same_paths_as_one_after_another():
                                 "max_iterations": 4})
     alone = optimize.run(cfg)
     together = optimize.run(config.with_overrides(cfg, {"optimize.batch_starts": True}))
-    assert len(together.history) == len(alone.history)
+
+    def path(outcome, start):  # the designs a start visits, a repeated evaluation of one counted once
+        out = []
+        for e in outcome.history:
+            if e.start == start and not (out and np.allclose(e.theta, out[-1], rtol=1e-4)):
+                out.append(e.theta)
+        return np.array(out)
+
+    # The batched and the single-design programs round differently (float32): SLSQP visits the
+    # same designs, but may evaluate a converged one again more often (measured: 11 repeats).
+    for start in range(2):
+        a, b = path(alone, start), path(together, start)
+        assert a.shape == b.shape and a.shape[0] >= 3, (a, b)
+        np.testing.assert_allclose(b, a, rtol=1e-3)
     for a, b in zip(alone.ends, together.ends, strict=True):
         np.testing.assert_allclose(b.theta, a.theta, rtol=1e-3)
         assert b.values["lift_per_watt"] == pytest.approx(a.values["lift_per_watt"], rel=1e-4)

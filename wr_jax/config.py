@@ -477,7 +477,8 @@ class Optimize(_Frozen):
     max_iterations: int = Field(25, ge=1, le=1000, description="SLSQP iterations per start")
     batch_starts: bool = Field(False, description="advance the starts together, each round's designs in one "
                                "compiled derivative call (worth it where lanes are cheap: a GPU); false: one start "
-                               "after another; the same optimisation paths either way")
+                               "after another; the same designs visited either way, to float32 rounding "
+                               "(a converged start may be evaluated again more often)")
 
     @field_validator("bounds")
     @classmethod
