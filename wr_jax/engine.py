@@ -147,20 +147,20 @@ def _run(cfg: Config, design: Design, quiet: bool, store) -> tuple[dict[str, np.
     progress = _Progress(bar, who, len(mine), quiet)
     with contextlib.closing(bar):
         busy = sorted({gi for gi, _ in mine})
-        t = time.perf_counter()
-        programs = compile_groups([groups[gi] for gi in busy], design, dtype, progress)
-        programs = {busy[k]: v for k, v in programs.items()}
+        t = time.perf_counter()  # every program compiled before any chunk simulates
+        programs = {gi: _compile_group(groups[gi], design, dtype, progress) for gi in busy
+                    if groups[gi].cfg.backend != "native"}
         if programs:
             info.compile_s += time.perf_counter() - t
-            info.compiles += sum(fresh for _, fresh, _ in programs.values())
-        for gi, (program, _, _) in programs.items():
+            info.compiles += sum(fresh for _, _, fresh in programs.values())
+        for gi, (_, program, _) in programs.items():
             mem = program.memory_analysis()
             if mem is not None:
                 used = mem.temp_size_in_bytes + mem.argument_size_in_bytes + mem.output_size_in_bytes
                 info.bytes_per_sim = max(info.bytes_per_sim, used / groups[gi].size)
         for gi in busy:
             _run_group(gi, groups[gi], design, [c for gj, c in mine if gj == gi], dtype, info, results, store,
-                       progress, programs.get(gi, (None,))[0])
+                       progress, *programs.get(gi, (None, None, False))[:2])
     if nproc > 1:
         multihost_utils.sync_global_devices("wr_jax: every chunk is stored")
     simulated = set(mine)
@@ -230,38 +230,24 @@ def _device_args(g: Group, design: Design, rows: np.ndarray, dtype, stacked):
     return batch.place(stacked, p_chunk, jnp.asarray(g.slots[rows]))
 
 
-def _stacked(g: Group, dtype):
-    return batch.stack_models([batch.cast(m, dtype) for m in g.models])
-
-
-def _compile_group(g: Group, design: Design, dtype, progress: _Progress | None = None):
-    """(program, freshly compiled?, seconds) of a JAX group; its shapes are its chunks'."""
+def _compile_group(g: Group, design: Design, dtype, progress: _Progress):
+    """(stacked models, compiled program, freshly compiled?) of a JAX group; its shapes are its
+    chunks'.  (Two programs compiled side by side in threads took as long on the 2-core CPU:
+    XLA's compile of one already keeps both cores busy; benchmarks/README.md.)"""
     t = time.perf_counter()
-    with precision(g.cfg):
-        stacked, varying = _stacked(g, dtype)
-        args = _device_args(g, design, _rows(g, 0)[1], dtype, stacked)
-        program, fresh = batch.compiled(g.static, varying, *args, optimize=g.optimize, before_compile=(
-            None if progress is None else lambda: progress.compiling(g.size, g.optimize)))
-    seconds = time.perf_counter() - t
-    if fresh and progress is not None:
-        progress.compiled(g.size, seconds)
-    return program, fresh, seconds
-
-
-def compile_groups(groups: list[Group], design: Design, dtype, progress: _Progress | None = None) -> dict:
-    """Compile the JAX groups' programs before any simulates: group index -> (program, fresh, s).
-
-    One after another: side by side in two threads they took as long on the 2-core CPU (XLA's
-    compile of one program already keeps both cores busy; benchmarks/README.md).
-    """
-    return {gi: _compile_group(g, design, dtype, progress) for gi, g in enumerate(groups) if g.cfg.backend != "native"}
+    stacked, varying = batch.stack_models([batch.cast(m, dtype) for m in g.models])
+    args = _device_args(g, design, _rows(g, 0)[1], dtype, stacked)
+    program, fresh = batch.compiled(g.static, varying, *args, optimize=g.optimize,
+                                    before_compile=lambda: progress.compiling(g.size, g.optimize))
+    if fresh:
+        progress.compiled(g.size, time.perf_counter() - t)
+    return stacked, program, fresh
 
 
 def _run_group(gi: int, g: Group, design: Design, todo: list[int], dtype, info: RunInfo, results: dict, store,
-               progress: _Progress, program) -> None:
-    """Simulate chunks ``todo`` of one group with its compiled ``program`` (None on native),
-    storing and scattering each as it finishes."""
-    stacked = _stacked(g, dtype)[0] if program is not None else None
+               progress: _Progress, stacked, program) -> None:
+    """Simulate chunks ``todo`` of one group with its stacked models and compiled ``program``
+    (both None on native), storing and scattering each as it finishes."""
     for c in todo:
         pos, rows = _rows(g, c)
         t = time.perf_counter()
