@@ -31,12 +31,23 @@ COMPILE_FAST_OPTIONS = {"xla_backend_optimization_level": 0}
 
 
 def cast(tree, dtype):
-    """Floating leaves of ``tree`` as ``dtype`` (integers and flags kept)."""
-    return jax.tree.map(lambda x: x.astype(dtype) if jnp.issubdtype(x.dtype, jnp.floating) else x, tree)
+    """Floating leaves of ``tree`` as ``dtype`` (integers and flags kept).
+
+    Concrete leaves are cast by numpy on the host (an eager ``astype`` on a device array
+    compiles a small program per shape); tracers by ``astype``.
+    """
+    def one(x):
+        if not jnp.issubdtype(x.dtype, jnp.floating):
+            return x
+        return x.astype(dtype) if isinstance(x, jax.core.Tracer) else np.asarray(x, dtype)
+    return jax.tree.map(one, tree)
 
 
 def stack_models(models: list[mjx.Model]):
-    """Stack MJX models along a new axis where they differ; (stacked model, varying leaf flags)."""
+    """Stack MJX models along a new axis where they differ; (stacked model, varying leaf flags).
+
+    The leaves come back as numpy arrays (stacked on the host); ``place`` puts them on the devices.
+    """
     leaves = [jax.tree_util.tree_flatten(m) for m in models]
     treedef = leaves[0][1]
     if any(t != treedef for _, t in leaves[1:]):
@@ -45,7 +56,7 @@ def stack_models(models: list[mjx.Model]):
     for i, first in enumerate(leaves[0][0]):
         column = [lv[i] for lv, _ in leaves]
         same = all(np.array_equal(np.asarray(first), np.asarray(c)) for c in column[1:])
-        out.append(first if same else jnp.stack(column))
+        out.append(np.asarray(first) if same else np.stack([np.asarray(c) for c in column]))
         varying.append(not same)
     return jax.tree_util.tree_unflatten(treedef, out), tuple(varying)
 
@@ -93,9 +104,10 @@ def _carry_avals(static: Static, varying, args):
 
 
 def place(stacked, params, slots):
-    """Put a chunk's arguments where the sharded program expects them (no-op on one device)."""
+    """Put a chunk's (host) arguments where the program expects them: on the device, or over
+    several, the models whole and the points split."""
     if jax.local_device_count() == 1:
-        return stacked, params, slots
+        return jax.device_put((stacked, params, slots), jax.local_devices()[0])
     whole, batch = _shardings()
     return jax.device_put(stacked, whole), jax.device_put(params, batch), jax.device_put(slots, batch)
 

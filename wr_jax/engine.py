@@ -226,8 +226,10 @@ def _rows(g: Group, c: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _device_args(g: Group, design: Design, rows: np.ndarray, dtype, stacked):
-    p_chunk = jax.tree.map(lambda x: jnp.asarray(x, dtype), group_params(g, design, rows))
-    return batch.place(stacked, p_chunk, jnp.asarray(g.slots[rows]))
+    # Cast on the host and put once (an eager cast of a device array compiles a program per shape).
+    p_chunk = jax.tree.map(lambda x: np.asarray(x, dtype), group_params(g, design, rows))
+    slots = np.asarray(g.slots[rows], jax.dtypes.canonicalize_dtype(np.int64))
+    return batch.place(stacked, p_chunk, slots)
 
 
 def _compile_group(g: Group, design: Design, dtype, progress: _Progress):

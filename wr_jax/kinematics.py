@@ -6,14 +6,24 @@ All lengths in metres, angles in radians.  The crank angle ``phi`` is measured f
 +z; increasing ``phi`` moves the crank pin forward at the top of its circle ("car wheel" sense).
 
 These functions are the independent reference for the MJX foot path, and they give the joint
-coordinates (and their derivatives) that the inverse-dynamics feedforward needs.
+coordinates (and their derivatives) that the inverse-dynamics feedforward needs.  They take
+numpy or JAX values: inside a trace (the step, its derivatives) they are jax.numpy; on host
+values (building the MJCF, reach, figures) numpy in float64, since every eager jax.numpy
+operation there was a small program compiled on first use (~130 of them, ~5 s, in a quick report).
 """
 
 from __future__ import annotations
 
 from typing import NamedTuple
 
+import jax
 import jax.numpy as jnp
+import numpy as np
+
+
+def _xp(*args):
+    """jax.numpy where any input is a JAX array or tracer, else numpy."""
+    return jnp if any(isinstance(x, jax.Array) for x in jax.tree_util.tree_leaves(args)) else np
 
 
 class LinkLengths(NamedTuple):
@@ -29,7 +39,7 @@ class LinkLengths(NamedTuple):
 class LegPose(NamedTuple):
     """Points (u, z) in m and link angles in rad of one leg at one crank angle."""
 
-    crank_pin: jnp.ndarray  # A, (2,)
+    crank_pin: jnp.ndarray  # A, (2,) (numpy arrays for numpy inputs)
     rocker_pin: jnp.ndarray  # B, (2,)
     foot: jnp.ndarray  # F, pad centre, (2,)
     coupler_angle: jnp.ndarray  # theta3, angle of B - A
@@ -44,26 +54,28 @@ def leg_pose(phi, links: LinkLengths) -> LegPose:
     below the crank axis for the whole cycle (u in [-7.51, -1.95] cm, z in [-7.50, 0.20] cm
     for the paper's links).
     """
-    phi = jnp.asarray(phi)
-    a = links.l2 * jnp.stack([jnp.cos(phi), jnp.sin(phi)], axis=-1)
-    c = jnp.array([links.l1, 0.0])
+    xp = _xp(phi, links)
+    phi = xp.asarray(phi)
+    a = links.l2 * xp.stack([xp.cos(phi), xp.sin(phi)], axis=-1)
+    c = xp.asarray([links.l1, 0.0])
     ac = c - a
-    dist = jnp.linalg.norm(ac, axis=-1, keepdims=True)
+    dist = xp.linalg.norm(ac, axis=-1, keepdims=True)
     e = ac / dist
     along = (links.l3**2 - links.l4**2 + dist**2) / (2.0 * dist)
     # Clamp guards the square root at a (non-Grashof) dead point; the paper's links never reach it.
-    across = jnp.sqrt(jnp.maximum(links.l3**2 - along**2, 0.0))
-    perp = jnp.stack([-e[..., 1], e[..., 0]], axis=-1)
+    across = xp.sqrt(xp.maximum(links.l3**2 - along**2, 0.0))
+    perp = xp.stack([-e[..., 1], e[..., 0]], axis=-1)
     b = a + along * e + across * perp
     foot = a - links.l5 * (b - a) / links.l3
-    theta3 = jnp.arctan2(b[..., 1] - a[..., 1], b[..., 0] - a[..., 0])
-    theta4 = jnp.arctan2(b[..., 1] - c[1], b[..., 0] - c[0])
+    theta3 = xp.arctan2(b[..., 1] - a[..., 1], b[..., 0] - a[..., 0])
+    theta4 = xp.arctan2(b[..., 1] - c[1], b[..., 0] - c[0])
     return LegPose(a, b, foot, theta3, theta4)
 
 
 def pad_normal(coupler_angle):
     """Stroke-face normal n = (sin theta3, -cos theta3) in the (u, z) plane."""
-    return jnp.stack([jnp.sin(coupler_angle), -jnp.cos(coupler_angle)], axis=-1)
+    xp = _xp(coupler_angle)
+    return xp.stack([xp.sin(coupler_angle), -xp.cos(coupler_angle)], axis=-1)
 
 
 def pad_axes_torso(coupler_angle, mount=0.0):
@@ -73,16 +85,18 @@ def pad_axes_torso(coupler_angle, mount=0.0):
     so the normal (n_u, n_z) becomes (-n_u, 0, n_z).  ``mount`` (rad, ``robot.pad_angle``) turns
     the pad on the coupler about the hinge axis, in the coupler angle's own sense.
     """
+    xp = _xp(coupler_angle, mount)
     n_uz = pad_normal(coupler_angle + mount)
-    n = jnp.stack([-n_uz[..., 0], jnp.zeros_like(n_uz[..., 0]), n_uz[..., 1]], axis=-1)
-    lateral = jnp.broadcast_to(jnp.array([0.0, 1.0, 0.0], n.dtype), n.shape)
-    return jnp.stack([lateral, jnp.cross(n, lateral), n], axis=-1)
+    n = xp.stack([-n_uz[..., 0], xp.zeros_like(n_uz[..., 0]), n_uz[..., 1]], axis=-1)
+    lateral = xp.broadcast_to(xp.asarray([0.0, 1.0, 0.0], n.dtype), n.shape)
+    return xp.stack([lateral, xp.cross(n, lateral), n], axis=-1)
 
 
 def to_torso(p_uz, x_o, h_com):
     """Mechanism-plane points (..., 2) as torso-frame (x, 0, z) of a leg whose crank axis is at x_O."""
-    p_uz = jnp.asarray(p_uz)
-    return jnp.stack([x_o - p_uz[..., 0], jnp.zeros_like(p_uz[..., 0]), -h_com + p_uz[..., 1]], axis=-1)
+    xp = _xp(p_uz, x_o, h_com)
+    p_uz = xp.asarray(p_uz)
+    return xp.stack([x_o - p_uz[..., 0], xp.zeros_like(p_uz[..., 0]), -h_com + p_uz[..., 1]], axis=-1)
 
 
 def leg_joint_angles(phi, phi_ref, links: LinkLengths):
@@ -97,4 +111,4 @@ def leg_joint_angles(phi, phi_ref, links: LinkLengths):
     ref = leg_pose(phi_ref, links)
     coupler = (pose.coupler_angle - phi) - (ref.coupler_angle - phi_ref)
     rocker = pose.rocker_angle - ref.rocker_angle
-    return jnp.stack([phi - phi_ref, coupler, rocker], axis=-1)
+    return _xp(phi, phi_ref, links).stack([phi - phi_ref, coupler, rocker], axis=-1)
