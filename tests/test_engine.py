@@ -149,3 +149,51 @@ def test_progress_within_a_chunk_is_logged(capfd, monkeypatch):
     assert lines[0].startswith(f"chunk 1/1: step 50/{total}, 1 of 1 going")
     assert lines[1].startswith(f"chunk 1/1: step 58/{total}, 1 of 1 going")
     assert len(lines) == (total - 50 + 7) // 8  # every segment but the last (nothing left going)
+
+
+def test_compiled_from_two_threads_builds_each_program_once(monkeypatch):
+    # Threads compile side by side (engine.compile_threads): a program one thread is building is
+    # waited for by the other, not built twice; a failed build is forgotten (a retry builds).
+    import threading
+    import time as time_mod
+
+    builds = []
+
+    def slow_build(static, varying, args, key, optimize):
+        builds.append(key)
+        time_mod.sleep(0.3)
+        if static == "bad":
+            raise RuntimeError("no")
+        return object()
+
+    monkeypatch.setattr(batch, "_build", slow_build)
+    monkeypatch.setattr(batch, "_COMPILED", {})
+    got = []
+    threads = [threading.Thread(target=lambda: got.append(batch.compiled("s", (), np.zeros(3))))
+               for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(builds) == 1
+    assert got[0][0] is got[1][0] and sorted(fresh for _, fresh in got) == [False, True]
+    for _ in range(2):
+        with pytest.raises(RuntimeError):
+            batch.compiled("bad", (), np.zeros(3))
+    assert len(builds) == 3
+
+
+def test_programs_compiled_ahead_are_the_ones_the_run_uses():
+    # Two strip counts: two programs, compiled side by side by engine.compile_programs; the run
+    # then compiles nothing and its results are bit-identical to a run that compiled its own.
+    cfg = fast_config(sweep={"frequency": [10.0], "height": [0.05], "water.n_strips": [8, 12]})
+    design = grid.design(cfg)
+    batch.clear_cache()
+    assert engine.compile_programs(cfg, design) == 2
+    ahead, info = engine.run(cfg, design, quiet=True)
+    assert info.compiles == 0
+    batch.clear_cache()
+    own, info = engine.run(cfg, design, quiet=True)
+    assert info.compiles == 2
+    for k in ("lift", "thrust", "lift_max", "steps"):
+        np.testing.assert_array_equal(ahead[k], own[k], err_msg=k)

@@ -119,3 +119,16 @@ def test_prototype_capsizes_and_heavy_roll_inertia_is_stable():
     assert list(flat["outcome"]) == [capsize.CAPSIZED, capsize.STABLE]
     assert math.degrees(flat["roll_amplitude"][1]) <= 6.6 and np.isnan(flat["roll_amplitude"][0])
     np.testing.assert_allclose(flat["roll_inertia_assembled"], [3.99e-5, 1.2e-3], rtol=1e-8)
+
+
+def test_a_roll_sweep_compiles_its_three_kinds_of_program_ahead():
+    # search.compile_jobs: the sweep's batch programs, the fixed-base run behind f_max (at the
+    # sweep's frequencies, as pendulum_dataset runs it) and one program per trajectory.
+    from wr_jax import roll_boundary, search
+
+    cfg = fast_config(experiment="roll", roll={"trajectories": [{"inertia": 1e-3}, {"inertia": 4e-5}]},
+                      sweep={"frequency": [7.0, 9.0], "inertia": [1e-3]})
+    assert len(search.compile_jobs(cfg)) == 4
+    fixed = roll_boundary.fixed_base_config(cfg, search._pendulum_frequencies(cfg, grid.design(cfg)))
+    assert fixed.experiment == "fixed" and fixed.sweep == {"frequency": [7.0, 9.0]}
+    assert len(search.compile_jobs(fast_config(sweep={"frequency": [7.0]}))) == 1  # a lift map: its own

@@ -6,7 +6,9 @@ Nothing here knows about configs or designs: a batch is a stacked MJX model, per
 
 from __future__ import annotations
 
+import threading
 import time
+from concurrent.futures import Future
 
 import jax
 import jax.numpy as jnp
@@ -17,7 +19,8 @@ from ._mjx import mjx
 from .params import Static
 from .rollout import batch_advance, batch_start
 
-_COMPILED: dict = {}
+_COMPILED: dict = {}  # (key, optimize) -> Future of a ChunkProgram (threads may compile side by side)
+_LOCK = threading.Lock()
 
 # XLA options for the batch program on a CPU: XLA's newer fusion emitters compile this program
 # in about twice the time of the classic ones for the same run time (`python -m benchmarks.ab
@@ -118,18 +121,30 @@ def compiled(static: Static, varying, *args, optimize: str = "run", before_compi
     ``optimize``: "run" (XLA's full optimisation) or "compile" (``COMPILE_FAST_OPTIONS``).
 
     ``before_compile()`` is called when the program is not in this process's cache (it may still
-    come from the persistent compilation cache on disk).
+    come from the persistent compilation cache on disk).  Safe to call from several threads: a
+    program another thread is compiling is waited for, not compiled twice.
     """
     shapes = tuple((x.shape, str(x.dtype)) for x in jax.tree_util.tree_leaves(args))
     # The matmul precision is read at trace time (engine.precision's context): part of the key.
     key = (static, varying, jax.tree_util.tree_structure(args), shapes, jax.local_device_count(),
            jax.config.jax_default_matmul_precision)
-    if (key, optimize) in _COMPILED:
-        return _COMPILED[key, optimize], False
-    if before_compile is not None:
-        before_compile()
-    _COMPILED[key, optimize] = _build(static, varying, args, key, optimize)
-    return _COMPILED[key, optimize], True
+    with _LOCK:
+        entry = _COMPILED.get((key, optimize))
+        mine = entry is None
+        if mine:
+            entry = _COMPILED[key, optimize] = Future()
+    if not mine:
+        return entry.result(), False
+    try:
+        if before_compile is not None:
+            before_compile()
+        entry.set_result(_build(static, varying, args, key, optimize))
+    except BaseException as err:  # forgotten, so a later call compiles again
+        with _LOCK:
+            del _COMPILED[key, optimize]
+        entry.set_exception(err)
+        raise
+    return entry.result(), True
 
 
 class ChunkProgram:

@@ -19,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import os
 import sys
+import threading
 from pathlib import Path
 
 import jax
@@ -131,7 +132,7 @@ def save_program(key: str | None, exported) -> None:
     path = _program_file(key)
     if path is None:
         return
-    tmp = path.with_suffix(f".{os.getpid()}.tmp")
+    tmp = path.with_suffix(f".{os.getpid()}.{threading.get_ident()}.tmp")  # threads compile side by side
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp.write_bytes(exported.serialize())

@@ -8,8 +8,10 @@ process of a ``jax.distributed`` run every P-th chunk, shows progress and keeps 
 from __future__ import annotations
 
 import contextlib
+import os
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import jax
@@ -148,8 +150,7 @@ def _run(cfg: Config, design: Design, quiet: bool, store) -> tuple[dict[str, np.
     with contextlib.closing(bar):
         busy = sorted({gi for gi, _ in mine})
         t = time.perf_counter()  # every program compiled before any chunk simulates
-        programs = {gi: _compile_group(groups[gi], design, dtype, progress) for gi in busy
-                    if groups[gi].cfg.backend != "native"}
+        programs = _compile_groups(groups, busy, design, dtype, progress)
         if programs:
             info.compile_s += time.perf_counter() - t
             info.compiles += sum(fresh for _, _, fresh in programs.values())
@@ -230,6 +231,53 @@ def _device_args(g: Group, design: Design, rows: np.ndarray, dtype, stacked):
     p_chunk = jax.tree.map(lambda x: np.asarray(x, dtype), group_params(g, design, rows))
     slots = np.asarray(g.slots[rows], jax.dtypes.canonicalize_dtype(np.int64))
     return batch.place(stacked, p_chunk, slots)
+
+
+def compile_threads(n_programs: int) -> int:
+    """Threads that compile ``n_programs`` side by side: one per core the process may use.
+
+    XLA's compile of one batch program keeps about one core busy (1.1 cores measured on the 2-core
+    CPU) and its tracing, in Python, holds the interpreter: a second thread traces the next
+    program while the first compiles.
+    """
+    return max(1, min(n_programs, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
+                      else os.cpu_count() or 1))
+
+
+def _compile_groups(groups: list[Group], which: list[int], design: Design, dtype, progress: _Progress) -> dict:
+    """{group: (stacked models, program, freshly compiled?)} of the JAX groups among ``which``,
+    compiled in ``compile_threads`` threads (each under its group's precision: JAX's config
+    contexts are per thread)."""
+    todo = [gi for gi in which if groups[gi].cfg.backend != "native"]
+
+    def one(gi):
+        with precision(groups[gi].cfg):
+            return _compile_group(groups[gi], design, dtype, progress)
+
+    workers = compile_threads(len(todo))
+    if workers == 1:
+        return {gi: one(gi) for gi in todo}
+    # A second Ctrl-C ends the wait at once; a compile in flight finishes before the process exits.
+    pool = ThreadPoolExecutor(workers, thread_name_prefix="wr_jax-compile")
+    try:
+        return dict(zip(todo, pool.map(one, todo), strict=True))
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
+
+
+def compile_programs(cfg: Config, design: Design | list[Axis]) -> int:
+    """Compile (or read from the cache) every batch program a run of ``design`` needs, without
+    simulating; returns how many were compiled afresh.  A later ``run`` in this process finds
+    them compiled: a caller with several studies compiles them side by side first (the report)."""
+    compile_cache.configure(cfg.sim.compile_cache)
+    cpu_devices.check()
+    design = as_design(design)
+    with precision(cfg):
+        dtype = dtype_of(cfg)
+        groups = make_groups(cfg, design, dtype)
+        progress = _Progress(tqdm(disable=True), "", 0, True)
+        programs = _compile_groups(groups, list(range(len(groups))), design, dtype, progress)
+    return sum(fresh for _, _, fresh in programs.values())
 
 
 def _compile_group(g: Group, design: Design, dtype, progress: _Progress):

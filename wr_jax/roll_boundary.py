@@ -19,11 +19,16 @@ from . import engine, grid, pendulum
 from .config import GAITS, Config
 
 
-def _fixed_base(cfg: Config, frequencies) -> dict[str, np.ndarray]:
-    """Fixed-base statistics at the pivot height, pace gait, at each running frequency."""
-    fixed = config_mod.with_overrides(
+def fixed_base_config(cfg: Config, frequencies) -> Config:
+    """The fixed-base sweep behind f_max: pivot height, pace gait, the running frequencies."""
+    return config_mod.with_overrides(
         cfg, {"experiment": "fixed", "run.height": cfg.roll.pivot_height, "gait.front_rear_phase": GAITS["pace"]}
     ).model_copy(update={"sweep": {"frequency": [float(f) for f in frequencies]}})
+
+
+def _fixed_base(cfg: Config, frequencies) -> dict[str, np.ndarray]:
+    """Fixed-base statistics at the pivot height, pace gait, at each running frequency."""
+    fixed = fixed_base_config(cfg, frequencies)
     flat, _ = engine.run(fixed, grid.axes(fixed), quiet=True)
     return flat
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import jax
@@ -67,7 +68,13 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | 
         chunks = None
     else:
         chunks = ChunkStore(out, cfg, resume) if out is not None else None
+        # A roll sweep's fixed-base run and any trajectories are programs beside the sweep's own:
+        # compiled side by side first (not when resuming: the sweep's may not be needed).
+        several = cfg.experiment == "roll" or bool(_trajectory_cases(cfg))
+        fresh, ahead_s = compile_ahead([cfg], quiet) if several and not resume else (0, 0.0)
         flat, info = engine.run(cfg, design, quiet=quiet, store=chunks)
+        info.compile_s += ahead_s
+        info.compiles += fresh
         if cfg.derivatives:  # after the values: a second program, values and tangents (not chunk-stored)
             if not quiet:
                 print(f"derivatives of {design.n_points} points with respect to "
@@ -75,11 +82,10 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | 
             flat.update(sensitivity.flat(cfg, design))
     ds = results.to_dataset(cfg, design, flat, info)
     if cfg.experiment == "roll" and cfg.model == "full":
-        freqs = ds["frequency"].values if "frequency" in ds.dims else [cfg.run.frequency]
-        ds = ds.merge(roll_boundary.pendulum_dataset(cfg, freqs), combine_attrs="override")
+        ds = ds.merge(roll_boundary.pendulum_dataset(cfg, _pendulum_frequencies(cfg, design)),
+                      combine_attrs="override")
     writer = out is not None and jax.process_index() == 0
-    section = "pitch" if cfg.experiment == "free" else cfg.experiment  # free running shares pitch's settings
-    cases = getattr(cfg, section).trajectories if cfg.experiment in TRAJECTORY_FIGURES else []
+    cases = _trajectory_cases(cfg)
     tr = results.trajectory_dataset(cfg, traces.trajectories(cfg, cases)) if cases and writer else None
     if writer:
         out = Path(out)
@@ -96,6 +102,56 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | 
     if chunks is not None:
         chunks.finish()
     return ds
+
+
+def _pendulum_frequencies(cfg: config_mod.Config, design: grid.Design) -> list[float]:
+    """A roll sweep's frequency axis (the pendulum analysis's), or the run's one frequency."""
+    axis = [a for a in design.axes if a.name == "frequency"] if not design.sampled else []
+    return [float(f) for f in axis[0].values] if axis else [cfg.run.frequency]
+
+
+def _trajectory_cases(cfg: config_mod.Config) -> list[dict]:
+    section = "pitch" if cfg.experiment == "free" else cfg.experiment  # free running shares pitch's settings
+    return getattr(cfg, section).trajectories if cfg.experiment in TRAJECTORY_FIGURES else []
+
+
+def compile_jobs(cfg: config_mod.Config) -> list:
+    """The compiles a full-model ``grid_search`` of ``cfg`` makes, each a call: its batch programs,
+    a roll sweep's fixed-base run (f_max) and its trajectory runs (not derivatives' programs)."""
+    design = grid.design(cfg)
+    jobs = [lambda: engine.compile_programs(cfg, design)]
+    if cfg.experiment == "roll":
+        fixed = roll_boundary.fixed_base_config(cfg, _pendulum_frequencies(cfg, design))
+        jobs.append(lambda: engine.compile_programs(fixed, grid.axes(fixed)))
+    cases = _trajectory_cases(cfg)
+    if cases:
+        runs, n_steps = traces.runs_of(cfg, cases)
+        jobs += [lambda c=c: traces.compile_record(c, n_steps) for c in runs]
+    return jobs
+
+
+def compile_ahead(cfgs: list[config_mod.Config], quiet: bool = True) -> tuple[int, float]:
+    """Compile every program the grid searches of ``cfgs`` need, side by side in
+    ``engine.compile_threads`` threads (one traces, in Python, while XLA compiles another);
+    the searches then find them compiled in this process.  Returns (programs compiled now,
+    wall seconds).
+
+    (On the 2-core CPU XLA's compile of one batch program keeps 1.1 cores busy and its tracing
+    is a third of a program's cold compile: docs/scale.md.)"""
+    jobs = [job for c in cfgs if c.model == "full" for job in compile_jobs(c)]
+    for c in cfgs:  # the cache's place is process-wide: set before any thread compiles
+        compile_cache.configure(c.sim.compile_cache)
+    t = time.perf_counter()
+    if not jobs:
+        return 0, 0.0
+    threads = engine.compile_threads(len(jobs))
+    if not quiet:
+        print(f"compiling the programs of {len(jobs)} runs, {threads} at a time ...", file=sys.stderr, flush=True)
+    with ThreadPoolExecutor(threads, thread_name_prefix="wr_jax-compile") as pool:
+        fresh = sum(pool.map(lambda job: job(), jobs))
+    if not quiet and fresh:
+        print(f"compiled {fresh} programs in {time.perf_counter() - t:.1f} s", file=sys.stderr, flush=True)
+    return fresh, time.perf_counter() - t
 
 
 def _interactive() -> bool:

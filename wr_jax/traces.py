@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import jax
-import jax.numpy as jnp
 import mujoco
 import numpy as np
 
@@ -57,25 +56,46 @@ def horizon(cfg: Config) -> float:
     return float(experiments.get(cfg.experiment).horizon(run_params(cfg))[0])
 
 
+def _program(c: Config, n_frames: int, every: int):
+    """(compiled trajectory program, its model, its params, the MuJoCo model, layout, compiled
+    now?) of point ``c`` (compiled once per shape in a process, with the batch program's XLA options)."""
+    dtype = dtype_of(c)
+    mj, lay = compile_model(c)
+    m = jax.device_put(cast(put_model(mj, device=jax.local_devices()[0]), dtype), jax.local_devices()[0])
+    static = static_of(c, lay)
+    p = jax.device_put(jax.tree.map(lambda x: np.asarray(x[0], dtype), run_params(c)), jax.local_devices()[0])
+    optimize = optimization(c, n_frames * every)
+    shapes = tuple((x.shape, str(x.dtype)) for x in jax.tree_util.tree_leaves((m, p)))
+    key = (static, jax.tree_util.tree_structure((m, p)), shapes, n_frames, every, optimize)
+    fresh = key not in _TRACK
+    if fresh:
+        program = jax.jit(lambda m, p, static=static: track(m, p, static, n_frames, every))
+        _TRACK[key] = compile_lowered(program.lower(m, p), optimize)
+    return _TRACK[key], m, p, mj, lay, fresh
+
+
+def compile_record(c: Config, n_frames: int, every: int = 1) -> int:
+    """Compile ``record``'s program for point ``c`` ahead of the call (``search.compile_ahead``);
+    1 if it was compiled now, 0 if this process had it."""
+    with precision(c):
+        return int(_program(c, n_frames, every)[-1])
+
+
 def record(c: Config, n_frames: int, every: int = 1) -> Track:
     """Simulate the point ``c`` with the sweep's step for ``n_frames`` x ``every`` steps."""
     with precision(c):
-        dtype = dtype_of(c)
-        mj, lay = compile_model(c)
-        m = cast(put_model(mj, device=jax.local_devices()[0]), dtype)
-        static = static_of(c, lay)
-        p = jax.tree.map(lambda x: jnp.asarray(x[0], dtype), run_params(c))
-        optimize = optimization(c, n_frames * every)
-        shapes = tuple((x.shape, str(x.dtype)) for x in jax.tree_util.tree_leaves((m, p)))
-        key = (static, jax.tree_util.tree_structure((m, p)), shapes, n_frames, every, optimize)
-        if key not in _TRACK:  # compiled with the batch program's XLA options (batch.compile_lowered)
-            program = jax.jit(lambda m, p, static=static: track(m, p, static, n_frames, every))
-            _TRACK[key] = compile_lowered(program.lower(m, p), optimize)
-        qpos, qvel, out = jax.device_get(_TRACK[key](m, p))
+        program, m, p, mj, lay, _ = _program(c, n_frames, every)
+        qpos, qvel, out = jax.device_get(program(m, p))
     surface = -c.run.height if lay.torso_z_dof < 0 else 0.0  # the fixed torso sits at the origin
     time = np.arange(n_frames) * every * c.sim.timestep
     return Track(c, mj, lay, time, np.asarray(qpos, np.float64), np.asarray(qvel, np.float64),
                  jax.tree.map(np.asarray, out), surface)
+
+
+def runs_of(cfg: Config, cases: list[dict]) -> tuple[list[Config], int]:
+    """The points of ``trajectories``' cases, and the steps each runs (the longest horizon's)."""
+    runs = [point_config(cfg, case, f"{cfg.experiment}.trajectories[{i}]") for i, case in enumerate(cases)]
+    return runs, int(np.ceil(max(horizon(c) for c in runs) / cfg.sim.timestep))
 
 
 def trajectories(cfg: Config, cases: list[dict]) -> dict[str, np.ndarray]:
@@ -84,8 +104,7 @@ def trajectories(cfg: Config, cases: list[dict]) -> dict[str, np.ndarray]:
     Each case sets any sweepable keys (``frequency``, ``height``, ``robot.inertia.roll`` ...);
     the rest come from ``cfg``.  Arrays have shape (n_cases, n_steps), with the time axis.
     """
-    runs = [point_config(cfg, case, f"{cfg.experiment}.trajectories[{i}]") for i, case in enumerate(cases)]
-    n_steps = int(np.ceil(max(horizon(c) for c in runs) / cfg.sim.timestep))
+    runs, n_steps = runs_of(cfg, cases)
     tracks = [record(c, n_steps) for c in runs]
     return {
         "time": np.arange(n_steps) * cfg.sim.timestep,
