@@ -1,18 +1,20 @@
 """Time to a first result: cold and warm compiles, import and ``--help`` time, in child processes.
 
-``python -m benchmarks.compile [--baseline REV] [--repeat N] [--out FILE]``
+``python -m benchmarks.compile [--baseline REV] [--repeat N] [--report] [--out FILE]``
 
 Cold: a fresh, empty cache directory (``WR_JAX_CACHE_DIR``: JAX's compiled programs and our
 exported ones); warm: a second process over the same cache.  Compile times are the dataset's
 own ``compile_s`` (trace, export and XLA compile, or the cache reads); the bit-identity of the
 two datasets is checked.  ``--baseline REV`` runs the same cases on REV's ``wr_jax/`` and ``configs/`` (git archive),
 interleaved with this tree's (one run, same machine: the ratios are what to read on a noisy
-CPU); ``--repeat N`` keeps the best of N of each figure.
+CPU); ``--repeat N`` keeps the best of N of each figure.  ``--report`` adds the cold wall time of
+``python -m wr_jax.report --quick`` (a fresh cache each run; issue 14's ≤ 90 s).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import tempfile
@@ -47,10 +49,20 @@ def cold_and_warm(config: str, work: Path, tree: Path = ROOT) -> dict:
     return out
 
 
-def _wall(cmd: list[str], cwd: Path) -> float:
+def _wall(cmd: list[str], cwd: Path, env: dict | None = None) -> float:
     t = time.perf_counter()
-    subprocess.run(cmd, check=True, capture_output=True, cwd=cwd)
+    subprocess.run(cmd, check=True, capture_output=True, cwd=cwd, env=None if env is None else {**os.environ, **env})
     return time.perf_counter() - t
+
+
+def quick_report(work: Path, tree: Path = ROOT) -> dict:
+    """Wall seconds of a cold ``python -m wr_jax.report --quick`` (a fresh, empty cache), and its
+    studies' simulated seconds (their datasets' ``run_s``)."""
+    wall = _wall([sys.executable, "-m", "wr_jax.report", "--quick", "--out", str(work / "report")], tree,
+                 {"WR_JAX_CACHE_DIR": str(work / "cache")})
+    run_s = sum(float(xr.load_dataset(f, engine="h5netcdf").attrs["run_s"])
+                for f in (work / "report").glob("*/results.nc"))
+    return {"wall_s": wall, "run_s": run_s}
 
 
 def _best(runs: list[dict]) -> dict:
@@ -60,7 +72,7 @@ def _best(runs: list[dict]) -> dict:
             "bit_identical": all(r["bit_identical"] for r in runs), "lift": runs[0]["lift"], "repeats": len(runs)}
 
 
-def run(baseline: str | None = None, repeat: int = 1, log=print) -> dict:
+def run(baseline: str | None = None, repeat: int = 1, log=print, report: bool = False) -> dict:
     res = {"python": sys.version.split()[0], "trees": {}}
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
@@ -76,8 +88,16 @@ def run(baseline: str | None = None, repeat: int = 1, log=print) -> dict:
                     log(f"compile: {case}, {label}, run {r + 1}/{repeat}")
                     where = work / f"{label}-{case}-{r}".replace(" ", "_")
                     runs[label][case].append(cold_and_warm(cfg or str(one), where, tree))
+        reports: dict = {label: [] for label in trees}
+        for r in range(repeat if report else 0):
+            for label, tree in trees.items():
+                log(f"compile: quick report, {label}, run {r + 1}/{repeat}")
+                reports[label].append(quick_report(work / f"{label}-report-{r}".replace(" ", "_"), tree))
         for label, tree in trees.items():
             res["trees"][label] = {case: _best(runs[label][case]) for case in CASES}
+            if reports[label]:
+                res["trees"][label]["quick_report"] = {"wall_s": [x["wall_s"] for x in reports[label]],
+                                                       "run_s": [x["run_s"] for x in reports[label]]}
             res["trees"][label]["import_s"] = min(_wall([sys.executable, "-c", "import wr_jax"], tree)
                                                   for _ in range(3))
             res["trees"][label]["help_s"] = min(_wall([sys.executable, "-m", "wr_jax.sweep", "--help"], tree)
@@ -107,6 +127,16 @@ def table(res: dict) -> str:
             lines.append(f"\n{case}: this tree / baseline = {cold:.2f} (cold compile), {warm:.2f} (warm)")
         lines.append(f"lift maps of the two trees differ by at most {res['lift_max_rel_diff']:.1e} relative")
     for label, t in res["trees"].items():
+        if "quick_report" in t:
+            q = t["quick_report"]
+            lines.append(f"\n{label}: python -m wr_jax.report --quick, cold: "
+                         + ", ".join(f"{w:.1f} s" for w in q["wall_s"])
+                         + " wall (its studies simulated " + ", ".join(f"{x:.1f}" for x in q["run_s"]) + " s)")
+    if len(res["trees"]) == 2 and all("quick_report" in t for t in res["trees"].values()):
+        (_, a), (_, b) = res["trees"].items()
+        best = [min(t["quick_report"]["wall_s"]) for t in (b, a)]
+        lines.append(f"quick report, this tree / baseline = {best[0] / best[1]:.2f} (best of each)")
+    for label, t in res["trees"].items():
         lines.append(f"\n{label}: import wr_jax {t['import_s']:.2f} s; "
                      f"python -m wr_jax.sweep --help {t['help_s']:.2f} s (best of 3, fresh processes)")
     reps = {r[c]["repeats"] for r in res["trees"].values() for c in CASES}
@@ -119,9 +149,11 @@ def main(argv=None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--baseline", metavar="REV", help="also measure git revision REV (extracted with git archive)")
     ap.add_argument("--repeat", type=int, default=1, help="runs of each case; the best is kept (default 1)")
+    ap.add_argument("--report", action="store_true", help="also time a cold `wr_jax.report --quick` (~1.5 min a run)")
     ap.add_argument("--out", help="JSON file (default benchmarks/results/compile-<time>.json)")
     args = ap.parse_args(argv)
-    res = run(args.baseline, max(args.repeat, 1), log=lambda m: print(m, file=sys.stderr, flush=True))
+    res = run(args.baseline, max(args.repeat, 1), log=lambda m: print(m, file=sys.stderr, flush=True),
+              report=args.report)
     print(table(res))
     write_result(res, args.out, "compile")
     return 0

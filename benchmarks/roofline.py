@@ -53,7 +53,7 @@ def _program_of(cfg, ax):
     """Run the workload once; the compiled program it used, its RunInfo and the arguments' shapes."""
     wr_batch.clear_cache()
     _, info = engine.run(cfg, ax, quiet=True)
-    (program,) = wr_batch._COMPILED.values()
+    (program,) = wr_batch.programs().values()
     return program, info
 
 

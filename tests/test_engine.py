@@ -92,7 +92,7 @@ def test_float32_matrix_products_are_traced_at_full_precision():
     default is TF32, under which the 2 ms step of configs/million.yaml diverged (benchmarks/README.md)."""
     cfg = fast_config(sweep={"frequency": [9.0]})
     engine.run(cfg, grid.design(cfg), quiet=True)
-    programs = [p for (k, _), p in batch._COMPILED.items() if k[-1] == "highest"]
+    programs = [p for (k, _), p in batch.programs().items() if k[-1] == "highest"]
     dots = [line for p in programs for line in p.as_text().splitlines() if " dot(" in line]
     assert programs and dots
     assert all("operand_precision={highest,highest}" in line for line in dots), dots[0]

@@ -253,6 +253,13 @@ def compile_lowered(lowered, optimize: str = "run"):
     return lowered.compile(compiler_options=options or None)
 
 
+def programs() -> dict:
+    """{(key, optimize): ChunkProgram} of every program this process has compiled (benchmarks, tests)."""
+    with _LOCK:
+        done = [(k, f) for k, f in _COMPILED.items() if f.done() and f.exception() is None]
+    return {k: f.result() for k, f in done}
+
+
 def clear_cache() -> None:
     """Forget every compiled program (tests that need a fresh compile)."""
     _COMPILED.clear()

@@ -282,8 +282,7 @@ def compile_programs(cfg: Config, design: Design | list[Axis]) -> int:
 
 def _compile_group(g: Group, design: Design, dtype, progress: _Progress):
     """(stacked models, compiled program, freshly compiled?) of a JAX group; its shapes are its
-    chunks'.  (Two programs compiled side by side in threads took as long on the 2-core CPU:
-    XLA's compile of one already keeps both cores busy; benchmarks/README.md.)"""
+    chunks' (``_compile_groups`` runs several side by side)."""
     t = time.perf_counter()
     stacked, varying = batch.stack_models([batch.cast(m, dtype) for m in g.models])
     args = _device_args(g, design, _rows(g, 0)[1], dtype, stacked)
