@@ -56,8 +56,8 @@ def test_a_cached_program_gives_bit_identical_results(tmp_path, monkeypatch):
         programs = list((where / "programs").glob("*.jaxexport"))
         assert len(programs) == 1, "the exported batch program was not written"
         batch.clear_cache()  # a new process in all but name: the program comes from the files
-        with monkeypatch.context() as mp:  # read back, not traced: tracing would need the carry's shapes
-            mp.setattr(batch, "_carry_avals", _must_not_trace)
+        with monkeypatch.context() as mp:  # read back, not traced: tracing starts with the start program
+            mp.setattr(batch, "_start", _must_not_trace)
             warm, _ = engine.run(on, grid.axes(on), quiet=True)
         assert sorted(where.glob("*-cache")) == sorted(entries)  # read back, nothing compiled anew
         assert list((where / "programs").glob("*.jaxexport")) == programs

@@ -69,7 +69,7 @@ cfg = config.from_dict({"sim": {"warmup_cycles": 0.5, "average_cycles": 1, "comp
                         "sweep": {"frequency": [9.0, 11.0], "height": [0.05]}})
 cold, _ = engine.run(cfg, grid.axes(cfg), quiet=True)
 batch.clear_cache()
-batch._carry_avals = None  # the warm run must read the exported program back, not trace it
+batch._start = None  # the warm run must read the exported program back, not trace it
 warm, info = engine.run(cfg, grid.axes(cfg), quiet=True)
 print("RESULT" + json.dumps({"devices": info.devices, "lift": cold["lift"].tolist(),
                              "same": bool(np.array_equal(cold["lift"], warm["lift"]))}))

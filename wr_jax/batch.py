@@ -84,26 +84,27 @@ def _shardings():
             jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("batch")))
 
 
-def _segment(static: Static, varying: tuple[bool, ...]):
+def _start(static: Static, varying: tuple[bool, ...]):
+    """The loop's state at t = 0 of a chunk: (stacked models, params, slots) -> carry.
+
+    Jitted so that it is traced once per program: for the carry's shapes (``jax.eval_shape``)
+    and again inside the batch program, where JAX's trace cache returns the same jaxpr.
+    """
+    return jax.jit(lambda m, p, s: batch_start(select_model(m, varying, s), model_axes(m, varying), p, static))
+
+
+def _segment(static: Static, varying: tuple[bool, ...], start):
     """The batch program: (stacked models, params, slots, carry, first?, until) -> (carry, results, going).
 
-    ``first``: start from t = 0 (the carry passed in is ignored); ``until``: the step count at
-    which this call stops (see ``rollout.batch_advance``).
+    ``first``: start from t = 0 with ``start`` (the carry passed in is ignored); ``until``: the
+    step count at which this call stops (see ``rollout.batch_advance``).
     """
     def segment(m, p, slots, carry, first, until):
+        carry = jax.lax.cond(first, lambda: start(m, p, slots), lambda: carry)
         models = select_model(m, varying, slots)  # the varying leaves gathered: one model per point
-        axes = model_axes(m, varying)
-        carry = jax.lax.cond(first, lambda: batch_start(models, axes, p, static), lambda: carry)
-        return batch_advance(models, axes, p, carry, until, static)
+        return batch_advance(models, model_axes(m, varying), p, carry, until, static)
 
     return segment
-
-
-def _carry_avals(static: Static, varying, args):
-    """Shapes and dtypes of the loop's carry for a chunk's arguments (traces the start)."""
-    m, p, slots = args
-    return jax.eval_shape(lambda m, p, s: batch_start(select_model(m, varying, s), model_axes(m, varying), p, static),
-                          m, p, slots)
 
 
 def place(stacked, params, slots):
@@ -208,8 +209,9 @@ def _build(static: Static, varying, args, key, optimize: str) -> ChunkProgram:
         carry_avals = exported.in_avals[n_args:-2]
         return _program(exported, (*leaves, *carry_avals, np.bool_(True), np.int32(0)), carry_avals, shard,
                         optimize)
-    segment = _segment(static, varying)
-    carry_leaves, carry_tree = jax.tree_util.tree_flatten(_carry_avals(static, varying, args))
+    start = _start(static, varying)
+    segment = _segment(static, varying, start)
+    carry_leaves, carry_tree = jax.tree_util.tree_flatten(jax.eval_shape(start, *args))
 
     def flat(*xs):
         carry = jax.tree_util.tree_unflatten(carry_tree, xs[n_args:-2])
