@@ -101,3 +101,25 @@ def test_program_names_are_the_same_in_every_process_and_change_with_the_code(mo
     monkeypatch.setitem(compile_cache._ACTIVE, "source", "another version of the package")
     assert compile_cache.program_key(trees[0], (3, 4)) != name
     assert compile_cache.program_key(object()) is None  # known only by its address: never cached
+
+
+def test_a_trajectory_program_is_exported_and_read_back(tmp_path, monkeypatch):
+    # traces.record's program goes through the cache's programs/ as the batch program does: a
+    # process that finds the file does not trace it, and the frames are bit-identical.
+    from wr_jax import traces
+
+    where = tmp_path / "cache"
+    cfg = fast_config(sim={"compile_cache": str(where)})
+    try:
+        compile_cache.configure(cfg.sim.compile_cache)
+        monkeypatch.setattr(traces, "_TRACK", {})
+        cold = traces.record(cfg, 40)
+        assert len(list((where / "programs").glob("*.jaxexport"))) == 1
+        monkeypatch.setattr(traces, "_TRACK", {})  # a new process in all but name
+        monkeypatch.setattr(traces, "track", lambda *a: _must_not_trace())
+        warm = traces.record(cfg, 40)
+        np.testing.assert_array_equal(warm.qpos, cold.qpos)
+        np.testing.assert_array_equal(warm.out.pad_force, cold.out.pad_force)
+        assert np.isfinite(cold.qpos).all() and cold.qpos.shape == (40, cold.model.nq)
+    finally:
+        compile_cache.configure("auto")

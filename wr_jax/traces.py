@@ -8,8 +8,8 @@ import jax
 import mujoco
 import numpy as np
 
+from . import compile_cache, experiments
 from . import config as config_mod
-from . import experiments
 from ._mjx import put_model
 from .batch import cast, compile_lowered
 from .config import Config
@@ -69,9 +69,30 @@ def _program(c: Config, n_frames: int, every: int):
     key = (static, jax.tree_util.tree_structure((m, p)), shapes, n_frames, every, optimize)
     fresh = key not in _TRACK
     if fresh:
-        program = jax.jit(lambda m, p, static=static: track(m, p, static, n_frames, every))
-        _TRACK[key] = compile_lowered(program.lower(m, p), optimize)
+        _TRACK[key] = _compile_track(static, m, p, n_frames, every, optimize)
     return _TRACK[key], m, p, mj, lay, fresh
+
+
+# track's output, (qpos, qvel, StepOut), as a tree of leaves: the exported program returns leaves.
+_OUT = jax.tree_util.tree_structure((0, 0, StepOut(*range(len(StepOut._fields)))))
+
+
+def _compile_track(static, m, p, n_frames: int, every: int, optimize: str):
+    """The trajectory program through ``jax.export``, as the batch program (``batch._build``): a
+    process that finds it in the cache's ``programs/`` reads it back instead of tracing it, and
+    the exported module is compiled either way (the same results with and without the cache)."""
+    leaves, tree = jax.tree_util.tree_flatten((m, p))
+    shapes = tuple((x.shape, str(x.dtype)) for x in leaves)
+    name = compile_cache.program_key("track", static.layout._key(), static[1:], tree, shapes, n_frames, every,
+                                     jax.config.jax_default_matmul_precision)
+    exported = compile_cache.load_program(name)
+    if exported is None:
+        def flat(*xs):
+            return jax.tree_util.tree_leaves(track(*jax.tree_util.tree_unflatten(tree, xs), static, n_frames, every))
+        exported = jax.export.export(jax.jit(flat))(*leaves)
+        compile_cache.save_program(name, exported)
+    program = compile_lowered(jax.jit(exported.call).lower(*leaves), optimize)
+    return lambda m, p: jax.tree_util.tree_unflatten(_OUT, program(*jax.tree_util.tree_leaves((m, p))))
 
 
 def compile_record(c: Config, n_frames: int, every: int = 1) -> int:
