@@ -128,7 +128,7 @@ def test_a_roll_sweep_compiles_its_three_kinds_of_program_ahead():
 
     cfg = fast_config(experiment="roll", roll={"trajectories": [{"inertia": 1e-3}, {"inertia": 4e-5}]},
                       sweep={"frequency": [7.0, 9.0], "inertia": [1e-3]})
-    assert len(search.compile_jobs(cfg)) == 4
+    assert len(search.compile_jobs(cfg)) == 4 and len(search.compile_jobs(cfg, trajectories=False)) == 2
     fixed = roll_boundary.fixed_base_config(cfg, search._pendulum_frequencies(cfg, grid.design(cfg)))
     assert fixed.experiment == "fixed" and fixed.sweep == {"frequency": [7.0, 9.0]}
     assert len(search.compile_jobs(fast_config(sweep={"frequency": [7.0]}))) == 1  # a lift map: its own

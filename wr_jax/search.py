@@ -70,8 +70,9 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | 
         chunks = ChunkStore(out, cfg, resume) if out is not None else None
         # A roll sweep's fixed-base run and any trajectories are programs beside the sweep's own:
         # compiled side by side first (not when resuming: the sweep's may not be needed).
-        several = cfg.experiment == "roll" or bool(_trajectory_cases(cfg))
-        fresh, ahead_s = compile_ahead([cfg], quiet) if several and not resume else (0, 0.0)
+        tracks = bool(_trajectory_cases(cfg)) and out is not None and jax.process_index() == 0  # run below
+        several = cfg.experiment == "roll" or tracks
+        fresh, ahead_s = compile_ahead([cfg], quiet, tracks) if several and not resume else (0, 0.0)
         flat, info = engine.run(cfg, design, quiet=quiet, store=chunks)
         info.compile_s += ahead_s
         info.compiles += fresh
@@ -115,22 +116,23 @@ def _trajectory_cases(cfg: config_mod.Config) -> list[dict]:
     return getattr(cfg, section).trajectories if cfg.experiment in TRAJECTORY_FIGURES else []
 
 
-def compile_jobs(cfg: config_mod.Config) -> list:
+def compile_jobs(cfg: config_mod.Config, trajectories: bool = True) -> list:
     """The compiles a full-model ``grid_search`` of ``cfg`` makes, each a call: its batch programs,
-    a roll sweep's fixed-base run (f_max) and its trajectory runs (not derivatives' programs)."""
+    a roll sweep's fixed-base run (f_max) and (``trajectories``) its trajectory runs, which a
+    search with an output directory records (not derivatives' programs)."""
     design = grid.design(cfg)
     jobs = [lambda: engine.compile_programs(cfg, design)]
     if cfg.experiment == "roll":
         fixed = roll_boundary.fixed_base_config(cfg, _pendulum_frequencies(cfg, design))
         jobs.append(lambda: engine.compile_programs(fixed, grid.axes(fixed)))
-    cases = _trajectory_cases(cfg)
+    cases = _trajectory_cases(cfg) if trajectories else []
     if cases:
         runs, n_steps = traces.runs_of(cfg, cases)
         jobs += [lambda c=c: traces.compile_record(c, n_steps) for c in runs]
     return jobs
 
 
-def compile_ahead(cfgs: list[config_mod.Config], quiet: bool = True) -> tuple[int, float]:
+def compile_ahead(cfgs: list[config_mod.Config], quiet: bool = True, trajectories: bool = True) -> tuple[int, float]:
     """Compile every program the grid searches of ``cfgs`` need, side by side in
     ``engine.compile_threads`` threads (one traces, in Python, while XLA compiles another);
     the searches then find them compiled in this process.  Returns (programs compiled now,
@@ -138,7 +140,7 @@ def compile_ahead(cfgs: list[config_mod.Config], quiet: bool = True) -> tuple[in
 
     (On the 2-core CPU XLA's compile of one batch program keeps 1.1 cores busy and its tracing
     is a third of a program's cold compile: docs/scale.md.)"""
-    jobs = [job for c in cfgs if c.model == "full" for job in compile_jobs(c)]
+    jobs = [job for c in cfgs if c.model == "full" for job in compile_jobs(c, trajectories)]
     for c in cfgs:  # the cache's place is process-wide: set before any thread compiles
         compile_cache.configure(c.sim.compile_cache)
     t = time.perf_counter()
