@@ -204,26 +204,25 @@ def _build(static: Static, varying, args, key, optimize: str) -> ChunkProgram:
     n_args = len(leaves)
     shard = _io_shardings(len(jax.tree_util.tree_leaves(args[0])), n_args)
     name = compile_cache.program_key(static.layout._key(), static[1:], key[1:])
-    exported = compile_cache.load_program(name)
-    if exported is not None:
-        carry_avals = exported.in_avals[n_args:-2]
-        return _program(exported, (*leaves, *carry_avals, np.bool_(True), np.int32(0)), carry_avals, shard,
-                        optimize)
-    start = _start(static, varying)
-    segment = _segment(static, varying, start)
-    carry_leaves, carry_tree = jax.tree_util.tree_flatten(jax.eval_shape(start, *args))
 
-    def flat(*xs):
-        carry = jax.tree_util.tree_unflatten(carry_tree, xs[n_args:-2])
-        carry, results, going = segment(*jax.tree_util.tree_unflatten(tree, xs[:n_args]), carry, *xs[-2:])
-        return jax.tree_util.tree_leaves(carry), results, going
+    def export():  # traced only when the cache has no file of this name
+        start = _start(static, varying)
+        segment = _segment(static, varying, start)
+        carry_leaves, carry_tree = jax.tree_util.tree_flatten(jax.eval_shape(start, *args))
 
-    spec = (*leaves, *carry_leaves, np.bool_(True), np.int32(0))
-    program = jax.jit(flat) if shard is None else jax.jit(flat, in_shardings=shard[0](len(carry_leaves)),
-                                                          out_shardings=shard[1])
-    exported = jax.export.export(program)(*spec)
-    compile_cache.save_program(name, exported)
-    return _program(exported, spec, carry_leaves, shard, optimize)
+        def flat(*xs):
+            carry = jax.tree_util.tree_unflatten(carry_tree, xs[n_args:-2])
+            carry, results, going = segment(*jax.tree_util.tree_unflatten(tree, xs[:n_args]), carry, *xs[-2:])
+            return jax.tree_util.tree_leaves(carry), results, going
+
+        spec = (*leaves, *carry_leaves, np.bool_(True), np.int32(0))
+        program = jax.jit(flat) if shard is None else jax.jit(flat, in_shardings=shard[0](len(carry_leaves)),
+                                                              out_shardings=shard[1])
+        return jax.export.export(program)(*spec)
+
+    exported = compile_cache.exported_program(name, export)
+    carry_avals = exported.in_avals[n_args:-2]
+    return _program(exported, (*leaves, *carry_avals, np.bool_(True), np.int32(0)), carry_avals, shard, optimize)
 
 
 def _io_shardings(n_model: int, n_args: int):

@@ -127,6 +127,15 @@ def load_program(key: str | None):
         return None
 
 
+def exported_program(key: str | None, export):
+    """The exported program of ``key``: read from the cache, else ``export()`` and saved under it."""
+    exported = load_program(key)
+    if exported is None:
+        exported = export()
+        save_program(key, exported)
+    return exported
+
+
 def save_program(key: str | None, exported) -> None:
     """Write an exported program under ``key`` (atomically; silently skipped when off or unwritable)."""
     path = _program_file(key)

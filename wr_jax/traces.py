@@ -61,36 +61,36 @@ def _program(c: Config, n_frames: int, every: int):
     now?) of point ``c`` (compiled once per shape in a process, with the batch program's XLA options)."""
     dtype = dtype_of(c)
     mj, lay = compile_model(c)
-    m = jax.device_put(cast(put_model(mj, device=jax.local_devices()[0]), dtype), jax.local_devices()[0])
+    # Cast on the host (batch.cast), then put on the first device once.
+    m, p = jax.device_put((cast(put_model(mj), dtype), jax.tree.map(lambda x: np.asarray(x[0], dtype), run_params(c))),
+                          jax.local_devices()[0])
     static = static_of(c, lay)
-    p = jax.device_put(jax.tree.map(lambda x: np.asarray(x[0], dtype), run_params(c)), jax.local_devices()[0])
     optimize = optimization(c, n_frames * every)
-    shapes = tuple((x.shape, str(x.dtype)) for x in jax.tree_util.tree_leaves((m, p)))
-    key = (static, jax.tree_util.tree_structure((m, p)), shapes, n_frames, every, optimize)
-    fresh = key not in _TRACK
+    leaves, tree = jax.tree_util.tree_flatten((m, p))
+    shapes = tuple((x.shape, str(x.dtype)) for x in leaves)
+    # The matmul precision is read at trace time (engine.precision's context): part of the key.
+    key = (static, tree, shapes, n_frames, every, jax.config.jax_default_matmul_precision)
+    fresh = (key, optimize) not in _TRACK
     if fresh:
-        _TRACK[key] = _compile_track(static, m, p, n_frames, every, optimize)
-    return _TRACK[key], m, p, mj, lay, fresh
+        _TRACK[key, optimize] = _compile_track(static, leaves, tree, key, optimize)
+    return _TRACK[key, optimize], m, p, mj, lay, fresh
 
 
 # track's output, (qpos, qvel, StepOut), as a tree of leaves: the exported program returns leaves.
 _OUT = jax.tree_util.tree_structure((0, 0, StepOut(*range(len(StepOut._fields)))))
 
 
-def _compile_track(static, m, p, n_frames: int, every: int, optimize: str):
+def _compile_track(static, leaves, tree, key, optimize: str):
     """The trajectory program through ``jax.export``, as the batch program (``batch._build``): a
     process that finds it in the cache's ``programs/`` reads it back instead of tracing it, and
     the exported module is compiled either way (the same results with and without the cache)."""
-    leaves, tree = jax.tree_util.tree_flatten((m, p))
-    shapes = tuple((x.shape, str(x.dtype)) for x in leaves)
-    name = compile_cache.program_key("track", static.layout._key(), static[1:], tree, shapes, n_frames, every,
-                                     jax.config.jax_default_matmul_precision)
-    exported = compile_cache.load_program(name)
-    if exported is None:
-        def flat(*xs):
-            return jax.tree_util.tree_leaves(track(*jax.tree_util.tree_unflatten(tree, xs), static, n_frames, every))
-        exported = jax.export.export(jax.jit(flat))(*leaves)
-        compile_cache.save_program(name, exported)
+    n_frames, every = key[3], key[4]
+
+    def flat(*xs):
+        return jax.tree_util.tree_leaves(track(*jax.tree_util.tree_unflatten(tree, xs), static, n_frames, every))
+
+    name = compile_cache.program_key("track", static.layout._key(), static[1:], key[1:])
+    exported = compile_cache.exported_program(name, lambda: jax.export.export(jax.jit(flat))(*leaves))
     program = compile_lowered(jax.jit(exported.call).lower(*leaves), optimize)
     return lambda m, p: jax.tree_util.tree_unflatten(_OUT, program(*jax.tree_util.tree_leaves((m, p))))
 
