@@ -300,9 +300,8 @@ def _finished(cfg: config_mod.Config, out: Path) -> xr.Dataset | None:
     return None
 
 
-def _study(cfg: config_mod.Config, out: Path, resume: bool, log) -> xr.Dataset:
-    """The study's dataset: run it, or with ``resume`` read a finished one made from the same config."""
-    old = _finished(cfg, out) if resume else None
+def _study(cfg: config_mod.Config, out: Path, resume: bool, log, old: xr.Dataset | None = None) -> xr.Dataset:
+    """The study's dataset: ``old`` (with ``resume``, a finished one made from the same config), or run it."""
     if old is not None:
         log(f"report: {cfg.name}: reusing {out / 'results.nc'}")
         old.attrs["reused"] = 1
@@ -321,10 +320,11 @@ def build(out: Path, quick: bool = False, log=print, resume: bool = False, films
     cfgs = _configs(quick)
     names = ("lift", "height", "roll", "conv_dt", "conv_strips", "pitch")
     # Every study's programs first, side by side (search.compile_ahead); then the studies run.
-    fresh, ahead_s = compile_ahead([cfgs[n] for n in names if not (resume and _finished(cfgs[n], out / n))])
+    done = {n: _finished(cfgs[n], out / n) for n in names} if resume else {}
+    fresh, ahead_s = compile_ahead([cfgs[n] for n in names if done.get(n) is None])
     if fresh:
         log(f"report: compiled {fresh} programs side by side in {ahead_s:.0f} s")
-    ds = {name: _study(cfgs[name], out / name, resume, log) for name in names}
+    ds = {name: _study(cfgs[name], out / name, resume, log, done.get(name)) for name in names}
     rigid = {"footpad": "rigid"}
     studies = {"sim.timestep": convergence.study(ds["conv_dt"], "sim.timestep", where=rigid),
                "water.n_strips": convergence.study(ds["conv_strips"], "water.n_strips", where=rigid)}

@@ -139,7 +139,7 @@ def compile_ahead(cfgs: list[config_mod.Config], quiet: bool = True, trajectorie
     wall seconds).
 
     (On the 2-core CPU XLA's compile of one batch program keeps 1.1 cores busy and its tracing
-    is a third of a program's cold compile: docs/scale.md.)"""
+    is a third of a program's cold compile: benchmarks/README.md.)"""
     jobs = [job for c in cfgs if c.model == "full" for job in compile_jobs(c, trajectories)]
     for c in cfgs:  # the cache's place is process-wide: set before any thread compiles
         compile_cache.configure(c.sim.compile_cache)
