@@ -216,13 +216,33 @@ def _build(static: Static, varying, args, key, optimize: str) -> ChunkProgram:
             return jax.tree_util.tree_leaves(carry), results, going
 
         spec = (*leaves, *carry_leaves, np.bool_(True), np.int32(0))
-        program = jax.jit(flat) if shard is None else jax.jit(flat, in_shardings=shard[0](len(carry_leaves)),
-                                                              out_shardings=shard[1])
-        return jax.export.export(program)(*spec)
+        if shard is None:
+            return jax.export.export(jax.jit(flat))(*spec)
+        ins, outs = shard[0](len(carry_leaves)), shard[1]
+        return jax.export.export(jax.jit(_per_device(flat, ins, outs), in_shardings=ins, out_shardings=outs))(*spec)
 
     exported = compile_cache.exported_program(name, export)
     carry_avals = exported.in_avals[n_args:-2]
     return _program(exported, (*leaves, *carry_avals, np.bool_(True), np.int32(0)), carry_avals, shard, optimize)
+
+
+def _per_device(flat, ins, outs):
+    """``flat`` run by each local device on its share of the batch (``shard_map`` with the
+    placements ``ins``/``outs``), the count of points still going summed over the devices.
+
+    Each device's loop ends when its own points are done, with no exchange between devices
+    inside it: under XLA's automatic partitioning of the vmapped loop (``jit`` with shardings,
+    before 2026-12-16) every step's ``any(going)`` was an all-reduce over the devices, and a
+    device whose points were done still stepped them until the other's were.
+    """
+    def local(*xs):
+        carry, results, going = flat(*xs)
+        return carry, results, jax.lax.psum(going, "batch")
+
+    # check_vma=False: MJX's make_data starts the carry from constants, which JAX's check would
+    # have marked as varying over the devices one leaf at a time.
+    return jax.shard_map(local, mesh=ins[0].mesh, in_specs=tuple(s.spec for s in ins),
+                         out_specs=tuple(s.spec for s in outs), check_vma=False)
 
 
 def _io_shardings(n_model: int, n_args: int):
