@@ -8,7 +8,7 @@ import pytest
 from conftest import fast_config
 from mujoco import mjx
 
-from wr_jax import batch, config, engine, grid
+from wr_jax import batch, config, engine, grid, rollout
 from wr_jax.model import compile_model
 from wr_jax.params import run_params, static_of
 from wr_jax.rollout import simulate
@@ -33,6 +33,22 @@ def test_vmapped_equals_looped(tiny_sweep):
         assert int(alone["steps"]) == flat["steps"][i]  # a point that is done stops in the batch too
         for k in ("lift", "thrust", "lift_max", "lift_min", "loop_gap_max"):
             np.testing.assert_allclose(float(alone[k]), flat[k][i], rtol=BATCH_RTOL, atol=1e-6, err_msg=k)
+
+
+def test_programs_over_one_model_structure_trace_mjx_once(monkeypatch):
+    # rollout's MJX stages are jitted at module level: a second program over the same model
+    # (here with another strip count, so another program) takes their trace from JAX's cache.
+    jax.clear_caches()
+    traced = []
+    fwd_position = rollout.mjx.fwd_position
+    monkeypatch.setattr(rollout.mjx, "fwd_position", lambda m, d: traced.append(1) or fwd_position(m, d))
+    for strips in (8, 12):
+        cfg = fast_config(water={"n_strips": strips})
+        mj, lay = compile_model(cfg)
+        p = jax.tree.map(lambda x: np.float32(x[0]), run_params(cfg, {"run.frequency": [9.0]}))
+        static = static_of(cfg, lay)
+        jax.eval_shape(lambda m, p: simulate(m, p, static), mjx.put_model(mj), p)
+    assert len(traced) == 1
 
 
 def test_tiny_sweep_statistics(tiny_sweep):

@@ -11,11 +11,13 @@ import numpy as np
 
 CODE = """
 import json, jax
-from wr_jax import config, grid, engine
+from wr_jax import batch, config, grid, engine
 cfg = config.from_dict({"sim": {"warmup_cycles": 0.5, "average_cycles": 1, "chunk_size": 8},
                         "sweep": {"frequency": [7.0, 12.0], "height": [0.04, 0.06], "footpad": ["rigid", "compliant"]}})
 f, _ = engine.run(cfg, grid.axes(cfg), quiet=True)
+(program,) = batch.programs().values()
 print("RESULT" + json.dumps({"devices": jax.local_device_count(), "lift": f["lift"].tolist(),
+                             "all_reduces": program.as_text().count(" all-reduce("),
                              "lift_max": f["lift_max"].tolist(), "valid": bool(f["valid"].all())}))
 """
 
@@ -34,3 +36,6 @@ def test_four_cpu_devices_match_one():
     # equal to float32 rounding (measured 2e-6), not bit for bit.
     for k in ("lift", "lift_max"):
         np.testing.assert_allclose(four[k], one[k], rtol=1e-5, atol=1e-6)
+    # Each device runs its own loop (batch._per_device): the devices exchange one number a
+    # segment, the count of points still going, and nothing inside the loop.
+    assert one["all_reduces"] == 0 and four["all_reduces"] == 1

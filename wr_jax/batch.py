@@ -208,7 +208,13 @@ def _build(static: Static, varying, args, key, optimize: str) -> ChunkProgram:
     def export():  # traced only when the cache has no file of this name
         start = _start(static, varying)
         segment = _segment(static, varying, start)
-        carry_leaves, carry_tree = jax.tree_util.tree_flatten(jax.eval_shape(start, *args))
+        # The carry's shapes from the start traced as the program traces it (per device where the
+        # batch is split), so that JAX's trace cache gives the program this jaxpr, not a second trace.
+        split = jax.sharding.PartitionSpec("batch")
+        carry_of = start if shard is None else jax.shard_map(
+            start, mesh=_shardings()[0].mesh, in_specs=(jax.sharding.PartitionSpec(), split, split),
+            out_specs=split, check_vma=False)
+        carry_leaves, carry_tree = jax.tree_util.tree_flatten(jax.eval_shape(carry_of, *args))
 
         def flat(*xs):
             carry = jax.tree_util.tree_unflatten(carry_tree, xs[n_args:-2])

@@ -106,6 +106,25 @@ def forces(d, mass_matrix, t, params: RunParams, static: Static, anchors) -> tup
     return signals(kin, mass_matrix, d.qfrc_bias, basis, t, params, static)
 
 
+# MJX's stages of a step, each jitted once at module level.  JAX caches a jitted function's trace
+# by its arguments' types, so the programs of one process over one model structure (a study's
+# batch program, its trajectories, a roll sweep's fixed-base run, each strip count or reading of
+# a study) trace MJX once; XLA inlines them into each program.
+@jax.jit
+def _kinematics(m: mjx.Model, d: mjx.Data) -> mjx.Data:
+    return mjx.fwd_velocity(m, mjx.fwd_position(m, d))
+
+
+_closed_loops = jax.jit(_close_loops_exactly, static_argnames="layout")
+_mass_matrix = jax.jit(mjx.full_m)
+
+
+@functools.partial(jax.jit, static_argnames="integrator")
+def _dynamics(m: mjx.Model, d: mjx.Data, integrator: str) -> mjx.Data:
+    d = mjx.solve(m, mjx.fwd_acceleration(m, mjx.fwd_actuation(m, d)))
+    return {"euler": mjx.euler, "implicitfast": mjx.implicit}[integrator](m, d)
+
+
 def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static) -> tuple[mjx.Data, StepOut]:
     """Advance one time step from time ``t`` (s) with fresh water forces and motor torques.
 
@@ -113,19 +132,14 @@ def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static) -> tup
     running sum drifts by ~1e-4 s over a few thousand steps.
     """
     layout = static.layout
-    d = mjx.fwd_position(m, d)
-    d = mjx.fwd_velocity(m, d)
+    d = _kinematics(m, d)
     if static.exact_loops:
-        d = _close_loops_exactly(m, d, layout)
+        d = _closed_loops(m, d, layout=layout)
 
-    tau, q_water, out = forces(d, mjx.full_m(m, d), t, params, static, loop_anchors(m.eq_data, layout))
+    tau, q_water, out = forces(d, _mass_matrix(m, d), t, params, static, loop_anchors(m.eq_data, layout))
 
     d = d.replace(ctrl=tau.astype(d.ctrl.dtype), qfrc_applied=q_water)
-    d = mjx.fwd_actuation(m, d)
-    d = mjx.fwd_acceleration(m, d)
-    d = mjx.solve(m, d)
-    integrate = {"euler": mjx.euler, "implicitfast": mjx.implicit}
-    return integrate[static.integrator](m, d), out
+    return _dynamics(m, d, integrator=static.integrator), out
 
 
 # One simulation's loop in four pure pieces (carry = (state, statistics, step index)), so that
