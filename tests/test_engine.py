@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import jax
 import numpy as np
 import pytest
@@ -46,8 +48,7 @@ def test_programs_over_one_model_structure_trace_mjx_once(monkeypatch):
         cfg = fast_config(water={"n_strips": strips})
         mj, lay = compile_model(cfg)
         p = jax.tree.map(lambda x: np.float32(x[0]), run_params(cfg, {"run.frequency": [9.0]}))
-        static = static_of(cfg, lay)
-        jax.eval_shape(lambda m, p: simulate(m, p, static), mjx.put_model(mj), p)
+        jax.eval_shape(functools.partial(simulate, static=static_of(cfg, lay)), mjx.put_model(mj), p)
     assert len(traced) == 1
 
 
