@@ -163,16 +163,16 @@ class ChunkProgram:
     def __init__(self, executable, carry_avals, carry_sharding=None):
         self.executable = executable
         self.carry_avals = carry_avals
-        # The first call's (ignored) carry, made on the device by one small program: one eager
-        # jnp.zeros per leaf would compile a program per distinct shape (seconds on a GPU).
-        shapes = [(a.shape, a.dtype) for a in carry_avals]
-        self._zeros = jax.jit(lambda: [jnp.zeros(s, d) for s, d in shapes],
-                              out_shardings=None if carry_sharding is None else [carry_sharding] * len(shapes))
-        self._zeros()  # compiled here, with the program, not inside the first chunk
+        self._where = carry_sharding if carry_sharding is not None else jax.local_devices()[0]
+
+    def _ignored_carry(self):
+        """The first call's carry (ignored: ``first``), zeros put on the devices from the host:
+        no program to compile (a jitted ``jnp.zeros`` was ~0.4 s of a cold compile on the CPU)."""
+        return jax.device_put([np.zeros(a.shape, a.dtype) for a in self.carry_avals], self._where)
 
     def __call__(self, *args, on_segment=None, segment_steps: int | None = None):
         leaves = jax.tree_util.tree_leaves(args)
-        carry = self._zeros()
+        carry = self._ignored_carry()
         until, steps, first = 0, segment_steps or self.FIRST_SEGMENT, True
         while True:
             until += steps
