@@ -42,8 +42,8 @@ def _pad_jacobians(d: mjx.Data, layout: Layout, points, dof_mask=None):
 
 def loop_anchors(eq_data, layout: Layout):
     """(4, 2, 3) closure point of each loop in its coupler's and its rocker's frame (model arrays:
-    they move with the link lengths, which may be traced)."""
-    return eq_data[jnp.asarray(layout.loop_eq), :6].reshape(-1, 2, 3)
+    they move with the link lengths, which may be traced; a host model's are numpy)."""
+    return jnp.asarray(eq_data)[layout.loop_eq, :6].reshape(-1, 2, 3)
 
 
 def _loop_gaps(d: mjx.Data, layout: Layout, anchors):
