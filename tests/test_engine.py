@@ -52,6 +52,14 @@ def test_programs_over_one_model_structure_trace_mjx_once(monkeypatch):
     assert len(traced) == 1
 
 
+def test_loop_anchors_of_a_host_model_inside_a_trace():
+    # batch.cast leaves a host model's arrays numpy; the step indexes them inside a trace.
+    mj, lay = compile_model(fast_config())
+    m = batch.cast(mjx.put_model(mj), np.float32)
+    got = jax.jit(lambda: rollout.loop_anchors(m.eq_data, lay))()
+    np.testing.assert_array_equal(got, np.asarray(m.eq_data)[lay.loop_eq, :6].reshape(-1, 2, 3))
+
+
 def test_tiny_sweep_statistics(tiny_sweep):
     cfg, ax, flat, info = tiny_sweep
     assert flat["valid"].all()
