@@ -211,9 +211,8 @@ def _build(static: Static, varying, args, key, optimize: str) -> ChunkProgram:
         # The carry's shapes from the start traced as the program traces it (per device where the
         # batch is split), so that JAX's trace cache gives the program this jaxpr, not a second trace.
         split = jax.sharding.PartitionSpec("batch")
-        carry_of = start if shard is None else jax.shard_map(
-            start, mesh=_shardings()[0].mesh, in_specs=(jax.sharding.PartitionSpec(), split, split),
-            out_specs=split, check_vma=False)
+        carry_of = start if shard is None else _on_each_device(start, (jax.sharding.PartitionSpec(), split, split),
+                                                               split)
         carry_leaves, carry_tree = jax.tree_util.tree_flatten(jax.eval_shape(carry_of, *args))
 
         def flat(*xs):
@@ -245,10 +244,14 @@ def _per_device(flat, ins, outs):
         carry, results, going = flat(*xs)
         return carry, results, jax.lax.psum(going, "batch")
 
+    return _on_each_device(local, tuple(s.spec for s in ins), tuple(s.spec for s in outs))
+
+
+def _on_each_device(fn, in_specs, out_specs):
+    """``fn`` run by each local device on its share (``shard_map`` over the batch mesh)."""
     # check_vma=False: MJX's make_data starts the carry from constants, which JAX's check would
     # have marked as varying over the devices one leaf at a time.
-    return jax.shard_map(local, mesh=ins[0].mesh, in_specs=tuple(s.spec for s in ins),
-                         out_specs=tuple(s.spec for s in outs), check_vma=False)
+    return jax.shard_map(fn, mesh=_shardings()[0].mesh, in_specs=in_specs, out_specs=out_specs, check_vma=False)
 
 
 def _io_shardings(n_model: int, n_args: int):
