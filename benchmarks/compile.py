@@ -1,6 +1,6 @@
 """Time to a first result: cold and warm compiles, import and ``--help`` time, in child processes.
 
-``python -m benchmarks.compile [--baseline REV] [--repeat N] [--case NAME] [--report] [--out FILE]``
+``python -m benchmarks.compile [--baseline REV] [--soft] [--repeat N] [--case NAME] [--report] [--out FILE]``
 
 Cases: the lift map, a 1-point sweep and a small roll sweep (three kinds of program: its own, the
 fixed-base run behind f_max, a trajectory).  Cold: a fresh, empty cache directory
@@ -9,8 +9,9 @@ over the same cache.  Compile times are the dataset's own ``compile_s`` (trace, 
 compile, or the cache reads); the bit-identity of the two datasets (every float variable) is
 checked.  ``--baseline REV`` runs the same cases on REV's ``wr_jax/`` and ``configs/`` (git
 archive), interleaved with this tree's (one run, same machine: the ratios are what to read on a
-noisy CPU); ``--repeat N`` keeps the best of N of each figure.  ``--report`` adds the cold wall
-time of ``python -m wr_jax.report --quick`` (a fresh cache each run; issue 14's ≤ 90 s).
+noisy CPU); ``--soft`` runs the same cases on this tree with ``--set backend=mjx-soft`` (the
+soft-loop engine), interleaved likewise; ``--repeat N`` keeps the best of N of each figure.
+``--report`` adds the cold wall time of ``python -m wr_jax.report --quick`` (a fresh cache each run; issue 14's ≤ 90 s).
 """
 
 from __future__ import annotations
@@ -39,12 +40,13 @@ ROLL = ("experiment: roll\nroll: {max_time: 1.0, transient: 0.5, trajectories: [
 CASES = {"lift map": "configs/lift.yaml", "1-point sweep": ONE_POINT, "roll sweep": ROLL}  # a path, or YAML text
 
 
-def cold_and_warm(config: str, work: Path, tree: Path = ROOT) -> dict:
-    """Run ``config`` twice in fresh processes of ``tree`` over one new cache: compile, wall, lift."""
+def cold_and_warm(config: str, work: Path, tree: Path = ROOT, args: tuple = ()) -> dict:
+    """Run ``config`` (with CLI ``args``) twice in fresh processes of ``tree`` over one new cache:
+    compile, wall, lift."""
     env = {"WR_JAX_CACHE_DIR": str(work / "cache")}
     out = {}
     for run in ("cold", "warm"):
-        r = sweep(config, work / run, env=env, cwd=tree)
+        r = sweep(config, work / run, *args, env=env, cwd=tree)
         ds = xr.load_dataset(work / run / "results.nc", engine="h5netcdf")
         out[run] = {"compile_s": float(ds.attrs["compile_s"]), "wall_s": r["wall_s"],
                     "cache_entries": len(list((work / "cache").glob("*-cache"))),
@@ -80,8 +82,11 @@ def _best(runs: list[dict]) -> dict:
             "bit_identical": all(r["bit_identical"] for r in runs), "lift": runs[0]["lift"], "repeats": len(runs)}
 
 
+SOFT = ("--set", "backend=mjx-soft")
+
+
 def run(baseline: str | None = None, repeat: int = 1, log=print, report: bool = False,
-        cases: list[str] | None = None) -> dict:
+        cases: list[str] | None = None, soft: bool = False) -> dict:
     cases = cases or list(CASES)
     res = {"python": sys.version.split()[0], "trees": {}, "cases": cases}
     with tempfile.TemporaryDirectory() as tmp:
@@ -89,6 +94,9 @@ def run(baseline: str | None = None, repeat: int = 1, log=print, report: bool = 
         trees = {"this tree": ROOT}
         if baseline:
             trees = {f"baseline {baseline}": extract(baseline, work / "baseline"), **trees}
+        if soft:  # the soft-loop engine first: the ratios read this tree's default over it
+            trees = {"this tree, mjx-soft": ROOT, **trees}
+        args = {label: SOFT if label.endswith("mjx-soft") else () for label in trees}
         files = {}
         for case in cases:  # YAML text into a file; a path as it is
             files[case] = CASES[case] if CASES[case].endswith(".yaml") else str(work / f"{case}.yaml".replace(" ", "_"))
@@ -100,14 +108,18 @@ def run(baseline: str | None = None, repeat: int = 1, log=print, report: bool = 
                 for label, tree in trees.items():  # interleaved: both trees see the same machine
                     log(f"compile: {case}, {label}, run {r + 1}/{repeat}")
                     where = work / f"{label}-{case}-{r}".replace(" ", "_")
-                    runs[label][case].append(cold_and_warm(files[case], where, tree))
+                    runs[label][case].append(cold_and_warm(files[case], where, tree, args[label]))
         reports: dict = {label: [] for label in trees}
         for r in range(repeat if report else 0):
             for label, tree in trees.items():
+                if args[label]:  # the report runs the default engine
+                    continue
                 log(f"compile: quick report, {label}, run {r + 1}/{repeat}")
                 reports[label].append(quick_report(work / f"{label}-report-{r}".replace(" ", "_"), tree))
         for label, tree in trees.items():
             res["trees"][label] = {case: _best(runs[label][case]) for case in cases}
+            if args[label]:  # the same tree's process times: measured once
+                continue
             if reports[label]:
                 res["trees"][label]["quick_report"] = {"wall_s": [x["wall_s"] for x in reports[label]],
                                                        "run_s": [x["run_s"] for x in reports[label]]}
@@ -115,7 +127,7 @@ def run(baseline: str | None = None, repeat: int = 1, log=print, report: bool = 
                                                   for _ in range(3))
             res["trees"][label]["help_s"] = min(_wall([sys.executable, "-m", "wr_jax.sweep", "--help"], tree)
                                                 for _ in range(3))
-    if baseline and "lift map" in cases:  # the trees' float32 lift maps apart (a changed program rounds differently)
+    if len(res["trees"]) == 2 and "lift map" in cases:  # the two float32 lift maps apart
         a, b = (res["trees"][k]["lift map"]["lift"] for k in res["trees"])
         res["lift_max_rel_diff"] = float(np.nanmax(np.abs(a - b) / np.abs(b)))
     for t in res["trees"].values():
@@ -135,14 +147,14 @@ def table(res: dict) -> str:
             lines.append(f"| {label} | {case} | {r['cold']['compile_s']:.1f} | {r['warm']['compile_s']:.2f} | "
                          f"{r['cold']['wall_s']:.1f} | {r['warm']['wall_s']:.1f} | {same} |")
     if len(res["trees"]) == 2:
-        (_, a), (_, b) = res["trees"].items()
+        (first, a), (second, b) = res["trees"].items()
         for case in cases:
             cold, warm = (b[case][k]["compile_s"] / a[case][k]["compile_s"] for k in ("cold", "warm"))
             wall = b[case]["cold"]["wall_s"] / a[case]["cold"]["wall_s"]
-            lines.append(f"\n{case}: this tree / baseline = {cold:.2f} (cold compile), {warm:.2f} (warm), "
+            lines.append(f"\n{case}: {second} / {first} = {cold:.2f} (cold compile), {warm:.2f} (warm), "
                          f"{wall:.2f} (cold wall)")
         if "lift_max_rel_diff" in res:
-            lines.append(f"lift maps of the two trees differ by at most {res['lift_max_rel_diff']:.1e} relative")
+            lines.append(f"the two lift maps differ by at most {res['lift_max_rel_diff']:.1e} relative")
     for label, t in res["trees"].items():
         if "quick_report" in t:
             q = t["quick_report"]
@@ -154,6 +166,8 @@ def table(res: dict) -> str:
         best = [min(t["quick_report"]["wall_s"]) for t in (b, a)]
         lines.append(f"quick report, this tree / baseline = {best[0] / best[1]:.2f} (best of each)")
     for label, t in res["trees"].items():
+        if "import_s" not in t:
+            continue
         lines.append(f"\n{label}: import wr_jax {t['import_s']:.2f} s; "
                      f"python -m wr_jax.sweep --help {t['help_s']:.2f} s (best of 3, fresh processes)")
     reps = {r[c]["repeats"] for r in res["trees"].values() for c in cases}
@@ -165,6 +179,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="benchmarks.compile", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--baseline", metavar="REV", help="also measure git revision REV (extracted with git archive)")
+    ap.add_argument("--soft", action="store_true", help="also run this tree's soft-loop engine (backend mjx-soft)")
     ap.add_argument("--repeat", type=int, default=1, help="runs of each case; the best is kept (default 1)")
     ap.add_argument("--case", action="append", choices=list(CASES),
                     help="a case to run (repeatable; default: all)")
@@ -172,7 +187,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", help="JSON file (default benchmarks/results/compile-<time>.json)")
     args = ap.parse_args(argv)
     res = run(args.baseline, max(args.repeat, 1), log=lambda m: print(m, file=sys.stderr, flush=True),
-              report=args.report, cases=args.case)
+              report=args.report, cases=args.case, soft=args.soft)
     print(table(res))
     write_result(res, args.out, "compile")
     return 0

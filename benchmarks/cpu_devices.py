@@ -1,4 +1,4 @@
-"""CPU devices: MJX and the minimal backend on one JAX device and on one per core, against native.
+"""CPU devices: the exact and the soft-loop MJX engines on one JAX device and on one per core, against native.
 
 ``python -m benchmarks.cpu_devices [--batch 256] [--steps 1000] [--repeat 2] [--out FILE]``
 
@@ -37,7 +37,7 @@ def case(backend: str, devices: str, batch: int, steps: int) -> dict:
 
 def run(batch: int = 256, steps: int = 1000, repeat: int = 2, log=print) -> dict:
     cores = str(len(os.sched_getaffinity(0)))
-    cases = [("native", "1"), ("mjx", "1"), ("mjx", cores), ("minimal", "1"), ("minimal", cores)]
+    cases = [("native", "1"), ("exact", "1"), ("exact", cores), ("mjx-soft", "1"), ("mjx-soft", cores)]
     best: dict = {}
     for r in range(repeat):
         for backend, devices in cases:
@@ -50,9 +50,9 @@ def run(batch: int = 256, steps: int = 1000, repeat: int = 2, log=print) -> dict
     rows = [{"case": k, "env_steps_per_s": v["env_steps_per_s"], "over_native": v["env_steps_per_s"] / native,
              "compile_s": v["compile_s"]} for k, v in best.items()]
     lift = {b: float(np.max(np.abs(np.subtract(best[f"{b}, {cores} devices"]["lift"], best[f"{b}, 1 device"]["lift"]))
-                            / np.max(np.abs(best[f"{b}, 1 device"]["lift"])))) for b in ("mjx", "minimal")}
+                            / np.max(np.abs(best[f"{b}, 1 device"]["lift"])))) for b in ("exact", "mjx-soft")}
     return {"batch": batch, "steps": steps, "repeat": repeat, "cores": int(cores), "rows": rows,
-            "lift_difference_over_largest": lift, "device": best["mjx, 1 device"]["device"]}
+            "lift_difference_over_largest": lift, "device": best["exact, 1 device"]["device"]}
 
 
 def main(argv=None) -> int:

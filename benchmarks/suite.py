@@ -1,4 +1,4 @@
-"""The benchmark suite: baseline, native backend, MJX and the minimal-coordinate backend side by side, in one run.
+"""The benchmark suite: baseline, native backend, the exact engine and the soft-loop MJX engine side by side.
 
 Every measurement runs the same model (configs' defaults), time step and water wrench on a
 fixed-base workload of 10 Hz runs spread over heights 30-80 mm and both footpads, for
@@ -26,7 +26,7 @@ from . import baseline
 FREQ = 10.0
 
 
-def _workload(batch: int, steps: int, overrides: dict | None = None, backend: str = "mjx") -> config.Config:
+def _workload(batch: int, steps: int, overrides: dict | None = None, backend: str = "exact") -> config.Config:
     """``batch`` fixed-base runs of exactly ``steps`` steps: the horizon is warm-up + 1 averaged cycle."""
     overrides = dict(overrides or {})
     dt = overrides.get("sim.timestep", 5e-4)
@@ -54,7 +54,7 @@ def peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def measure(batch: int, steps: int, overrides: dict | None = None, backend: str = "mjx", repeats: int = 2) -> dict:
+def measure(batch: int, steps: int, overrides: dict | None = None, backend: str = "exact", repeats: int = 2) -> dict:
     """env-steps/s of one compiled batch (best of ``repeats``), its compile time and lift values."""
     cfg = _workload(batch, steps, overrides, backend)
     ax = grid.axes(cfg)
@@ -115,20 +115,18 @@ def run_suite(quick: bool = True, gpu: bool = False, batches=None, log=print) ->
             r = measure(b, steps, backend="native")
             out["native"].append(r)
             log(f"native (b) batch {b}: {r['env_steps_per_s']:,.0f} env-steps/s")
-    out["mjx"] = []
     sizes = batches or ([1024, 4096, 16384, 32768] if gpu else ([16, 64, 128] if quick else [16, 64, 128, 256]))
-    for b in sizes:
-        r = measure(b, steps)
-        out["mjx"].append(r)
-        log(f"mjx (c) batch {b}: {r['env_steps_per_s']:,.0f} env-steps/s, compile {r['compile_s']:.1f} s, "
-            f"peak RSS {r['peak_rss_mb']:.0f} MB")
-    out["minimal"] = []
-    for b in sizes:
-        r = measure(b, steps, backend="minimal")
-        out["minimal"].append(r)
-        log(f"minimal (d) batch {b}: {r['env_steps_per_s']:,.0f} env-steps/s, compile {r['compile_s']:.1f} s")
+    for key, backend, label in (("exact", "exact", "exact (c)"), ("mjx_soft", "mjx-soft", "mjx-soft (d)")):
+        out[key] = []
+        for b in sizes:
+            r = measure(b, steps, backend=backend)
+            out[key].append(r)
+            log(f"{label} batch {b}: {r['env_steps_per_s']:,.0f} env-steps/s, compile {r['compile_s']:.1f} s, "
+                f"peak RSS {r['peak_rss_mb']:.0f} MB")
+    # The soft engine's own settings (solver iterations, its J-dot term) and the strip count, each
+    # against the soft engine's defaults at one batch.
     ref_batch = 128 if not gpu else sizes[-1]
-    reference = next((r for r in out["mjx"] if r["batch"] == ref_batch), out["mjx"][-1])
+    reference = next((r for r in out["mjx_soft"] if r["batch"] == ref_batch), out["mjx_soft"][-1])
     settings = [{"sim.iterations": 2, "sim.ls_iterations": 4}, {"sim.iterations": 4, "sim.ls_iterations": 4},
                 {"sim.exact_loops": False}, {"water.n_strips": 8}]
     if not quick:
@@ -136,28 +134,28 @@ def run_suite(quick: bool = True, gpu: bool = False, batches=None, log=print) ->
                      {"sim.iterations": 8, "sim.ls_iterations": 8}]
     out["settings"] = []
     for s in settings:
-        r = measure(reference["batch"], steps, s)
+        r = measure(reference["batch"], steps, s, backend="mjx-soft")
         r["lift_error_vs_default"] = accuracy(r, reference)
         out["settings"].append(r)
-        log(f"mjx settings {s}: {r['env_steps_per_s']:,.0f} env-steps/s, lift differs by "
+        log(f"mjx-soft settings {s}: {r['env_steps_per_s']:,.0f} env-steps/s, lift differs by "
             f"{r['lift_error_vs_default']:.1e}")
     if not gpu:
         r = measure_subprocess(64, steps, {"sim.precision": "float64"})
-        ref64 = next(x for x in out["mjx"] if x["batch"] == 64)
+        ref64 = next(x for x in out["exact"] if x["batch"] == 64)
         r["lift_error_vs_default"] = accuracy(r, ref64)
         out["float64"] = r
-        log(f"mjx float64 batch 64: {r['env_steps_per_s']:,.0f} env-steps/s (float32 {ref64['env_steps_per_s']:,.0f})")
+        log(f"exact float64 batch 64: {r['env_steps_per_s']:,.0f} env-steps/s "
+            f"(float32 {ref64['env_steps_per_s']:,.0f})")
     out["lift_map"] = lift_map_wall(quick)
     log(f"lift map ({out['lift_map']['points']} points): wall {out['lift_map']['wall_s']:.1f} s")
-    best_mjx = max(r["env_steps_per_s"] for r in out["mjx"])
-    out["best_mjx_env_steps_per_s"] = best_mjx
-    out["minimal_over_mjx"] = max(r["env_steps_per_s"] for r in out["minimal"]) / best_mjx
+    best = {k: max(r["env_steps_per_s"] for r in out[k]) for k in ("exact", "mjx_soft")}
+    out["best_env_steps_per_s"] = best
+    out["exact_over_soft"] = best["exact"] / best["mjx_soft"]
     if not gpu:
         base = out["baseline"]["env_steps_per_s"]
         nat = max(r["env_steps_per_s"] for r in out["native"])
-        out["ratios"] = {"mjx_over_baseline": best_mjx / base, "mjx_over_native": best_mjx / nat,
-                         "native_over_baseline": nat / base}
-        out["ratios"]["minimal_over_mjx"] = out["minimal_over_mjx"]
+        out["ratios"] = {"exact_over_baseline": best["exact"] / base, "exact_over_native": best["exact"] / nat,
+                         "exact_over_soft": out["exact_over_soft"], "native_over_baseline": nat / base}
         log("ratios: " + ", ".join(f"{k} {v:.2f}" for k, v in out["ratios"].items()))
     out["peak_rss_mb"] = peak_rss_mb()
     return out

@@ -56,27 +56,30 @@ def test_ab_benchmark_runs_both_trees(tmp_path):
     assert row["ratio"] > 0 and "| 2 |" in ab.table(res, "itself")
 
 
-def test_minimal_benchmark_lift_difference():
-    from benchmarks import minimal as minimal_bench
+def test_exact_benchmark_lift_difference():
+    from benchmarks import exact as exact_bench
 
-    d = minimal_bench.lift_difference([1.0, 2.0, 0.01], [1.0, 2.2, 0.0])  # the 0 lies below the floor
+    d = exact_bench.lift_difference([1.0, 2.0, 0.01], [1.0, 2.2, 0.0])  # the 0 lies below the floor
     assert d["points"] == 2 and d["max_rel"] == pytest.approx(0.2 / 2.2) and d["median_rel"] == pytest.approx(0.1 / 2.2)
     assert d["max_over_largest"] == pytest.approx(0.2 / 2.2)
 
 
-@pytest.mark.slow  # both backends over the quick roll and pitch grids, float64, and the step breakdown (~3 min)
-def test_minimal_benchmark_quick_parts(tmp_path):
+@pytest.mark.slow  # both engines over the quick maps, float64 and float32, and the step breakdown (~4 min)
+def test_exact_benchmark_quick_parts(tmp_path):
     import json
 
-    from benchmarks import minimal as minimal_bench
+    from benchmarks import exact as exact_bench
 
-    assert minimal_bench.main(["--quick", "--parts", "roll,pitch", "--out", str(tmp_path / "m.json")]) == 0
+    assert exact_bench.main(["--quick", "--parts", "default,roll,pitch", "--out", str(tmp_path / "m.json")]) == 0
     res = json.loads((tmp_path / "m.json").read_text())
     assert res["roll"]["points"] == 4 and res["pitch"]["points"] == 2
     assert res["pitch"]["same_outcome"] == 2
-    b = minimal_bench.breakdown(4)
+    # The accuracy goal on the quick map: the exact engine within 0.5% of the reference.
+    assert res["default"]["exact"]["max_abs_rel"] < 5e-3
+    b = exact_bench.breakdown(4)
     assert b["batch"] == 4
-    assert all(b[k] > 0 for k in ("mjx_step_ms", "minimal_step_ms", "minimal_dynamics_ms", "water_and_control_ms"))
+    assert all(b[k] > 0 for k in ("soft_step_ms", "exact_step_ms", "exact_dynamics_ms", "mjx_smooth_ms",
+                                  "water_and_control_ms"))
 
 
 def test_render_benchmark_times_a_tiny_film():

@@ -95,14 +95,17 @@ def test_stack_models_marks_only_differing_leaves():
     np.testing.assert_allclose(np.asarray(picked.body_inertia), np.asarray(b.body_inertia))
 
 
-def test_native_backend_matches_mjx(tiny_sweep):
-    """C MuJoCo on all cores (mujoco.batch) against MJX: same model, wrench, controller, metrics.
+def test_native_backend_matches_soft_mjx(tiny_sweep):
+    """C MuJoCo on all cores (mujoco.batch) against the soft-loop MJX engine: the same model, soft
+    loop closures, wrench, controller, metrics.
 
     Tolerance 2e-3 relative: MJX runs float32 and closes loops with its own -Jdot qdot fix
     (docs/model.md: its connect rows lack the term), C MuJoCo float64 with its native rows; the
     loop gaps and solver softness differ slightly, so lift agrees to ~1e-4, not to rounding.
     """
-    cfg, ax, flat, _ = tiny_sweep
+    cfg, ax, _, _ = tiny_sweep
+    soft_cfg = config.with_overrides(cfg, {"backend": "mjx-soft"})
+    flat, _ = engine.run(soft_cfg, grid.axes(soft_cfg), quiet=True)
     native_cfg = config.with_overrides(cfg, {"backend": "native"})
     nat, _ = engine.run(native_cfg, grid.axes(native_cfg), quiet=True)
     assert nat["valid"].all()

@@ -43,8 +43,12 @@ def _rigid(lift: xr.Dataset, hydrostatic: str) -> xr.DataArray:
 
 def best_lift_frequency(rigid: xr.DataArray, weight: float) -> float:
     """Lowest frequency (Hz, linear between swept ones) at which the best height carries the weight."""
-    best = rigid.max("height").values
-    f = rigid["frequency"].values
+    return first_crossing(rigid["frequency"].values, rigid.max("height").values, weight)
+
+
+def first_crossing(f, best, weight: float) -> float:
+    """Lowest ``f`` (linear between samples) at which ``best`` reaches ``weight``; f[0] if it starts
+    above, NaN if never."""
     for i in range(len(f)):
         if best[i] >= weight:
             if i == 0:

@@ -528,6 +528,15 @@ class Uncertainty(_Frozen):
         return v
 
 
+# Backends of earlier versions, and what replaced them (issue 32).
+RENAMED_BACKENDS = {
+    "mjx": "the soft-loop MJX engine is now 'mjx-soft'; the default, 'exact', is MJX's dynamics with the loops "
+           "closed in closed form",
+    "minimal": "its closed-form loops are now the default engine, 'exact' (MJX's dynamics of the joint tree "
+               "projected onto them)",
+}
+
+
 class Config(_Frozen):
     name: str = Field("run", description="the study's name (default output sweeps/<name>/; a YAML file's stem)",
                       json_schema_extra=NOT_SWEPT)
@@ -539,9 +548,10 @@ class Config(_Frozen):
         "full", description="full: the 3-D robot under MJX or C MuJoCo; reduced: closed-form legs at ideal "
         "crank speed (wr_jax.reduced), fixed or vertical experiments", json_schema_extra=NOT_SWEPT
     )
-    backend: Literal["mjx", "native", "minimal"] = Field(
-        "mjx", description="mjx: JAX/MJX, jit + vmap; native: C MuJoCo on all cores (mujoco.batch); minimal: "
-        "JAX in minimal coordinates, the loops closed in closed form (wr_jax.minimal, docs/minimal.md)",
+    backend: Literal["exact", "mjx-soft", "native"] = Field(
+        "exact", description="exact: MJX's dynamics of the joint tree projected onto the closed-form leg loops, "
+        "jit + vmap (wr_jax.exact, docs/exact.md); mjx-soft: MJX's whole step, the loops held by soft equality "
+        "constraints (any MJCF; a cross-check); native: C MuJoCo on all cores (mujoco.batch), soft loops",
         json_schema_extra=NOT_SWEPT
     )
     robot: Robot = Robot()
@@ -564,6 +574,13 @@ class Config(_Frozen):
     optimize: Optimize = Field(Optimize(), json_schema_extra=NOT_SWEPT)
     uncertainty: Uncertainty = Field(Uncertainty(), json_schema_extra=NOT_SWEPT)
 
+    @field_validator("backend", mode="before")
+    @classmethod
+    def _renamed_backend(cls, v):
+        if isinstance(v, str) and v in RENAMED_BACKENDS:
+            raise ValueError(f"no longer exists: {RENAMED_BACKENDS[v]}")
+        return v
+
     @field_validator("derivatives")
     @classmethod
     def _design_parameters(cls, v):
@@ -575,8 +592,9 @@ class Config(_Frozen):
     @model_validator(mode="after")
     def _derivatives_possible(self):
         if self.derivatives and (self.experiment not in ("fixed", "vertical") or self.model != "full"
-                                 or self.backend != "mjx"):
-            raise ValueError(f"derivatives need experiment fixed or vertical, model full and backend mjx "
+                                 or self.backend == "native"):
+            raise ValueError(f"derivatives need experiment fixed or vertical, model full and a JAX backend "
+                             f"(exact or mjx-soft) "
                              f"(this config: {self.experiment}, {self.model}, {self.backend})")
         if self.experiment == "vertical" and "run.frequency" in self.derivatives:
             # docs/design.md: over a free body's long run the pads' entry and exit times drift with the

@@ -16,7 +16,7 @@ import jax
 import numpy as np
 
 from . import config as config_mod
-from . import experiments, minimal
+from . import experiments
 from ._mjx import put_model
 from .chunking import chunk_len, sim_bytes
 from .config import Config
@@ -81,7 +81,7 @@ def make_groups(cfg: Config, design: Design, dtype) -> list[Group]:
         c = config_mod.with_overrides(cfg, {ax[i].key: ax[i].values[j] for i, j in zip(model_cols, combo, strict=True)},
                                       keep_sweep=False)
         mj, lay = compile_model(c)
-        m = minimal.from_mujoco(mj, lay) if c.backend == "minimal" else put_model(mj, device=device)
+        m = put_model(mj, device=device)
         st = static_of(c, lay)
         # Native C MuJoCo steps a chunk in lock step: one time step per group there.
         key = (st, jax.tree_util.tree_structure(m), c.sim.timestep if c.backend == "native" else None)
@@ -132,8 +132,8 @@ def optimization(cfg: Config, env_steps: int) -> str:
 
 
 def model_bytes(g: Group, dtype) -> int:
-    """Working memory of one simulation of a group (the minimal backend's: MJX's, an upper bound)."""
-    return sim_bytes(put_model(g.mj_models[0]) if g.cfg.backend == "minimal" else g.models[0], dtype)
+    """Working memory of one simulation of a group (the exact engine's: the soft engine's, an upper bound)."""
+    return sim_bytes(g.models[0], dtype)
 
 
 def _as_read(cfg: Config, key: str, values: np.ndarray) -> np.ndarray:

@@ -129,7 +129,7 @@ class Static(NamedTuple):
     integrator: str
     exact_loops: bool = True
     experiment: str = "fixed"
-    backend: str = "mjx"  # config ``backend``: whose state and step the loop runs (rollout._backend)
+    backend: str = "exact"  # config ``backend``: whose state and step the loop runs (rollout._backend)
 
 
 def static_of(cfg: Config, layout: Layout) -> Static:

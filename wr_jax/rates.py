@@ -28,9 +28,9 @@ def path() -> Path | None:
     return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "wr_jax" / "rates.json"
 
 
-def machine(platform: str, device_kind: str, backend: str = "mjx") -> str:
-    """The key of a machine and backend (each backend has its own rate; MJX's key names none)."""
-    return f"{platform}/{device_kind}/{os.cpu_count()} cpus" + ("" if backend == "mjx" else f"/{backend}")
+def machine(platform: str, device_kind: str, backend: str = "exact") -> str:
+    """The key of a machine and backend (each backend has its own rate; the default (exact) engine's key names none)."""
+    return f"{platform}/{device_kind}/{os.cpu_count()} cpus" + ("" if backend == "exact" else f"/{backend}")
 
 
 def _bucket(chunk: int) -> int:
@@ -45,7 +45,7 @@ def _load(p: Path) -> dict:
 
 
 def record(platform: str, device_kind: str, chunk_size: int, env_steps_per_s: float, compile_s: float | None,
-           run_s: float, backend: str = "mjx") -> None:
+           run_s: float, backend: str = "exact") -> None:
     """Keep this run's rate (and its compile time, when it compiled) for the machine and chunk size."""
     p = path()
     if p is None or run_s < MIN_RUN_S or not env_steps_per_s > 0:
@@ -64,7 +64,7 @@ def record(platform: str, device_kind: str, chunk_size: int, env_steps_per_s: fl
         pass
 
 
-def lookup(platform: str, device_kind: str, chunk_size: int, backend: str = "mjx") -> tuple[float, float, str]:
+def lookup(platform: str, device_kind: str, chunk_size: int, backend: str = "exact") -> tuple[float, float, str]:
     """(env-steps/s, compile s, where they come from) for a run of ``chunk_size`` on this machine."""
     p = path()
     entry = _load(p).get(machine(platform, device_kind, backend), {}) if p is not None else {}

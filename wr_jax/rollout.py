@@ -1,7 +1,9 @@
-"""One simulation of the robot on water: MJX's step, and the loop (with its running statistics) of either JAX backend.
+"""One simulation of the robot on water: the soft-loop MJX step, and the loop (with its statistics) of either engine.
 
-Written for one robot; the batch program vmaps the step inside the loop.  The loop runs MJX's
-step or the minimal-coordinate one (``wr_jax.minimal``), as ``Static.backend`` says.  The step uses fresh kinematics:
+Written for one robot; the batch program vmaps the step inside the loop.  The loop runs the exact
+engine's step (``wr_jax.exact``: MJX's tree projected onto the closed-form loops, the default)
+or MJX's whole step with the loops held by soft equality constraints (``backend: mjx-soft``,
+below), as ``Static.backend`` says.  The step uses fresh kinematics:
 the water wrench and the motor torques of step k are computed from the state at t_k and
 applied in the same step (``mjx.step`` would apply forces computed from the previous state).
 
@@ -17,11 +19,11 @@ import functools
 import jax
 import jax.numpy as jnp
 
-from . import control, experiments, minimal
+from . import control, exact, experiments, tree
 from ._mjx import jac_dot, mjx
 from .model import Layout
 from .params import RunParams, Static
-from .signals import Kinematics, StepOut, initial_state, signals
+from .signals import StepOut, initial_state, signals
 
 
 def initial_data(m: mjx.Model, params: RunParams, static: Static) -> mjx.Data:
@@ -29,15 +31,6 @@ def initial_data(m: mjx.Model, params: RunParams, static: Static) -> mjx.Data:
     d = mjx.make_data(m)
     q, qvel = initial_state(params, static, d.qpos.dtype)
     return d.replace(qpos=d.qpos.at[: q.shape[0]].set(q), qvel=qvel.astype(d.qvel.dtype))
-
-
-def _pad_jacobians(d: mjx.Data, layout: Layout, points, dof_mask=None):
-    """(k, nv, 3) translational and rotational Jacobians of the pad centres (or of points moved by ``dof_mask``)."""
-    root = d.subtree_com[1]  # every pad's root body is the torso (body 1)
-    mask = jnp.asarray(layout.pad_dof_mask if dof_mask is None else dof_mask, d.qpos.dtype)[..., None]
-    cdof = d.cdof
-    jacp = cdof[None, :, 3:] + jnp.cross(cdof[None, :, :3], (points - root)[:, None, :])
-    return jacp * mask, cdof[None, :, :3] * mask
 
 
 def loop_anchors(eq_data, layout: Layout):
@@ -87,21 +80,7 @@ def forces(d, mass_matrix, t, params: RunParams, static: Static, anchors) -> tup
     ``fwd_velocity``, or the native backend's view of C MuJoCo's data.
     """
     layout = static.layout
-    pos = d.site_xpos[layout.pad_site]
-    jacp, jacr = _pad_jacobians(d, layout, pos)
-    zero = jnp.zeros((), pos.dtype)
-    tail = {}
-    if layout.tail_site >= 0:
-        tp = d.site_xpos[layout.tail_site][None]
-        tj, tr = _pad_jacobians(d, layout, tp, layout.tail_dof_mask[None])
-        tail = dict(tail_pos=tp[0], tail_rot=d.site_xmat[layout.tail_site], tail_jacp=tj[0], tail_jacr=tr[0])
-    kin = Kinematics(
-        pos, d.site_xmat[layout.pad_site], jacp, jacr, d.qvel, d.xipos[1],
-        d.qpos[layout.crank_dof], d.qvel[layout.crank_dof],
-        d.qpos[layout.torso_roll_dof] if layout.torso_roll_dof >= 0 else zero,
-        -d.qpos[layout.torso_pitch_dof] if layout.torso_pitch_dof >= 0 else zero,
-        d.qvel[layout.torso_x_dof] if layout.torso_x_dof >= 0 else zero,
-        _loop_gaps(d, layout, anchors), **tail)
+    kin = tree.kinematics(d, layout, _loop_gaps(d, layout, anchors))
     basis = control.kinematic_basis(kin.shaft, kin.shaft_vel, layout, params.link_lengths)
     return signals(kin, mass_matrix, d.qfrc_bias, basis, t, params, static)
 
@@ -144,14 +123,14 @@ def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static) -> tup
 
 # One simulation's loop in four pure pieces (carry = (state, statistics, step index)), so that
 # ``simulate`` (one run) and ``batch_advance`` (a batch, the loop outside the vmap) share them.
-# The state and the step are the backend's: MJX's (an ``mjx.Data``) or the minimal-coordinate
-# one's (``wr_jax.minimal``, its model a ``MinimalModel``).
+# The state and the step are the backend's: the exact engine's (``exact.State``, the free
+# coordinates) or the soft-loop engine's (an ``mjx.Data``); both run on an ``mjx.Model``.
 
 def _backend(static: Static):
-    """(initial state, step, time step of a model) of ``static.backend``."""
-    if static.backend == "minimal":
-        return minimal.initial_data, minimal.step, lambda m: m.timestep
-    return initial_data, step, lambda m: m.opt.timestep
+    """(initial state, step) of ``static.backend``: the exact engine's or the soft-loop one's."""
+    if static.backend == "exact":
+        return exact.initial_data, exact.step
+    return initial_data, step
 
 
 def _init(m, params: RunParams, static: Static):
@@ -161,15 +140,15 @@ def _init(m, params: RunParams, static: Static):
 
 def _going(m, params: RunParams, carry, static: Static):
     _, acc, k = carry
-    dt = _backend(static)[2](m)
+    dt = m.opt.timestep
     t = k.astype(dt.dtype) * dt
     return ~experiments.get(static.experiment).done(acc, t, params) & acc.health.finite
 
 
 def _advance(m, params: RunParams, carry, static: Static):
     d, acc, k = carry
-    _, advance, timestep = _backend(static)
-    dt = timestep(m)
+    _, advance = _backend(static)
+    dt = m.opt.timestep
     t = k.astype(dt.dtype) * dt
     d_next, out = advance(m, d, t, params, static)
     ok = jnp.isfinite(d_next.qpos).all() & jnp.isfinite(d_next.qvel).all()
@@ -233,20 +212,27 @@ def batch_advance(m: mjx.Model, model_axes, params: RunParams, carry, until, sta
 def track(m: mjx.Model, params: RunParams, static: Static, n_frames: int, every: int = 1):
     """(qpos, qvel, StepOut) at every ``every``-th step for ``n_frames`` frames: films and figures.
 
-    The same ``step`` as the sweep, in a fixed-length ``scan`` (no early stop); the signals of a
-    frame are those of the first step it covers, i.e. of the state ``qpos`` shows.
+    The same step as the sweep (the backend's), in a fixed-length ``scan`` (no early stop); the
+    signals of a frame are those of the first step it covers, i.e. of the state ``qpos`` shows.
+    qpos and qvel are MuJoCo's joint coordinates whichever backend ran (the exact engine's
+    coordinates read through its closed-form loops).
     """
     dt = m.opt.timestep
-    d0 = initial_data(m, params, static)
+    start, advance = _backend(static)
+
+    def joints(d):
+        if static.backend == "exact":
+            return exact.joint_state(d, static.layout, params.link_lengths)
+        return d.qpos, d.qvel
 
     def frame(d, j):
         def one(d, i):
-            return step(m, d, (j * every + i).astype(dt.dtype) * dt, params, static)
+            return advance(m, d, (j * every + i).astype(dt.dtype) * dt, params, static)
 
         d_next, outs = jax.lax.scan(one, d, jnp.arange(every))
-        return d_next, (d.qpos, d.qvel, jax.tree.map(lambda x: x[0], outs))
+        return d_next, (*joints(d), jax.tree.map(lambda x: x[0], outs))
 
-    _, (qpos, qvel, out) = jax.lax.scan(frame, d0, jnp.arange(n_frames))
+    _, (qpos, qvel, out) = jax.lax.scan(frame, start(m, params, static), jnp.arange(n_frames))
     return qpos, qvel, out
 
 

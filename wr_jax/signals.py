@@ -1,6 +1,6 @@
 """What a step computes from the kinematics, whatever the backend: water wrench, motor torques, signals.
 
-MJX (``rollout``), C MuJoCo (``native``) and the minimal-coordinate backend (``minimal``) each
+The exact engine (``exact``), the soft-loop MJX engine (``rollout``) and C MuJoCo (``native``) each
 compute the pads' positions, frames and Jacobians in their own coordinates and pass them here
 as :class:`Kinematics`; the water (``water.foot_wrench``), the controller (``control``) and the
 per-step signals the experiments fold (:class:`StepOut`) are written once.

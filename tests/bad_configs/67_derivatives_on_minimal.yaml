@@ -1,3 +1,0 @@
-# expect: backend mjx
-backend: minimal
-derivatives: [frequency]

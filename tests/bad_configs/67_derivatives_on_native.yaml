@@ -1,0 +1,3 @@
+# expect: a JAX backend
+backend: native
+derivatives: [frequency]

@@ -1,0 +1,2 @@
+# expect: no longer exists
+backend: minimal
