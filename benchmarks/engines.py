@@ -53,7 +53,8 @@ def run(cases: list[str], batch: int, steps: int, repeat: int, log=print) -> dic
             for case in cases:
                 rev, _, backend = case.rpartition(":")
                 res = measure(trees[rev] if rev else ROOT, backend, batch, steps)
-                log(f"round {r + 1}: {case}: {res['env_steps_per_s']:,.0f} env-steps/s, compile {res['compile_s']:.1f} s")
+                log(f"round {r + 1}: {case}: {res['env_steps_per_s']:,.0f} env-steps/s, "
+                    f"compile {res['compile_s']:.1f} s")
                 if case not in best or res["env_steps_per_s"] > best[case]["env_steps_per_s"]:
                     best[case] = res
     first = best[cases[0]]["env_steps_per_s"]
