@@ -15,12 +15,14 @@ def test_baseline_loop_runs_and_lifts():
     assert baseline.mj_step_rate(config.from_dict({}), 50) > 0
 
 
-def test_measure_mjx_and_native_tiny():
-    mjx = suite.measure(2, 200, repeats=1)
+def test_measure_engines_and_native_tiny():
+    exact = suite.measure(2, 200, repeats=1)
+    soft = suite.measure(2, 200, backend="mjx-soft", repeats=1)
     nat = suite.measure(2, 200, backend="native", repeats=1)
-    assert mjx["valid"] and nat["valid"] and mjx["env_steps_per_s"] > 0 and nat["env_steps_per_s"] > 0
-    assert suite.accuracy(nat, mjx) < 2e-3
-    assert np.isfinite(mjx["compile_s"])
+    assert all(r["valid"] and r["env_steps_per_s"] > 0 for r in (exact, soft, nat))
+    assert exact["backend"] == "exact"
+    assert suite.accuracy(nat, soft) < 2e-3  # the same soft loops, C MuJoCo against MJX
+    assert np.isfinite(exact["compile_s"])
 
 
 def test_scale_benchmark_measures_a_child_sweep(tmp_path):

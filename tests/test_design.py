@@ -22,6 +22,9 @@ FD_STEP = 1e-4
 # dt 0.5 ms puts both edges on steps), where AD gives a one-sided slope (docs/design.md).
 # These frequencies put no edge on a step.
 FREQUENCIES = [8.3, 9.7]
+# For lift_per_watt the drag coefficient's derivative is ~0 (lift and power both scale with it, and
+# the exact engine's cranks track the command whatever the load), so its 1e-6 is taken of the
+# statistic's own scale, |value| / |parameter| (an elasticity of 1), not of the near-zero slope.
 RTOL, LINEAR_RTOL = 1e-2, 1e-6
 
 
@@ -53,8 +56,17 @@ def test_derivatives_equal_central_differences(swept, differences):
         for j, name in enumerate(KEYS):
             key = config.design_key(name)
             ad = ds[sensitivity.name_of(stat, key)].values
-            rtol = LINEAR_RTOL if name == "drag_coefficient" else RTOL
-            np.testing.assert_allclose(ad, differences[stat][:, j], rtol=rtol, err_msg=f"d {stat} / d {key}")
+            linear = name == "drag_coefficient"
+            scale = np.abs(_value(ds, stat)).min() / sensitivity.value_of(cfg, key) if linear else 0.0
+            np.testing.assert_allclose(ad, differences[stat][:, j], rtol=LINEAR_RTOL if linear else RTOL,
+                                       atol=LINEAR_RTOL * scale, err_msg=f"d {stat} / d {key}")
+
+
+def _value(ds, stat: str) -> np.ndarray:
+    """A differentiated statistic's own value from the dataset (``sensitivity.statistics``' names)."""
+    power = ds["motor_power"].sum("motor").values
+    return {"lift": ds["lift"].values, "thrust": ds["thrust"].values, "power": power,
+            "lift_per_watt": ds["lift"].values / power}[stat]
 
 
 def test_the_programs_primal_is_the_sweeps_value(swept):

@@ -37,15 +37,17 @@ def test_vmapped_equals_looped(tiny_sweep):
             np.testing.assert_allclose(float(alone[k]), flat[k][i], rtol=BATCH_RTOL, atol=1e-6, err_msg=k)
 
 
-def test_programs_over_one_model_structure_trace_mjx_once(monkeypatch):
-    # rollout's MJX stages are jitted at module level: a second program over the same model
-    # (here with another strip count, so another program) takes their trace from JAX's cache.
+@pytest.mark.parametrize("backend, stage", [("exact", "kinematics"), ("mjx-soft", "fwd_position")])
+def test_programs_over_one_model_structure_trace_mjx_once(monkeypatch, backend, stage):
+    # Each engine's MJX stages are jitted at module level (tree.smooth, rollout._kinematics): a
+    # second program over the same model (here with another strip count, so another program)
+    # takes their trace from JAX's cache.
     jax.clear_caches()
     traced = []
-    fwd_position = rollout.mjx.fwd_position
-    monkeypatch.setattr(rollout.mjx, "fwd_position", lambda m, d: traced.append(1) or fwd_position(m, d))
+    original = getattr(mjx, stage)
+    monkeypatch.setattr(mjx, stage, lambda m, d: traced.append(1) or original(m, d))
     for strips in (8, 12):
-        cfg = fast_config(water={"n_strips": strips})
+        cfg = fast_config(backend=backend, water={"n_strips": strips})
         mj, lay = compile_model(cfg)
         p = jax.tree.map(lambda x: np.float32(x[0]), run_params(cfg, {"run.frequency": [9.0]}))
         jax.eval_shape(functools.partial(simulate, static=static_of(cfg, lay)), mjx.put_model(mj), p)

@@ -65,24 +65,34 @@ def test_cli_limits_dry_run_and_unwritable_output(tmp_path):
 
 
 def test_diverging_points_leave_the_rest_bit_identical():
-    # density 1e5 opens the loops or loses crank tracking, 1e12 goes non-finite, solref 0.2 s opens the loops;
-    # the good points share their chunk with them and must match a run of the good points alone.
+    # The exact engine: a crank gain of 1e4 rad/s (omega_n dt = 5, past the explicit feedback's
+    # stability) goes non-finite; water 1e12 times as dense loses crank tracking (its cranks track
+    # 100x water: the feedforward is the exact inverse dynamics; at 1e12 the float32 cancellation of
+    # the water's torque fails).  The soft-loop engine: density 1e5 opens its loops or loses crank
+    # tracking, solref 0.2 s opens them.  The good points share their chunk with the bad ones and
+    # must match a run of the good points alone.
     common = {"sim": {"chunk_size": 8}}
-    bad = fast_config(**common, sweep={"water.density": [1000.0, 1e5, 1e12], "frequency": [7.0, 9.0]})
+    bad = fast_config(**common, sweep={"water.density": [1000.0, 1e12], "control.natural_frequency": [150.0, 1e4],
+                                       "frequency": [7.0, 9.0]})
     flat, _ = engine.run(bad, grid.axes(bad), quiet=True)
-    reason = flat["reason"].reshape(3, 2)
-    # The heavy water opens the loops at 7 Hz before the tracking check; at 9 Hz both limits are
-    # crossed within a few steps of each other, and which is first depends on float32 rounding
-    # (tracking on one CPU device, the loop gap on two: each vectorises its share of the chunk).
-    assert np.all(reason[0] == OK) and reason[1][0] == LOOP_GAP and reason[1][1] in (LOOP_GAP, TRACKING)
-    assert np.all(reason[2] == NONFINITE)
-    assert np.all(np.isnan(flat["lift"].reshape(3, 2)[1:])) and not flat["valid"].reshape(3, 2)[1:].any()
-    good = fast_config(**common, sweep={"water.density": [1000.0], "frequency": [7.0, 9.0]})
+    reason = flat["reason"].reshape(2, 2, 2)
+    assert np.all(reason[0, 0] == OK) and np.all(reason[1, 0] == TRACKING) and np.all(reason[:, 1] == NONFINITE)
+    lift = flat["lift"].reshape(2, 2, 2)
+    assert np.isnan(lift[1]).all() and np.isnan(lift[:, 1]).all() and flat["valid"].sum() == 2
+    good = fast_config(**common, sweep={"water.density": [1000.0], "control.natural_frequency": [150.0],
+                                        "frequency": [7.0, 9.0]})
     alone, _ = engine.run(good, grid.axes(good), quiet=True)
     for k in ("lift", "thrust", "lift_max", "leg_lift", "loop_gap_max"):
         rest = flat[k].shape[1:]
-        np.testing.assert_array_equal(flat[k].reshape(3, 2, *rest)[0], alone[k].reshape(2, *rest))
-    soft = fast_config(**common, sweep={"sim.solref": [[0.002, 1.0], [0.2, 1.0]], "frequency": [9.0]})
+        np.testing.assert_array_equal(flat[k].reshape(2, 2, 2, *rest)[0, 0], alone[k].reshape(2, *rest))
+    # The heavy water opens the soft loops at 7 Hz before the tracking check; at 9 Hz both limits are
+    # crossed within a few steps of each other, and which is first depends on float32 rounding
+    # (tracking on one CPU device, the loop gap on two: each vectorises its share of the chunk).
+    soft = fast_config(**common, backend="mjx-soft", sweep={"water.density": [1e5], "frequency": [7.0, 9.0]})
+    flat, _ = engine.run(soft, grid.axes(soft), quiet=True)
+    assert flat["reason"][0] == LOOP_GAP and flat["reason"][1] in (LOOP_GAP, TRACKING)
+    soft = fast_config(**common, backend="mjx-soft", sweep={"sim.solref": [[0.002, 1.0], [0.2, 1.0]],
+                                                           "frequency": [9.0]})
     flat, _ = engine.run(soft, grid.axes(soft), quiet=True)
     assert list(flat["reason"]) == [OK, LOOP_GAP]
 
