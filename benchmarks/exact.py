@@ -197,22 +197,28 @@ def _height_part(out: dict, quick: bool, log) -> None:
         f"median {out['height']['median_mm']:.3f} mm")
     if not dh.size:
         return
-    # The worst point again, MJX along its refinement path: does the difference shrink as for lift?
-    cfg = config.load("configs/height.yaml")
-    if height_sweep is not None:
-        cfg = cfg.model_copy(update={"sweep": height_sweep})
+    out["height"].update(_worst_along_soft_path("configs/height.yaml", height_sweep, both, dh, "steady_height",
+                                                h["exact"], 1e3, "mm", log))
+
+
+def _worst_along_soft_path(path, sweep, both, diff, var, exact_res, unit, name, log) -> dict:
+    """The point of largest ``diff`` (among ``both``) rerun on the soft engine along its refinement
+    path: does its difference from the exact engine shrink as the lift map's does?"""
+    cfg = config.load(path)
+    if sweep is not None:
+        cfg = cfg.model_copy(update={"sweep": sweep})
     ax = grid.axes(cfg)
-    worst = int(np.nonzero(both)[0][np.argmax(dh)])
+    worst = int(np.nonzero(both)[0][np.argmax(diff)])
     point = {a.key: [a.values[j]] for a, j in zip(ax, grid.index_grid(ax)[worst], strict=True)}
-    out["height"]["worst_point"] = {k: v[0] for k, v in point.items()}
-    out["height"]["worst_soft_path_mm"] = []
+    out = {"worst_point": {k: v[0] for k, v in point.items()}, f"worst_soft_path_{name}": []}
     for dt, tc, imp in SOFT_PATH:
         sim = {"timestep": dt, **({"solref": [tc, 1.0], "solimp": list(imp)} if tc else {})}
-        m = _run("configs/height.yaml", "mjx-soft", sim, point)
-        diff = float(abs(m["steady_height"][0] - h["exact"]["steady_height"][worst]) * 1e3)
-        out["height"]["worst_soft_path_mm"].append(diff)
-        log(f"  worst point {out['height']['worst_point']}: mjx-soft dt {dt * 1e3:.3g} ms differs by {diff:.3f} mm "
+        m = _run(path, "mjx-soft", sim, point)
+        d = float(abs(m[var][0] - exact_res[var][worst]) * unit)
+        out[f"worst_soft_path_{name}"].append(d)
+        log(f"  worst point {out['worst_point']}: mjx-soft dt {dt * 1e3:.3g} ms differs by {d:.3f} {name} "
             f"(outcome {int(m['outcome'][0])})")
+    return out
 
 
 def _roll_part(out: dict, quick: bool, log) -> None:
@@ -246,6 +252,9 @@ def _pitch_part(out: dict, quick: bool, log) -> None:
     p = out["pitch"]
     log(f"pitch: {p['same_outcome']}/{p['points']} same outcome; steady in both {p['steady_both']}: mean pitch "
         f"differs by max {p['pitch_mean_max_deg']:.2f} deg, median {p['pitch_mean_median_deg']:.2f} deg")
+    if dp.size:
+        p.update(_worst_along_soft_path("configs/pitch.yaml", pitch_sweep, steady, dp, "pitch_mean", r["exact"],
+                                        float(np.degrees(1.0)), "deg", log))
 
 
 def _speed_part(out: dict, log) -> None:

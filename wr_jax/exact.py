@@ -73,11 +73,8 @@ def loop_map(state: State, layout: Layout, links):
     def q_of(r):
         return joint_q(r, layout, links)
 
-    def qdot(r):
-        return jax.jvp(q_of, (r,), (state.qvel,))[1]
-
-    q, qd = jax.jvp(q_of, (state.qpos,), (state.qvel,))
-    qdd0 = jax.jvp(qdot, (state.qpos,), (state.qvel,))[1]
+    # q and q̇, and their rates along ṙ (q̇ again and q̈₀): one nested forward pass.
+    (q, qd), (_, qdd0) = jax.jvp(lambda r: jax.jvp(q_of, (r,), (state.qvel,)), (state.qpos,), (state.qvel,))
     return q, jax.jacfwd(q_of)(state.qpos), qd, qdd0
 
 
