@@ -202,22 +202,28 @@ def _height_part(out: dict, quick: bool, log) -> None:
 
 
 def _worst_along_soft_path(path, sweep, both, diff, var, exact_res, unit, name, log) -> dict:
-    """The point of largest ``diff`` (among ``both``) rerun on the soft engine along its refinement
-    path: does its difference from the exact engine shrink as the lift map's does?"""
+    """The point of largest ``diff`` (among ``both``) rerun alone along the soft engine's refinement
+    path, the exact engine beside it at each time step: does their difference shrink as the lift
+    map's does?  (Each engine alone at each step, since a long free-body statistic moves with the
+    time step in both.)"""
     cfg = config.load(path)
     if sweep is not None:
         cfg = cfg.model_copy(update={"sweep": sweep})
     ax = grid.axes(cfg)
     worst = int(np.nonzero(both)[0][np.argmax(diff)])
     point = {a.key: [a.values[j]] for a, j in zip(ax, grid.index_grid(ax)[worst], strict=True)}
-    out = {"worst_point": {k: v[0] for k, v in point.items()}, f"worst_soft_path_{name}": []}
+    out = {"worst_point": {k: v[0] for k, v in point.items()}, f"worst_soft_path_{name}": [],
+           f"worst_exact_path_{name}": [], f"worst_soft_path_value_{name}": []}
     for dt, tc, imp in SOFT_PATH:
         sim = {"timestep": dt, **({"solref": [tc, 1.0], "solimp": list(imp)} if tc else {})}
-        m = _run(path, "mjx-soft", sim, point)
-        d = float(abs(m[var][0] - exact_res[var][worst]) * unit)
+        soft, ex = _run(path, "mjx-soft", sim, point), _run(path, "exact", {"timestep": dt}, point)
+        d = float(abs(soft[var][0] - ex[var][0]) * unit)
         out[f"worst_soft_path_{name}"].append(d)
-        log(f"  worst point {out['worst_point']}: mjx-soft dt {dt * 1e3:.3g} ms differs by {d:.3f} {name} "
-            f"(outcome {int(m['outcome'][0])})")
+        out[f"worst_exact_path_{name}"].append(float(ex[var][0] * unit))
+        out[f"worst_soft_path_value_{name}"].append(float(soft[var][0] * unit))
+        log(f"  worst point {out['worst_point']}, dt {dt * 1e3:.3g} ms: mjx-soft {soft[var][0] * unit:.3f}, exact "
+            f"{ex[var][0] * unit:.3f} {name}: differ by {d:.3f} {name} (outcomes {int(soft['outcome'][0])}, "
+            f"{int(ex['outcome'][0])})")
     return out
 
 

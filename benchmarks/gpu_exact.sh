@@ -14,7 +14,7 @@ for backend in exact mjx-soft; do
   python3 -m benchmarks.roofline --batch ${BATCHES:-65536 131072} --profile --set backend=$backend \
     --out "$OUT/roofline-$backend.json" 2>&1 | grep -v -i warp | tee "$OUT/roofline-$backend.log"
 done
-python3 - <<'PY' 2>&1 | grep -v -i warp | tee "$OUT/lift_minimal.json"
+python3 - <<'PY' 2>&1 | grep -v -i warp | tee "$OUT/lift_exact.json"
 import json
 from pathlib import Path
 import xarray as xr

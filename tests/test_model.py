@@ -40,10 +40,8 @@ def test_mass_inertia_and_structure():
     assert mj.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
 
 
-@pytest.fixture(scope="module")
-def cycle():
-    """One crank cycle at 10 Hz, 40 mm, rigid pads: per-step signals."""
-    cfg = fast_config()
+def _cycle(**sections):
+    cfg = fast_config(**sections)
     mj, lay = compile_model(cfg)
     m = mjx.put_model(mj)
     static = static_of(cfg, lay)
@@ -52,6 +50,12 @@ def cycle():
     n = int(round(1 / (10.0 * cfg.sim.timestep)))
     out = jax.jit(lambda m, p: trajectory(m, p, static, n))(m, p)
     return cfg, lay, jax.tree.map(np.asarray, out)
+
+
+@pytest.fixture(scope="module")
+def cycle():
+    """One crank cycle at 10 Hz, 40 mm, rigid pads: per-step signals (the default, exact engine)."""
+    return _cycle()
 
 
 def test_foot_path_matches_closed_form(cycle):
@@ -72,8 +76,11 @@ def test_foot_path_matches_closed_form(cycle):
 
 
 def test_loop_gap_small_at_default_settings(cycle):
-    _, _, out = cycle
-    assert out.loop_gap.max() < 0.5e-3
+    # The soft-loop engine's loops at its default solref/solimp and -Jdot qdot term stay within
+    # 0.5 mm; the exact engine's are closed by construction.
+    _, _, out = _cycle(backend="mjx-soft")
+    assert 0.0 < out.loop_gap.max() < 0.5e-3
+    assert cycle[2].loop_gap.max() == 0.0
 
 
 @pytest.mark.parametrize("direction", [1, -1])
@@ -146,8 +153,9 @@ def test_pad_angle_moves_lift_the_same_in_mjx_and_the_reduced_model():
         out[angle] = (float(flat["lift"][0]), float(red["lift"]))
     (m0, r0), (m1, r1) = out[0.0], out[15.0]
     assert abs(m1 - m0) > 0.02 * abs(m0)  # the tilt matters
-    # Both models see the tilt alike: their lift changes agree to the models' own 3.2% (docs/validation.md).
-    assert (m1 - m0) == pytest.approx(r1 - r0, rel=0.1)
+    # Both models see the tilt alike: each lift within the models' own 0.08% (docs/validation.md),
+    # so the changes (~28% of the lift here) agree to 2 x 0.08% / 0.28 = 0.6% (measured 0.22%).
+    assert (m1 - m0) == pytest.approx(r1 - r0, rel=6e-3)
 
 
 def test_rear_pair_takes_its_own_crank_height_and_pad_angle():

@@ -74,23 +74,23 @@ def test_quick_report_values_come_from_its_datasets(tmp_path):
         np.testing.assert_allclose(table.sel(reading=reading, roll_unit="Hz").values, hz, rtol=1e-6)
         np.testing.assert_allclose(table.sel(reading=reading, roll_unit="rad/s").values, hz * (2 * np.pi) ** 2,
                                    rtol=1e-6)
-    # Converged as docs/validation.md claims: the default 0.5 ms step within 1.8% of a finer
-    # step at every rigid point (here 0.5 -> 0.25 ms at 10 Hz), 16 strips within 2e-4 (here
-    # 16 -> 32 strips).
+    # Converged as docs/validation.md claims: the default 0.5 ms step within float32 rounding of a
+    # finer step at every rigid point (the full report's 5.6e-5 and 8.8e-5; here 0.5 -> 0.25 ms at
+    # 10 Hz, measured 9.4e-5: held to 2e-4), 16 strips within 2e-4 (here 16 -> 32 strips).
     conv = res["convergence"]
-    assert conv["sim.timestep"][-1]["change_from_previous"] < 0.018
+    assert conv["sim.timestep"][-1]["change_from_previous"] < 2e-4
     assert conv["water.n_strips"][-1]["change_from_previous"] < 2e-4
 
 
-def test_reduced_matches_mjx_on_a_small_grid(tiny_sweep):
-    # docs/validation.md: the largest pointwise difference over configs/lift.yaml is 3.2% (the
+def test_reduced_matches_the_3d_engine_on_a_small_grid(tiny_sweep):
+    # docs/validation.md: the largest pointwise difference over configs/lift.yaml is 0.08% (the
     # report prints it); this short-window grid (half a warm-up cycle, one averaged cycle) is
-    # held to the same claim (2.9% measured, at 7 Hz, 40 mm).
+    # held to the same claim (0.052% measured, at 12 Hz, 40 mm, rigid).
     cfg, ax, flat, _ = tiny_sweep
     f, h, pad = (np.asarray(a.values, dtype=object)[grid_idx] for a, grid_idx in
                  zip(ax, np.stack(np.unravel_index(np.arange(8), (2, 2, 2))), strict=True))
     red = reduced.fixed_base(cfg, f.astype(float), h.astype(float), pad.astype(str))
-    assert np.max(np.abs(red["lift"] - flat["lift"]) / np.abs(flat["lift"])) < 0.032
+    assert np.max(np.abs(red["lift"] - flat["lift"]) / np.abs(flat["lift"])) < 8e-4
 
 
 def test_reduced_shared_series_equal_the_per_point_path():

@@ -263,9 +263,9 @@ def write_markdown(rows, extra: dict, path: Path):
         lines.append(f"- {axis}: " + ", ".join(f"{r['level']:g}: {r['error']:.1e}" for r in rows_c)
                      + f"; finest two levels differ by {rows_c[-1].get('change_from_previous', float('nan')):.1e}")
     red = extra["reduced"]
-    lines += ["", "## Reduced-order model vs MJX (fixed base)", "",
+    lines += ["", "## Reduced-order model vs the 3-D engine (fixed base)", "",
               f"Largest relative lift difference over the lift map's points: {red['max_error']:.2%} (median "
-              f"{red['median_error']:.2%}); the reduced model shares `foot_wrench` with MJX, so this checks the "
+              f"{red['median_error']:.2%}); the reduced model shares `foot_wrench` with the 3-D engines, so this checks the "
               "dynamics (controller tracking, leg inertia, loop compliance), not the water model. "
               f"{red['points']:,} reduced points in {red['time_s']:.2f} s.", "",
               f"Vertical (1-D body ODE on the same lift vs the 3-D slide): steady heights differ by at most "
