@@ -265,8 +265,8 @@ def write_markdown(rows, extra: dict, path: Path):
     red = extra["reduced"]
     lines += ["", "## Reduced-order model vs the 3-D engine (fixed base)", "",
               f"Largest relative lift difference over the lift map's points: {red['max_error']:.2%} (median "
-              f"{red['median_error']:.2%}); the reduced model shares `foot_wrench` with the 3-D engines, so this checks the "
-              "dynamics (controller tracking, leg inertia, loop compliance), not the water model. "
+              f"{red['median_error']:.2%}); the reduced model shares `foot_wrench` with the 3-D engines, so this "
+              "checks the dynamics (controller tracking, leg inertia, loop compliance), not the water model. "
               f"{red['points']:,} reduced points in {red['time_s']:.2f} s.", "",
               f"Vertical (1-D body ODE on the same lift vs the 3-D slide): steady heights differ by at most "
               f"{red['vertical_max_mm']:.2f} mm.", "",
