@@ -113,19 +113,24 @@ def breakdown(n: int = 256) -> dict:
     }
 
 
-def _default_part(out: dict, lift_sweep, log) -> None:
-    """Each engine's default float32 lift map against the reduced-order reference (rigid pads)."""
-    cfg = config.load("configs/lift.yaml")
-    if lift_sweep is not None:
-        cfg = cfg.model_copy(update={"sweep": lift_sweep})
+def _study(path: str, sweep) -> tuple:
+    """(config, axes, each axis's value at every point) of ``path`` with its sweep replaced by ``sweep``."""
+    cfg = config.load(path)
+    if sweep is not None:
+        cfg = cfg.model_copy(update={"sweep": sweep})
     ax = grid.axes(cfg)
     idx = grid.index_grid(ax)
-    col = {a.key: np.asarray(a.values)[idx[:, i]] for i, a in enumerate(ax)}
+    return cfg, ax, {a.key: np.asarray(a.values)[idx[:, i]] for i, a in enumerate(ax)}
+
+
+def _default_part(out: dict, lift_sweep, log) -> None:
+    """Each engine's default float32 lift map against the reduced-order reference (rigid pads)."""
+    cfg, ax, col = _study("configs/lift.yaml", lift_sweep)
     rigid = col["run.footpad"] == "rigid"
     red = reduced.fixed_base(cfg, col["run.frequency"], col["run.height"], col["run.footpad"], n_samples=512)
     weight = float(cfg.robot.mass * cfg.water.gravity)
 
-    def lowest(lift):  # lowest frequency whose best height carries the weight, rigid pads
+    def lowest(lift):  # lowest frequency whose best height carries the weight, rigid pads (axes f, h, pad)
         grid_lift = np.asarray(lift)[rigid].reshape(len(ax[0].values), len(ax[1].values))
         best = grid_lift.max(axis=1)
         return claims.first_crossing(np.asarray(ax[0].values, float), best, weight)
@@ -157,12 +162,7 @@ def _lift_part(out: dict, lift_sweep, log) -> None:
     # The reduced-order model (ideal crank speed, cycle means by quadrature over n crank angles)
     # on the same points: exact loops both, so what differs is the crank's tracking and the legs'
     # inertia in the controller's work, and the two time discretisations.
-    cfg = config.load("configs/lift.yaml")
-    if lift_sweep is not None:
-        cfg = cfg.model_copy(update={"sweep": lift_sweep})
-    ax = grid.axes(cfg)
-    idx = grid.index_grid(ax)
-    col = {a.key: np.asarray(a.values)[idx[:, i]] for i, a in enumerate(ax)}
+    cfg, _, col = _study("configs/lift.yaml", lift_sweep)
     f, h, pad = col["run.frequency"], col["run.height"], col["run.footpad"]
     for n in (128, 512):
         red = reduced.fixed_base(cfg, f, h, pad, n_samples=n)
@@ -206,10 +206,7 @@ def _worst_along_soft_path(path, sweep, both, diff, var, exact_res, unit, name, 
     path, the exact engine beside it at each time step: does their difference shrink as the lift
     map's does?  (Each engine alone at each step, since a long free-body statistic moves with the
     time step in both.)"""
-    cfg = config.load(path)
-    if sweep is not None:
-        cfg = cfg.model_copy(update={"sweep": sweep})
-    ax = grid.axes(cfg)
+    _, ax, _ = _study(path, sweep)
     worst = int(np.nonzero(both)[0][np.argmax(diff)])
     point = {a.key: [a.values[j]] for a, j in zip(ax, grid.index_grid(ax)[worst], strict=True)}
     out = {"worst_point": {k: v[0] for k, v in point.items()}, f"worst_soft_path_{name}": [],
