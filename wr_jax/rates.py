@@ -29,8 +29,10 @@ def path() -> Path | None:
 
 
 def machine(platform: str, device_kind: str, backend: str = "exact") -> str:
-    """The key of a machine and backend (each backend has its own rate; the default (exact) engine's key names none)."""
-    return f"{platform}/{device_kind}/{os.cpu_count()} cpus" + ("" if backend == "exact" else f"/{backend}")
+    """The key of a machine and backend (each backend has its own rate).  Every key names its backend:
+    the key without one held the soft-loop engine's rates when it was the default (before the exact
+    engine), which must not estimate the exact engine's runs."""
+    return f"{platform}/{device_kind}/{os.cpu_count()} cpus/{backend}"
 
 
 def _bucket(chunk: int) -> int:
