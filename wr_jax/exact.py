@@ -68,14 +68,19 @@ def joint_q(r, layout: Layout, links):
     return q + jnp.asarray(place, r.dtype) @ r[2:]
 
 
-def loop_map(state: State, layout: Layout, links):
-    """(q, G = dq/dr (nv, nr), q̇ = G ṙ, q̈₀ = Ġ ṙ) of the closed-form loops at ``state``."""
+def _motion(state: State, layout: Layout, links):
+    """(q, q̇ = G ṙ, q̈₀ = Ġ ṙ): q and q̇, and their rates along ṙ, in one nested forward pass."""
     def q_of(r):
         return joint_q(r, layout, links)
 
-    # q and q̇, and their rates along ṙ (q̇ again and q̈₀): one nested forward pass.
     (q, qd), (_, qdd0) = jax.jvp(lambda r: jax.jvp(q_of, (r,), (state.qvel,)), (state.qpos,), (state.qvel,))
-    return q, jax.jacfwd(q_of)(state.qpos), qd, qdd0
+    return q, qd, qdd0
+
+
+def loop_map(state: State, layout: Layout, links):
+    """(q, G = dq/dr (nv, nr), q̇ = G ṙ, q̈₀ = Ġ ṙ) of the closed-form loops at ``state``."""
+    q, qd, qdd0 = _motion(state, layout, links)
+    return q, jax.jacfwd(lambda r: joint_q(r, layout, links))(state.qpos), qd, qdd0
 
 
 class Dynamics(NamedTuple):
@@ -139,6 +144,6 @@ def step(m: mjx.Model, state: State, t, params: RunParams, static: Static) -> tu
 
 
 def joint_state(state: State, layout: Layout, links) -> tuple[jax.Array, jax.Array]:
-    """MuJoCo's (qpos, qvel) (nv,) of ``state``: what films and figures draw."""
-    q, _, qd, _ = loop_map(state, layout, links)
+    """MuJoCo's (qpos, qvel) (nv,) of ``state``: what films and figures draw (no G needed)."""
+    q, qd, _ = _motion(state, layout, links)
     return q, qd
