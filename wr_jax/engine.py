@@ -60,12 +60,6 @@ def precision(cfg: Config):
         yield
 
 
-# Set by the command line's Ctrl-C handler: the chunk in flight stops at its next segment (about
-# a second) and is dropped; the finished chunks stay saved (an exception raised asynchronously
-# inside XLA or a file write could be swallowed or corrupt one).
-STOP = {"requested": False}
-
-
 # --dry-run's estimate of derivatives (docs/design.md, 2-core CPU): a tangent costs about two
 # primal runs, and the float64 jvp program compiles once (~120 s measured).
 TANGENT_COST, DERIVATIVE_COMPILE_S = 2.0, 120.0
@@ -191,13 +185,11 @@ class _Progress:
 
     def within(self, chunk: int, total_steps: int, runs: int):
         """The callback of one chunk's segments: its steps so far on the bar (or a log line every
-        ``LOG_EVERY_S`` seconds without a terminal); a requested stop ends the chunk here."""
+        ``LOG_EVERY_S`` seconds without a terminal)."""
         start = last = time.perf_counter()
 
         def on_segment(steps: int, going: int) -> None:
             nonlocal last
-            if STOP["requested"]:
-                raise KeyboardInterrupt
             # The padding repeats the chunk's last run, whose horizon is its shortest: while it is
             # going, every run is (exact unless a run stops early before it).
             going = min(going, runs)
@@ -319,8 +311,6 @@ def _run_group(gi: int, g: Group, design: Design, todo: list[int], dtype, info: 
         info.chunks += 1
         _scatter(results, design.n_points, g.points[pos], out)
         progress.chunk_done(info, len(pos), steps_done, elapsed)
-        if STOP["requested"]:
-            raise KeyboardInterrupt
 
 
 def _scatter(results: dict, n: int, points: np.ndarray, out: dict) -> None:

@@ -84,8 +84,7 @@ def payload(ds: xr.Dataset, films_dir: Path | None = None) -> dict:
     name = cfg.get("name") or ds.attrs.get("name") or "sweep"
     out = {"title": ds.attrs.get("title", f"wr_jax {name}"), "experiment": ds.attrs["experiment"], "name": name,
            "sampled": sampled, "point_dims": point_dims, "axes": axes, "vars": variables,
-           "defaults": DEFAULTS.get(ds.attrs["experiment"], (variables[0]["name"], axes[0]["name"]) * 2
-                                    + (axes[-1]["name"],)),
+           "defaults": _defaults(ds.attrs["experiment"], variables, axes),
            "weight": float(ds["weight"]) if "weight" in ds else None, "films": {}}
     if "min_inertia" in ds and ds["min_inertia"].dims == ("frequency",):
         out["boundary"] = {"x": _values(ds["frequency"].values), "y": _values(ds["min_inertia"].values),
@@ -96,6 +95,14 @@ def payload(ds: xr.Dataset, films_dir: Path | None = None) -> dict:
                  for p in sorted(films_dir.glob(f"*.{suffix}"))}  # an MP4 wins over a GIF of the same point
         out["films"] = {i: found[slug(c)] for i, c in enumerate(_points(axes, sampled)) if slug(c) in found}
     return out
+
+
+def _defaults(experiment: str, variables: list[dict], axes: list[dict]) -> tuple:
+    """The experiment's default views; for another, its first variable over its first and last axes."""
+    if experiment in DEFAULTS:
+        return DEFAULTS[experiment]
+    x, y = (axes[0]["name"], axes[-1]["name"]) if axes else (None, None)  # a single point has no axis
+    return variables[0]["name"], x, variables[0]["name"], x, y
 
 
 def _points(axes: list[dict], sampled: bool):

@@ -231,9 +231,14 @@
     refresh();
   }
 
-  app.append(el("p", { text: `${D.experiment} experiment, ${npts} ${D.sampled ? "samples" : "grid points"} over ${axes.map((a) => a.name).join(", ")}. ` +
-                              "Hover for values; click a legend entry to hide a curve." }));
-  if (D.sampled) samplesSection();
-  else { curvesSection(); if (axes.length >= 2) mapSection(); }
+  if (!axes.length) {  // a config with no sweep: its one point
+    app.append(el("p", { text: `${D.experiment} experiment, a single point (the config sweeps no axis).` }));
+  } else {
+    app.append(el("p", { text: `${D.experiment} experiment, ${npts} ${D.sampled ? "samples" : "grid points"} over ${axes.map((a) => a.name).join(", ")}. ` +
+                                "Hover for values; click a legend entry to hide a curve." }));
+    if (D.sampled) samplesSection();
+    else { curvesSection(); if (axes.length >= 2) mapSection(); }
+  }
   app.append(el("h2", { text: "Point" }), point);
+  if (!axes.length) showPoint(0);
 })();

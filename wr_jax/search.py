@@ -9,10 +9,10 @@ from pathlib import Path
 
 import jax
 import xarray as xr
+import yaml
 
-from . import compile_cache, engine, explore, grid, plots, reduced, results, roll_boundary, sensitivity, traces
+from . import compile_cache, engine, explore, grid, plots, reduced, results, roll_boundary, sensitivity, store, traces
 from . import config as config_mod
-from .store import ChunkStore
 
 # Figures each experiment draws, with the variables or axes they need.
 FIGURES = {
@@ -46,12 +46,17 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | 
     analysis (f_max, min_inertia, the Fig. 9 curves).
 
     With ``out``, every finished chunk is kept under ``out/chunks/`` until the sweep is done
-    (``resume=True`` continues a killed run there); then ``out/results.nc`` and the
-    experiment's figures are written, configured trajectories to ``out/trajectories.nc`` and a
-    figure, and (``explorer=True``) the interactive page ``out/explorer.html``
-    (``wr_jax.explore``).  Nothing but chunks is written unless the whole sweep finished.  Under
+    (``resume=True`` continues a killed run there); then the experiment's figures are written,
+    configured trajectories to ``out/trajectories.nc`` and a figure, (``explorer=True``) the
+    interactive page ``out/explorer.html`` (``wr_jax.explore``) and, last, ``out/results.nc``.
+    Nothing but chunks is written unless the whole sweep finished, and a failure while writing
+    leaves the chunks and no ``results.nc``: the run resumes.  Under
     ``jax.distributed`` (see ``wr_jax.distributed``) every process runs its share of the chunks
     and returns the whole Dataset; process 0 writes the files.
+
+    One run at a time writes an ``out`` (``store.folder_lock``).  ``resume=True`` on a folder
+    whose run finished returns that run's Dataset (it must be a run of the same config), so a
+    script that always resumes can run again.
 
     ``progress``: progress lines on stderr (compiling, each chunk); by default shown on a
     terminal or in a notebook.  ``quiet=True`` silences them whatever ``progress`` says.
@@ -61,16 +66,30 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | 
     cfg = config_mod.load(config_or_path)
     compile_cache.configure(cfg.sim.compile_cache)  # before any compile, the reduced model's included
     design = grid.design(cfg)
+    if out is None:
+        return _simulate(cfg, design, None, quiet, resume)
+    with store.folder_lock(out) as out:
+        if resume and (out / "results.nc").exists():
+            return finished(cfg, out)
+        ds = _simulate(cfg, design, out, quiet, resume)
+        if jax.process_index() == 0:
+            _write(cfg, ds, out, explorer)
+        if cfg.model == "full":
+            store.ChunkStore(out, cfg).finish()  # only once every file is written: a failure leaves them
+    return ds
+
+
+def _simulate(cfg: config_mod.Config, design: grid.Design, out: Path | None, quiet: bool, resume: bool) -> xr.Dataset:
+    """The sweep's Dataset; with ``out``, every finished chunk kept under ``out/chunks``."""
     if cfg.model == "reduced":
         t = time.perf_counter()
         flat = reduced.run_grid(cfg, design)
         info = engine.RunInfo(n_points=design.n_points, run_s=time.perf_counter() - t, platform="reduced")
-        chunks = None
     else:
-        chunks = ChunkStore(out, cfg, resume) if out is not None else None
+        chunks = store.ChunkStore(out, cfg, resume) if out is not None else None
         # A roll sweep's fixed-base run and any trajectories are programs beside the sweep's own:
         # compiled side by side first (not when resuming: the sweep's may not be needed).
-        tracks = bool(_trajectory_cases(cfg)) and out is not None and jax.process_index() == 0  # run below
+        tracks = bool(_trajectory_cases(cfg)) and out is not None and jax.process_index() == 0  # run by _write
         several = cfg.experiment == "roll" or tracks
         fresh, ahead_s = compile_ahead([cfg], quiet, tracks) if several and not resume else (0, 0.0)
         flat, info = engine.run(cfg, design, quiet=quiet, store=chunks)
@@ -85,23 +104,37 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | 
     if cfg.experiment == "roll" and cfg.model == "full":
         ds = ds.merge(roll_boundary.pendulum_dataset(cfg, _pendulum_frequencies(cfg, design)),
                       combine_attrs="override")
-    writer = out is not None and jax.process_index() == 0
+    return ds
+
+
+def _write(cfg: config_mod.Config, ds: xr.Dataset, out: Path, explorer: bool) -> None:
+    """The figures, trajectories and explorer, then ``results.nc`` last: a folder holding it is finished."""
     cases = _trajectory_cases(cfg)
-    tr = results.trajectory_dataset(cfg, traces.trajectories(cfg, cases)) if cases and writer else None
-    if writer:
-        out = Path(out)
-        results.write(ds, out / "results.nc")
-        figures = dict((n, f) for n, f, _ in FIGURES[cfg.experiment])
-        for name in written_figures(ds):
-            figures[name](ds, out / name)
-        if tr is not None:
-            results.write(tr, out / "trajectories.nc")
-            name, draw = TRAJECTORY_FIGURES[cfg.experiment]
-            draw(tr, out / name)
-        if explorer:
-            explore.write(ds, out / "explorer.html", out / "films")
-    if chunks is not None:
-        chunks.finish()
+    figures = dict((n, f) for n, f, _ in FIGURES[cfg.experiment])
+    for name in written_figures(ds):
+        figures[name](ds, out / name)
+    if cases:
+        tr = results.trajectory_dataset(cfg, traces.trajectories(cfg, cases))
+        results.write(tr, out / "trajectories.nc")
+        name, draw = TRAJECTORY_FIGURES[cfg.experiment]
+        draw(tr, out / name)
+    if explorer:
+        explore.write(ds, out / "explorer.html", out / "films")
+    results.write(ds, out / "results.nc")
+
+
+def finished(cfg: config_mod.Config, out: Path) -> xr.Dataset:
+    """The finished run in ``out`` (``resume`` of a run that ended), if it is a run of ``cfg``."""
+    ds = explore.read(out / "results.nc")
+    old = yaml.safe_load(ds.attrs.get("config", "")) or {}
+    new = store.ChunkStore(out, cfg).config
+    old.get("sim", {}).pop("compile_cache", None)
+    diff = store.differences(old, new)
+    if diff:
+        more = f" and {len(diff) - 5} more" if len(diff) > 5 else ""
+        raise config_mod.ConfigError(
+            f"--resume: {str(out)!r} holds a finished run of a different config ({'; '.join(diff[:5])}{more}); "
+            "pass --force to overwrite it, or choose another --out")
     return ds
 
 

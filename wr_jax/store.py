@@ -7,6 +7,12 @@ Layout of ``OUT/chunks/`` while a sweep runs (removed once ``results.nc`` is wri
 - ``GGG-CCCCCC.npz``: chunk ``C`` of group ``G``, its design point indices and its results,
   written to a hidden temporary file and renamed, so a chunk file is either whole or absent.
 
+While a run writes the folder it holds ``OUT/.wr_jax.lock`` (an ``flock``, which the kernel
+frees when the process ends however it ends, so a stale lock is never left to clear) and
+``OUT/.wr_jax.owner`` says who: a second run into the folder is refused with that, not
+computed twice.  The processes of one ``jax.distributed`` run share the folder: process 0
+holds the lock for all of them.
+
 A run finds an existing manifest only if an earlier one did not finish: without ``resume``
 it refuses to overwrite it; with ``resume`` the config and the chunk plan must equal the old
 ones, the code that computed them must be this code (same package version and source hash),
@@ -16,15 +22,19 @@ config, the chunk plan and the code, so the resumed dataset equals an uninterrup
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
 import re
 import shutil
+import socket
+from datetime import UTC, datetime
 from functools import cache
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
+import filelock
 import jax
 import numpy as np
 from jax.experimental import multihost_utils
@@ -32,6 +42,7 @@ from jax.experimental import multihost_utils
 from .config import Config, ConfigError
 
 FORMAT = 1
+LOCK, OWNER = ".wr_jax.lock", ".wr_jax.owner"
 _NAME = re.compile(r"^(\d{3})-(\d{6})\.npz$")
 
 
@@ -152,6 +163,49 @@ class ChunkStore:
         _sync("wr_jax: dataset written")
         if jax.process_index() == 0:
             shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def make_folder(out: str | Path) -> Path:
+    """``out``, created if need be; a folder that cannot be made is a ``ConfigError`` (one line)."""
+    out = Path(out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ConfigError(f"--out {str(out)!r}: cannot create the output directory ({err.strerror})") from None
+    return out
+
+
+@contextlib.contextmanager
+def folder_lock(out: str | Path):
+    """The output folder for this run alone while the block runs (process 0 holds it for a
+    distributed run); a folder another live run holds is a ``ConfigError`` naming that run."""
+    out = make_folder(out)
+    if jax.process_index() != 0:
+        yield out
+        return
+    lock = filelock.FileLock(out / LOCK, timeout=0)
+    try:
+        lock.acquire()
+    except filelock.Timeout:
+        raise ConfigError(f"--out {str(out)!r} is in use by {_owner(out)}; wait for that run to end, or choose "
+                          "another --out") from None
+    except OSError as err:
+        raise ConfigError(f"--out {str(out)!r}: cannot lock the output directory ({err.strerror})") from None
+    try:
+        owner = {"pid": os.getpid(), "host": socket.gethostname(), "since": datetime.now(UTC).isoformat("T", "seconds")}
+        _atomic(out / OWNER, lambda f: f.write(json.dumps(owner).encode()))
+        yield out
+    finally:
+        (out / OWNER).unlink(missing_ok=True)
+        lock.release()
+
+
+def _owner(out: Path) -> str:
+    try:
+        o = json.loads((out / OWNER).read_text())
+        return f"process {o['pid']} on host {o['host']} since {o['since']}"
+    except (OSError, ValueError, KeyError):  # the owner is between taking the lock and naming itself
+        return "another run"
 
 
 def _atomic(path: Path, write) -> None:

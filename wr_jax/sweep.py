@@ -10,17 +10,19 @@ import argparse
 import os
 import sys
 import time
+import traceback
 from pathlib import Path
 
 import numpy as np
 import yaml
 
 from . import config as config_mod
-from . import distributed, grid
+from . import distributed, grid, interrupt
 
 # JAX, MuJoCo and the engine are imported only once the arguments and the config are checked:
 # --help and a bad config answer without waiting for them.
 
+PROG = "wr_jax.sweep"
 # Larger grids need --yes: a typo in a range can ask for days of simulation.
 MAX_POINTS = 100_000
 
@@ -32,22 +34,33 @@ def _apply_cli(cfg, sets: list[str], sweeps: list[str]):
     overrides = {}
     for key, value in config_mod.key_values(sets, "--set"):
         if key.startswith("sweep."):
-            axes[key.removeprefix("sweep.")] = yaml.safe_load(value)
+            axes[key.removeprefix("sweep.")] = _yaml(value, f"--set {key}")
             continue
         full = config_mod.resolve_axis(key, where="--set ")
         if full in swept:
             raise config_mod.ConfigError(
                 f"--set {key}: the config sweeps it (sweep.{swept[full]}); replace the axis with --sweep "
                 f"{swept[full]}={value} or --set sweep.{swept[full]}=[...], or drop it from the sweep")
-        overrides[key] = yaml.safe_load(value)
+        overrides[key] = _yaml(value, f"--set {key}")
     for key, value in config_mod.key_values(sweeps, "--sweep"):
         full = config_mod.resolve_axis(key, where="--sweep ")
         for old in [a for a in axes if config_mod.resolve_axis(a) == full]:
             del axes[old]  # the same axis under another name (alias or dotted key) is replaced
-        parsed = yaml.safe_load(value)
-        axes[key] = parsed if isinstance(parsed, (list, dict)) else [yaml.safe_load(v) for v in value.split(",")]
+        parsed = _yaml(value, f"--sweep {key}")
+        axes[key] = (parsed if isinstance(parsed, (list, dict))
+                     else [_yaml(v, f"--sweep {key}") for v in value.split(",")])
     cfg = config_mod.with_overrides(cfg, overrides)
     return config_mod.from_dict({**cfg.model_dump(mode="json"), "sweep": axes})
+
+
+def _yaml(text: str, where: str):
+    """A command-line value read as YAML (``[7, 9]``, ``{start: 5, ...}``, ``0.05``); malformed: a ConfigError."""
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        problem = getattr(err, "problem", None) or type(err).__name__
+        raise config_mod.ConfigError(f"{where}: {text!r} is not a valid YAML value ({problem}); e.g. a number, "
+                                     "a list [7, 9] or a range '{start: 5, stop: 13, num: 9}'") from None
 
 
 def _first(da, keep: set[str]):
@@ -62,6 +75,44 @@ def _label(v) -> str:
     return f"{v:g}" if isinstance(v, int | float | np.number) else str(v)
 
 
+# Past this many frequencies a summary line gives ranges, not every value.
+MAX_LISTED = 10
+
+
+def _series(freqs, values, unit: str) -> str:
+    """Per-frequency values ('7 Hz 41 mm, 9 Hz 37 mm'); past MAX_LISTED, their range over the
+    frequency range and how many runs have none ('-': sank, or no valid run)."""
+    if len(freqs) <= MAX_LISTED:
+        return ", ".join(f"{f:g} Hz {'-' if v != v else f'{v:.0f} {unit}'}" for f, v in zip(freqs, values, strict=True))
+    ok = np.isfinite(values)
+    if not ok.any():
+        return f"none over {freqs.min():g}-{freqs.max():g} Hz"
+    lo, hi = values[ok][np.argmin(values[ok])], values[ok][np.argmax(values[ok])]
+    at = f"({freqs[ok][np.argmin(values[ok])]:g} Hz) -> {hi:.0f} {unit} ({freqs[ok][np.argmax(values[ok])]:g} Hz)"
+    return (f"{lo:.0f} {unit} {at} over {len(freqs)} frequencies {freqs.min():g}-{freqs.max():g} Hz"
+            + (f", none at {(~ok).sum()} of them" if not ok.all() else ""))
+
+
+WEIGHT_KEYS = ("robot.mass", "robot.tail.mass", "water.gravity")
+
+
+def _weight(ds) -> float:
+    return float(ds["weight"]) if "weight" in ds else float(ds.attrs["weight_N"])
+
+
+def _weight_text(ds) -> str:
+    """The weight the lift is compared with, and the masses behind it (from the run's config)."""
+    cfg = yaml.safe_load(ds.attrs.get("config", "")) or {}
+    robot, g = cfg.get("robot", {}), cfg.get("water", {}).get("gravity")
+    if "mass" not in robot or g is None:
+        return f"{_weight(ds):.4g} N"
+    tail = robot.get("tail", {}).get("mass", 0.0)
+    swept = [k for k in WEIGHT_KEYS if any(ds[c].attrs.get("key") == k for c in ds.coords)]
+    return (f"{_weight(ds):.4g} N = (robot.mass {robot['mass'] * 1e3:.4g} g + robot.tail.mass {tail * 1e3:.4g} g) "
+            f"x water.gravity {g:g} m/s^2" + (f" (the config's own values: the swept {', '.join(swept)} is not "
+                                             "counted in it)" if swept else ""))
+
+
 def highlights(ds) -> list[str]:
     """The end-of-run summary of each experiment, for a grid over the axes it needs."""
     from . import claims
@@ -73,21 +124,25 @@ def highlights(ds) -> list[str]:
         if exp == "fixed" and {"frequency", "height"} <= dims:
             lift = _first(ds["lift"].sel(at), {"frequency", "height"})
             best = lift.idxmax("height")
-            weight = float(ds["weight"]) if "weight" in ds else float(ds.attrs["weight_N"])
-            f_min = claims.best_lift_frequency(lift, weight)
+            f_min = claims.best_lift_frequency(lift, _weight(ds))
             carries = ("never carries the weight" if f_min != f_min else "carries the weight at every swept frequency"
                        if f_min <= float(lift["frequency"].min()) else f"carries the weight from {f_min:.2f} Hz")
-            lines.append(f"{pad or 'lift'}: best height " + ", ".join(
-                f"{f:g} Hz {h * 1e3:.0f} mm" for f, h in zip(best["frequency"].values, best.values, strict=True))
-                + f"; {carries}")
+            lines.append(f"{pad or 'lift'}: best height " + _series(best["frequency"].values, best.values * 1e3, "mm")
+                         + f"; {carries}")
+        elif exp == "fixed":  # a single point, or axes without the lift map's two
+            lift = ds["lift"].sel(at).values
+            span = (f"{np.nanmin(lift):.4g}-{np.nanmax(lift):.4g} N over {lift.size} runs" if lift.size > 1
+                    else f"{float(lift):.4g} N")
+            lines.append(f"{pad or 'lift'}: " + (f"lift {span}" if np.isfinite(lift).any() else "no valid run"))
         elif exp == "vertical" and "frequency" in dims:
             sh = ds["steady_height"].sel(at)
             sh = sh.sel(velocity=0.0) if "velocity" in sh.dims and 0.0 in sh["velocity"] else sh
             sh = sh.isel(height=-1) if "height" in sh.dims else sh
             sh = _first(sh, {"frequency"})
-            lines.append(f"{pad or 'steady'}: steady height (from rest, highest start) " + ", ".join(
-                f"{f:g} Hz {'-' if v != v else f'{v * 1e3:.0f} mm'}"
-                for f, v in zip(sh["frequency"].values, sh.values, strict=True)))
+            lines.append(f"{pad or 'steady'}: steady height (from rest, highest start) "
+                         + _series(sh["frequency"].values, sh.values * 1e3, "mm"))
+    if exp == "fixed":
+        lines.append(f"weight compared with: {_weight_text(ds)}")
     if exp in ("pitch", "free"):
         from .experiments.pitch import OUTCOMES
 
@@ -135,6 +190,8 @@ def _saved(out: Path) -> str:
     import json
 
     manifest = out / "chunks" / "manifest.json"
+    if (out / "results.nc").exists() and not manifest.exists():
+        return f"the run had finished: {out / 'results.nc'}"
     if not manifest.exists():
         return "nothing was saved (no chunk had finished)"
     total = json.loads(manifest.read_text())["chunks"]
@@ -150,8 +207,8 @@ def _check_writable(out: Path) -> None:
         raise config_mod.ConfigError(f"--out {str(out)!r}: {str(probe)!r} is not a writable directory")
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="wr_jax.sweep", description=__doc__)
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog=PROG, description=__doc__)
     ap.add_argument("config", help="YAML config (see configs/)")
     ap.add_argument("--out", help="output directory (default sweeps/<config name>/)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
@@ -167,87 +224,105 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--yes", action="store_true", help=f"run sweeps larger than {MAX_POINTS:,} points")
     ap.add_argument("--force", action="store_true", help="overwrite a finished results.nc in --out")
     ap.add_argument("--resume", action="store_true",
-                    help="continue an unfinished run in --out: keep its finished chunks, simulate the rest")
+                    help="continue an unfinished run in --out: keep its finished chunks, simulate the rest (a "
+                         "finished run of the same config: print its summary)")
     distributed.add_arguments(ap)
-    args = ap.parse_args(argv)
+    return ap
+
+
+def _checked(args):
+    """(config, design, output folder, distributed settings) of the arguments; ConfigError if they cannot run."""
+    dist = distributed.settings(args)  # checked before any file is read or JAX starts
+    cfg = config_mod.load(args.config)
+    cfg = _apply_cli(cfg, args.set, args.sweep)
+    design = grid.design(cfg)
+    if args.print_config:
+        return cfg, design, None, dist
+    n = design.n_points
+    if n > MAX_POINTS and not args.yes:
+        raise config_mod.ConfigError(
+            f"sweep: the sweep has {n:,} points, more than the limit of {MAX_POINTS:,}; pass --yes to run it")
+    out = Path(args.out) if args.out else Path("sweeps") / cfg.name
+    _check_writable(out)
+    if (out / "results.nc").exists() and not (args.force or args.dry_run or args.resume):
+        raise config_mod.ConfigError(
+            f"--out {str(out)!r} holds a finished run (results.nc); pass --force to overwrite it, --resume to "
+            "read it back, or choose another --out")
+    if cfg.model == "reduced" and (args.resume or dist):
+        raise config_mod.ConfigError("model: reduced runs in one step; --resume and several processes "
+                                     "apply to model: full")
+    return cfg, design, out, dist
+
+
+def _dry_run(cfg, design, out: Path) -> None:
+    from . import engine
+
+    p = engine.plan(cfg, design)
+    over = ", ".join(f"{a.name} ({len(set(a.values))})" for a in design.axes) or "no axis (a single point)"
+    how = f"{cfg.sampling.method} samples" if design.sampled else "grid points"
+    print(f"{cfg.name}: {p['points']:,} {how} over {over}; "
+          f"{p['compiled_groups']} compiled program(s), {p['models']} model(s); "
+          f"{p['chunks']} chunk(s) of up to {p['chunk_size']} (~{p['chunk_memory_mb']:.0f} MB each); "
+          f"results ~{p['result_memory_mb']:.1f} MB; at most {p['env_steps_max']:,} env-steps; "
+          f"estimate {p['estimate_s']:.0f} s ({p['estimate_source']}); output {out}/")
+
+
+def main(argv: list[str] | None = None) -> int:
+    interrupt.install(PROG)  # first: a Ctrl-C while JAX imports or XLA compiles is one line and exit 130
+    args = _parser().parse_args(argv)
     try:
-        dist = distributed.settings(args)  # checked before any file is read or JAX starts
-        cfg = config_mod.load(args.config)
-        cfg = _apply_cli(cfg, args.set, args.sweep)
-        design = grid.design(cfg)
+        cfg, design, out, dist = _checked(args)
         if args.print_config:
             print(yaml.safe_dump(cfg.model_dump(mode="json"), sort_keys=False), end="")
             return 0
-        n = design.n_points
-        if n > MAX_POINTS and not args.yes:
-            raise config_mod.ConfigError(
-                f"sweep: the sweep has {n:,} points, more than the limit of {MAX_POINTS:,}; pass --yes to run it"
-            )
-        out = Path(args.out) if args.out else Path("sweeps") / cfg.name
-        _check_writable(out)
-        if (out / "results.nc").exists() and not (args.force or args.dry_run or args.print_config):
-            raise config_mod.ConfigError(
-                f"--out {str(out)!r} holds a finished run (results.nc); pass --force to overwrite it, or choose "
-                "another --out")
-        if cfg.model == "reduced" and (args.resume or dist):
-            raise config_mod.ConfigError("model: reduced runs in one step; --resume and several processes "
-                                         "apply to model: full")
         if args.dry_run:
-            from . import engine
-
-            p = engine.plan(cfg, design)
-            over = ", ".join(f"{a.name} ({len(set(a.values))})" for a in design.axes)
-            how = f"{cfg.sampling.method} samples" if design.sampled else "grid points"
-            print(f"{cfg.name}: {p['points']:,} {how} over {over}; "
-                  f"{p['compiled_groups']} compiled program(s), {p['models']} model(s); "
-                  f"{p['chunks']} chunk(s) of up to {p['chunk_size']} (~{p['chunk_memory_mb']:.0f} MB each); "
-                  f"results ~{p['result_memory_mb']:.1f} MB; at most {p['env_steps_max']:,} env-steps; "
-                  f"estimate {p['estimate_s']:.0f} s ({p['estimate_source']}); output {out}/")
+            _dry_run(cfg, design, out)
             return 0
     except config_mod.ConfigError as err:
-        print(f"wr_jax.sweep: error: {err}", file=sys.stderr)
-        return 2
+        return _error(err)
     if dist is not None:
         try:
             distributed.initialize(dist)
         except Exception as err:  # the runtime's own errors: unreachable coordinator, port in use ...
-            print(f"wr_jax.sweep: error: jax.distributed.initialize({dist}) failed: {err}", file=sys.stderr)
+            print(f"{PROG}: error: jax.distributed.initialize({dist}) failed: {err}", file=sys.stderr)
             return 1
-    import signal
-
     import jax
 
-    from . import engine
     from .results import summary
     from .search import grid_search, written_figures
 
-    def stop(signum, frame):  # first Ctrl-C: stop at the next segment, keep the saved chunks; a second: at once
-        engine.STOP["requested"] = True
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-
-    signal.signal(signal.SIGINT, stop)
-
+    interrupt.report_saved(lambda: _saved(out))
+    done_before = args.resume and (out / "results.nc").exists()
     try:
         t = time.perf_counter()
-        ds = grid_search(cfg, out=out, quiet=args.quiet, resume=args.resume, progress=not args.quiet,
-                         explorer=not args.no_explorer)
+        ds = interrupt.call(grid_search, cfg, out=out, quiet=args.quiet, resume=args.resume,
+                            progress=not args.quiet, explorer=not args.no_explorer)
     except config_mod.ConfigError as err:
-        print(f"wr_jax.sweep: error: {err}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"wr_jax.sweep: interrupted; {_saved(out)}", file=sys.stderr)
-        return 130
-    speed = (f" (compile {ds.attrs['compile_s']:.1f} s, {ds.attrs['env_steps_per_s']:,.0f} env-steps/s)"
-             if ds.attrs["model"] == "full" else " (reduced model)")
-    print(f"{summary(ds)}; wall {time.perf_counter() - t:.1f} s{speed}")
+        return _error(err)
+    except Exception as err:  # a fault after (or while) simulating: say what is kept and how to go on
+        traceback.print_exc()
+        print(f"{PROG}: error: {type(err).__name__}: {err}; {_saved(out)}", file=sys.stderr)
+        return 1
+    if done_before:
+        print(f"{out}/results.nc: the run finished earlier (nothing to resume); {summary(ds)}")
+    else:
+        speed = (f" (compile {ds.attrs['compile_s']:.1f} s, {ds.attrs['env_steps_per_s']:,.0f} env-steps/s)"
+                 if ds.attrs["model"] == "full" else " (reduced model)")
+        print(f"{summary(ds)}; wall {time.perf_counter() - t:.1f} s{speed}")
     for line in highlights(ds):
         print(line)
     if ds.attrs.get("processes", 1) > 1 and jax.process_index() != 0:
         print(f"process {jax.process_index()}: done; process 0 writes {out}/")
         return 0
-    print(f"wrote {out}/: " + ", ".join(["results.nc", *written_figures(ds)] + ([] if args.no_explorer else
-                                        ["explorer.html (open it in a browser)"])))
+    if not done_before:
+        print(f"wrote {out}/: " + ", ".join(["results.nc", *written_figures(ds)] + ([] if args.no_explorer else
+                                            ["explorer.html (open it in a browser)"])))
     return 0
+
+
+def _error(err) -> int:
+    print(f"{PROG}: error: {err}", file=sys.stderr)
+    return 2
 
 
 if __name__ == "__main__":
