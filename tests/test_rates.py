@@ -29,22 +29,30 @@ def test_record_and_lookup_by_chunk_size(tmp_path, monkeypatch):
     assert rates.lookup("gpu", "H100", 256)[0] == rates.DEFAULT["env_steps_per_s"]  # another machine
 
 
-def test_dry_run_estimate_uses_the_recorded_rate(tmp_path):
+def test_dry_run_estimate_uses_the_recorded_rate_and_charges_a_cold_compile(tmp_path):
     store = tmp_path / "rates.json"
     cfg = config.load(LIFT)
     import jax
 
     key = rates.machine(jax.default_backend(), jax.local_devices()[0].device_kind)
     store.write_text(json.dumps({key: {"256": {"env_steps_per_s": 50_000.0, "date": "2026-12-16"},
-                                       "compile_s": 10.0}}))
-    env = {**os.environ, rates.ENV: str(store)}
+                                       "compile_s": 10.0, "cold_compile_s": 30.0}}))
+    env = {**os.environ, rates.ENV: str(store), "WR_JAX_CACHE_DIR": str(tmp_path / "empty_cache")}
     proc = subprocess.run([sys.executable, "-m", "wr_jax.sweep", str(LIFT), "--dry-run"], capture_output=True,
                           text=True, timeout=120, env=env)
     assert proc.returncode == 0, proc.stderr
     os.environ[rates.ENV], old = str(store), os.environ[rates.ENV]
     try:
-        p = engine.plan(cfg, grid.design(cfg))
+        design = grid.design(cfg)
+        with_cache = engine.plan(cfg, design)
+        engine.compile_programs(cfg, design)  # now in this session's compile cache
+        warm = engine.plan(cfg, design)
     finally:
         os.environ[rates.ENV] = old
-    assert p["estimate_s"] == pytest.approx(10.0 * p["compiled_groups"] + p["env_steps_max"] / 50_000.0)
-    assert f"estimate {p['estimate_s']:.0f} s (measured here at chunk 256 on 2026-12-16" in proc.stdout
+    steps_s = warm["env_steps_max"] / 50_000.0
+    cold = 30.0 * warm["compiled_groups"] + steps_s  # an empty cache: the cold compile measured here
+    assert f"estimate {cold:.0f} s (measured here at chunk 256 on 2026-12-16" in proc.stdout
+    assert "1 program(s) not in the compile cache: a cold compile each (30.0 s" in proc.stdout
+    assert with_cache["estimate_s"] in (pytest.approx(cold), pytest.approx(10.0 * warm["compiled_groups"] + steps_s))
+    assert warm["estimate_s"] == pytest.approx(10.0 * warm["compiled_groups"] + steps_s)
+    assert "not in the compile cache" not in warm["estimate_source"]

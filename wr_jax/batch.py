@@ -125,10 +125,7 @@ def compiled(static: Static, varying, *args, optimize: str = "run", before_compi
     come from the persistent compilation cache on disk).  Safe to call from several threads: a
     program another thread is compiling is waited for, not compiled twice.
     """
-    shapes = tuple((x.shape, str(x.dtype)) for x in jax.tree_util.tree_leaves(args))
-    # The matmul precision is read at trace time (engine.precision's context): part of the key.
-    key = (static, varying, jax.tree_util.tree_structure(args), shapes, jax.local_device_count(),
-           jax.config.jax_default_matmul_precision)
+    key = _key(static, varying, args)
     with _LOCK:
         entry = _COMPILED.get((key, optimize))
         mine = entry is None
@@ -148,6 +145,30 @@ def compiled(static: Static, varying, *args, optimize: str = "run", before_compi
     return entry.result(), True
 
 
+def _key(static: Static, varying, args) -> tuple:
+    """Everything that shapes a batch program."""
+    shapes = tuple((x.shape, str(x.dtype)) for x in jax.tree_util.tree_leaves(args))
+    # The matmul precision is read at trace time (engine.precision's context): part of the key.
+    return (static, varying, jax.tree_util.tree_structure(args), shapes, jax.local_device_count(),
+            jax.config.jax_default_matmul_precision)
+
+
+def _name(static: Static, key: tuple) -> str | None:
+    """The program's file name in the compile cache (``compile_cache.program_key``)."""
+    return compile_cache.program_key(static.layout._key(), static[1:], key[1:])
+
+
+def is_cached(static: Static, varying, *args) -> bool:
+    """Whether the program for these arguments needs no tracing: compiled in this process, or
+    exported in the compile cache (XLA's compile of it then reads JAX's cache: ~1 s, not a cold
+    compile)."""
+    key = _key(static, varying, args)
+    with _LOCK:
+        if any(k == key for k, _ in _COMPILED):
+            return True
+    return compile_cache.has_program(_name(static, key))
+
+
 class ChunkProgram:
     """A compiled batch program, run in segments of steps: ``program(stacked, params, slots)``.
 
@@ -159,6 +180,7 @@ class ChunkProgram:
 
     SEGMENT_S = 1.0
     FIRST_SEGMENT = 64  # steps
+    traced = False  # traced and compiled cold by this process (not read back from the compile cache)
 
     def __init__(self, executable, carry_avals, carry_sharding=None):
         self.executable = executable
@@ -203,7 +225,7 @@ def _build(static: Static, varying, args, key, optimize: str) -> ChunkProgram:
     leaves, tree = jax.tree_util.tree_flatten(args)
     n_args = len(leaves)
     shard = _io_shardings(len(jax.tree_util.tree_leaves(args[0])), n_args)
-    name = compile_cache.program_key(static.layout._key(), static[1:], key[1:])
+    name = _name(static, key)
 
     def export():  # traced only when the cache has no file of this name
         start = _start(static, varying)
@@ -226,9 +248,12 @@ def _build(static: Static, varying, args, key, optimize: str) -> ChunkProgram:
         ins, outs = shard[0](len(carry_leaves)), shard[1]
         return jax.export.export(jax.jit(_per_device(flat, ins, outs), in_shardings=ins, out_shardings=outs))(*spec)
 
+    traced = not compile_cache.has_program(name)
     exported = compile_cache.exported_program(name, export)
     carry_avals = exported.in_avals[n_args:-2]
-    return _program(exported, (*leaves, *carry_avals, np.bool_(True), np.int32(0)), carry_avals, shard, optimize)
+    program = _program(exported, (*leaves, *carry_avals, np.bool_(True), np.int32(0)), carry_avals, shard, optimize)
+    program.traced = traced  # a cold compile: the rates keep its time apart from warm ones
+    return program
 
 
 def _per_device(flat, ins, outs):

@@ -13,6 +13,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from . import rates
 from ._mjx import mjx
 from .config import Config
 
@@ -57,17 +58,33 @@ def sim_bytes(model: mjx.Model, dtype) -> int:
                                  for x in jax.tree_util.tree_leaves(data)))
 
 
-def chunk_len(cfg: Config, n_points: int, per_sim: int) -> int:
-    """Batch length of a group: the platform's size, capped by the memory budget.
+def chunk_len(cfg: Config, n_points: int, per_sim: int, steps_per_point: float = 0.0) -> int:
+    """Batch length of a group: the platform's size, capped by the memory budget and by time.
 
     An explicit ``sim.chunk_size`` is kept even for a small grid (padded), so a point's result
     does not depend on how many others share its run.  'auto' splits the grid into equal chunks
-    no larger than the platform's size and the budget (270 points on CPU: 2 x 135, not 256 + 14
-    padded to 256).  Chunks are multiples of the local device count: a sharded batch splits evenly.
+    no larger than the platform's size, the budget and ``time_cap`` (270 points on CPU: 2 x 135,
+    not 256 + 14 padded to 256).  Chunks are multiples of the local device count: a sharded
+    batch splits evenly.
     """
     n_dev = jax.local_device_count()
     if cfg.sim.chunk_size != "auto":
         return math.ceil(chunk_size(cfg) / n_dev) * n_dev
-    cap = max(n_dev, min(chunk_size(cfg), memory_budget(cfg) // max(per_sim, 1)))
+    cap = max(n_dev, min(chunk_size(cfg), memory_budget(cfg) // max(per_sim, 1), time_cap(cfg, steps_per_point)))
     size = math.ceil(n_points / math.ceil(n_points / cap))
     return math.ceil(size / n_dev) * n_dev
+
+
+def time_cap(cfg: Config, steps_per_point: float) -> int:
+    """Most simulations of ``steps_per_point`` steps a chunk may hold to last about
+    ``sim.chunk_seconds`` at the rate last measured on this machine (``rates``; its conservative
+    default before any run): an interrupted run then loses at most that much work.
+
+    Off (no cap) under ``jax.distributed``, where every process must chunk alike and each
+    measures its own rate.
+    """
+    if cfg.sim.chunk_seconds == "off" or steps_per_point <= 0 or jax.process_count() > 1:
+        return 2**62
+    dev = jax.local_devices()[0]
+    rate = rates.lookup(jax.default_backend(), dev.device_kind, chunk_size(cfg), cfg.backend)[0]
+    return max(1, int(cfg.sim.chunk_seconds * rate / steps_per_point))

@@ -53,22 +53,34 @@ def plot(args) -> int:
 
 
 def tidy(ds):
-    """One row per point: the swept coordinates, then every variable (a column per label of an extra dim)."""
+    """One row per point: the swept coordinates, then every variable (a column per label of an extra dim),
+    coded variables (outcome, reason) by their names, and the weight the lift is compared with."""
+    import numpy as np
     import pandas as pd
 
     point_dims = [d for d in ds["valid"].dims]
     columns = {}
+
+    def series(da):  # a single point (a config without a sweep) has no index: one row
+        return da.transpose(*point_dims).to_series() if point_dims else pd.Series([da.item()])
+
     for name, da in ds.data_vars.items():
-        if not set(point_dims) <= set(da.dims):
-            continue  # scalars (weight) and the pendulum curves are not per point
+        if not set(point_dims) <= set(da.dims) or name == "weight":
+            continue  # scalars (weight: below) and the pendulum curves are not per point
         extra = [d for d in da.dims if d not in point_dims]
-        if not extra:
-            columns[name] = da.transpose(*point_dims).to_series()
+        if "flag_values" in da.attrs and not extra:  # CF flags: the code's meaning, as a name
+            meanings = dict(zip(np.atleast_1d(da.attrs["flag_values"]).tolist(),
+                                [m.replace("_", " ") for m in str(da.attrs["flag_meanings"]).split()], strict=True))
+            columns[name] = series(da).map(meanings)
+        elif not extra:
+            columns[name] = series(da)
         elif len(extra) == 1:
             for label in da[extra[0]].values:
-                columns[f"{name}[{label}]"] = da.sel({extra[0]: label}).transpose(*point_dims).to_series()
+                columns[f"{name}[{label}]"] = series(da.sel({extra[0]: label}))
     frame = pd.DataFrame(columns)
-    return frame.reset_index()
+    if "weight" in ds:
+        frame["weight_N"] = float(ds["weight"])
+    return frame.reset_index() if point_dims else frame
 
 
 def export(args) -> int:

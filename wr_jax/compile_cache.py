@@ -115,6 +115,12 @@ def _program_file(key: str | None) -> Path | None:
     return None if where is None or key is None else where / "programs" / f"{key}.jaxexport"
 
 
+def has_program(key: str | None) -> bool:
+    """Whether the cache holds the exported program of ``key``."""
+    path = _program_file(key)
+    return path is not None and path.is_file()
+
+
 def load_program(key: str | None):
     """The exported program of ``key`` from the cache (None when absent, off, or unreadable)."""
     path = _program_file(key)

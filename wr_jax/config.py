@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import difflib
 import math
+from importlib import resources
 from pathlib import Path
 from typing import Any, Literal, get_origin
 
@@ -288,6 +289,14 @@ class Sim(_Frozen):
         "accelerator's memory, or a quarter of the host's RAM on a CPU (wr_jax.chunking.memory_budget)",
         json_schema_extra=NOT_SWEPT,
     )
+    host_memory_mb: float | Literal["auto"] = Field(
+        "auto", description="host memory a sweep's points may hold (MB): the design's index, the engine's per-point "
+        "bookkeeping and the gathered results; a larger sweep is refused before anything per point is made; auto: "
+        "half the host's available memory (wr_jax.grid.host_budget)", json_schema_extra=NOT_SWEPT)
+    chunk_seconds: float | Literal["off"] = Field(
+        30.0, description="with chunk_size auto, a chunk is cut to about this many seconds of simulation (at the "
+        "rate last measured on this machine), so an interrupted run loses at most that; off: the platform's size "
+        "alone (wr_jax.chunking.chunk_len)", json_schema_extra=NOT_SWEPT)
 
     @field_validator("compile_cache", mode="before")
     @classmethod
@@ -314,6 +323,19 @@ class Sim(_Frozen):
     def _chunk(cls, v):
         if v != "auto" and v < 1:
             raise ValueError(f"chunk_size {v} must be a positive integer or 'auto'")
+        return v
+
+    @field_validator("chunk_seconds", mode="before")
+    @classmethod
+    def _seconds_off(cls, v):
+        return "off" if v is False else v  # YAML reads a bare `off` as false
+
+    @field_validator("host_memory_mb", "chunk_seconds")
+    @classmethod
+    def _positive_or_word(cls, v, info):
+        if not isinstance(v, str) and not (math.isfinite(v) and v > 0):
+            word = "auto" if info.field_name == "host_memory_mb" else "off"
+            raise ValueError(f"{info.field_name} {v} must be a positive number or {word!r}")
         return v
 
     @field_validator("memory_budget_mb")
@@ -709,17 +731,19 @@ def load_with(path_or_name: str | Path, sets: list[str]) -> Config:
     return with_overrides(load(path_or_name), set_values(sets))
 
 
-# The configs shipped with the source (a checkout or an editable install).
-SHIPPED = Path(__file__).resolve().parents[1] / "configs"
+# The shipped configs: package data (``wr_jax/configs``, in a checkout a link to the top-level
+# ``configs/``), so an installed wheel has them as a checkout does.
+SHIPPED = Path(str(resources.files("wr_jax") / "configs"))
 
 
 def shipped(name: str | Path) -> Path:
-    """``name`` itself if it exists, else the shipped config of that name (``lift`` -> configs/lift.yaml)."""
+    """``name`` itself if it exists, else the shipped config of that name (``lift`` or ``configs/lift.yaml``
+    from any directory -> the package's configs/lift.yaml)."""
     path = Path(name)
     if path.exists():
         return path
     for candidate in (SHIPPED / path.name, SHIPPED / f"{path.name}.yaml"):
-        if candidate.is_file() and path.parent == Path("."):
+        if candidate.is_file() and path.parent in (Path("."), Path("configs")):
             return candidate
     return path
 

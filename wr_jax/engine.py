@@ -8,6 +8,7 @@ process of a ``jax.distributed`` run every P-th chunk, shows progress and keeps 
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import sys
 import time
@@ -23,7 +24,7 @@ from tqdm import tqdm
 from . import batch, compile_cache, cpu_devices, native, rates
 from . import config as config_mod
 from .config import Config
-from .grid import Axis, Design, as_design
+from .grid import Axis, Design, as_design, point_bytes
 from .groups import Group, group_params, make_groups, model_bytes
 
 
@@ -42,6 +43,7 @@ class RunInfo:
     platform: str = ""
     device_kind: str = ""
     compiles: int = 0  # programs compiled in this call (0 when all came from the cache)
+    cold_compiles: int = 0  # of which traced anew: none of them was in the compile cache
 
     @property
     def env_steps_per_s(self) -> float:
@@ -63,35 +65,51 @@ def precision(cfg: Config):
 # --dry-run's estimate of derivatives (docs/design.md, 2-core CPU): a tangent costs about two
 # primal runs, and the float64 jvp program compiles once (~120 s measured).
 TANGENT_COST, DERIVATIVE_COMPILE_S = 2.0, 120.0
-RESULT_BYTES_PER_POINT = 96  # the fixed experiment's statistics (float32); the others fewer
+# Past this many points the plan is made from a uniform sample of them (its counts scaled up):
+# an answer in about a second, with nothing per point of the whole design made.
+PLAN_EXACT_POINTS, PLAN_SAMPLE = 1_000_000, 65_536
 
 
 def plan(cfg: Config, design: Design | list[Axis]) -> dict:
     """What ``run`` would do, without simulating: sizes, chunking, memory, an estimate of the time."""
+    compile_cache.configure(cfg.sim.compile_cache)  # where its programs would be found
     design = as_design(design)
+    n, scale, part = design.n_points, 1.0, design
+    if n > PLAN_EXACT_POINTS:
+        pick = np.sort(np.random.default_rng(0).integers(0, n, PLAN_SAMPLE))
+        part, scale = Design(design.axes, design.rows(pick), design.sampled), n / PLAN_SAMPLE
     with precision(cfg):
         dtype = dtype_of(cfg)
-        groups = make_groups(cfg, design, dtype)
+        groups = make_groups(cfg, part, dtype)
         chunk_mb = max(g.size * model_bytes(g, dtype) for g in groups) / 2**20
-    steps = sum(int(g.n_steps.sum()) for g in groups)
+    steps = int(round(scale * sum(int(g.n_steps.sum()) for g in groups)))
+    chunks = sum(math.ceil(len(g.points) * scale / g.size) for g in groups)
     rate, compile_s, source = rates.lookup(jax.default_backend(), jax.local_devices()[0].device_kind,
                                            max(g.size for g in groups), cfg.backend)
-    estimate = len(groups) * compile_s + steps / rate
+    with precision(cfg):
+        cold = [g for g in groups if g.cfg.backend != "native" and not _is_cached(g, part, dtype)]
+    cold_s, cold_source = rates.cold_compile(jax.default_backend(), jax.local_devices()[0].device_kind, cfg.backend)
+    estimate = len(cold) * cold_s + (len(groups) - len(cold)) * compile_s + steps / rate
+    if cold:
+        source += f"; {len(cold)} program(s) not in the compile cache: a cold compile each ({cold_source})"
     if cfg.derivatives:
         estimate += DERIVATIVE_COMPILE_S + TANGENT_COST * len(cfg.derivatives) * steps / rate
         source += (f"; derivatives: {TANGENT_COST:g} runs a tangent + {DERIVATIVE_COMPILE_S:.0f} s compile, "
                    "a rule of thumb")
+    if scale != 1.0:
+        source += f"; counts from {PLAN_SAMPLE:,} sampled points"
     return {
-        "points": design.n_points,
+        "points": n,
         "compiled_groups": len(groups),
         "models": sum(len(g.models) for g in groups),
         "chunk_size": max(g.size for g in groups),
-        "chunks": sum(g.n_chunks for g in groups),
+        "chunks": chunks,
         "chunk_memory_mb": chunk_mb,
-        "result_memory_mb": design.n_points * RESULT_BYTES_PER_POINT / 2**20,
+        "result_memory_mb": n * point_bytes(design) / 2**20,
         "env_steps_max": steps,
         "estimate_s": estimate,
         "estimate_source": source,
+        "sampled": scale != 1.0,  # counts scaled up from PLAN_SAMPLE points
     }
 
 
@@ -115,7 +133,7 @@ def run(cfg: Config, design: Design | list[Axis], quiet: bool = False,
         flat, info = _run(cfg, as_design(design), quiet, store)
     if jax.process_index() == 0 and info.env_steps:
         rates.record(info.platform, info.device_kind, info.chunk_size, info.env_steps_per_s,
-                     info.compile_s if info.compiles else None, info.run_s, cfg.backend)
+                     info.compile_s if info.compiles else None, info.run_s, cfg.backend, cold=info.cold_compiles > 0)
     return flat, info
 
 
@@ -128,6 +146,10 @@ def _run(cfg: Config, design: Design, quiet: bool, store) -> tuple[dict[str, np.
     info = RunInfo(n_points=n, processes=nproc, devices=jax.local_device_count(), platform=jax.default_backend(),
                    device_kind=jax.local_devices()[0].device_kind)
     groups = make_groups(cfg, design, dtype)
+    old = store.previous_plan() if store is not None else None
+    if old is not None and cfg.sim.chunk_size == "auto" and [p for p, _ in old] == [len(g.points) for g in groups]:
+        for g, (_, size) in zip(groups, old, strict=True):
+            g.size = size
     info.chunk_size = max(g.size for g in groups)
     tasks = [(gi, c) for gi, g in enumerate(groups) for c in range(g.n_chunks)]
     if store is not None:
@@ -148,6 +170,7 @@ def _run(cfg: Config, design: Design, quiet: bool, store) -> tuple[dict[str, np.
         if programs:
             info.compile_s += time.perf_counter() - t
             info.compiles += sum(fresh for _, _, fresh in programs.values())
+            info.cold_compiles += sum(fresh and program.traced for _, program, fresh in programs.values())
         for gi, (_, program, _) in programs.items():
             mem = program.memory_analysis()
             if mem is not None:
@@ -276,13 +299,24 @@ def _compile_group(g: Group, design: Design, dtype, progress: _Progress):
     """(stacked models, compiled program, freshly compiled?) of a JAX group; its shapes are its
     chunks' (``_compile_groups`` runs several side by side)."""
     t = time.perf_counter()
-    stacked, varying = batch.stack_models([batch.cast(m, dtype) for m in g.models])
-    args = _device_args(g, design, _rows(g, 0)[1], dtype, stacked)
+    varying, args = _program_args(g, design, dtype)
+    stacked = args[0]
     program, fresh = batch.compiled(g.static, varying, *args, optimize=g.optimize,
                                     before_compile=lambda: progress.compiling(g.size, g.optimize))
     if fresh:
         progress.compiled(g.size, time.perf_counter() - t)
     return stacked, program, fresh
+
+
+def _program_args(g: Group, design: Design, dtype) -> tuple:
+    """(varying model leaves, a chunk's arguments on the device): what a group's program is shaped by."""
+    stacked, varying = batch.stack_models([batch.cast(m, dtype) for m in g.models])
+    return varying, _device_args(g, design, _rows(g, 0)[1], dtype, stacked)
+
+
+def _is_cached(g: Group, design: Design, dtype) -> bool:
+    varying, args = _program_args(g, design, dtype)
+    return batch.is_cached(g.static, varying, *args)
 
 
 def _run_group(gi: int, g: Group, design: Design, todo: list[int], dtype, info: RunInfo, results: dict, store,

@@ -166,6 +166,9 @@ def write(path: Path, film, fps: float) -> tuple[Path, int]:
     return path, n
 
 
+FILM_SUFFIXES = (".mp4", ".gif")
+
+
 def render(cfg, points: list[dict], out: str | Path | None = None, *, cameras=("side",), size=(480, 360),
            fps: float = 30.0, slow: float | None = None, duration: float | None = None,
            arrow_scale: float = 0.03) -> Film:
@@ -182,6 +185,9 @@ def render(cfg, points: list[dict], out: str | Path | None = None, *, cameras=("
     bad = [c for c in cameras if c not in CAMERA_NAMES]
     if bad or not cameras:
         raise config_mod.ConfigError(f"--camera {','.join(cameras)!r}: allowed are {', '.join(CAMERA_NAMES)}")
+    if out is not None and Path(out).suffix.lower() not in FILM_SUFFIXES:
+        raise config_mod.ConfigError(f"--out {str(out)!r}: a film is written as {' or '.join(FILM_SUFFIXES)} (by its "
+                                     f"suffix), not {Path(out).suffix or 'a name without a suffix'!r}")
     if min(size) < 16 or max(size) > 4096:
         raise config_mod.ConfigError(f"--size {size[0]}x{size[1]}: allowed are 16 to 4096 pixels a side")
     for name, v in (("--fps", fps), ("--slow", slow), ("--duration", duration), ("--arrow-scale", arrow_scale)):

@@ -9,6 +9,7 @@ where a range axis holds the drawn values themselves and a list axis its listed 
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
@@ -111,15 +112,33 @@ def index_grid(ax: list[Axis]) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Design:
-    """The points of a sweep: axes, and per point the index of its value on each axis."""
+    """The points of a sweep: axes, and per point the index of its value on each axis.
+
+    A full grid keeps only its axes (``table`` None): its size, and the index rows of any
+    points (:meth:`rows`), come from them, so a sweep's size and its guards cost nothing per
+    point.  A sampled design holds its drawn table.
+    """
 
     axes: list[Axis]
-    index: np.ndarray  # (n_points, n_axes) integers
+    table: np.ndarray | None = None  # (n_points, n_axes) integers; None: the full grid over ``axes``
     sampled: bool = False
 
     @property
     def n_points(self) -> int:
-        return len(self.index)
+        return size(self.axes) if self.table is None else len(self.table)
+
+    def rows(self, points: np.ndarray) -> np.ndarray:
+        """(len(points), n_axes) index rows of the given points."""
+        if self.table is not None:
+            return self.table[points]
+        shape = [len(a.values) for a in self.axes]
+        points = np.asarray(points, np.int64)
+        return np.stack(np.unravel_index(points, shape), axis=-1) if shape else np.zeros((len(points), 0), np.int64)
+
+    @cached_property
+    def index(self) -> np.ndarray:
+        """Every point's index row (made on first use: n_points x n_axes integers)."""
+        return index_grid(self.axes) if self.table is None else self.table
 
     @cached_property
     def arrays(self) -> tuple[np.ndarray, ...]:
@@ -129,15 +148,62 @@ class Design:
 
 def as_design(design: Design | list[Axis]) -> Design:
     """A Design; a plain list of axes stands for the full grid over them."""
-    return design if isinstance(design, Design) else Design(list(design), index_grid(design))
+    return design if isinstance(design, Design) else Design(list(design))
+
+
+# Host bytes a point costs while a sweep runs, besides its chunk: its index row (8 B an axis),
+# the engine's bookkeeping (group position, model slot, step count and their sort: 40 B), and the
+# gathered statistics, twice (the per-point arrays, and the copy netCDF writes): the fixed
+# experiment's 24 float32 values, the largest.  The 10^6-point sweep (configs/million.yaml) grew
+# by ~150 MB over a 270-point one (benchmarks/README.md), inside this estimate's 248 MB.
+POINT_BOOKKEEPING_BYTES = 40
+RESULT_BYTES_PER_POINT = 96
+
+
+def point_bytes(design: Design) -> int:
+    """Host bytes per point of ``design`` beyond the chunk in flight (an upper estimate)."""
+    return 8 * len(design.axes) + POINT_BOOKKEEPING_BYTES + 2 * RESULT_BYTES_PER_POINT
+
+
+def host_budget(cfg: Config) -> tuple[int, str]:
+    """(bytes, where the number comes from) the points of a sweep may hold on the host."""
+    if cfg.sim.host_memory_mb != "auto":
+        return int(cfg.sim.host_memory_mb * 2**20), "sim.host_memory_mb"
+    return available_memory() // 2, "half the host's available memory"
+
+
+def available_memory() -> int:
+    """Bytes the host can give without swapping (MemAvailable; all physical memory where unknown)."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+
+
+def check_memory(cfg: Config, design: Design) -> None:
+    """Refuse, before anything per point is made, a sweep whose points would not fit the host budget."""
+    need = design.n_points * point_bytes(design)
+    budget, source = host_budget(cfg)
+    if need > budget:
+        raise ConfigError(
+            f"sweep: {design.n_points:,} points need ~{_size(need)} of host memory ({point_bytes(design)} B a point: "
+            f"index, bookkeeping, results), more than the budget of {_size(budget)} ({source}); sweep fewer "
+            "points, split the sweep into several configs, or raise sim.host_memory_mb")
+
+
+def _size(n: int) -> str:
+    return f"{n / 2**30:.1f} GB" if n >= 2**30 else f"{n / 2**20:.0f} MB"
 
 
 def design(cfg: Config) -> Design:
     """The points ``cfg`` asks for: the full grid, or ``sampling.samples`` drawn points."""
     s = cfg.sampling
     if s.method == "grid":
-        ax = axes(cfg)
-        return Design(ax, index_grid(ax))
+        return Design(axes(cfg))
     pairs = checked_axes(cfg, sampled=True)
     if not pairs:
         raise ConfigError(f"sampling.method {s.method!r}: the sweep has no axes to sample")

@@ -105,7 +105,7 @@ def make_groups(cfg: Config, design: Design, dtype) -> list[Group]:
             for pos in (np.arange(b, min(b + _BLOCK, len(g.points))) for b in range(0, len(g.points), _BLOCK))])
         order = np.argsort(-n_steps, kind="stable")  # similar horizons share a chunk
         g.points, g.slots, g.n_steps = g.points[order], g.slots[order], n_steps[order]
-        g.size = chunk_len(g.cfg, len(g.points), model_bytes(g, dtype))
+        g.size = chunk_len(g.cfg, len(g.points), model_bytes(g, dtype), float(g.n_steps.mean()))
         g.optimize = optimization(g.cfg, int(g.n_steps.sum()))
     return list(groups.values())
 
@@ -153,7 +153,8 @@ def group_params(g: Group, design: Design, pos: np.ndarray) -> RunParams:
     out = None
     for s in np.unique(slots):
         here = np.nonzero(slots == s)[0]
-        columns = {design.axes[i].key: values[design.index[pts[here], i]] for i, values in g.per_point.items()}
+        rows = design.rows(pts[here])
+        columns = {design.axes[i].key: values[rows[:, i]] for i, values in g.per_point.items()}
         p = run_params(g.cfgs[s], columns, len(here))
         if out is None:
             out = jax.tree.map(lambda x: np.empty((len(pos), *x.shape[1:]), x.dtype), p)

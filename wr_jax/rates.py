@@ -47,8 +47,11 @@ def _load(p: Path) -> dict:
 
 
 def record(platform: str, device_kind: str, chunk_size: int, env_steps_per_s: float, compile_s: float | None,
-           run_s: float, backend: str = "exact") -> None:
-    """Keep this run's rate (and its compile time, when it compiled) for the machine and chunk size."""
+           run_s: float, backend: str = "exact", cold: bool = False) -> None:
+    """Keep this run's rate (and its compile time, when it compiled) for the machine and chunk size.
+
+    ``cold``: the compile traced its program (none in the compile cache); its time is kept apart
+    (``cold_compile_s``), since a warm compile reads the cache and takes a fraction of it."""
     p = path()
     if p is None or run_s < MIN_RUN_S or not env_steps_per_s > 0:
         return
@@ -56,7 +59,7 @@ def record(platform: str, device_kind: str, chunk_size: int, env_steps_per_s: fl
     entry = data.setdefault(machine(platform, device_kind, backend), {})
     entry[str(_bucket(chunk_size))] = {"env_steps_per_s": env_steps_per_s, "date": time.strftime("%Y-%m-%d")}
     if compile_s:
-        entry["compile_s"] = compile_s
+        entry["cold_compile_s" if cold else "compile_s"] = compile_s
     try:
         p.parent.mkdir(parents=True, exist_ok=True)
         tmp = p.with_suffix(f".{os.getpid()}.tmp")
@@ -82,3 +85,13 @@ def lookup(platform: str, device_kind: str, chunk_size: int, backend: str = "exa
     return (rate["env_steps_per_s"], compile_s,
             f"measured here at chunk {near} on {rate['date']}: {rate['env_steps_per_s']:,.0f} env-steps/s, "
             f"{compile_s:.1f} s a compile")
+
+
+def cold_compile(platform: str, device_kind: str, backend: str = "exact") -> tuple[float, str]:
+    """(seconds, where from) of a compile with nothing in the cache on this machine: the last one
+    measured, else ``DEFAULT``'s."""
+    p = path()
+    entry = _load(p).get(machine(platform, device_kind, backend), {}) if p is not None else {}
+    if "cold_compile_s" in entry:
+        return entry["cold_compile_s"], f"{entry['cold_compile_s']:.1f} s, the last cold compile measured here"
+    return DEFAULT["compile_s"], f"{DEFAULT['compile_s']:.0f} s, no cold compile measured here yet"

@@ -43,13 +43,13 @@ def _readings_first(default: str, options: list[str]) -> list[str]:
 
 
 def _configs(quick: bool) -> dict[str, config_mod.Config]:
-    lift = config_mod.load("configs/lift.yaml")
-    height = config_mod.load("configs/height.yaml")
-    roll = config_mod.load("configs/roll.yaml")
-    conv_dt = config_mod.load("configs/convergence_dt.yaml")
-    conv_strips = config_mod.load("configs/convergence_strips.yaml")
+    lift = config_mod.load("lift")
+    height = config_mod.load("height")
+    roll = config_mod.load("roll")
+    conv_dt = config_mod.load("convergence_dt")
+    conv_strips = config_mod.load("convergence_strips")
     # The Table I robot in pitch (its COM, no tail, pace): paper §VII's "pitch is unstable".
-    pitch = config_mod.with_overrides(config_mod.load("configs/pitch.yaml"),
+    pitch = config_mod.with_overrides(config_mod.load("pitch"),
                                       {"pitch.trajectories": [], "robot.tail.length": 0.0})
     w = lift.water
     readings = {"water.hydrostatic": _readings_first(w.hydrostatic, HYDROSTATIC),

@@ -66,6 +66,7 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | 
     cfg = config_mod.load(config_or_path)
     compile_cache.configure(cfg.sim.compile_cache)  # before any compile, the reduced model's included
     design = grid.design(cfg)
+    grid.check_memory(cfg, design)  # before anything per point is made
     if out is None:
         return _simulate(cfg, design, None, quiet, resume)
     with store.folder_lock(out) as out:

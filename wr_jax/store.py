@@ -100,6 +100,17 @@ class ChunkStore:
     def manifest(self) -> Path:
         return self.dir / "manifest.json"
 
+    def previous_plan(self) -> list[list[int]] | None:
+        """The chunk plan of the unfinished run being resumed (None: no such run).  A resumed run
+        with ``sim.chunk_size: auto`` takes it, so that rates measured since (``chunking.time_cap``)
+        do not change how the rest is cut."""
+        if not (self.resume and self.manifest.exists()):
+            return None
+        try:
+            return json.loads(self.manifest.read_text())["chunk_plan"]
+        except (OSError, ValueError, KeyError):
+            return None
+
     def open(self, plan: list[list[int]]) -> None:
         """Check an earlier unfinished run against this one; note its finished chunks."""
         n_chunks = sum(-(-points // size) for points, size in plan)

@@ -242,6 +242,7 @@ def _checked(args):
     if n > MAX_POINTS and not args.yes:
         raise config_mod.ConfigError(
             f"sweep: the sweep has {n:,} points, more than the limit of {MAX_POINTS:,}; pass --yes to run it")
+    grid.check_memory(cfg, design)
     out = Path(args.out) if args.out else Path("sweeps") / cfg.name
     _check_writable(out)
     if (out / "results.nc").exists() and not (args.force or args.dry_run or args.resume):
@@ -263,7 +264,8 @@ def _dry_run(cfg, design, out: Path) -> None:
     print(f"{cfg.name}: {p['points']:,} {how} over {over}; "
           f"{p['compiled_groups']} compiled program(s), {p['models']} model(s); "
           f"{p['chunks']} chunk(s) of up to {p['chunk_size']} (~{p['chunk_memory_mb']:.0f} MB each); "
-          f"results ~{p['result_memory_mb']:.1f} MB; at most {p['env_steps_max']:,} env-steps; "
+          f"points ~{p['result_memory_mb']:.1f} MB; {'about' if p['sampled'] else 'at most'} "
+          f"{p['env_steps_max']:,} env-steps; "
           f"estimate {p['estimate_s']:.0f} s ({p['estimate_source']}); output {out}/")
 
 
