@@ -37,7 +37,8 @@ def sweep(config: str, out: Path, *args: str, env: dict | None = None, cwd: Path
         stdout, stderr = so.read().decode(), se.read().decode()
     if proc.returncode != 0:
         raise RuntimeError(f"{config} {args} failed:\n{stderr[-3000:]}")
-    return {"wall_s": wall, "peak_rss_mb": usage.ru_maxrss / 1024, "stdout": stdout.strip().splitlines()[-2:]}
+    lines = stdout.strip().splitlines()  # the summary line first, the files written last
+    return {"wall_s": wall, "peak_rss_mb": usage.ru_maxrss / 1024, "stdout": lines[:1] + lines[-1:]}
 
 
 def _dataset(out: Path) -> xr.Dataset:

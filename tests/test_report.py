@@ -113,3 +113,20 @@ def test_report_films_are_made_and_listed(tmp_path):
     made = report.make_films(cfgs, tmp_path, size=(64, 48), duration=0.03, log=lambda m: None)
     assert [f["path"] for f in made] == [f"films/{name}" for name, *_ in report.FILMS]
     assert all((tmp_path / f["path"]).stat().st_size > 1000 for f in made)
+
+
+def test_the_quick_report_flags_verdicts_its_coarse_grids_move(tmp_path, monkeypatch):
+    full = tmp_path / "report.md"
+    full.write_text("| claim | reading | paper | ours | rule | verdict | cause |\n|---|---|---|---|---|---|---|\n"
+                    "| weight from ~7 Hz | stroke | 7 | 7.7 | within 1 Hz | agree | |\n"
+                    "| roll \\|theta\\| small | - | 1e-3 | 2e-3 | within 20% | differ | x |\n")
+    assert report.full_verdicts(full) == {("weight from ~7 Hz", "stroke"): "agree",
+                                          ("roll |theta| small", "-"): "differ"}
+    rows = [{"claim": "weight from ~7 Hz", "reading": "stroke", "verdict": "partial"},
+            {"claim": "roll |theta| small", "reading": "-", "verdict": "differ"},
+            {"claim": "a new claim", "reading": "-", "verdict": "agree"}]
+    monkeypatch.setattr(report, "FULL_REPORT", full)
+    text = "\n".join(report._quick_caveat(rows))
+    assert "This is the quick report" in text and "the reference" in text
+    assert "1 of 2 rows differ (1 rows have no counterpart there)" in text
+    assert "| weight from ~7 Hz | stroke | partial | agree |" in text and "theta" not in text.split("|---|")[-1]

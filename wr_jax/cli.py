@@ -116,7 +116,13 @@ def info(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
+    from . import interrupt
+
+    with interrupt.handled("wr-jax"):  # before the heavy imports: a Ctrl-C is one line and exit 130
+        return _main(sys.argv[1:] if argv is None else list(argv))
+
+
+def _main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(prog="wr-jax", description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--version", action="version", version=f"wr_jax {_version()}")
     sub = ap.add_subparsers(dest="command",

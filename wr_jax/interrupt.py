@@ -17,6 +17,7 @@ once the chunk in flight returns.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import sys
@@ -26,10 +27,25 @@ EXIT_STATUS = 130  # 128 + SIGINT, the shell's convention
 _STATE: dict = {"prog": "wr-jax", "saved": None}
 
 
-def install(prog: str) -> None:
-    """Handle SIGINT from now on: ``PROG: interrupted; <what was saved>`` and exit 130."""
+def install(prog: str):
+    """Handle SIGINT from now on: ``PROG: interrupted; <what was saved>`` and exit 130; the handler before."""
     _STATE.update(prog=prog, saved=None)
-    signal.signal(signal.SIGINT, _handler)
+    return signal.signal(signal.SIGINT, _handler)
+
+
+@contextlib.contextmanager
+def handled(prog: str):
+    """:func:`install` for the block, then the handler before it back (a command line called from
+    Python, e.g. by a test, leaves its caller's Ctrl-C as it was)."""
+    if threading.current_thread() is not threading.main_thread():  # only the main thread handles signals
+        yield
+        return
+    before = install(prog)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, before)
+        _STATE["saved"] = None
 
 
 def report_saved(describe) -> None:

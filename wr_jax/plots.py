@@ -29,6 +29,8 @@ def lift_map(ds: xr.Dataset, path: Path | None = None):
     lift, note = _first_of_other_axes(ds["lift"], {"height", "frequency", "footpad"})
     pads = list(lift["footpad"].values) if "footpad" in lift.dims else [None]
     freqs = list(lift["frequency"].values) if "frequency" in lift.dims else [None]
+    if len(freqs) > MAX_CURVES:
+        return _lift_as_map(ds, lift, pads, note, path)
     fig, axes = plt.subplots(1, len(pads), figsize=(5.2 * len(pads), 4.2), sharey=True, squeeze=False)
     colors = plt.cm.viridis(np.linspace(0, 0.95, len(freqs)))
     h_mm = lift["height"].values * 1e3
@@ -46,6 +48,37 @@ def lift_map(ds: xr.Dataset, path: Path | None = None):
     if note:
         fig.suptitle(note, fontsize=9)
     fig.tight_layout()
+    return _save(fig, path)
+
+
+# Past this many frequencies the lift map is drawn as a map (a legend would cover the panel).
+MAX_CURVES = 10
+
+
+def _lift_as_map(ds: xr.Dataset, lift: xr.DataArray, pads: list, note: str, path: Path | None):
+    """A dense lift study as a map over (COM height, frequency) per footpad, with a colour bar, the
+    weight's contour (dashed) and the best height at each frequency (white)."""
+    fig, axes = plt.subplots(1, len(pads), figsize=(5.6 * len(pads), 4.4), sharey=True, squeeze=False)
+    finite = lift.values[np.isfinite(lift.values)]
+    norm = plt.Normalize(finite.min(), finite.max()) if finite.size else None
+    h_mm, f = lift["height"].values * 1e3, lift["frequency"].values
+    weight = ds.attrs["weight_N"]
+    for ax, pad in zip(axes[0], pads, strict=True):
+        panel = (lift.sel(footpad=pad) if pad is not None else lift).transpose("frequency", "height")
+        mesh = ax.pcolormesh(h_mm, f, panel.values, shading="nearest", cmap="viridis", norm=norm)
+        v = panel.values
+        if np.isfinite(v).any() and np.nanmin(v) < weight < np.nanmax(v):
+            ax.contour(h_mm, f, v, levels=[weight], colors="k", linestyles="--", linewidths=1)
+        ok = np.isfinite(v).any(axis=1)
+        best = np.where(ok, h_mm[np.argmax(np.where(np.isfinite(v), v, -np.inf), axis=1)], np.nan)
+        ax.plot(best, f, color="w", lw=1.2, label="best height")
+        ax.set_xlabel("COM height above the water (mm)")
+        ax.set_title(f"{pad} footpad" if pad is not None else "lift")
+    axes[0][0].set_ylabel("crank frequency (Hz)")
+    axes[0][-1].legend(fontsize=8, loc="upper right", title=f"dashed: weight {weight:.3f} N", title_fontsize=8)
+    fig.colorbar(mesh, ax=axes[0].tolist(), label="mean lift, four legs (N)")
+    if note:
+        fig.suptitle(note, fontsize=9)
     return _save(fig, path)
 
 

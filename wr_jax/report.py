@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 import time
 from pathlib import Path
@@ -246,7 +247,10 @@ def write_markdown(rows, extra: dict, path: Path):
     for r in rows:
         lines.append(_table_row(r[k] for k in ("claim", "reading", "paper", "ours", "rule", "verdict", "cause")))
     lines += ["", f"{tally['agree']} agree, {tally['partial']} partial, {tally['differ']} differ of {len(counted)} "
-              "counted rows (derived rows are not counted).", "", "## Readings of the folded pad"]
+              "counted rows (derived rows are not counted)."]
+    if extra["quick"]:
+        lines += ["", *_quick_caveat(rows)]
+    lines += ["", "## Readings of the folded pad"]
     _gain_table(extra["measures"]["gain"], lines)
     lines += ["", "## Readings of the roll criterion (§VI)", "",
               "Pendulum minimum inertia (kg m^2) at the ends of the swept range for each f_max and each unit of the "
@@ -288,6 +292,46 @@ def write_markdown(rows, extra: dict, path: Path):
              "| claim | reading | paper | ours | verdict |", "|---|---|---|---|---|"]
     short += [_table_row(r[k] for k in ("claim", "reading", "paper", "ours", "verdict")) for r in rows]
     path.with_name("summary.md").write_text("\n".join(short) + "\n")
+
+
+# The full report, the reference a quick one is read against (in a source checkout).
+FULL_REPORT = Path(__file__).resolve().parents[1] / "docs" / "report.md"
+
+
+def full_verdicts(path: Path | None = None) -> dict[tuple[str, str], str]:
+    """{(claim, reading): verdict} of the full report's claims table (``FULL_REPORT``; empty where it
+    is not at hand)."""
+    try:
+        text = (path or FULL_REPORT).read_text()
+    except OSError:
+        return {}
+    out = {}
+    for line in text.splitlines():
+        cells = [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", line)[1:-1]]
+        if len(cells) == 7 and cells[5] in ("agree", "partial", "differ", "derived"):
+            out[cells[0], cells[1]] = cells[5]
+    return out
+
+
+def _quick_caveat(rows) -> list[str]:
+    """The quick report's small print: its grids are coarse, the full report is the reference, and
+    which verdicts the coarse grids move."""
+    full = full_verdicts()
+    lines = ["**This is the quick report**: coarse grids and short averaging windows, a check that runs in "
+             "minutes. The full report (`python -m wr_jax.report`, docs/report.md) is the reference; a coarse "
+             "grid can move a verdict."]
+    if not full:
+        return lines + ["", "(The full report's verdicts are not at hand here: docs/report.md of a source "
+                        "checkout; no verdict is compared.)"]
+    moved = [(r, full[r["claim"], r["reading"]]) for r in rows
+             if (r["claim"], r["reading"]) in full and full[r["claim"], r["reading"]] != r["verdict"]]
+    missing = sum((r["claim"], r["reading"]) not in full for r in rows)
+    lines += ["", f"Against the full report's verdicts (docs/report.md): {len(moved)} of {len(rows) - missing} rows "
+              "differ" + (f" ({missing} rows have no counterpart there)" if missing else "") + (":" if moved else ".")]
+    if moved:
+        lines += ["", "| claim | reading | quick | full |", "|---|---|---|---|"]
+        lines += [_table_row((r["claim"], r["reading"], r["verdict"], v)) for r, v in moved]
+    return lines
 
 
 def _finished(cfg: config_mod.Config, out: Path) -> xr.Dataset | None:

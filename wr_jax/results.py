@@ -153,8 +153,12 @@ def write(ds: xr.Dataset, path: Path) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(path.suffix + ".tmp")
-    ds.to_netcdf(tmp, engine="h5netcdf")
-    os.replace(tmp, path)
+    try:
+        ds.to_netcdf(tmp, engine="h5netcdf")
+        os.replace(tmp, path)
+    except BaseException:  # a full disk, a fault: no partial file left behind
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def summary(ds: xr.Dataset) -> str:

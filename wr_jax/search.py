@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -71,7 +72,9 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | 
         return _simulate(cfg, design, None, quiet, resume)
     with store.folder_lock(out) as out:
         if resume and (out / "results.nc").exists():
-            return finished(cfg, out)
+            ds = finished(cfg, out)
+            shutil.rmtree(out / "chunks", ignore_errors=True)  # left by a run stopped while it cleaned up
+            return ds
         ds = _simulate(cfg, design, out, quiet, resume)
         if jax.process_index() == 0:
             _write(cfg, ds, out, explorer)

@@ -190,6 +190,7 @@ def make_folder(out: str | Path) -> Path:
 def folder_lock(out: str | Path):
     """The output folder for this run alone while the block runs (process 0 holds it for a
     distributed run); a folder another live run holds is a ``ConfigError`` naming that run."""
+    created = not Path(out).exists()
     out = make_folder(out)
     if jax.process_index() != 0:
         yield out
@@ -206,6 +207,13 @@ def folder_lock(out: str | Path):
         owner = {"pid": os.getpid(), "host": socket.gethostname(), "since": datetime.now(UTC).isoformat("T", "seconds")}
         _atomic(out / OWNER, lambda f: f.write(json.dumps(owner).encode()))
         yield out
+    except BaseException:
+        # A folder this run made goes again if the run failed before writing into it (bad input
+        # found late, e.g. a device setting): nothing is half-written.  Removed while the lock is
+        # held, so no other run is inside it.
+        if created and set(os.listdir(out)) <= {LOCK, OWNER}:
+            shutil.rmtree(out, ignore_errors=True)
+        raise
     finally:
         (out / OWNER).unlink(missing_ok=True)
         lock.release()
@@ -222,8 +230,12 @@ def _owner(out: Path) -> str:
 def _atomic(path: Path, write) -> None:
     """Write through a hidden temporary file, flushed to disk, then renamed over ``path``."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "wb") as f:
-        write(f)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "wb") as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:  # a full disk, a fault: no partial file left behind
+        tmp.unlink(missing_ok=True)
+        raise

@@ -6,7 +6,13 @@ distributed runtime cannot start.
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # before any other import: a Ctrl-C from the first moment is one line (wr_jax.interrupt)
+    from wr_jax import interrupt as _interrupt
+
+    _interrupt.install("wr_jax.sweep")
+
 import argparse
+import errno
 import os
 import sys
 import time
@@ -132,7 +138,7 @@ def highlights(ds) -> list[str]:
         elif exp == "fixed":  # a single point, or axes without the lift map's two
             lift = ds["lift"].sel(at).values
             span = (f"{np.nanmin(lift):.4g}-{np.nanmax(lift):.4g} N over {lift.size} runs" if lift.size > 1
-                    else f"{float(lift):.4g} N")
+                    else f"{lift.ravel()[0]:.4g} N")
             lines.append(f"{pad or 'lift'}: " + (f"lift {span}" if np.isfinite(lift).any() else "no valid run"))
         elif exp == "vertical" and "frequency" in dims:
             sh = ds["steady_height"].sel(at)
@@ -270,7 +276,11 @@ def _dry_run(cfg, design, out: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    interrupt.install(PROG)  # first: a Ctrl-C while JAX imports or XLA compiles is one line and exit 130
+    with interrupt.handled(PROG):  # first: a Ctrl-C while JAX imports or XLA compiles is one line and exit 130
+        return _main(argv)
+
+
+def _main(argv: list[str] | None) -> int:
     args = _parser().parse_args(argv)
     try:
         cfg, design, out, dist = _checked(args)
@@ -301,6 +311,12 @@ def main(argv: list[str] | None = None) -> int:
                             progress=not args.quiet, explorer=not args.no_explorer)
     except config_mod.ConfigError as err:
         return _error(err)
+    except OSError as err:
+        if err.errno not in (errno.ENOSPC, errno.EDQUOT):
+            raise
+        print(f"{PROG}: error: {err.strerror} writing {err.filename or out}; {_saved(out)} once space is free",
+              file=sys.stderr)  # the disk filled: nothing half-written is kept, so say it in one line
+        return 1
     except Exception as err:  # a fault after (or while) simulating: say what is kept and how to go on
         traceback.print_exc()
         print(f"{PROG}: error: {type(err).__name__}: {err}; {_saved(out)}", file=sys.stderr)
