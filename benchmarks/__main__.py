@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .suite import run_suite, write_result
+from .files import write_result
+from .suite import run_suite
 
 
 def main(argv=None) -> int:

@@ -23,7 +23,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from .suite import write_result
+from .files import extract, write_result
 
 ROOT = Path(__file__).resolve().parents[1]
 CHILD = """
@@ -36,15 +36,6 @@ r = roofline.measure({batch}, {steps}, log=lambda m: None)
 print(json.dumps({{k: r[k] for k in ("device", "env_steps_per_s", "compile_s", "flops_per_env_step",
                                     "bytes_per_env_step")}}))
 """
-
-
-def extract(rev: str, dest: Path) -> Path:
-    """``wr_jax/`` and ``configs/`` of git revision ``rev`` written into ``dest`` (a baseline tree)."""
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "wr_jax", "configs"],
-                             check=True, capture_output=True).stdout
-    dest.mkdir(parents=True, exist_ok=True)
-    subprocess.run(["tar", "-x", "-C", str(dest)], input=archive, check=True)
-    return dest
 
 
 def measure(tree: Path, batch: int, steps: int) -> dict:

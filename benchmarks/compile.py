@@ -27,9 +27,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .ab import extract
+from .files import extract, write_result
 from .scale import sweep
-from .suite import write_result
 
 ROOT = Path(__file__).resolve().parents[1]
 ONE_POINT = "sim: {warmup_cycles: 0.5, average_cycles: 1}\nsweep: {frequency: [9.0]}\n"

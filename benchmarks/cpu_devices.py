@@ -20,7 +20,7 @@ import sys
 
 import numpy as np
 
-from .suite import write_result
+from .files import write_result
 
 CODE = ("import json; from benchmarks.suite import measure; "
         "print('RESULT' + json.dumps(measure({batch}, {steps}, backend={backend!r})))")

@@ -20,7 +20,7 @@ import numpy as np
 
 from wr_jax import config, engine, grid, optimize
 
-from .suite import write_result
+from .files import write_result
 
 
 def gradient(cfg) -> dict:

@@ -21,8 +21,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from .ab import extract
-from .suite import write_result
+from .files import extract, write_result
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_CASES = ["exact", "9162c05:minimal", "mjx-soft"]

@@ -39,7 +39,8 @@ from wr_jax.model import compile_model
 from wr_jax.params import run_params, static_of
 from wr_jax.signals import signals
 
-from .suite import measure, write_result
+from .files import write_result
+from .suite import measure
 
 PARTS = ("default", "lift", "height", "roll", "pitch", "speed")
 LIFT_FLOOR = 0.1

@@ -19,8 +19,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from .ab import extract
-from .suite import write_result
+from .files import extract, write_result
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_BASELINE = "1901942"  # the last commit before the guards (issue 35)
@@ -48,10 +47,11 @@ def run(args: list[str], cwd: Path, out: Path) -> dict:
         proc = subprocess.Popen([sys.executable, "-m", "wr_jax.sweep", "lift", "--out", str(out), *args], cwd=cwd,
                                 stdout=so, stderr=se, env={**os.environ, "PYTHONPATH": str(cwd)})
         _, status, usage = os.wait4(proc.pid, 0)
+        proc.returncode = os.waitstatus_to_exitcode(status)  # reaped here: Popen must not wait again
         wall = time.perf_counter() - t
         so.seek(0), se.seek(0)
         text = (so.read() + se.read()).decode().strip().splitlines()
-    return {"wall_s": wall, "peak_rss_mb": usage.ru_maxrss / 1024, "exit": os.waitstatus_to_exitcode(status),
+    return {"wall_s": wall, "peak_rss_mb": usage.ru_maxrss / 1024, "exit": proc.returncode,
             "said": text[-1][:240] if text else ""}
 
 

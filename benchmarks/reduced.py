@@ -17,7 +17,7 @@ import numpy as np
 
 from wr_jax import config, reduced
 
-from .suite import write_result
+from .files import write_result
 
 
 def grid(points: int):

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from wr_jax import config, film, traces
 
-from .suite import write_result
+from .files import write_result
 
 CASES = [((320, 240), ("side",)), ((480, 360), ("side",)), ((640, 480), ("side",)), ((480, 360), ("side", "front"))]
 

@@ -30,7 +30,8 @@ import jax
 from wr_jax import batch as wr_batch
 from wr_jax import config, engine, grid
 
-from .suite import _workload, write_result
+from .files import write_result
+from .suite import _workload
 
 # Data-sheet peaks (dense FP32 without tensor cores; HBM bandwidth): NVIDIA H100 SXM5 and H200 SXM.
 PEAKS = {"H100": {"bytes_per_s": 3.35e12, "flops": 67e12, "source": "H100 SXM5 data sheet"},

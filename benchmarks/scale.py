@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .suite import write_result
+from .files import write_result
 
 
 def sweep(config: str, out: Path, *args: str, env: dict | None = None, cwd: Path | None = None) -> dict:

@@ -13,7 +13,6 @@ import resource
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import jax
 import numpy as np
@@ -39,15 +38,6 @@ def _workload(batch: int, steps: int, overrides: dict | None = None, backend: st
                             "sim": {"chunk_size": batch, "warmup_cycles": cycles - 1, "average_cycles": 1}})
     cfg = config.with_overrides(cfg, overrides)
     return cfg.model_copy(update={"sweep": {"height": heights, "footpad": pads}})
-
-
-def write_result(res: dict, out: str | None, stem: str) -> Path:
-    """Write a result as JSON to ``out``, or to benchmarks/results/<stem>-<time>.json."""
-    path = Path(out) if out else Path("benchmarks/results") / f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}.json"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(res, indent=1))
-    print(f"wrote {path}")
-    return path
 
 
 def peak_rss_mb() -> float:

@@ -116,3 +116,11 @@ def test_reduced_benchmark_times_both_paths(tmp_path):
     assert res["points"] == res["frequencies"] * res["heights"] * 2 and res["points"] >= 300
     assert res["shared"]["run_s"] > 0 and res["per_point"]["run_s"] > 0
     assert max(res["difference"].values()) <= 1e-6
+
+
+def test_guards_benchmark_measures_a_refusal_in_a_child(tmp_path):
+    from benchmarks import guards
+
+    r = guards.run(guards.BILLION, guards.ROOT, tmp_path / "out")
+    assert r["exit"] == 2 and "2,000,000,000 points" in r["said"] and "pass --yes" in r["said"]
+    assert r["wall_s"] > 0 and r["peak_rss_mb"] > 0 and not (tmp_path / "out").exists()

@@ -150,3 +150,70 @@ def test_summary_labels_unset_axis_values():
     from wr_jax.sweep import _label
 
     assert [_label(v) for v in (None, float("nan"), 0.02, 7, "rigid")] == ["null", "null", "0.02", "7", "rigid"]
+
+
+def _run(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "wr_jax", *map(str, args)], capture_output=True, text=True,
+                          timeout=600, cwd=cwd)
+
+
+def test_a_config_without_a_sweep_runs_its_point_and_resume_reads_it_back(tmp_path):
+    import pandas as pd
+
+    path = _write(tmp_path, {"name": "one", "sim": {"warmup_cycles": 0.5, "average_cycles": 1}})
+    out = tmp_path / "out"
+    first = _run("sweep", path, "--out", out)
+    assert first.returncode == 0, first.stderr
+    assert "1 runs: 1 ok" in first.stdout and "lift: lift 0." in first.stdout
+    assert "weight compared with: 0.6046 N = (robot.mass 61.63 g + robot.tail.mass 0 g)" in first.stdout
+    ds = xr.load_dataset(out / "results.nc", engine="h5netcdf")
+    assert ds["lift"].dims == () and (out / "explorer.html").stat().st_size > 1000
+    assert '"point_dims":[]' in (out / "explorer.html").read_text()
+    again = _run("sweep", path, "--out", out, "--resume")
+    assert again.returncode == 0, again.stderr
+    assert "the run finished earlier (nothing to resume); 1 runs: 1 ok" in again.stdout
+    other = _run("sweep", path, "--out", out, "--resume", "--set", "run.frequency=9")
+    assert other.returncode == 2 and "holds a finished run of a different config (run.frequency: 7.0 -> 9.0)" \
+        in other.stderr
+    assert _run("export", out / "results.nc").returncode == 0
+    frame = pd.read_csv(out / "results.csv")
+    assert len(frame) == 1 and frame["reason"].tolist() == ["ok"] and frame["weight_N"].iloc[0] == pytest.approx(
+        0.6045903, rel=1e-6)
+
+
+def test_dense_sweeps_summarise_in_ranges_and_draw_a_map(tmp_path):
+    out = tmp_path / "dense"
+    proc = _run("sweep", "reduced_lift", "--out", out, "--yes", "--no-explorer",
+                "--sweep", "frequency={start: 5, stop: 13, num: 200}",
+                "--sweep", "height={start: 0.02, stop: 0.1, num: 50}")
+    assert proc.returncode == 0, proc.stderr
+    rigid = next(ln for ln in proc.stdout.splitlines() if ln.startswith("rigid:"))
+    assert "over 200 frequencies 5-13 Hz" in rigid and "carries the weight from 7.6" in rigid and len(rigid) < 200
+    from matplotlib import image
+
+    assert image.imread(out / "lift_map.png").shape[1] > 600
+    from wr_jax import plots
+
+    ds = xr.load_dataset(out / "results.nc", engine="h5netcdf")
+    fig = plots.lift_map(ds)
+    assert len(fig.axes) == 3 and not fig.axes[0].get_legend()  # two maps and a colour bar
+    assert fig.axes[1].get_legend().get_title().get_text().startswith("dashed: weight 0.605 N")
+    few = plots.lift_map(ds.isel(frequency=slice(0, 10)))
+    assert len(few.axes) == 2 and len(few.axes[1].get_legend().get_texts()) == 11  # 10 curves and the weight
+    csv = _run("export", out / "results.nc")
+    assert csv.returncode == 0 and "20,000 rows" in csv.stdout
+
+
+def test_malformed_command_line_yaml_is_one_line(tmp_path):
+    lift = Path(__file__).parents[1] / "configs" / "lift.yaml"
+    for args in (["--set", "sweep.height=[0.05,"], ["--sweep", "height={start: 0.03"]):
+        proc = _cli(lift, *args, "--dry-run")
+        assert proc.returncode == 2 and "is not a valid YAML value" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_the_report_finds_its_configs_from_any_directory(tmp_path, monkeypatch):
+    from wr_jax import report
+
+    monkeypatch.chdir(tmp_path)
+    cfgs = report._configs(quick=True)
+    assert cfgs["lift"].experiment == "fixed" and cfgs["height"].experiment == "vertical"

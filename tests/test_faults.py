@@ -74,6 +74,8 @@ def _sigint_after(delay: float, sweep_file, out) -> tuple[int, str]:
 
 
 def _ends_cleanly(rc: int, err: str) -> None:
+    if rc == -signal.SIGINT and not err:  # before the interpreter itself had started: the shell's 130, silently
+        return
     assert rc in (0, 130), (rc, err)
     assert "Traceback" not in err and "Exception ignored" not in err, err
     if rc == 130:  # one line, saying what was kept

@@ -208,3 +208,11 @@ def test_no_opengl_backend_is_one_line_and_exit_2():
                        timeout=120)
     assert r.returncode == 2, r.stderr
     assert r.stderr.count("\n") == 1 and "MUJOCO_GL=egl" in r.stderr
+
+
+def test_render_refuses_an_unknown_suffix(tmp_path):
+    for name in ("film.avi", "film"):
+        proc = subprocess.run([sys.executable, "-m", "wr_jax", "render", "lift", "--out", tmp_path / name],
+                              capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 2 and "a film is written as .mp4 or .gif" in proc.stderr, proc.stderr
+    assert list(tmp_path.iterdir()) == []
