@@ -105,7 +105,7 @@ def plan(cfg: Config, design: Design | list[Axis]) -> dict:
         "chunk_size": max(g.size for g in groups),
         "chunks": chunks,
         "chunk_memory_mb": chunk_mb,
-        "result_memory_mb": n * point_bytes(design) / 2**20,
+        "result_memory_mb": n * point_bytes(len(design.axes), design.sampled) / 2**20,
         "env_steps_max": steps,
         "estimate_s": estimate,
         "estimate_source": source,
@@ -272,7 +272,7 @@ def _compile_groups(groups: list[Group], which: list[int], design: Design, dtype
     workers = compile_threads(len(todo))
     if workers == 1:
         return {gi: one(gi) for gi in todo}
-    # A second Ctrl-C ends the wait at once; a compile in flight finishes before the process exits.
+    # A KeyboardInterrupt (the library's Ctrl-C) cancels the compiles not yet started.
     pool = ThreadPoolExecutor(workers, thread_name_prefix="wr_jax-compile")
     try:
         return dict(zip(todo, pool.map(one, todo), strict=True))

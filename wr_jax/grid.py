@@ -154,15 +154,18 @@ def as_design(design: Design | list[Axis]) -> Design:
 # Host bytes a point costs while a sweep runs, besides its chunk: its index row (8 B an axis),
 # the engine's bookkeeping (group position, model slot, step count and their sort: 40 B), and the
 # gathered statistics, twice (the per-point arrays, and the copy netCDF writes): the fixed
-# experiment's 24 float32 values, the largest.  The 10^6-point sweep (configs/million.yaml) grew
-# by ~150 MB over a 270-point one (benchmarks/README.md), inside this estimate's 248 MB.
+# experiment's, the largest, 129 B a point in its dataset (32 four-byte values and `valid`),
+# with the engine's step count 133.  The 10^6-point sweep (configs/million.yaml) grew by ~150 MB
+# over a 270-point one (benchmarks/README.md), inside this estimate's 330 MB.
 POINT_BOOKKEEPING_BYTES = 40
-RESULT_BYTES_PER_POINT = 96
+RESULT_BYTES_PER_POINT = 136
 
 
-def point_bytes(design: Design) -> int:
-    """Host bytes per point of ``design`` beyond the chunk in flight (an upper estimate)."""
-    return 8 * len(design.axes) + POINT_BOOKKEEPING_BYTES + 2 * RESULT_BYTES_PER_POINT
+def point_bytes(n_axes: int, sampled: bool = False) -> int:
+    """Host bytes per point of a design over ``n_axes`` axes beyond the chunk in flight (an upper
+    estimate).  A sampled axis also holds each drawn value, as a Python float (24 B, its tuple's
+    8 B pointer) and in its array (8 B): 48 B an axis with the index column."""
+    return (48 if sampled else 8) * n_axes + POINT_BOOKKEEPING_BYTES + 2 * RESULT_BYTES_PER_POINT
 
 
 def host_budget(cfg: Config) -> tuple[int, str]:
@@ -184,15 +187,22 @@ def available_memory() -> int:
     return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
 
 
-def check_memory(cfg: Config, design: Design) -> None:
+def check_memory(cfg: Config, n_points: int, n_axes: int, sampled: bool = False) -> None:
     """Refuse, before anything per point is made, a sweep whose points would not fit the host budget."""
-    need = design.n_points * point_bytes(design)
+    each = point_bytes(n_axes, sampled)
+    need = n_points * each
     budget, source = host_budget(cfg)
     if need > budget:
         raise ConfigError(
-            f"sweep: {design.n_points:,} points need ~{_size(need)} of host memory ({point_bytes(design)} B a point: "
+            f"sweep: {n_points:,} points need ~{_size(need)} of host memory ({each} B a point: "
             f"index, bookkeeping, results), more than the budget of {_size(budget)} ({source}); sweep fewer "
             "points, split the sweep into several configs, or raise sim.host_memory_mb")
+
+
+def planned_points(cfg: Config) -> int:
+    """How many points ``cfg`` asks for, known before any is made (a grid from its axes, samples from
+    ``sampling.samples``): the size guards answer before a design is drawn."""
+    return cfg.sampling.samples if cfg.sampling.method != "grid" else size(axes(cfg))
 
 
 def _size(n: int) -> str:
@@ -203,10 +213,13 @@ def design(cfg: Config) -> Design:
     """The points ``cfg`` asks for: the full grid, or ``sampling.samples`` drawn points."""
     s = cfg.sampling
     if s.method == "grid":
-        return Design(axes(cfg))
+        ax = axes(cfg)
+        check_memory(cfg, size(ax), len(ax))
+        return Design(ax)
     pairs = checked_axes(cfg, sampled=True)
     if not pairs:
         raise ConfigError(f"sampling.method {s.method!r}: the sweep has no axes to sample")
+    check_memory(cfg, s.samples, len(pairs), sampled=True)  # before the samples are drawn
     u = unit_samples(s.method, s.samples, len(pairs), s.seed)
     ax, cols = [], []
     for j, (a, rng) in enumerate(pairs):

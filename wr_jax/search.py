@@ -66,8 +66,7 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | 
         quiet = not (progress if progress is not None else _interactive())
     cfg = config_mod.load(config_or_path)
     compile_cache.configure(cfg.sim.compile_cache)  # before any compile, the reduced model's included
-    design = grid.design(cfg)
-    grid.check_memory(cfg, design)  # before anything per point is made
+    design = grid.design(cfg)  # refused first if its points would not fit the host's memory
     if out is None:
         return _simulate(cfg, design, None, quiet, resume)
     with store.folder_lock(out) as out:

@@ -29,6 +29,7 @@ import os
 import re
 import shutil
 import socket
+import time
 from datetime import UTC, datetime
 from functools import cache
 from importlib.metadata import PackageNotFoundError, version
@@ -219,12 +220,18 @@ def folder_lock(out: str | Path):
         lock.release()
 
 
-def _owner(out: Path) -> str:
-    try:
-        o = json.loads((out / OWNER).read_text())
-        return f"process {o['pid']} on host {o['host']} since {o['since']}"
-    except (OSError, ValueError, KeyError):  # the owner is between taking the lock and naming itself
-        return "another run"
+def _owner(out: Path, wait_s: float = 2.0) -> str:
+    """Who holds the folder's lock, as its owner file says (waited for: the owner writes it just
+    after taking the lock)."""
+    deadline = time.monotonic() + wait_s
+    while True:
+        try:
+            o = json.loads((out / OWNER).read_text())
+            return f"process {o['pid']} on host {o['host']} since {o['since']}"
+        except (OSError, ValueError, KeyError):
+            if time.monotonic() > deadline:
+                return "another run"
+            time.sleep(0.05)
 
 
 def _atomic(path: Path, write) -> None:

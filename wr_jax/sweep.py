@@ -241,14 +241,13 @@ def _checked(args):
     dist = distributed.settings(args)  # checked before any file is read or JAX starts
     cfg = config_mod.load(args.config)
     cfg = _apply_cli(cfg, args.set, args.sweep)
-    design = grid.design(cfg)
-    if args.print_config:
-        return cfg, design, None, dist
-    n = design.n_points
-    if n > MAX_POINTS and not args.yes:
+    n = grid.planned_points(cfg)
+    if n > MAX_POINTS and not (args.yes or args.print_config):  # before a design is drawn
         raise config_mod.ConfigError(
             f"sweep: the sweep has {n:,} points, more than the limit of {MAX_POINTS:,}; pass --yes to run it")
-    grid.check_memory(cfg, design)
+    design = grid.design(cfg)  # refused if its points would not fit the host's memory
+    if args.print_config:
+        return cfg, design, None, dist
     out = Path(args.out) if args.out else Path("sweeps") / cfg.name
     _check_writable(out)
     if (out / "results.nc").exists() and not (args.force or args.dry_run or args.resume):
@@ -270,7 +269,7 @@ def _dry_run(cfg, design, out: Path) -> None:
     print(f"{cfg.name}: {p['points']:,} {how} over {over}; "
           f"{p['compiled_groups']} compiled program(s), {p['models']} model(s); "
           f"{p['chunks']} chunk(s) of up to {p['chunk_size']} (~{p['chunk_memory_mb']:.0f} MB each); "
-          f"points ~{p['result_memory_mb']:.1f} MB; {'about' if p['sampled'] else 'at most'} "
+          f"host memory of the points ~{p['result_memory_mb']:.1f} MB; {'about' if p['sampled'] else 'at most'} "
           f"{p['env_steps_max']:,} env-steps; "
           f"estimate {p['estimate_s']:.0f} s ({p['estimate_source']}); output {out}/")
 
