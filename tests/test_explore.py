@@ -199,3 +199,15 @@ def test_sampled_design_brushing_selects_the_points_in_range(sampled, browser):
     assert rows == int(((f >= lo) & (f <= hi)).sum()) and 0 < rows < len(f)
     shown = browser.execute_script("return document.getElementById('selected-count').textContent")
     assert shown.startswith(f"{rows} of {len(f)} samples")
+
+
+def test_a_page_past_its_point_limit_is_refused_and_a_sweep_skips_it(tmp_path, monkeypatch):
+    from wr_jax import ConfigError, grid_search
+
+    monkeypatch.setattr(explore, "MAX_POINTS", 5)
+    ds = grid_search({"model": "reduced", "sweep": {"frequency": [8.0, 10.0], "height": [0.04, 0.05, 0.06],
+                                                    "footpad": ["rigid"]}}, out=tmp_path / "d")
+    assert (tmp_path / "d" / "results.nc").exists() and not (tmp_path / "d" / "explorer.html").exists()
+    with pytest.raises(ConfigError, match="6 points are more than a page holds"):
+        explore.write(ds, tmp_path / "page.html")
+    assert not (tmp_path / "page.html").exists()

@@ -130,3 +130,14 @@ def test_the_quick_report_flags_verdicts_its_coarse_grids_move(tmp_path, monkeyp
     assert "This is the quick report" in text and "the reference" in text
     assert "1 of 2 rows differ (1 rows have no counterpart there)" in text
     assert "| weight from ~7 Hz | stroke | partial | agree |" in text and "theta" not in text.split("|---|")[-1]
+
+
+def test_a_resumed_report_reruns_a_study_whose_config_changed(tmp_path):
+    from wr_jax import grid_search
+
+    study = {"model": "reduced", "sweep": {"frequency": [8.0, 10.0], "height": [0.04, 0.05], "footpad": ["rigid"]}}
+    grid_search(study, out=tmp_path)
+    changed = config.from_dict({**study, "sweep": {**study["sweep"], "frequency": [9.0]}})
+    ds = report._study(changed, tmp_path, resume=True, log=lambda m: None)
+    assert list(ds["frequency"].values) == [9.0]
+    assert list(xr.load_dataset(tmp_path / "results.nc", engine="h5netcdf")["frequency"].values) == [9.0]

@@ -138,8 +138,23 @@ table {{ border-collapse: collapse; font-size: 12px; }} td, th {{ border: 1px so
 """
 
 
+# A page embeds every point's variables (~36 numbers a point of a lift map): past this many points
+# it grows beyond ~60 MB, which takes the building process gigabytes and a browser minutes.
+MAX_POINTS = 100_000
+
+
+def fits(ds: xr.Dataset) -> bool:
+    """Whether a page of ``ds`` stays within ``MAX_POINTS``."""
+    return int(ds["valid"].size) <= MAX_POINTS
+
+
 def write(ds: xr.Dataset, out: Path, films_dir: Path | None = None) -> Path:
     """Write the explorer of ``ds`` to ``out`` (atomically: a finished file or none)."""
+    from .config import ConfigError
+
+    if not fits(ds):
+        raise ConfigError(f"explorer: {int(ds['valid'].size):,} points are more than a page holds ({MAX_POINTS:,}); "
+                          "explore a part of the dataset (a coarser sweep, or ds.isel(...) and wr_jax.explore.write)")
     out = Path(out)
     partial = out.with_name(f".{out.name}.partial")
     try:
@@ -180,7 +195,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"wr-jax explore: error: {err}", file=sys.stderr)
         return 2
     where = Path(args.results).parent
-    out = write(ds, Path(args.out) if args.out else where / "explorer.html", where / "films")
+    try:
+        out = write(ds, Path(args.out) if args.out else where / "explorer.html", where / "films")
+    except ConfigError as err:
+        print(f"wr-jax explore: error: {err}", file=sys.stderr)
+        return 2
     from plotly.offline import get_plotlyjs
 
     print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB, of which plotly.js {len(get_plotlyjs()) / 1e6:.1f} MB); "

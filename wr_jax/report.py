@@ -351,7 +351,9 @@ def _study(cfg: config_mod.Config, out: Path, resume: bool, log, old: xr.Dataset
         old.attrs["reused"] = 1
         return old
     log(f"report: running {cfg.name}")
-    return grid_search(cfg, out=out, resume=resume)
+    # A finished study of another config is run again (the report owns its folders): resume applies
+    # to unfinished ones only, since grid_search's resume of a finished run reads it back.
+    return grid_search(cfg, out=out, resume=resume and not (out / "results.nc").exists())
 
 
 def build(out: Path, quick: bool = False, log=print, resume: bool = False, films: bool | None = None) -> dict:

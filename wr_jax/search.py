@@ -121,7 +121,7 @@ def _write(cfg: config_mod.Config, ds: xr.Dataset, out: Path, explorer: bool) ->
         results.write(tr, out / "trajectories.nc")
         name, draw = TRAJECTORY_FIGURES[cfg.experiment]
         draw(tr, out / name)
-    if explorer:
+    if explorer and explore.fits(ds):  # a larger page would take gigabytes to build (explore.MAX_POINTS)
         explore.write(ds, out / "explorer.html", out / "films")
     results.write(ds, out / "results.nc")
 

@@ -332,8 +332,12 @@ def _main(argv: list[str] | None) -> int:
         print(f"process {jax.process_index()}: done; process 0 writes {out}/")
         return 0
     if not done_before:
-        print(f"wrote {out}/: " + ", ".join(["results.nc", *written_figures(ds)] + ([] if args.no_explorer else
-                                            ["explorer.html (open it in a browser)"])))
+        from .explore import MAX_POINTS as PAGE_POINTS
+        from .explore import fits
+
+        page = ([] if args.no_explorer else ["explorer.html (open it in a browser)"] if fits(ds)
+                else [f"no explorer.html (more than {PAGE_POINTS:,} points)"])
+        print(f"wrote {out}/: " + ", ".join(["results.nc", *written_figures(ds)] + page))
     return 0
 
 
