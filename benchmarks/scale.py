@@ -1,6 +1,6 @@
 """Scale benchmarks: a 1e6-point sweep's time and peak memory; sharded vs one device; two processes.
 
-``python -m benchmarks.scale [--skip-million] [--config configs/lift.yaml] [--out FILE]``
+``python -m benchmarks.scale [--skip-million | --growth] [--config configs/lift.yaml] [--out FILE]``
 
 Every case runs the real command line (``python -m wr_jax.sweep``) in a child process, so its
 peak resident memory is the child's own (``wait4``'s rusage) and nothing of this process counts.
@@ -55,6 +55,20 @@ def million(config: str, work: Path) -> dict:
     return r
 
 
+def growth(config: str, work: Path) -> dict:
+    """The 1e6-point config at a quarter of its heights and whole: the child's peak RSS should grow by the
+    per-point bookkeeping only (its dataset is written from the chunks: ``search.STREAM_POINTS``)."""
+    runs = {}
+    for share, heights in (("quarter", 250), ("whole", 1000)):
+        out = work / f"growth_{share}"
+        runs[share] = sweep(config, out, "--yes", "--no-explorer", "--sweep",
+                            f"height={{start: 0.03, stop: 0.08, num: {heights}}}")
+        runs[share]["points"] = int(_dataset(out)["lift"].size)
+    added = runs["whole"]["points"] - runs["quarter"]["points"]
+    runs["rss_bytes_per_added_point"] = (runs["whole"]["peak_rss_mb"] - runs["quarter"]["peak_rss_mb"]) * 2**20 / added
+    return runs
+
+
 def _lift_difference(a: xr.Dataset, b: xr.Dataset) -> float:
     return float(np.nanmax(np.abs(a["lift"].values - b["lift"].values)) / np.nanmax(np.abs(b["lift"].values)))
 
@@ -98,11 +112,18 @@ def main(argv=None) -> int:
     ap.add_argument("--skip-million", action="store_true", help="only the device and process comparisons")
     ap.add_argument("--config", default="configs/lift.yaml", help="sweep for the device and process comparisons")
     ap.add_argument("--devices", type=int, default=2, help="forced host devices to compare with one")
+    ap.add_argument("--growth", action="store_true",
+                    help="only the memory growth: the 1e6-point config at 2.5e5 and 1e6 points (~14 min)")
     ap.add_argument("--out", help="JSON file (default benchmarks/results/scale-<time>.json)")
     args = ap.parse_args(argv)
     res: dict = {"config": args.config}
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
+        if args.growth:
+            res["growth"] = growth(args.million, work)
+            print("growth:", json.dumps(res["growth"]), file=sys.stderr, flush=True)
+            write_result(res, args.out, "scale")
+            return 0
         if not args.skip_million:
             res["million"] = million(args.million, work)
             print("million:", json.dumps(res["million"]), file=sys.stderr, flush=True)

@@ -249,3 +249,27 @@ def test_ctrl_c_ends_cleanly_and_says_how_to_resume(sweep_file, tmp_path):
     assert proc.returncode == 130, stderr
     assert f"interrupted; {done} of {N_CHUNKS} chunks saved" in stderr and "--resume" in stderr
     assert "Traceback" not in stderr and not (out / "results.nc").exists()
+
+
+@pytest.mark.parametrize("sampled", [False, True])
+def test_a_streamed_dataset_equals_the_gathered_one(sampled, tmp_path, monkeypatch):
+    """Past search.STREAM_POINTS the dataset is written chunk by chunk from the store, never gathered:
+    the same file, value for value, as the in-memory path's (a grid with vector variables, and samples)."""
+    extra = ({"sampling": {"method": "random", "samples": 10, "seed": 2},
+              "sweep": {"frequency": {"start": 7, "stop": 12}, "height": {"start": 0.04, "stop": 0.06}}}
+             if sampled else {"sweep": {"frequency": [7.0, 9.0, 12.0], "height": [0.04, 0.06], "footpad": ["rigid"]}})
+    cfg = fast_config(sim={"chunk_size": 4}, **extra)
+    gathered = search.grid_search(cfg, out=tmp_path / "gathered", explorer=False)
+    monkeypatch.setattr(search, "STREAM_POINTS", 0)
+    streamed = search.grid_search(cfg, out=tmp_path / "streamed", explorer=False)
+    assert "source" in streamed.encoding  # opened from its file, not loaded
+    for ds in (streamed, xr.load_dataset(tmp_path / "streamed" / "results.nc", engine="h5netcdf")):
+        assert set(ds.variables) == set(gathered.variables)
+        for k in gathered.variables:
+            np.testing.assert_array_equal(ds[k].values, gathered[k].values, err_msg=k)
+            assert ds[k].dtype == gathered[k].dtype and set(ds[k].attrs) == set(gathered[k].attrs), k
+            for a, v in gathered[k].attrs.items():
+                np.testing.assert_array_equal(ds[k].attrs[a], v, err_msg=f"{k}.{a}")
+    assert not (tmp_path / "streamed" / search.STREAMED).exists() and not (tmp_path / "streamed" / "chunks").exists()
+    flat, _ = engine.run(cfg, grid.design(cfg), quiet=True, store=ChunkStore(tmp_path / "s", cfg), gather=False)
+    assert flat == {}

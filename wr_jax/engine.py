@@ -119,25 +119,27 @@ def chunk_plan(groups: list[Group]) -> list[list[int]]:
 
 
 def run(cfg: Config, design: Design | list[Axis], quiet: bool = False,
-        store=None) -> tuple[dict[str, np.ndarray], RunInfo]:
+        store=None, gather: bool = True) -> tuple[dict[str, np.ndarray], RunInfo]:
     """Simulate every point of ``design``; return flat per-point results (design order) and timings.
 
     With a :class:`wr_jax.store.ChunkStore`, every finished chunk is saved before the next
     starts and chunks it already holds are read back instead of simulated.  Under
     ``jax.distributed`` each process simulates every P-th chunk; all then read the others'
-    chunks from the shared store, so each returns the whole result.
+    chunks from the shared store, so each returns the whole result.  ``gather=False`` (with a
+    store): nothing is gathered in memory and the results are {}; the caller reads the store
+    (``results.write_streamed``).
     """
     compile_cache.configure(cfg.sim.compile_cache)
     cpu_devices.check()
     with precision(cfg):
-        flat, info = _run(cfg, as_design(design), quiet, store)
+        flat, info = _run(cfg, as_design(design), quiet, store, gather or store is None)
     if jax.process_index() == 0 and info.env_steps:
         rates.record(info.platform, info.device_kind, info.chunk_size, info.env_steps_per_s,
                      info.compile_s if info.compiles else None, info.run_s, cfg.backend, cold=info.cold_compiles > 0)
     return flat, info
 
 
-def _run(cfg: Config, design: Design, quiet: bool, store) -> tuple[dict[str, np.ndarray], RunInfo]:
+def _run(cfg: Config, design: Design, quiet: bool, store, gather: bool) -> tuple[dict[str, np.ndarray], RunInfo]:
     dtype = dtype_of(cfg)
     n, pid, nproc = design.n_points, jax.process_index(), jax.process_count()
     if nproc > 1 and store is None:
@@ -177,14 +179,15 @@ def _run(cfg: Config, design: Design, quiet: bool, store) -> tuple[dict[str, np.
                 used = mem.temp_size_in_bytes + mem.argument_size_in_bytes + mem.output_size_in_bytes
                 info.bytes_per_sim = max(info.bytes_per_sim, used / groups[gi].size)
         for gi in busy:
-            _run_group(gi, groups[gi], design, [c for gj, c in mine if gj == gi], dtype, info, results, store,
-                       progress, *programs.get(gi, (None, None, False))[:2])
+            _run_group(gi, groups[gi], design, [c for gj, c in mine if gj == gi], dtype, info,
+                       results if gather else None, store, progress, *programs.get(gi, (None, None, False))[:2])
     if nproc > 1:
         multihost_utils.sync_global_devices("wr_jax: every chunk is stored")
     simulated = set(mine)
     for gi, c in tasks:  # what other processes, or an earlier run, simulated
         if (gi, c) not in simulated:
-            _scatter(results, n, *store.load(gi, c))
+            if gather:
+                _scatter(results, n, *store.load(gi, c))
             info.chunks_loaded += 1
     return results, info
 
@@ -319,10 +322,10 @@ def _is_cached(g: Group, design: Design, dtype) -> bool:
     return batch.is_cached(g.static, varying, *args)
 
 
-def _run_group(gi: int, g: Group, design: Design, todo: list[int], dtype, info: RunInfo, results: dict, store,
-               progress: _Progress, stacked, program) -> None:
+def _run_group(gi: int, g: Group, design: Design, todo: list[int], dtype, info: RunInfo, results: dict | None,
+               store, progress: _Progress, stacked, program) -> None:
     """Simulate chunks ``todo`` of one group with its stacked models and compiled ``program``
-    (both None on native), storing and scattering each as it finishes."""
+    (both None on native), storing and scattering each (into ``results``, unless None) as it finishes."""
     for c in todo:
         pos, rows = _rows(g, c)
         t = time.perf_counter()
@@ -343,7 +346,8 @@ def _run_group(gi: int, g: Group, design: Design, todo: list[int], dtype, info: 
         steps_done = int(out["steps"].sum())
         info.env_steps += steps_done
         info.chunks += 1
-        _scatter(results, design.n_points, g.points[pos], out)
+        if results is not None:
+            _scatter(results, design.n_points, g.points[pos], out)
         progress.chunk_done(info, len(pos), steps_done, elapsed)
 
 

@@ -165,15 +165,16 @@ def write(ds: xr.Dataset, out: Path, films_dir: Path | None = None) -> Path:
     return out
 
 
-def read(path: str | Path) -> xr.Dataset:
-    """A wr_jax results file, or ``ConfigError`` saying why it is not one."""
+def read(path: str | Path, lazy: bool = False) -> xr.Dataset:
+    """A wr_jax results file (``lazy``: opened, its variables read on use), or ``ConfigError`` saying
+    why it is not one."""
     from .config import ConfigError
 
     p = Path(path)
     if not p.is_file():
         raise ConfigError(f"{str(path)!r} is not a results file (a results.nc written by a sweep)")
     try:
-        ds = xr.load_dataset(p, engine="h5netcdf")
+        ds = (xr.open_dataset if lazy else xr.load_dataset)(p, engine="h5netcdf")
     except (OSError, ValueError) as err:
         raise ConfigError(f"{path}: not a netCDF dataset ({type(err).__name__})") from None
     if "experiment" not in ds.attrs or "valid" not in ds:

@@ -161,6 +161,50 @@ def write(ds: xr.Dataset, path: Path) -> None:
         raise
 
 
+def write_streamed(cfg: Config, design: Design, info: RunInfo, store, path: Path) -> xr.Dataset:
+    """The dataset of a stored run written to ``path`` chunk by chunk, never gathered in memory;
+    returned opened lazily from the file (the caller renames it into place when it is done).
+
+    The file is first written whole as ``to_dataset`` writes it, every per-point value zero (a
+    broadcast array: one variable's worth of memory at a time, in the netCDF writer); then each
+    chunk file's values go to their points by HDF5 point selection.  The result is the file the
+    in-memory path writes, bit for bit (``tests/test_scale.py``).
+    """
+    import h5py
+
+    path = Path(path)
+    chunks = store.chunks()
+    _, first = store.load(*chunks[0])
+    n = design.n_points
+    template = {k: np.broadcast_to(np.zeros(v.shape[1:], v.dtype), (n, *v.shape[1:])) for k, v in first.items()}
+    to_dataset(cfg, design, template, info).to_netcdf(path, engine="h5netcdf")
+    shape = (n,) if design.sampled else tuple(len(a.values) for a in design.axes)
+    with h5py.File(path, "r+") as f:
+        names = [k for k in first if k in f and f[k].shape[:len(shape)] == shape]
+        for gc in chunks:
+            points, out = store.load(*gc)
+            rows = points[:, None] if design.sampled else design.rows(points)
+            for k in names:
+                _write_points(f[k], rows, out[k])
+    return xr.open_dataset(path, engine="h5netcdf")
+
+
+def _write_points(dset, rows: np.ndarray, values: np.ndarray) -> None:
+    """``values[i]`` (a scalar or a vector along the variable's extra dim) at point ``rows[i]`` of an
+    HDF5 dataset, by one point selection."""
+    import h5py
+
+    extra = dset.shape[rows.shape[1]:]
+    if extra:  # every point x every label of the extra dim
+        k = int(np.prod(extra))
+        rows = np.concatenate([np.repeat(rows, k, axis=0), np.tile(np.indices(extra).reshape(len(extra), -1).T,
+                                                                    (len(rows), 1))], axis=1)
+    data = np.ascontiguousarray(values.reshape(len(rows)), dset.dtype)
+    space = dset.id.get_space()
+    space.select_elements(np.ascontiguousarray(rows, np.uint64))
+    dset.id.write(h5py.h5s.create_simple((len(rows),)), space, data)
+
+
 def summary(ds: xr.Dataset) -> str:
     """One line: how many runs were invalid (by reason) or, for a free body, each outcome."""
     exp = experiments.get(ds.attrs["experiment"])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import sys
 import time
@@ -68,22 +69,25 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | 
     compile_cache.configure(cfg.sim.compile_cache)  # before any compile, the reduced model's included
     design = grid.design(cfg)  # refused first if its points would not fit the host's memory
     if out is None:
-        return _simulate(cfg, design, None, quiet, resume)
+        return _simulate(cfg, design, None, quiet, resume, stream=False)
     with store.folder_lock(out) as out:
         if resume and (out / "results.nc").exists():
             ds = finished(cfg, out)
             shutil.rmtree(out / "chunks", ignore_errors=True)  # left by a run stopped while it cleaned up
             return ds
-        ds = _simulate(cfg, design, out, quiet, resume)
+        stream = streams(cfg, design, out)
+        ds = _simulate(cfg, design, out, quiet, resume, stream)
         if jax.process_index() == 0:
-            _write(cfg, ds, out, explorer)
+            _write(cfg, ds, out, explorer, stream)
         if cfg.model == "full":
             store.ChunkStore(out, cfg).finish()  # only once every file is written: a failure leaves them
     return ds
 
 
-def _simulate(cfg: config_mod.Config, design: grid.Design, out: Path | None, quiet: bool, resume: bool) -> xr.Dataset:
-    """The sweep's Dataset; with ``out``, every finished chunk kept under ``out/chunks``."""
+def _simulate(cfg: config_mod.Config, design: grid.Design, out: Path | None, quiet: bool, resume: bool,
+              stream: bool) -> xr.Dataset:
+    """The sweep's Dataset; with ``out``, every finished chunk kept under ``out/chunks``; ``stream``:
+    written from them into ``out/STREAMED`` and opened lazily."""
     if cfg.model == "reduced":
         t = time.perf_counter()
         flat = reduced.run_grid(cfg, design)
@@ -95,9 +99,11 @@ def _simulate(cfg: config_mod.Config, design: grid.Design, out: Path | None, qui
         tracks = bool(_trajectory_cases(cfg)) and out is not None and jax.process_index() == 0  # run by _write
         several = cfg.experiment == "roll" or tracks
         fresh, ahead_s = compile_ahead([cfg], quiet, tracks) if several and not resume else (0, 0.0)
-        flat, info = engine.run(cfg, design, quiet=quiet, store=chunks)
+        flat, info = engine.run(cfg, design, quiet=quiet, store=chunks, gather=not stream)
         info.compile_s += ahead_s
         info.compiles += fresh
+        if stream:  # written from the chunks on disk, opened lazily: memory does not grow with the points
+            return results.write_streamed(cfg, design, info, chunks, out / STREAMED)
         if cfg.derivatives:  # after the values: a second program, values and tangents (not chunk-stored)
             if not quiet:
                 print(f"derivatives of {design.n_points} points with respect to "
@@ -110,7 +116,22 @@ def _simulate(cfg: config_mod.Config, design: grid.Design, out: Path | None, qui
     return ds
 
 
-def _write(cfg: config_mod.Config, ds: xr.Dataset, out: Path, explorer: bool) -> None:
+# Past this many points a stored sweep's dataset is written from its chunks straight into the
+# file, never gathered in memory (``results.write_streamed``), and returned opened lazily.  Below,
+# the in-memory path is faster (one write) and the dataset is loaded.
+STREAM_POINTS = 200_000
+STREAMED = ".results.nc.partial"  # where it is written; renamed to results.nc last
+
+
+def streams(cfg: config_mod.Config, design: grid.Design, out: Path | None) -> bool:
+    """Whether ``grid_search`` writes this sweep's dataset chunk by chunk (``STREAM_POINTS``): a
+    full-model sweep into a folder, in one process, without the programs of derivatives or the roll
+    study's pendulum merged into its dataset."""
+    return (out is not None and cfg.model == "full" and design.n_points > STREAM_POINTS and not cfg.derivatives
+            and cfg.experiment != "roll" and jax.process_count() == 1)
+
+
+def _write(cfg: config_mod.Config, ds: xr.Dataset, out: Path, explorer: bool, stream: bool) -> None:
     """The figures, trajectories and explorer, then ``results.nc`` last: a folder holding it is finished."""
     cases = _trajectory_cases(cfg)
     figures = dict((n, f) for n, f, _ in FIGURES[cfg.experiment])
@@ -123,12 +144,15 @@ def _write(cfg: config_mod.Config, ds: xr.Dataset, out: Path, explorer: bool) ->
         draw(tr, out / name)
     if explorer and explore.fits(ds):  # a larger page would take gigabytes to build (explore.MAX_POINTS)
         explore.write(ds, out / "explorer.html", out / "films")
-    results.write(ds, out / "results.nc")
+    if stream:  # written chunk by chunk already
+        os.replace(out / STREAMED, out / "results.nc")
+    else:
+        results.write(ds, out / "results.nc")
 
 
 def finished(cfg: config_mod.Config, out: Path) -> xr.Dataset:
     """The finished run in ``out`` (``resume`` of a run that ended), if it is a run of ``cfg``."""
-    ds = explore.read(out / "results.nc")
+    ds = explore.read(out / "results.nc", lazy=True)
     old = yaml.safe_load(ds.attrs.get("config", "")) or {}
     new = store.ChunkStore(out, cfg).config
     old.get("sim", {}).pop("compile_cache", None)

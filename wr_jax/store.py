@@ -159,6 +159,10 @@ class ChunkStore:
     def _found(self) -> set[tuple[int, int]]:
         return {(int(m[1]), int(m[2])) for p in self.dir.iterdir() if (m := _NAME.match(p.name))}
 
+    def chunks(self) -> list[tuple[int, int]]:
+        """(group, chunk) of every chunk file on disk, in order."""
+        return sorted(self._found())
+
     def has(self, group: int, chunk: int) -> bool:
         return (group, chunk) in self.done
 
