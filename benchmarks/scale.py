@@ -113,7 +113,7 @@ def main(argv=None) -> int:
     ap.add_argument("--config", default="configs/lift.yaml", help="sweep for the device and process comparisons")
     ap.add_argument("--devices", type=int, default=2, help="forced host devices to compare with one")
     ap.add_argument("--growth", action="store_true",
-                    help="only the memory growth: the 1e6-point config at 2.5e5 and 1e6 points (~14 min)")
+                    help="only the memory growth: the 1e6-point config at 2.5e5 and 1e6 points (~7 min)")
     ap.add_argument("--out", help="JSON file (default benchmarks/results/scale-<time>.json)")
     args = ap.parse_args(argv)
     res: dict = {"config": args.config}
