@@ -217,3 +217,26 @@ def test_the_report_finds_its_configs_from_any_directory(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     cfgs = report._configs(quick=True)
     assert cfgs["lift"].experiment == "fixed" and cfgs["height"].experiment == "vertical"
+
+
+def test_a_swept_mass_gives_each_point_its_own_weight(tmp_path):
+    import pandas as pd
+
+    from wr_jax import grid_search
+
+    fast = {"sim": {"warmup_cycles": 0.5, "average_cycles": 1}}
+    ds = grid_search({**fast, "sweep": {"robot.mass": [0.05, 0.07], "frequency": [8.0, 10.0], "height": [0.04, 0.05],
+                                        "footpad": ["rigid"]}}, out=tmp_path / "d", explorer=False)
+    assert ds["weight"].dims == ("robot.mass",)
+    np.testing.assert_allclose(ds["weight"].values, np.array([0.05, 0.07]) * 9.81, rtol=1e-12)
+    sampled = grid_search({**fast, "sampling": {"method": "random", "samples": 4, "seed": 1},
+                           "sweep": {"robot.mass": {"start": 0.05, "stop": 0.08}, "height": [0.05]}})
+    np.testing.assert_allclose(sampled["weight"].values, sampled["robot.mass"].values * 9.81, rtol=1e-12)
+    assert _run("export", tmp_path / "d" / "results.nc").returncode == 0
+    frame = pd.read_csv(tmp_path / "d" / "results.csv")
+    np.testing.assert_allclose(frame["weight_N"], frame["robot.mass"] * 9.81, rtol=1e-6)
+    from wr_jax.sweep import highlights
+
+    lines = highlights(ds)
+    assert "each point's own, 0.4905-0.6867 N over the swept robot.mass" in lines[-1]
+    assert "(the lines above: at robot.mass = 0.05, 0.4905 N)" in lines[-1]

@@ -78,8 +78,9 @@ def tidy(ds):
             for label in da[extra[0]].values:
                 columns[f"{name}[{label}]"] = series(da.sel({extra[0]: label}))
     frame = pd.DataFrame(columns)
-    if "weight" in ds:
-        frame["weight_N"] = float(ds["weight"])
+    if "weight" in ds:  # a swept mass or gravity: each point's own
+        w = ds["weight"]
+        frame["weight_N"] = float(w) if w.ndim == 0 else series(w.broadcast_like(ds["valid"])).to_numpy()
     return frame.reset_index() if point_dims else frame
 
 

@@ -85,7 +85,7 @@ def payload(ds: xr.Dataset, films_dir: Path | None = None) -> dict:
     out = {"title": ds.attrs.get("title", f"wr_jax {name}"), "experiment": ds.attrs["experiment"], "name": name,
            "sampled": sampled, "point_dims": point_dims, "axes": axes, "vars": variables,
            "defaults": _defaults(ds.attrs["experiment"], variables, axes),
-           "weight": float(ds["weight"]) if "weight" in ds else None, "films": {}}
+           "weight": float(ds["weight"]) if "weight" in ds and ds["weight"].ndim == 0 else None, "films": {}}
     if "min_inertia" in ds and ds["min_inertia"].dims == ("frequency",):
         out["boundary"] = {"x": _values(ds["frequency"].values), "y": _values(ds["min_inertia"].values),
                            "name": "pendulum minimum inertia (eq. 15)"}

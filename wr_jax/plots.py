@@ -13,6 +13,7 @@ import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
 from .experiments.vertical import OUTCOMES  # noqa: E402
+from .results import weight_at_first  # noqa: E402
 
 
 def _first_of_other_axes(da: xr.DataArray, keep: set[str]) -> tuple[xr.DataArray, str]:
@@ -31,6 +32,7 @@ def lift_map(ds: xr.Dataset, path: Path | None = None):
     freqs = list(lift["frequency"].values) if "frequency" in lift.dims else [None]
     if len(freqs) > MAX_CURVES:
         return _lift_as_map(ds, lift, pads, note, path)
+    weight = weight_at_first(ds)  # at the first of the other axes, as the curves are
     fig, axes = plt.subplots(1, len(pads), figsize=(5.2 * len(pads), 4.2), sharey=True, squeeze=False)
     colors = plt.cm.viridis(np.linspace(0, 0.95, len(freqs)))
     h_mm = lift["height"].values * 1e3
@@ -39,7 +41,7 @@ def lift_map(ds: xr.Dataset, path: Path | None = None):
         for color, f in zip(colors, freqs, strict=True):
             curve = panel.sel(frequency=f) if f is not None else panel
             ax.plot(h_mm, curve.values, "o-", ms=3, color=color, label=f"{f:g} Hz" if f is not None else None)
-        ax.axhline(ds.attrs["weight_N"], color="k", ls="--", lw=1, label=f"weight {ds.attrs['weight_N']:.3f} N")
+        ax.axhline(weight, color="k", ls="--", lw=1, label=f"weight {weight:.3f} N")
         ax.set_xlabel("COM height above the water (mm)")
         ax.set_title(f"{pad} footpad" if pad is not None else "lift")
         ax.grid(alpha=0.3)
@@ -62,7 +64,7 @@ def _lift_as_map(ds: xr.Dataset, lift: xr.DataArray, pads: list, note: str, path
     finite = lift.values[np.isfinite(lift.values)]
     norm = plt.Normalize(finite.min(), finite.max()) if finite.size else None
     h_mm, f = lift["height"].values * 1e3, lift["frequency"].values
-    weight = ds.attrs["weight_N"]
+    weight = weight_at_first(ds)
     for ax, pad in zip(axes[0], pads, strict=True):
         panel = (lift.sel(footpad=pad) if pad is not None else lift).transpose("frequency", "height")
         mesh = ax.pcolormesh(h_mm, f, panel.values, shading="nearest", cmap="viridis", norm=norm)
@@ -402,8 +404,9 @@ def sensitivity_map(ds: xr.Dataset, path: Path | None = None, statistic: str = "
         mesh = ax.pcolormesh(_edges(f), _edges(h), e, cmap="RdBu_r", vmin=-lim, vmax=lim)
         fig.colorbar(mesh, ax=ax, shrink=0.85)
         carry = lift.transpose("height", "frequency").values
-        if np.nanmin(carry) < ds.attrs["weight_N"] < np.nanmax(carry) and len(f) > 1 and len(h) > 1:
-            ax.contour(f, h, carry, levels=[ds.attrs["weight_N"]], colors="k", linestyles="--", linewidths=1)
+        weight = weight_at_first(ds)
+        if np.nanmin(carry) < weight < np.nanmax(carry) and len(f) > 1 and len(h) > 1:
+            ax.contour(f, h, carry, levels=[weight], colors="k", linestyles="--", linewidths=1)
         unit = d.attrs["units"].rsplit("/", 1)[-1]
         ax.set_title(f"relative change of {statistic} per {unit} of {key}" if per_unit
                      else f"{statistic} elasticity to {key}", fontsize=9)
@@ -492,7 +495,7 @@ def uncertainty_band(ds: xr.Dataset, path: Path | None = None):
             label = (f"{v:g} Hz" if curve == "frequency" else f"{v * 1e3:g} mm") if v is not None else "nominal"
             ax.plot(xs, nominal.sel(sel).values, "o-", ms=3, color=color, label=label)
         if stat.startswith("lift"):
-            ax.axhline(ds.attrs["weight_N"], color="k", ls="--", lw=1, label=f"weight {ds.attrs['weight_N']:.3f} N")
+            ax.axhline(weight_at_first(ds), color="k", ls="--", lw=1, label=f"weight {weight_at_first(ds):.3f} N")
         ax.set_xlabel(xlabel)
         ax.set_title(f"{pad} footpad" if pad is not None else stat)
         ax.grid(alpha=0.3)

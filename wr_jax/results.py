@@ -117,8 +117,7 @@ def to_dataset(cfg: Config, design: Design | list[Axis], flat: dict[str, np.ndar
         if name in data_vars:
             coords[extra_dim] = (extra_dim, labels)
     weight = (cfg.robot.mass + cfg.robot.tail.mass) * cfg.water.gravity
-    data_vars["weight"] = ((), weight, {"units": "N", "long_name": "robot weight, (robot.mass + robot.tail.mass) x "
-                                                                    "water.gravity"})
+    data_vars["weight"] = _weight(cfg, design)
     attrs = {
         "title": f"wr_jax {cfg.experiment} sweep '{cfg.name}'",
         "Conventions": "CF-1.10",
@@ -128,7 +127,7 @@ def to_dataset(cfg: Config, design: Design | list[Axis], flat: dict[str, np.ndar
         "experiment": cfg.experiment,
         "model": cfg.model,
         "config": config_text(cfg),
-        "weight_N": weight,
+        "weight_N": weight,  # of the config's own masses and gravity (the variable: each point's)
         "wr_jax_version": package_version(),
         "code_hash": code_hash(),
         **_versions(),
@@ -146,6 +145,36 @@ def to_dataset(cfg: Config, design: Design | list[Axis], flat: dict[str, np.ndar
         "sampling": cfg.sampling.method,
     }
     return xr.Dataset(data_vars, coords=coords, attrs=attrs)
+
+
+# The settings a robot's weight is made of: an axis over any of them makes the weight vary with it.
+WEIGHT_KEYS = ("robot.mass", "robot.tail.mass", "water.gravity")
+
+
+def _weight(cfg: Config, design: Design) -> tuple:
+    """(dims, values, attrs) of the weight the lift is compared with: a scalar, or over the axes that
+    set a mass or gravity (each point's own weight; a sampled design: per sample)."""
+    attrs = {"units": "N", "long_name": "robot weight, (robot.mass + robot.tail.mass) x water.gravity"}
+    base = {"robot.mass": cfg.robot.mass, "robot.tail.mass": cfg.robot.tail.mass, "water.gravity": cfg.water.gravity}
+    swept = [(i, a) for i, a in enumerate(design.axes) if a.key in WEIGHT_KEYS]
+    if not swept:
+        return (), (base["robot.mass"] + base["robot.tail.mass"]) * base["water.gravity"], attrs
+    if design.sampled:
+        part = {a.key: design.arrays[i][design.index[:, i]].astype(float) for i, a in swept}
+        where = ["sample"]
+    else:  # over the swept weight axes alone, broadcast against the others by xarray
+        grids = np.meshgrid(*[np.asarray(a.values, float) for _, a in swept], indexing="ij")
+        part = {a.key: g for (_, a), g in zip(swept, grids, strict=True)}
+        where = [a.name for _, a in swept]
+    v = {**base, **part}
+    return where, (v["robot.mass"] + v["robot.tail.mass"]) * v["water.gravity"], attrs
+
+
+def weight_at_first(ds: xr.Dataset) -> float:
+    """The weight at the first value of every axis it varies over (a scalar weight as it is): what a
+    figure or summary that shows the first of those axes compares with."""
+    w = ds["weight"] if "weight" in ds else xr.DataArray(ds.attrs["weight_N"])
+    return float(w.isel({d: 0 for d in w.dims}))
 
 
 def write(ds: xr.Dataset, path: Path) -> None:

@@ -99,29 +99,29 @@ def _series(freqs, values, unit: str) -> str:
             + (f", none at {(~ok).sum()} of them" if not ok.all() else ""))
 
 
-WEIGHT_KEYS = ("robot.mass", "robot.tail.mass", "water.gravity")
-
-
-def _weight(ds) -> float:
-    return float(ds["weight"]) if "weight" in ds else float(ds.attrs["weight_N"])
-
-
 def _weight_text(ds) -> str:
     """The weight the lift is compared with, and the masses behind it (from the run's config)."""
+    from .results import weight_at_first
+
+    w = ds["weight"] if "weight" in ds else None
+    if w is not None and w.ndim:  # a swept mass or gravity: each point's own weight
+        first = ", ".join(f"{d} = {_label(w[d].values[0])}" for d in w.dims if d != "sample")
+        return (f"each point's own, {float(w.min()):.4g}-{float(w.max()):.4g} N over the swept "
+                f"{', '.join(str(w[d].attrs.get('key', d)) for d in w.dims)}, (robot.mass + robot.tail.mass) x "
+                f"water.gravity" + (f" (the lines above: at {first}, {weight_at_first(ds):.4g} N)" if first else ""))
     cfg = yaml.safe_load(ds.attrs.get("config", "")) or {}
     robot, g = cfg.get("robot", {}), cfg.get("water", {}).get("gravity")
     if "mass" not in robot or g is None:
-        return f"{_weight(ds):.4g} N"
+        return f"{weight_at_first(ds):.4g} N"
     tail = robot.get("tail", {}).get("mass", 0.0)
-    swept = [k for k in WEIGHT_KEYS if any(ds[c].attrs.get("key") == k for c in ds.coords)]
-    return (f"{_weight(ds):.4g} N = (robot.mass {robot['mass'] * 1e3:.4g} g + robot.tail.mass {tail * 1e3:.4g} g) "
-            f"x water.gravity {g:g} m/s^2" + (f" (the config's own values: the swept {', '.join(swept)} is not "
-                                             "counted in it)" if swept else ""))
+    return (f"{weight_at_first(ds):.4g} N = (robot.mass {robot['mass'] * 1e3:.4g} g + robot.tail.mass "
+            f"{tail * 1e3:.4g} g) x water.gravity {g:g} m/s^2")
 
 
 def highlights(ds) -> list[str]:
     """The end-of-run summary of each experiment, for a grid over the axes it needs."""
     from . import claims
+    from .results import weight_at_first
 
     exp, dims, lines = ds.attrs["experiment"], set(ds.dims), []
     pads = [str(p) for p in ds["footpad"].values] if "footpad" in dims else [None]
@@ -130,7 +130,7 @@ def highlights(ds) -> list[str]:
         if exp == "fixed" and {"frequency", "height"} <= dims:
             lift = _first(ds["lift"].sel(at), {"frequency", "height"})
             best = lift.idxmax("height")
-            f_min = claims.best_lift_frequency(lift, _weight(ds))
+            f_min = claims.best_lift_frequency(lift, weight_at_first(ds))
             carries = ("never carries the weight" if f_min != f_min else "carries the weight at every swept frequency"
                        if f_min <= float(lift["frequency"].min()) else f"carries the weight from {f_min:.2f} Hz")
             lines.append(f"{pad or 'lift'}: best height " + _series(best["frequency"].values, best.values * 1e3, "mm")
