@@ -82,12 +82,11 @@ def plan(cfg: Config, design: Design | list[Axis]) -> dict:
         dtype = dtype_of(cfg)
         groups = make_groups(cfg, part, dtype)
         chunk_mb = max(g.size * model_bytes(g, dtype) for g in groups) / 2**20
+        cold = [g for g in groups if g.cfg.backend != "native" and not _is_cached(g, part, dtype)]
     steps = int(round(scale * sum(int(g.n_steps.sum()) for g in groups)))
     chunks = sum(math.ceil(len(g.points) * scale / g.size) for g in groups)
     rate, compile_s, source = rates.lookup(jax.default_backend(), jax.local_devices()[0].device_kind,
                                            max(g.size for g in groups), cfg.backend)
-    with precision(cfg):
-        cold = [g for g in groups if g.cfg.backend != "native" and not _is_cached(g, part, dtype)]
     cold_s, cold_source = rates.cold_compile(jax.default_backend(), jax.local_devices()[0].device_kind, cfg.backend)
     estimate = len(cold) * cold_s + (len(groups) - len(cold)) * compile_s + steps / rate
     if cold:

@@ -154,9 +154,8 @@ def finished(cfg: config_mod.Config, out: Path) -> xr.Dataset:
     """The finished run in ``out`` (``resume`` of a run that ended), if it is a run of ``cfg``."""
     ds = explore.read(out / "results.nc", lazy=True)
     old = yaml.safe_load(ds.attrs.get("config", "")) or {}
-    new = store.ChunkStore(out, cfg).config
     old.get("sim", {}).pop("compile_cache", None)
-    diff = store.differences(old, new)
+    diff = store.differences(old, store.recorded_config(cfg))
     if diff:
         more = f" and {len(diff) - 5} more" if len(diff) > 5 else ""
         raise config_mod.ConfigError(

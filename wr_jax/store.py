@@ -63,6 +63,14 @@ def differences(old: dict, new: dict) -> list[str]:
             for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
 
 
+def recorded_config(cfg: Config) -> dict:
+    """The config as a run is recorded and compared (its dump without ``sim.compile_cache``: where
+    compiled programs are cached cannot change a result, so a resume may use another)."""
+    dump = cfg.model_dump(mode="json")
+    dump["sim"].pop("compile_cache", None)
+    return dump
+
+
 def package_version() -> str:
     try:
         return version("wr_jax")
@@ -91,9 +99,7 @@ class ChunkStore:
     def __init__(self, out: str | Path, cfg: Config, resume: bool = False):
         self.out = Path(out)
         self.dir = self.out / "chunks"
-        self.config = cfg.model_dump(mode="json")
-        # Where compiled programs are cached cannot change a result: a resume may use another.
-        self.config["sim"].pop("compile_cache", None)
+        self.config = recorded_config(cfg)
         self.resume = resume
         self.done: set[tuple[int, int]] = set()
 
