@@ -54,3 +54,11 @@ def test_overrides_revalidate():
     assert config.with_overrides(cfg, {"robot.inertia.roll": 1e-3}).robot.inertia.roll == 1e-3
     with pytest.raises(config.ConfigError, match="water.radius"):
         config.with_overrides(cfg, {"water.radius": 0})
+
+
+def test_exponents_without_a_dot_are_numbers(tmp_path):
+    # YAML 1.1 (PyYAML) reads 8e-5 as a string; a sweep of inertias written so must be numbers.
+    assert config.read_yaml("[8e-5, 1.6E-4, 2.0e-3, .5, abc]") == [8e-5, 1.6e-4, 2.0e-3, 0.5, "abc"]
+    path = tmp_path / "roll.yaml"
+    path.write_text("experiment: roll\nsweep:\n  inertia: [8e-5, 1.6e-4]\n")
+    assert config.load(path).sweep["inertia"] == [8e-5, 1.6e-4]

@@ -25,6 +25,10 @@ def _two_values(cfg, key):
         return ["stroke", "always"]
     if key == "water.compliant_shape":
         return ["band", "disc"]
+    if key == "water.cavity":
+        return ["open", "lifetime"]
+    if key == "robot.tail.mass":  # a tail's mass needs a tail (a model axis then: its sphere's mass)
+        return [0.0, 0.01]
     if isinstance(v, int):
         return [v, v + 1]
     return [v, v * 1.1] if v else [0.0, 2.0]
@@ -37,7 +41,10 @@ def test_every_traced_field_names_real_settings():
 
 
 MJCF_SHAPING = {"water.gravity": 1, "water.radius": 1, "robot.tail.plate_radius": 2, "run.pitch": 1,
-                **{f"robot.links.l{i}": 1 for i in range(1, 6)}}
+                **{f"robot.links.l{i}": 1 for i in range(1, 6)},
+                # the hull is the drawn torso; the mass is the torso's inertial (the sink rule reads it traced)
+                **{k: 1 for k in ("robot.length", "robot.width", "robot.hull.depth", "robot.hull.height", "robot.mass",
+                                 "robot.tail.mass")}}
 
 
 @pytest.mark.parametrize("key", sorted(params.SOURCES))
@@ -47,6 +54,8 @@ def test_a_traced_key_builds_one_model_unless_it_shapes_the_mjcf(key):
     if key == "robot.tail.plate_radius":  # a plate needs a tail
         cfg = config.with_overrides(cfg, {"robot.tail.length": 0.15})
         values = [0.0, 0.03]
+    if key == "robot.tail.mass":
+        cfg = config.with_overrides(cfg, {"robot.tail.length": 0.15})
     swept = cfg.model_copy(update={"sweep": {key: values}})
     plan = engine.plan(swept, grid.design(swept))
     # Gravity, the pad radius, the link lengths, the tail's plate and (for the fixed base) the

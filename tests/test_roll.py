@@ -91,11 +91,14 @@ def test_trot_cancels_the_roll_moment_and_pace_does_not():
 def _fake_step(roll_angle, height=0.06):
     z2 = jnp.zeros(2)
     return SimpleNamespace(roll_angle=jnp.asarray(roll_angle), height=jnp.asarray(height), shaft_vel=z2 + 1.0,
-                           omega_ref=z2 + 1.0, loop_gap=jnp.zeros(4), pad_force=jnp.zeros((4, 3)))
+                           omega_ref=z2 + 1.0, loop_gap=jnp.zeros(4), pad_force=jnp.zeros((4, 3)),
+                           hull_volume=jnp.asarray(0.0), hull_clearance=jnp.asarray(height - 0.015),
+                           hull_force=jnp.zeros(3))
 
 
 def test_capsize_flag_on_constructed_signals():
-    params = SimpleNamespace(transient=0.5, capsize_angle=math.radians(60), sink_height=0.005, max_time=2.0,
+    params = SimpleNamespace(transient=0.5, capsize_angle=math.radians(60), mass=0.06163, density=1000.0, reach=0.106,
+                             max_time=2.0,
                              max_loop_gap=2e-3, max_tracking_error=0.1)
     acc = capsize.init(jnp.float32)
     t = np.arange(0, 2.0, 1e-3)
@@ -132,3 +135,20 @@ def test_a_roll_sweep_compiles_its_three_kinds_of_program_ahead():
     fixed = roll_boundary.fixed_base_config(cfg, search._pendulum_frequencies(cfg, grid.design(cfg)))
     assert fixed.experiment == "fixed" and fixed.sweep == {"frequency": [7.0, 9.0]}
     assert len(search.compile_jobs(fast_config(sweep={"frequency": [7.0]}))) == 1  # a lift map: its own
+
+
+def test_roll_map_takes_a_sweep_with_another_axis(tmp_path):
+    # A roll sweep over the start height too: the figure shows the first height (it raised before).
+    import xarray as xr
+
+    from wr_jax import plots
+
+    dims = ("frequency", "inertia", "gait", "height")
+    shape = (2, 3, 1, 2)
+    coords = {"frequency": [11.0, 12.0], "inertia": [1e-4, 2e-4, 4e-4], "gait": ["pace"], "height": [0.06, 0.08]}
+    amp = np.full(shape, 0.1)
+    cap = np.zeros(shape, bool)
+    cap[1, 0, 0, 0] = True
+    ds = xr.Dataset({"roll_amplitude": (dims, amp), "capsized": (dims, cap)}, coords=coords)
+    plots.roll_map(ds, tmp_path / "roll_map.png")
+    assert (tmp_path / "roll_map.png").stat().st_size > 0

@@ -17,11 +17,17 @@ def _cycle_means(t, h, f):
     return np.array([h[cyc == c].mean() for c in range(cyc.max())])  # whole cycles only
 
 
-def _run_detector(t, h, f, tol, n_stable, sink=0.005, reach=0.2):
-    def body(acc, x):
-        return settle.observe(acc, x[1], x[0], f, tol, n_stable, sink, reach), None
+def _run_detector(t, h, f, tol, n_stable, sink=0.005, reach=0.2, wet=None):
+    """The detector on a height series; 'sank' below ``sink`` (a stand-in for the hull's rule), the
+    hull wet where ``wet`` (default: never)."""
+    wet = np.zeros(len(t), bool) if wet is None else wet
 
-    acc, _ = jax.lax.scan(body, settle.init(jnp.float64), jnp.stack([jnp.asarray(t), jnp.asarray(h)], axis=1))
+    def body(acc, x):
+        tk, hk, wk = x
+        return settle.observe(acc, hk, tk, f, tol, n_stable, reach, hk < sink, wk > 0.5), None
+
+    xs = jnp.stack([jnp.asarray(t), jnp.asarray(h), jnp.asarray(wet, float)], axis=1)
+    acc, _ = jax.lax.scan(body, settle.init(jnp.float64), xs)
     return acc
 
 
@@ -47,6 +53,20 @@ def test_detector_on_decaying_oscillation(x64):
     np.testing.assert_allclose(float(acc.min_height), h[keep].min(), rtol=1e-12)
 
 
+def test_a_cycle_with_the_hull_in_the_water_is_not_steady(x64):
+    # The same series with the hull touching the water in one cycle of the would-be steady run:
+    # the stable count restarts after it, so the run settles later, n_stable + 1 dry cycles on.
+    f, dt, tol, n_stable = 8.0, 5e-4, 0.5e-3, 3
+    t = np.arange(0, 4.0, dt)
+    h = 0.07 + 0.02 * np.exp(-t / 0.25) + 0.003 * np.sin(2 * np.pi * f * t)
+    dry = _run_detector(t, h, f, tol, n_stable)
+    j = int(round(float(dry.settle_time) * f))
+    wet = np.floor(t * f).astype(int) == j + 1  # one cycle inside the first steady run
+    acc = _run_detector(t, h, f, tol, n_stable, wet=wet)
+    assert bool(acc.settled)
+    np.testing.assert_allclose(float(acc.settle_time), (j + 2) / f, atol=1e-9)
+
+
 def test_detector_flags_sinking_and_flying(x64):
     t = np.arange(0, 1.0, 1e-3)
     sinking = 0.05 - 0.06 * t  # crosses the 5 mm sink level at t = 0.75 s
@@ -55,6 +75,9 @@ def test_detector_flags_sinking_and_flying(x64):
     flying = 0.3 - 0.1 * t  # above the 0.2 m reach throughout
     acc = _run_detector(t, flying, 8.0, 0.5e-3, 3)
     assert int(settle.classify(acc)) == settle.FLEW
+    splash = 0.06 + 2.5 * t - 4.905 * t**2  # thrown up past the reach, falls below the sink level at 0.53 s
+    acc = _run_detector(t, splash, 8.0, 0.5e-3, 3)
+    assert int(settle.classify(acc)) == settle.SPLASHED
 
 
 def _vertical(**kw):

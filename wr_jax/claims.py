@@ -214,33 +214,179 @@ def compliant_rows(lift: xr.Dataset, hydrostatic: str, default_shape: str) -> tu
     return rows, tables
 
 
-def vertical_rows(height: xr.Dataset, default: str) -> tuple[list[dict], dict]:
-    """From rest at 70 mm: which frequencies settle and which sink, per hydrostatic reading."""
+PAPER_LOW, PAPER_HIGH = 7.0, 12.0  # Hz: the window's edges the paper states (§V-B)
+PAPER_NO_RETURN = 0.040  # m: "once the model submerges lower than the 40 mm level, it cannot recover"
+
+
+def _nearest(table: dict[float, float], f: float) -> float:
+    """``table``'s value at the swept frequency nearest ``f``."""
+    return table[min(table, key=lambda k: abs(k - f))]
+
+
+def window_measures(window: xr.Dataset, sel: dict, optimum: dict[float, float]) -> dict:
+    """The window protocol's per-frequency counts under the readings ``sel`` (issue 34).
+
+    A run starts **above the optimum** when its initial height exceeds the rigid lift's optimum at
+    the nearest frequency of the lift map (``optimum``; the paper's 60 mm where the map has none
+    there).  A frequency **converges** when every run started above the optimum, at every initial
+    velocity, settles with the hull dry.  The **window** is the longest run of consecutive swept
+    frequencies that converge; it has an **upper limit** when it ends below the highest swept
+    frequency.  The **recovery height** at a frequency is the lowest initial height from which the
+    body settles when released at rest.  Splashes and the highest COM count only runs started at
+    rest or moving down: a body thrown up flies by its start, not by its legs.
+    """
+    here_sel = {k: v for k, v in {**sel, "footpad": "rigid"}.items() if k in window.dims}
+    out, top = window["outcome"].sel(here_sel), window["max_height"].sel(here_sel)
+    freqs = [float(f) for f in out["frequency"].values]
+    per = {}
+    for f in freqs:
+        o_f = _nearest(optimum, f)
+        o_f = o_f if math.isfinite(o_f) else 0.060
+        here = out.sel(frequency=f)
+        above = here.where(here["height"] > o_f + 1e-9, drop=True).values.ravel()
+        rest = here.sel(velocity=0.0) if "velocity" in here.dims else here
+        settled = rest["height"].values[rest.values == vertical_exp.SETTLED]
+        # A flight of its own: started at rest or moving down (a body thrown up flies by its start).
+        own = here.where(here["velocity"] <= 0, drop=True) if "velocity" in here.dims else here
+        own_top = top.sel(frequency=f)
+        own_top = own_top.where(own_top["velocity"] <= 0, drop=True) if "velocity" in own_top.dims else own_top
+        per[f] = {"optimum": o_f, "runs": int(above.size),
+                  **{name: int((above == code).sum()) for code, name in vertical_exp.OUTCOMES.items()},
+                  "recovery": float(settled.min()) if settled.size else math.nan,
+                  "splashed_any": int((own.values == vertical_exp.SPLASHED).sum()),
+                  "highest": float(own_top.max())}
+    ok = [per[f]["runs"] > 0 and per[f]["settled"] == per[f]["runs"] for f in freqs]
+    best, run = [], []
+    for f, good in zip(freqs, ok, strict=True):
+        run = run + [f] if good else []
+        best = run if len(run) > len(best) else best
+    low = best[0] if best else math.nan
+    upper = best[-1] if best and best[-1] < freqs[-1] else math.nan
+    return {"per": per, "window": best, "low": low, "upper": upper, "frequencies": freqs}
+
+
+def _counts(p: dict) -> str:
+    parts = [f"{p[name]} {name}" for name in vertical_exp.OUTCOMES.values() if p[name]]
+    return f"{', '.join(parts)} of {p['runs']}"
+
+
+def _readings(window: xr.Dataset) -> list[dict]:
+    """Every combination of the readings the window study sweeps (hydrostatic, cavity)."""
+    dims = [d for d in ("water.hydrostatic", "water.cavity") if d in window.dims]
+    combos = [{}]
+    for d in dims:
+        combos = [{**c, d: str(v)} for c in combos for v in window[d].values]
+    return combos
+
+
+def _tag(sel: dict, defaults: dict) -> str:
+    text = ", ".join(f"{k.split('.')[1]}={v}" for k, v in sel.items())
+    return text + (" (default)" if all(defaults.get(k) == v for k, v in sel.items()) else "")
+
+
+def vertical_rows(window: xr.Dataset, lift: xr.Dataset, defaults: dict, reach: float) -> tuple[list[dict], dict]:
+    """The window protocol's rows: the window under every reading; the recovery height and the
+    splash under each cavity reading with the default hydrostatic one.  ``defaults``: config key ->
+    the default reading."""
     rows, measures = [], {}
-    h0 = 0.07
-    for hyd in height["water.hydrostatic"].values:
-        hyd = str(hyd)
-        out = from_rest(height, h0, hyd)
-        steady = from_rest(height, h0, hyd, var="steady_height")
-        freqs = out["frequency"].values
-        settled = [float(f) for f, o in zip(freqs, out.values, strict=True) if o == vertical_exp.SETTLED]
-        sank = [float(f) for f, o in zip(freqs, out.values, strict=True) if o == vertical_exp.SANK]
-        measures[hyd] = {"settled": settled, "sank": sank}
-        low = min(settled) if settled else math.nan
-        rows.append(_row("7-12 Hz is the range that converges to a steady height; too low a frequency sinks (§V-B)",
-                         "7-12 Hz",
-                         f"from rest at {h0 * 1e3:.0f} mm: settles at "
-                         + ", ".join(f"{f:g} Hz ({float(steady.sel(frequency=f)) * 1e3:.0f} mm)" for f in settled)
-                         + f"; sinks at {', '.join(f'{f:g}' for f in sank) or 'none'} Hz",
-                         "lowest settling frequency within 1 Hz of 7 Hz agree (our model has no upper limit: no "
-                         "cavity collapse), within 2 Hz partial", judge(abs(low - 7.0), 1.0, 2.0),
-                         cause="below 7 Hz the free body settles low, where the pads stay submerged through most of "
-                         "the stroke" if low < 6.0 else "",
-                         reading=f"hydrostatic={hyd}" + (" (default)" if hyd == default else "")))
+    for sel in _readings(window):
+        hyd = sel.get("water.hydrostatic", defaults["water.hydrostatic"])
+        m = window_measures(window, sel, optimum_heights(_rigid(lift, hyd)))
+        reading = _tag(sel, defaults)
+        measures[reading] = m
+        per, low, upper, fs = m["per"], m["low"], m["upper"], m["frequencies"]
+        span = f"{low:g}-{m['window'][-1]:g} Hz" if m["window"] else "no frequency"
+        cause = []
+        below = [f for f in fs if math.isfinite(low) and f < low]
+        if below:
+            cause.append(f"at {below[-1]:g} Hz, of the runs started above the optimum: {_counts(per[below[-1]])}")
+        if m["window"] and not math.isfinite(upper):
+            cause.append(f"no upper limit up to {fs[-1]:g} Hz: the highest COM at {fs[-3]:g}-{fs[-1]:g} Hz, "
+                         f"{max(per[f]['highest'] for f in fs[-3:]) * 1e3:.0f} mm, stays below the "
+                         f"{reach * 1e3:.0f} mm from which no pad reaches the water, so no run flies off")
+        elif m["window"]:
+            f1 = next(f for f in fs if f > upper)
+            cause.append(f"at {f1:g} Hz, of the runs started above the optimum: {_counts(per[f1])}")
+        err = abs(low - PAPER_LOW)
+        up_err = 0.0 if not math.isfinite(upper) else abs(upper - PAPER_HIGH)
+        excess = max(err - 1.0, up_err - 2.0, 0.0) if math.isfinite(low) else math.inf
+        rows.append(_row(
+            "7-12 Hz is the range that converges to a steady height; too low a frequency sinks (§V-B)", "7-12 Hz",
+            f"converges from every start above the optimum (initial velocities {_list(window, 'velocity')} m/s) "
+            f"at {span}" + (f"; upper limit {upper:g} Hz" if math.isfinite(upper) else
+                            f"; no upper limit to {fs[-1]:g} Hz" if m["window"] else ""),
+            "lowest converging frequency within 1 Hz of 7 Hz and an upper limit, if the model has one, within "
+            "2 Hz of 12 Hz agree; each within 1 Hz more partial", judge(excess, 0.0, 1.0),
+            cause="; ".join(cause), reading=reading))
+        if hyd != defaults["water.hydrostatic"]:
+            continue
+        band = [f for f in fs if PAPER_BAND[0] <= f <= PAPER_BAND[1]]
+        rec = [per[f]["recovery"] for f in band]
+        lowest = float(window["height"].values.min())
+        found = [r for r in rec if math.isfinite(r)]
+        at_lowest = [f for f, r in zip(band, rec, strict=True) if math.isfinite(r) and abs(r - lowest) < 1e-9]
+        rows.append(_row(
+            "once the model submerges lower than the 40 mm level, it cannot recover (§V-B)", "40 mm",
+            "lowest initial height (at rest) that settles: " + "; ".join(
+                f"{f:g} Hz: {_fmt_mm(r)}" for f, r in zip(band, rec, strict=True)),
+            "mean over the 7-12 Hz frequencies that recover within 10 mm of 40 mm agree, 20 mm partial",
+            judge(abs(float(np.mean(found)) - PAPER_NO_RETURN) * 1e3 if found else math.inf, 10.0, 20.0),
+            cause=(f"the body recovers from the lowest swept start ({lowest * 1e3:.0f} mm: the hull "
+                   f"{(lowest - _hull_depth(window)) * 1e3:.0f} mm above the water) at "
+                   + ", ".join(f"{f:g}" for f in at_lowest) + " Hz") if at_lowest else "", reading=reading))
+        splash = {f: per[f]["splashed_any"] for f in fs}
+        high = [f for f in fs if f > PAPER_HIGH and splash[f]]
+        inside = [f for f in band if splash[f]]
+        rows.append(_row(
+            "above 12 Hz the body can fly and splash back into the water, submerging (§V-B)", "> 12 Hz",
+            "runs started at rest or moving down that flew, then sank: "
+            + (", ".join(f"{f:g} Hz: {n}" for f, n in splash.items() if n) or "none"),
+            "splashes above 12 Hz and none at 7-12 Hz agree; above 12 Hz and some at 7-12 Hz partial",
+            "agree" if high and not inside else ("partial" if high else "differ"),
+            cause="" if high else ("splashes only at " + ", ".join(f"{f:g}" for f in inside) + " Hz" if inside else
+                                   f"no run rises past the {reach * 1e3:.0f} mm from which no pad reaches the water "
+                                   f"(highest COM {max(p['highest'] for p in per.values()) * 1e3:.0f} mm)"),
+            reading=reading))
     return rows, measures
 
 
-def roll_rows(roll: xr.Dataset, moment: float, moment_peak: float) -> tuple[list[dict], dict]:
+def _list(ds: xr.Dataset, dim: str) -> str:
+    return ", ".join(f"{v:g}" for v in ds[dim].values) if dim in ds.dims else "0"
+
+
+def _hull_depth(ds: xr.Dataset) -> float:
+    return float(_config(ds)["robot"]["hull"]["depth"])
+
+
+def _not_conservative_cause(roll: xr.Dataset, i_min: xr.DataArray, conservative: list[float], reach: float) -> str:
+    """Why the 3-D body capsizes above the pendulum bound where it does (pace): how high its start throws it.
+
+    The pendulum's water spring acts only while the pads are in the water; a run whose COM passes
+    ``reach`` has every pad out of it, and nothing opposes the roll the first strokes gave it.
+    """
+    pace = roll.sel(gait="pace")
+    start = float(_config(roll)["run"]["height"])
+    parts = []
+    for f in roll["frequency"].values:
+        above = pace.sel(frequency=f).where(pace["inertia"] >= float(i_min.sel(frequency=f)), drop=True)
+        bad = above.where(above["outcome"] != roll_exp.STABLE, drop=True)
+        if float(f) in conservative or not bad.sizes.get("inertia", 0):
+            continue
+        steady = float(above["height_mean"].max())
+        parts.append(f"at {f:g} Hz the runs that fail above the bound rise to "
+                     f"{float(bad['max_height'].max()) * 1e3:.0f} mm from the {start * 1e3:.0f} mm start "
+                     f"(steady height {steady * 1e3:.0f} mm), past the {reach * 1e3:.0f} mm from which no pad "
+                     f"reaches the water, for up to {float(bad['air_time'].max()) * 1e3:.0f} ms: the roll the first "
+                     "strokes gave grows unopposed (the vertical coupling)")
+    ok = pace.where(pace["frequency"].isin(conservative), drop=True)
+    if parts and ok.sizes.get("frequency", 0):
+        parts.append(f"at {', '.join(f'{f:g}' for f in conservative)} Hz no run rises past "
+                     f"{float(ok['max_height'].max()) * 1e3:.0f} mm; check: python -m wr_jax.sweep configs/roll.yaml "
+                     "--set run.height=0.08 (a start near the steady height)")
+    return "; ".join(parts)
+
+
+def roll_rows(roll: xr.Dataset, moment: float, moment_peak: float, reach: float) -> tuple[list[dict], dict]:
     """Roll moment, the minimum inertia by our criterion and by the paper's readings, the 3-D runs."""
     proto = float(roll["roll_inertia_assembled"].sel(inertia=3.99e-5, method="nearest").values.ravel()[0])
     i_min = roll["min_inertia"]
@@ -291,9 +437,7 @@ def roll_rows(roll: xr.Dataset, moment: float, moment_peak: float) -> tuple[list
                        for f, s in three_d.items()) + " (pace; the swept inertias)",
              "every swept inertia at or above the pendulum bound stable in 3-D, at every frequency, agrees; "
              "at some frequencies partial", judge(len(three_d) - len(conservative), 0, len(three_d) - 1),
-             cause=("not conservative at " + ", ".join(f"{f:g}" for f in three_d if f not in conservative)
-                    + " Hz: the 3-D body capsizes above the bound there") if len(conservative) < len(three_d)
-             else ""),
+             cause=_not_conservative_cause(roll, i_min, conservative, reach)),
     ]
     return rows, {"readings": both, "reproduce": repro, "three_d": three_d, "prototype_assembled": proto}
 
@@ -304,11 +448,12 @@ def claims(cfgs: dict, ds: dict, fig3: dict) -> tuple[list[dict], dict]:
     weight = float(lift.attrs["weight_N"])
     rows, m_lift = lift_rows(lift, w.hydrostatic, weight)
     comp, gains = compliant_rows(lift, w.hydrostatic, w.compliant_shape)
-    vert, m_vert = vertical_rows(ds["height"], w.hydrostatic)
+    vert, m_vert = vertical_rows(ds["window"], lift, {"water.hydrostatic": w.hydrostatic, "water.cavity": w.cavity},
+                                 _reach(cfgs["window"]))
     at7 = {"footpad": "rigid", "water.hydrostatic": w.hydrostatic, "water.compliant_shape": w.compliant_shape}
     rm = lift["roll_moment_abs_mean"].sel(at7).sel(frequency=7.0, height=0.05, method="nearest")
     rm_max = lift["roll_moment_max"].sel(at7).sel(frequency=7.0, height=0.05, method="nearest")
-    roll, m_roll = roll_rows(ds["roll"], float(rm), float(rm_max))
+    roll, m_roll = roll_rows(ds["roll"], float(rm), float(rm_max), _reach(cfgs["roll"]))
     d = 2 * w.radius
     re_mean, re_peak = (w.density * fig3[k] * d / WATER_VISCOSITY for k in ("mean_speed", "max_speed"))
     re_row = _row("Reynolds number 7.2e4 at 7 Hz (§IV-B)", "7.2e4",
@@ -322,6 +467,12 @@ def claims(cfgs: dict, ds: dict, fig3: dict) -> tuple[list[dict], dict]:
     pitch_row, m_pitch = pitch_rows(ds["pitch"])
     measures["pitch"] = m_pitch
     return rows + comp + vert + [re_row] + roll + [pitch_row], measures
+
+
+def _reach(cfg) -> float:
+    from .model import reach
+
+    return reach(cfg)
 
 
 def _config(ds: xr.Dataset) -> dict:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 from importlib import resources
 from pathlib import Path
 from typing import Any, Literal, get_origin
@@ -22,6 +23,26 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 Positive = Field(gt=0)
 # Settings that choose how a run executes, not what it simulates: never a sweep axis.
 NOT_SWEPT = {"sweepable": False}
+
+
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader reading ``1e-5`` as a number, as YAML 1.2 does (1.1 needs ``1.0e-5``: a
+    sweep of inertias written ``1e-5`` would otherwise be strings)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                   |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                   |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                   |[-+]?\.(?:inf|Inf|INF)
+                   |\.(?:nan|NaN|NAN))$""", re.X),
+    list("-+0123456789."))
+
+
+def read_yaml(text: str):
+    """What a config file or a command-line value says (YAML; ``1e-5`` is a number)."""
+    return yaml.load(text, Loader=_Loader)
 
 
 class _Frozen(BaseModel):
@@ -127,13 +148,37 @@ class Rear(_Frozen):
                                     "null: robot.pad_angle")
 
 
+class Hull(_Frozen):
+    """The torso's underside (issue 34): a box of the body's length and width that meets the water
+    (docs/model.md, "The body and the water").  Free-body experiments only; the fixed base's
+    torso is held, and its lift is the legs'."""
+
+    depth: float = Field(0.015, gt=0, le=0.2, description="underside below the COM (m): the crank axes "
+                         "(robot.h_com, 11 mm) and the motors are inside the body; 4 mm more for the axles' bearing "
+                         "housings and the frame's floor below them (our assumption: the paper gives no underside)")
+    height: float = Field(0.025, gt=0, le=0.5, description="the box's height from its underside (m): its top is "
+                          "height - depth above the COM; bounds the immersed column")
+    drag_coefficient: float = Field(0.703, gt=0, description="C_D of the underside's slap and stroke, in the pads' "
+                                    "form C_D rho A v_n |v_n| / 2 (Glasheen & McMahon 1996's disc coefficient)")
+    cells: tuple[int, int] = Field((16, 4), description="cells along the length and across the width of the "
+                                   "underside (midpoint quadrature of depth and velocity)",
+                                   json_schema_extra=NOT_SWEPT)
+
+    @field_validator("cells")
+    @classmethod
+    def _cells(cls, v):
+        if v[0] < 1 or v[1] < 1 or v[0] * v[1] > 4096:
+            raise ValueError(f"cells {list(v)} must be two positive integers with a product of at most 4096")
+        return v
+
+
 class Robot(_Frozen):
     mass: float = Field(0.06163, gt=0, description="total mass (kg); the torso gets the rest")
     inertia: Inertia = Inertia()
     links: Links = Links()
     link_mass: LinkMass = LinkMass()
-    length: float = Field(0.30, gt=0, description="body length (m), for the torso geom only")
-    width: float = Field(0.0632, gt=0, description="body width (m), for the torso geom only")
+    length: float = Field(0.30, gt=0, description="body length (m): the torso's outline and its hull")
+    width: float = Field(0.0632, gt=0, description="body width (m): the torso's outline and its hull")
     l_com: float = Field(0.129, description="COM ahead of the rear crank axis (m)")
     h_com: float = Field(0.011, description="crank axes below the COM (m); the rear's may differ (robot.rear)")
     pad_angle: float = Field(0.0, ge=-45.0, le=45.0, description="the pad's mounting angle on the coupler (deg), "
@@ -145,6 +190,7 @@ class Robot(_Frozen):
         1e-7, ge=0, description="reflected rotor inertia on each crank (kg m^2); keeps M well conditioned"
     )
     tail: Tail = Tail()
+    hull: Hull = Hull()
 
     @model_validator(mode="after")
     def _mass_budget(self):
@@ -220,6 +266,14 @@ class Water(_Frozen):
     compliant_shape: Literal["disc", "band"] = Field(
         "band", description="the folded compliant pad while pulling out: a concentric disc of radius q r, or the "
         "central band |y| <= q r at full chord (q = the footpad's pull-out ratio)")
+    cavity: Literal["open", "lifetime"] = Field(
+        "open", description="the air cavity over a pad: open (the paper's model: it never closes while the pad "
+        "is in the water) or lifetime (it seals water.seal_coefficient sqrt(r/g) after the pad entered: a pad "
+        "still in the water then has water above its face and loses the hydrostatic term, and a pad re-entering "
+        "its own cavity before it seals meets air; wr_jax.water.cavity_step)")
+    seal_coefficient: float = Field(
+        2.285, gt=0, le=100, description="the cavity's seal time over sqrt(r/g) (Glasheen & McMahon 1996, disc "
+        "entry at low Froude number)")
     footpads: dict[str, float] = Field(
         default_factory=lambda: {"rigid": 1.0, "compliant": 0.25},
         description="name -> pull-out radius ratio in (0, 1]",
@@ -412,9 +466,6 @@ class Vertical(_Frozen):
         0.5e-3, gt=0, description="largest change of the cycle-mean height between cycles when settled (m)"
     )
     settle_cycles: int = Field(3, ge=1, description="successive cycle-to-cycle changes that must be within tolerance")
-    sink_height: float = Field(
-        0.005, gt=0, description="COM height at which the body reaches the water: sank (m)"
-    )
     trajectories: list[dict[str, Any]] = Field(
         default_factory=list,
         description="run points (frequency, height, velocity, footpad) whose height vs time is saved",
@@ -720,7 +771,7 @@ def set_values(items: list[str], flag: str = "--set") -> dict[str, Any]:
     out = {}
     for key, raw in key_values(items, flag):
         try:
-            out[key] = yaml.safe_load(raw)
+            out[key] = read_yaml(raw)
         except yaml.YAMLError:
             raise ConfigError(f"{flag} {key}={raw!r}: the value is not valid YAML") from None
     return out
@@ -764,7 +815,7 @@ def load(path_or_mapping: str | Path | dict | Config) -> Config:
     if not path.is_file():
         raise ConfigError(f"config file {str(path)!r} does not exist")
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = read_yaml(path.read_text(encoding="utf-8"))
     except (UnicodeDecodeError, OSError) as err:
         raise ConfigError(f"{path}: cannot be read as a UTF-8 text file ({type(err).__name__})") from None
     except yaml.YAMLError as err:

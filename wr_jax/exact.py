@@ -101,6 +101,8 @@ def project(kin: Kinematics, g, state: State) -> Kinematics:
     tail = {}
     if kin.tail_pos is not None:
         tail = dict(tail_jacp=g.T @ kin.tail_jacp, tail_jacr=g.T @ kin.tail_jacr)
+    if kin.torso_rot is not None:
+        tail.update(torso_jacp=g.T @ kin.torso_jacp, torso_jacr=g.T @ kin.torso_jacr)
     return kin._replace(pad_jacp=jnp.einsum("kvi,vr->kri", kin.pad_jacp, g),
                         pad_jacr=jnp.einsum("kvi,vr->kri", kin.pad_jacr, g), qvel=state.qvel,
                         shaft=state.qpos[:2], shaft_vel=state.qvel[:2], **tail)
@@ -131,11 +133,11 @@ def shaft_basis(state: State):
     return jnp.eye(nr, 2, dtype=state.qpos.dtype), jnp.zeros(nr, state.qpos.dtype)
 
 
-def step(m: mjx.Model, state: State, t, params: RunParams, static: Static) -> tuple[State, StepOut]:
+def step(m: mjx.Model, state: State, t, params: RunParams, static: Static, cavity=None) -> tuple[State, StepOut]:
     """Advance one time step from ``t`` with fresh water forces and motor torques (as ``rollout.step``)."""
     dyn = dynamics(m, state, static.layout, params.link_lengths)
     basis = shaft_basis(state)
-    tau, q_water, out = signals(dyn.kinematics, dyn.mass, dyn.bias, basis, t, params, static)
+    tau, q_water, out = signals(dyn.kinematics, dyn.mass, dyn.bias, basis, t, params, static, cavity)
     dt = m.opt.timestep
     force = q_water + basis[0] @ tau + dyn.passive - dyn.bias
     qacc = jnp.linalg.solve(dyn.mass + dt * dyn.damping, force)

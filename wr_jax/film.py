@@ -213,9 +213,7 @@ def render(cfg, points: list[dict], out: str | Path | None = None, *, cameras=("
 
 
 def _points(groups: list[list[str]]) -> list[dict]:
-    import yaml
-
-    return [{k: yaml.safe_load(v) for k, v in config_mod.key_values(group, "--at")} for group in groups]
+    return [{k: config_mod.read_yaml(v) for k, v in config_mod.key_values(group, "--at")} for group in groups]
 
 
 def _size(text: str) -> tuple[int, int]:

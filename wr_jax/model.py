@@ -149,6 +149,7 @@ def build_mjcf(cfg: Config, torso_inertia=None) -> str:
     # The fixed base may be welded pitched (the reduced pitch model's moment slope); free bodies start level
     # in the MJCF and take run.pitch as their initial coordinate.
     weld = f' euler="0 {-np.radians(cfg.run.pitch):.9g} 0"' if cfg.experiment == "fixed" and cfg.run.pitch else ""
+    hull = r.hull  # drawn for every experiment; the water meets it in the free-body ones
     t = r.tail
     plate = "" if t.plate_radius == 0 else f"""
         <geom type="cylinder" size="{t.plate_radius:.9g} 0.0005" pos="{-t.length:.9g} 0 {-t.drop:.9g}" mass="0"
@@ -181,7 +182,8 @@ def build_mjcf(cfg: Config, torso_inertia=None) -> str:
     <light pos="0 0 1"/>
     <body name="torso" pos="0 0 0"{weld}>{TORSO_JOINTS[cfg.experiment]}
       <inertial pos="0 0 0" mass="{r.torso_mass:.9g}" diaginertia="{_vec(*torso)}"/>
-      <geom type="box" size="{r.length / 2:.9g} {r.width / 2:.9g} 0.005" mass="0" rgba="0.8 0.4 0.2 1"/>
+      <geom name="hull" type="box" size="{r.length / 2:.9g} {r.width / 2:.9g} {hull.height / 2:.9g}"
+            pos="0 0 {hull.height / 2 - hull.depth:.9g}" mass="0" rgba="0.8 0.4 0.2 0.8"/>
       {front[0]}{rear[0]}{front[1]}{rear[1]}{tail}
     </body>
   </worldbody>
@@ -217,6 +219,7 @@ class Layout:
     nv: int = 0
     tail_site: int = -1  # site of the tail's drag plate (stroke face down), -1 when there is none
     tail_dof_mask: np.ndarray | None = None  # (nv,) dofs that move the plate
+    torso_dof_mask: np.ndarray | None = None  # (nv,) the torso's own dofs (None when it is held: no hull acts)
 
     def _key(self):
         return tuple(v.tobytes() + str(v.shape).encode() if isinstance(v, np.ndarray) else v
@@ -273,6 +276,7 @@ def layout(mj: mujoco.MjModel, cfg: Config) -> Layout:
         nv=mj.nv,
         tail_site=plate,
         tail_dof_mask=None if plate < 0 else np.isin(mj.dof_bodyid, _ancestors(mj, mj.site_bodyid[plate])),
+        torso_dof_mask=None if jid("torso_z") < 0 else mj.dof_bodyid == bid("torso"),
     )
 
 

@@ -29,6 +29,7 @@ from . import experiments
 from .params import RunParams, Static
 from .rollout import forces, loop_anchors
 from .signals import initial_state
+from .water import cavity_init
 
 FIELDS = ("site_xpos", "site_xmat", "cdof", "subtree_com", "xpos", "xmat", "xipos", "qpos", "qvel", "qfrc_bias")
 
@@ -55,21 +56,22 @@ def _dense_index(mj: mujoco.MjModel):
 
 
 @partial(jax.jit, static_argnames=("static", "nv"))
-def _step(state: State, m_vals, rows, cols, acc, t, dt, params: RunParams, failed, anchors, static: Static, nv: int):
+def _step(state: State, m_vals, rows, cols, acc, cavity, t, dt, params: RunParams, failed, anchors, static: Static,
+          nv: int):
     exp = experiments.get(static.experiment)
     lower = jnp.zeros((m_vals.shape[0], nv, nv), m_vals.dtype).at[:, rows, cols].set(m_vals)
     mass = lower + jnp.swapaxes(lower, 1, 2) - jnp.eye(nv, dtype=m_vals.dtype) * lower  # symmetric fill
 
-    def one(s, m, a, p, bad, anc):
-        tau, q_water, out = forces(s, m, t, p, static, anc)
+    def one(s, m, a, c, p, bad, anc):
+        tau, q_water, out = forces(s, m, t, p, static, anc, c)
         ok = jnp.isfinite(s.qpos).all() & jnp.isfinite(s.qvel).all() & ~bad
         frozen = exp.done(a, t, p) | ~a.health.finite
         new = exp.update(a, out, t, dt, p, ok)
         a = jax.tree.map(lambda old, nw: jnp.where(frozen, old, nw), a, new)
-        return tau, q_water, a, frozen
+        return tau, q_water, a, out.cavity, frozen
 
-    tau, q_water, acc, frozen = jax.vmap(one)(state, mass, acc, params, failed, anchors)
-    return tau, q_water, acc, frozen.all()
+    tau, q_water, acc, cavity, frozen = jax.vmap(one)(state, mass, acc, cavity, params, failed, anchors)
+    return tau, q_water, acc, cavity, frozen.all()
 
 
 @partial(jax.jit, static_argnames=("static",))
@@ -101,6 +103,7 @@ def run_chunk(models: list[mujoco.MjModel], params: RunParams, static: Static, n
     rows, cols = (jnp.asarray(x) for x in _dense_index(mj))
     anchors = jnp.stack([loop_anchors(jnp.asarray(m.eq_data, dtype), static.layout) for m in models])
     acc = jax.vmap(lambda _: exp.init(dtype))(jnp.arange(n))
+    cavity = jax.vmap(lambda _: cavity_init(4, dtype))(jnp.arange(n))
     failed = np.zeros(n, bool)
     np_dtype = np.dtype(dtype).type
     dt = float(mj.opt.timestep)
@@ -108,7 +111,8 @@ def run_chunk(models: list[mujoco.MjModel], params: RunParams, static: Static, n
     for k in range(n_steps):
         state = State(**{f: np.asarray(fields[f], dtype).reshape(n, -1, 3, 3) if f.endswith("xmat")
                          else np.asarray(fields[f], dtype) for f in FIELDS})
-        tau, q_water, acc, all_done = _step(state, np.asarray(m_csr, dtype), rows, cols, acc, np_dtype(k * dt),
+        tau, q_water, acc, cavity, all_done = _step(state, np.asarray(m_csr, dtype), rows, cols, acc, cavity,
+                                                    np_dtype(k * dt),
                                             np_dtype(dt), params, failed, anchors, static, mj.nv)
         if bool(all_done):
             break

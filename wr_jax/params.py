@@ -59,6 +59,10 @@ def _links(cfg, l1, l2, l3, l4, l5):
     return np.stack([l1, l2, l3, l4, l5], axis=-1)
 
 
+def _sum(cfg, *parts):
+    return sum(parts)
+
+
 def _reach(cfg):
     return reach(cfg)
 
@@ -77,6 +81,8 @@ class RunParams:
     pullout_ratio: Any = _from("run.footpad", convert=_ratio, doc="pad radius ratio while pulling out")
     hydrostatic_stroke: Any = _from("water.hydrostatic", convert=_is("stroke"), doc="1: 2 g d only while pushing")
     compliant_band: Any = _from("water.compliant_shape", convert=_is("band"), doc="1: folded pad is the band")
+    cavity_lifetime: Any = _from("water.cavity", convert=_is("lifetime"), doc="1: the air cavity seals")
+    seal_coefficient: Any = _from("water.seal_coefficient", doc="the seal time over sqrt(r / g)")
     radius: Any = _from("water.radius", doc="m")
     tail_radius: Any = _from("robot.tail.plate_radius", doc="m, the tail's drag plate (0: none)")
     drag_coefficient: Any = _from("water.drag_coefficient")
@@ -98,7 +104,12 @@ class RunParams:
     pitch_limit: Any = _from("pitch.limit_angle", convert=_radians, doc="rad, |pitch| past which it pitched over")
     settle_tolerance: Any = _from("vertical.settle_tolerance", doc="m")
     settle_cycles: Any = _from("vertical.settle_cycles")
-    sink_height: Any = _from("vertical.sink_height", doc="m")
+    mass: Any = _from("robot.mass", "robot.tail.mass", convert=_sum, doc="kg, the whole robot (the sink rule)")
+    body_length: Any = _from("robot.length", doc="m, the hull's length")
+    body_width: Any = _from("robot.width", doc="m, the hull's width")
+    hull_depth: Any = _from("robot.hull.depth", doc="m, the hull's underside below the COM")
+    hull_height: Any = _from("robot.hull.height", doc="m, the hull box's height")
+    hull_drag: Any = _from("robot.hull.drag_coefficient", doc="the underside's C_D")
     links: Any = _from(*(f"robot.links.l{i}" for i in range(1, 6)), convert=_links,
                        doc="(5,) l1..l5 of the four-bar and the coupler's extension, m (the MJCF too)")
     # From the model's geometry (link lengths, h_com, pad radius): a model axis, one value per model.
@@ -130,12 +141,13 @@ class Static(NamedTuple):
     exact_loops: bool = True
     experiment: str = "fixed"
     backend: str = "exact"  # config ``backend``: whose state and step the loop runs (rollout._backend)
+    hull_cells: tuple[int, int] = (16, 4)  # robot.hull.cells
 
 
 def static_of(cfg: Config, layout: Layout) -> Static:
     """The static settings of ``cfg`` for a model compiled with ``layout``."""
     return Static(layout, cfg.water.n_strips, cfg.control.feedforward, cfg.sim.integrator,
-                  cfg.sim.exact_loops, cfg.experiment, cfg.backend)
+                  cfg.sim.exact_loops, cfg.experiment, cfg.backend, tuple(cfg.robot.hull.cells))
 
 
 def run_params(cfg: Config, columns: dict[str, np.ndarray] | None = None, n: int | None = None) -> RunParams:

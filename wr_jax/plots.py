@@ -163,7 +163,7 @@ def basin_map(ds: xr.Dataset, path: Path | None = None):
     out, note = _first_of_other_axes(out, {"frequency", "height", "footpad", "velocity"})
     pads = list(out["footpad"].values) if "footpad" in out.dims else [None]
     vels = list(out["velocity"].values) if "velocity" in out.dims else [None]
-    colors = ["#2a9d8f", "#264653", "#e9c46a", "#e76f51", "#aaaaaa"]
+    colors = ["#2a9d8f", "#264653", "#e9c46a", "#e76f51", "#aaaaaa", "#8e3b46"]  # OUTCOMES in code order
     cmap, norm = ListedColormap(colors), BoundaryNorm(np.arange(-0.5, len(OUTCOMES)), len(OUTCOMES))
     fig, axes = plt.subplots(len(vels), len(pads), figsize=(4.6 * len(pads), 3.8 * len(vels)), squeeze=False)
     for i, v in enumerate(vels):
@@ -234,7 +234,7 @@ def roll_map(ds: xr.Dataset, path: Path | None = None):
     """3-D roll amplitude (deg) over (roll inertia x frequency), a panel per gait; x = capsized."""
     inertia_dim = "inertia" if "inertia" in ds["roll_amplitude"].dims else "robot.inertia.roll"
     amp, note = _first_of_other_axes(ds["roll_amplitude"], {inertia_dim, "frequency", "gait"})
-    cap = ds["capsized"].sel({d: amp[d].values for d in amp.dims if d in ds["capsized"].dims})
+    cap, _ = _first_of_other_axes(ds["capsized"], {inertia_dim, "frequency", "gait"})
     gaits = list(amp["gait"].values) if "gait" in amp.dims else [None]
     fig, axes = plt.subplots(1, len(gaits), figsize=(5 * len(gaits), 4), squeeze=False, sharey=True)
     vmax = float(np.nanmax(np.degrees(amp.values))) if np.isfinite(amp.values).any() else 1.0

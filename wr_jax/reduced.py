@@ -28,7 +28,7 @@ from .config import Config, ConfigError
 from .experiments import vertical as settle
 from .kinematics import LinkLengths, leg_pose, pad_axes_torso, to_torso
 from .model import leg_phases, links_of
-from .water import foot_wrench
+from .water import foot_wrench, hull_wrench
 
 
 def _pad_state(phi, links: LinkLengths, x_o: float, h_com: float, mount: float = 0.0):
@@ -159,12 +159,19 @@ def fixed_base(cfg: Config, frequency, height, footpad, n_samples: int = 128,
             (("lift", lift), ("thrust", thrust), ("lift_max", lmax), ("lift_min", lmin))}
 
 
-@partial(jax.jit, static_argnames=("n_steps", "n_strips", "cfg_key", "detector"))
+def _hull(cfg: Config):
+    """The hull's settings (hashable: a static argument): a level box in heave."""
+    r, h = cfg.robot, cfg.robot.hull
+    return (r.length, r.width, h.depth, h.height, h.drag_coefficient, tuple(h.cells))
+
+
+@partial(jax.jit, static_argnames=("n_steps", "n_strips", "cfg_key", "detector", "hull"))
 def _vertical(frequency, height0, velocity0, ratio, phases, direction, mass, dt, detector, cfg_key, n_steps,
-              n_strips):
+              n_strips, hull):
     cfg_tuple = cfg_key
-    g = cfg_tuple[6]
-    tol, n_stable, sink, reach = detector
+    rho, g = cfg_tuple[5], cfg_tuple[6]
+    tol, n_stable, reach = detector
+    length, width, depth, box, cd, cells = hull
 
     def one(f, h0, v0, q):
         omega = direction * 2 * jnp.pi * f
@@ -174,8 +181,12 @@ def _vertical(frequency, height0, velocity0, ratio, phases, direction, mass, dt,
             t = k * dt
             angles = phases + omega * t
             fz = jax.vmap(lambda a: leg_force(a, omega, h, v, q, cfg_tuple, n_strips))(angles)[:, 2].sum()
-            acc = settle.observe(acc, h, t, f, tol, n_stable, sink, reach)
-            v = v + dt * (fz / mass - g)
+            w = hull_wrench(jnp.stack([0.0, 0.0, h]), jnp.eye(3), jnp.stack([0.0, 0.0, v]), jnp.zeros(3),
+                            length=length, width=width, depth=depth, height=box, drag_coefficient=cd,
+                            density=rho, gravity=g, cells=cells)
+            acc = settle.observe(acc, h, t, f, tol, n_stable, reach, w.volume * rho >= mass,
+                                 w.clearance < 0.0)  # common.sank and common.hull_wet, in one dimension
+            v = v + dt * ((fz + w.force[2]) / mass - g)
             return (h + dt * v, v, acc), None
 
         (_, _, acc), _ = jax.lax.scan(body, (h0, v0, settle.init(jnp.float32)), jnp.arange(n_steps, dtype=jnp.float32))
@@ -196,9 +207,9 @@ def vertical(cfg: Config, frequency, height, footpad, velocity=0.0) -> dict[str,
     outcome, steady = _vertical(
         jnp.asarray(frequency.ravel(), jnp.float32), jnp.asarray(height.ravel(), jnp.float32),
         jnp.asarray(velocity.ravel(), jnp.float32), jnp.asarray(ratio.ravel(), jnp.float32),
-        jnp.asarray(leg_phases(cfg.gait), jnp.float32), float(cfg.gait.crank_direction), float(cfg.robot.mass),
-        float(cfg.sim.timestep), (v.settle_tolerance, v.settle_cycles, v.sink_height, reach(cfg)),
-        _cfg_tuple(cfg), n_steps, cfg.water.n_strips)
+        jnp.asarray(leg_phases(cfg.gait), jnp.float32), float(cfg.gait.crank_direction),
+        float(cfg.robot.mass + cfg.robot.tail.mass), float(cfg.sim.timestep),
+        (v.settle_tolerance, v.settle_cycles, reach(cfg)), _cfg_tuple(cfg), n_steps, cfg.water.n_strips, _hull(cfg))
     return {"outcome": np.asarray(outcome).reshape(frequency.shape),
             "steady_height": np.asarray(steady).reshape(frequency.shape)}
 

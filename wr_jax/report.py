@@ -36,6 +36,7 @@ from .search import compile_ahead, grid_search  # noqa: E402
 # The readings the schema allows (the report runs each of them).
 HYDROSTATIC = list(get_args(config_mod.Water.model_fields["hydrostatic"].annotation))
 SHAPES = list(get_args(config_mod.Water.model_fields["compliant_shape"].annotation))
+CAVITY = list(get_args(config_mod.Water.model_fields["cavity"].annotation))
 
 
 def _readings_first(default: str, options: list[str]) -> list[str]:
@@ -46,6 +47,7 @@ def _readings_first(default: str, options: list[str]) -> list[str]:
 def _configs(quick: bool) -> dict[str, config_mod.Config]:
     lift = config_mod.load("lift")
     height = config_mod.load("height")
+    window = config_mod.load("window")
     roll = config_mod.load("roll")
     conv_dt = config_mod.load("convergence_dt")
     conv_strips = config_mod.load("convergence_strips")
@@ -54,9 +56,13 @@ def _configs(quick: bool) -> dict[str, config_mod.Config]:
                                       {"pitch.trajectories": [], "robot.tail.length": 0.0})
     w = lift.water
     readings = {"water.hydrostatic": _readings_first(w.hydrostatic, HYDROSTATIC),
-                "water.compliant_shape": _readings_first(w.compliant_shape, SHAPES)}
+                "water.compliant_shape": _readings_first(w.compliant_shape, SHAPES),
+                "water.cavity": _readings_first(w.cavity, CAVITY)}
+    free = {k: readings[k] for k in ("water.hydrostatic", "water.cavity")}  # the window study's readings
+    readings = {k: v for k, v in readings.items() if k != "water.cavity"}
     sweeps = {"lift": {**lift.sweep, **readings},
               "height": {**height.sweep, "water.hydrostatic": readings["water.hydrostatic"]},
+              "window": {**window.sweep, **free},
               "roll": roll.sweep, "conv_dt": conv_dt.sweep, "conv_strips": conv_strips.sweep,
               "pitch": {"frequency": pitch.sweep["frequency"]}}
     if quick:
@@ -65,6 +71,8 @@ def _configs(quick: bool) -> dict[str, config_mod.Config]:
                      "footpad": ["rigid", "compliant"], **readings},
             "height": {"frequency": [7.0, 11.0], "height": [0.07], "footpad": ["rigid"], "velocity": [0.0],
                        "water.hydrostatic": readings["water.hydrostatic"]},
+            "window": {"frequency": [5.0, 7.0, 12.0, 16.0], "height": [0.03, 0.07], "velocity": [-1.0, 0.0, 1.0],
+                       **free},
             "roll": {"inertia": [3.99e-5, 1.2e-3], "frequency": [7.0, 12.0], "gait": ["pace"]},
             "conv_dt": {"sim.timestep": [1e-3, 5e-4, 2.5e-4], "frequency": [10.0], "height": [0.05],
                         "footpad": ["rigid"]},
@@ -73,16 +81,17 @@ def _configs(quick: bool) -> dict[str, config_mod.Config]:
             "pitch": {"frequency": [7.0, 12.0]},
         }
         height = config_mod.with_overrides(height, {"vertical.max_time": 2.5, "vertical.trajectories": []})
+        window = config_mod.with_overrides(window, {"vertical.max_time": 2.5})
         roll = config_mod.with_overrides(roll, {"roll.max_time": 1.5, "roll.transient": 0.5,
                                                 "roll.trajectories": roll.roll.trajectories[:1]})
         fast = {"sim.warmup_cycles": 0.5, "sim.average_cycles": 1}
         lift, conv_dt, conv_strips = (config_mod.with_overrides(c, fast) for c in (lift, conv_dt, conv_strips))
         # Seconds of simulation behind ~8 programs to compile: each compiled for compile time.
-        lift, height, roll, conv_dt, conv_strips, pitch = (
+        lift, height, window, roll, conv_dt, conv_strips, pitch = (
             config_mod.with_overrides(c, {"sim.optimize_for": "compile"})
-            for c in (lift, height, roll, conv_dt, conv_strips, pitch))
-    base = {"lift": lift, "height": height, "roll": roll, "conv_dt": conv_dt, "conv_strips": conv_strips,
-            "pitch": pitch}
+            for c in (lift, height, window, roll, conv_dt, conv_strips, pitch))
+    base = {"lift": lift, "height": height, "window": window, "roll": roll, "conv_dt": conv_dt,
+            "conv_strips": conv_strips, "pitch": pitch}
     return {k: c.model_copy(update={"sweep": sweeps[k], "name": k}) for k, c in base.items()}
 
 
@@ -132,6 +141,10 @@ FILMS = [
      "roll",
      [{"frequency": 7, "inertia": 3.99e-5, "gait": "pace"}, {"frequency": 7, "inertia": 1.2e-3, "gait": "pace"}],
      ("front", "follow")),
+    ("splash_12Hz.mp4", "12 Hz from 50 mm at rest: the cavity open (top) settles; with its lifetime (bottom) the "
+     "pads re-enter their own cavities, the body flies and its hull splashes back", "window",
+     [{"frequency": 12, "height": 0.05, "velocity": 0.0, "water.cavity": "open"},
+      {"frequency": 12, "height": 0.05, "velocity": 0.0, "water.cavity": "lifetime"}], ("side",)),
     ("gait_prototype.mp4", "pace (top) and trot (bottom) at 7 Hz with the prototype's roll inertia", "roll",
      [{"frequency": 7, "inertia": 3.99e-5, "gait": "pace"}, {"frequency": 7, "inertia": 3.99e-5, "gait": "trot"}],
      ("front",)),
@@ -176,7 +189,24 @@ def _gain_table(gains: dict, lines: list[str]) -> None:
             lines.append(f"| {f:g} | " + " | ".join(f"{100 * v:+.0f}%" for v in g.sel(frequency=f).values) + " |")
 
 
-def _study_tables(ds: dict, readings: dict, lines: list[str]) -> None:
+def _window_tables(measures: dict, lines: list[str]) -> None:
+    """The window protocol per frequency (``claims.window_measures``), for each hydrostatic reading."""
+    lines += ["", "## The running window (the paper's protocol, `configs/window.yaml`)", "",
+              "Runs started above the rigid lift's optimum (every swept initial height above it, every initial "
+              "velocity), by outcome; the recovery height is the lowest initial height (at rest) that settles. "
+              "A frequency converges when every run started above the optimum settles with the hull dry."]
+    for reading, m in measures.items():
+        lines += ["", f"{reading}: window {m['window'][0]:g}-{m['window'][-1]:g} Hz" if m["window"] else
+                  f"{reading}: no frequency converges", "",
+                  "| Hz | optimum | started above | settled | sank | splashed | flew | unsettled | recovery height |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for f, p in m["per"].items():
+            lines.append(f"| {f:g} | {p['optimum'] * 1e3:.0f} mm | {p['runs']} | {p['settled']} | {p['sank']} | "
+                         f"{p['splashed']} | {p['flew']} | {p['unsettled']} | "
+                         + ("none" if not math.isfinite(p["recovery"]) else f"{p['recovery'] * 1e3:.0f} mm") + " |")
+
+
+def _study_tables(ds: dict, readings: dict, lines: list[str], extra_measures: dict) -> None:
     """The tables docs/vertical.md and docs/roll.md quote: steady heights, pendulum, 3-D roll."""
     height, roll = ds["height"], ds["roll"]
     sh = height["steady_height"].sel({"velocity": 0.0, "water.hydrostatic": readings["hydrostatic"]})
@@ -196,13 +226,14 @@ def _study_tables(ds: dict, readings: dict, lines: list[str]) -> None:
     outcome = height["outcome"].sel({"water.hydrostatic": readings["hydrostatic"]})
     for v0 in outcome["velocity"].values:
         lines += ["", f"Outcome by initial height (rows) and frequency, at initial velocity {v0:g} m/s, rigid pads "
-                  "(S settled, x sank, F flew, D diverged, U unsettled):", "",
+                  "(S settled with the hull dry, x sank, ~ splashed, F flew, D diverged, U unsettled):", "",
                   "| h0 | " + " | ".join(f"{f:g}" for f in freqs) + " |", "|---|" + "---|" * len(freqs)]
         marks = {vertical_exp.SETTLED: "S", vertical_exp.SANK: "x", vertical_exp.FLEW: "F",
-                 vertical_exp.DIVERGED: "D", vertical_exp.UNSETTLED: "U"}
+                 vertical_exp.DIVERGED: "D", vertical_exp.UNSETTLED: "U", vertical_exp.SPLASHED: "~"}
         for h0 in outcome["height"].values:
             row = outcome.sel(velocity=v0, footpad="rigid", height=h0).values
             lines.append(f"| {h0 * 1e3:.0f} mm | " + " | ".join(marks[int(o)] for o in row) + " |")
+    _window_tables(extra_measures, lines)
     lines += ["", "## Roll: pendulum and 3-D", "", "| f_run (Hz) | " + " | ".join(
         f"{f:g}" for f in roll["frequency"].values) + " |", "|---|" + "---|" * roll.sizes["frequency"],
               "| f_max (N) | " + " | ".join(f"{v:.2f}" for v in roll["f_max"].values) + " |",
@@ -260,7 +291,7 @@ def write_markdown(rows, extra: dict, path: Path):
     for (reading, unit), v in extra["measures"]["roll"]["readings"].items():
         ok = bool(np.all(np.abs(v / cl.PAPER_I_MIN - 1) <= 0.2))
         lines.append(f"| {reading} | {unit} | {v[0]:.2e} | {v[-1]:.2e} | {'yes' if ok else 'no'} |")
-    _study_tables(extra["datasets"], extra["readings"], lines)
+    _study_tables(extra["datasets"], extra["readings"], lines, extra["measures"]["vertical"])
     lines += ["", "## Convergence", "",
               "Largest relative error over the rigid-pad points against the finest level:", ""]
     for axis, rows_c in extra["convergence"].items():
@@ -275,7 +306,8 @@ def write_markdown(rows, extra: dict, path: Path):
               f"Vertical (1-D body ODE on the same lift vs the 3-D slide): steady heights differ by at most "
               f"{red['vertical_max_mm']:.2f} mm.", "",
               "## Figures", "", "![Fig. 3](fig3_foot_path.png)", "![Fig. 4](lift/lift_map.png)",
-              "![Fig. 7](height/steady_height.png)", "![Fig. 9](roll/pendulum.png)",
+              "![Fig. 7](height/steady_height.png)", "![the running window](window/basin_map.png)",
+              "![Fig. 9](roll/pendulum.png)",
               "![Fig. 10](roll/roll_vs_time.png)", "![convergence](convergence.png)"]
     if extra.get("explorers"):
         lines += ["", "## Explorers", "", "Each study's interactive page (`wr-jax explore`, docs/explore.md): "
@@ -364,7 +396,7 @@ def build(out: Path, quick: bool = False, log=print, resume: bool = False, films
     """
     t0 = time.perf_counter()
     cfgs = _configs(quick)
-    names = ("lift", "height", "roll", "conv_dt", "conv_strips", "pitch")
+    names = ("lift", "height", "window", "roll", "conv_dt", "conv_strips", "pitch")
     # Every study's programs first, side by side (search.compile_ahead); then the studies run.
     done = {n: _finished(cfgs[n], out / n) for n in names} if resume else {}
     fresh, ahead_s = compile_ahead([cfgs[n] for n in names if done.get(n) is None])

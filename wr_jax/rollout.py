@@ -24,6 +24,7 @@ from ._mjx import jac_dot, mjx
 from .model import Layout
 from .params import RunParams, Static
 from .signals import StepOut, initial_state, signals
+from .water import cavity_init
 
 
 def initial_data(m: mjx.Model, params: RunParams, static: Static) -> mjx.Data:
@@ -71,7 +72,8 @@ def _close_loops_exactly(m: mjx.Model, d: mjx.Data, layout: Layout) -> mjx.Data:
     return d.tree_replace({"_impl.efc_aref": aref})
 
 
-def forces(d, mass_matrix, t, params: RunParams, static: Static, anchors) -> tuple[jax.Array, jax.Array, StepOut]:
+def forces(d, mass_matrix, t, params: RunParams, static: Static, anchors,
+           cavity=None) -> tuple[jax.Array, jax.Array, StepOut]:
     """Motor torques, generalized water force and the step's signals from MuJoCo's current state.
 
     ``anchors`` are the loops' closure points (:func:`loop_anchors`).
@@ -82,7 +84,7 @@ def forces(d, mass_matrix, t, params: RunParams, static: Static, anchors) -> tup
     layout = static.layout
     kin = tree.kinematics(d, layout, _loop_gaps(d, layout, anchors))
     basis = control.kinematic_basis(kin.shaft, kin.shaft_vel, layout, params.link_lengths)
-    return signals(kin, mass_matrix, d.qfrc_bias, basis, t, params, static)
+    return signals(kin, mass_matrix, d.qfrc_bias, basis, t, params, static, cavity)
 
 
 # MJX's stages of a step, each jitted once at module level.  JAX caches a jitted function's trace
@@ -104,24 +106,27 @@ def _dynamics(m: mjx.Model, d: mjx.Data, integrator: str) -> mjx.Data:
     return {"euler": mjx.euler, "implicitfast": mjx.implicit}[integrator](m, d)
 
 
-def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static) -> tuple[mjx.Data, StepOut]:
+def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static,
+         cavity=None) -> tuple[mjx.Data, StepOut]:
     """Advance one time step from time ``t`` (s) with fresh water forces and motor torques.
 
     ``t`` is passed as step index x dt rather than read from ``d.time``, whose float32
-    running sum drifts by ~1e-4 s over a few thousand steps.
+    running sum drifts by ~1e-4 s over a few thousand steps.  ``cavity``: the last step's
+    ``out.cavity`` (``signals.signals``).
     """
     layout = static.layout
     d = _kinematics(m, d)
     if static.exact_loops:
         d = _closed_loops(m, d, layout=layout)
 
-    tau, q_water, out = forces(d, _mass_matrix(m, d), t, params, static, loop_anchors(m.eq_data, layout))
+    tau, q_water, out = forces(d, _mass_matrix(m, d), t, params, static, loop_anchors(m.eq_data, layout), cavity)
 
     d = d.replace(ctrl=tau.astype(d.ctrl.dtype), qfrc_applied=q_water)
     return _dynamics(m, d, integrator=static.integrator), out
 
 
-# One simulation's loop in four pure pieces (carry = (state, statistics, step index)), so that
+# One simulation's loop in four pure pieces (carry = (state, statistics, step index, the pads' air
+# cavities: the water's memory, signals.StepOut.cavity)), so that
 # ``simulate`` (one run) and ``batch_advance`` (a batch, the loop outside the vmap) share them.
 # The state and the step are the backend's: the exact engine's (``exact.State``, the free
 # coordinates) or the soft-loop engine's (an ``mjx.Data``); both run on an ``mjx.Model``.
@@ -135,28 +140,29 @@ def _backend(static: Static):
 
 def _init(m, params: RunParams, static: Static):
     d0 = _backend(static)[0](m, params, static)
-    return d0, experiments.get(static.experiment).init(d0.qpos.dtype), jnp.int32(0)
+    dtype = d0.qpos.dtype
+    return d0, experiments.get(static.experiment).init(dtype), jnp.int32(0), cavity_init(4, dtype)
 
 
 def _going(m, params: RunParams, carry, static: Static):
-    _, acc, k = carry
+    _, acc, k, _ = carry
     dt = m.opt.timestep
     t = k.astype(dt.dtype) * dt
     return ~experiments.get(static.experiment).done(acc, t, params) & acc.health.finite
 
 
 def _advance(m, params: RunParams, carry, static: Static):
-    d, acc, k = carry
+    d, acc, k, cavity = carry
     _, advance = _backend(static)
     dt = m.opt.timestep
     t = k.astype(dt.dtype) * dt
-    d_next, out = advance(m, d, t, params, static)
+    d_next, out = advance(m, d, t, params, static, cavity)
     ok = jnp.isfinite(d_next.qpos).all() & jnp.isfinite(d_next.qvel).all()
-    return d_next, experiments.get(static.experiment).update(acc, out, t, dt, params, ok), k + 1
+    return d_next, experiments.get(static.experiment).update(acc, out, t, dt, params, ok), k + 1, out.cavity
 
 
 def _results(m, params: RunParams, carry, static: Static):
-    _, acc, k = carry
+    _, acc, k, _ = carry
     return {**experiments.get(static.experiment).finalize(acc, params), "steps": k}
 
 
@@ -225,14 +231,16 @@ def track(m: mjx.Model, params: RunParams, static: Static, n_frames: int, every:
             return exact.joint_state(d, static.layout, params.link_lengths)
         return d.qpos, d.qvel
 
-    def frame(d, j):
-        def one(d, i):
-            return advance(m, d, (j * every + i).astype(dt.dtype) * dt, params, static)
+    def frame(carry, j):
+        def one(carry, i):
+            d_next, out = advance(m, carry[0], (j * every + i).astype(dt.dtype) * dt, params, static, carry[1])
+            return (d_next, out.cavity), out
 
-        d_next, outs = jax.lax.scan(one, d, jnp.arange(every))
-        return d_next, (*joints(d), jax.tree.map(lambda x: x[0], outs))
+        carry_next, outs = jax.lax.scan(one, carry, jnp.arange(every))
+        return carry_next, (*joints(carry[0]), jax.tree.map(lambda x: x[0], outs))
 
-    _, (qpos, qvel, out) = jax.lax.scan(frame, start(m, params, static), jnp.arange(n_frames))
+    d0 = start(m, params, static)
+    _, (qpos, qvel, out) = jax.lax.scan(frame, (d0, cavity_init(4, d0.qpos.dtype)), jnp.arange(n_frames))
     return qpos, qvel, out
 
 

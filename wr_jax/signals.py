@@ -15,7 +15,7 @@ import jax.numpy as jnp
 
 from . import control
 from .params import RunParams, Static
-from .water import foot_wrench
+from .water import Cavity, cavity_init, cavity_step, foot_wrench, hull_wrench, seal_time
 
 
 class StepOut(NamedTuple):
@@ -36,6 +36,10 @@ class StepOut(NamedTuple):
     pitch_moment: jax.Array  # water moment about the COM's pitch (y) axis, nose up, N m
     surge_velocity: jax.Array  # torso forward velocity, m/s (0 when it cannot surge)
     tail_force: jax.Array  # (3,) water force on the tail's plate, N (0 without one; not in pad_force)
+    hull_force: jax.Array  # (3,) water force on the hull, N (0 when the torso is held; not in pad_force)
+    hull_volume: jax.Array  # the hull's immersed volume, m^3
+    hull_clearance: jax.Array  # the underside's lowest corner above the surface, m (NaN when the torso is held)
+    cavity: Cavity  # the pads' air cavities after this step: the next step's memory (water.cavity)
 
 
 def initial_state(params: RunParams, static: Static, dtype) -> tuple[jax.Array, jax.Array]:
@@ -81,14 +85,19 @@ class Kinematics(NamedTuple):
     tail_rot: jax.Array | None = None  # (3, 3) Jacobians (n, 3) below
     tail_jacp: jax.Array | None = None
     tail_jacr: jax.Array | None = None
+    torso_rot: jax.Array | None = None  # (3, 3) the torso's axes, when it is free (the hull acts); its
+    torso_jacp: jax.Array | None = None  # (n, 3) Jacobians at the COM (the torso frame's origin)
+    torso_jacr: jax.Array | None = None
 
 
 def signals(kin: Kinematics, mass_matrix, bias, basis, t, params: RunParams,
-            static: Static) -> tuple[jax.Array, jax.Array, StepOut]:
+            static: Static, cavity: Cavity | None = None) -> tuple[jax.Array, jax.Array, StepOut]:
     """Motor torques (2,), generalized water force (n,) and the step's signals: every backend's.
 
     ``mass_matrix`` (n, n), ``bias`` (n,: Coriolis, centrifugal, gravity) and ``basis`` (the
     shafts' G and dG/dt omega, :func:`control.motor_torque`) are in the coordinates of ``kin``.
+    ``cavity`` is the last step's ``StepOut.cavity`` (None: no memory, every wet pad's cavity just
+    opened: the ``open`` reading whatever ``water.cavity`` says).
     """
     pos, jacp, jacr = kin.pad_pos, kin.pad_jacp, kin.pad_jacr
     lin_vel = jnp.einsum("kvi,v->ki", jacp, kin.qvel)
@@ -98,14 +107,22 @@ def signals(kin: Kinematics, mass_matrix, bias, basis, t, params: RunParams,
     shift = params.height if static.layout.torso_z_dof < 0 else 0.0
     surface = jnp.array([0.0, 0.0, 1.0], pos.dtype) * shift
 
-    def water(p, r, v, w, radius, pullout_ratio):  # the same strip wrench for the pads and the tail's plate
+    def water(p, r, v, w, radius, pullout_ratio, hydrostatic_on=1.0):  # the pads' and the tail plate's wrench
         return foot_wrench(p, r, v, w, radius=radius, drag_coefficient=params.drag_coefficient,
                            density=params.density, gravity=params.gravity, pullout_radius_ratio=pullout_ratio,
                            n_strips=static.n_strips, hydrostatic_stroke=params.hydrostatic_stroke,
-                           compliant_band=params.compliant_band)
+                           compliant_band=params.compliant_band, hydrostatic_on=hydrostatic_on)
 
-    wrench = jax.vmap(lambda p, r, v, w: water(p, r, v, w, params.radius, params.pullout_ratio))
-    force, torque = wrench(pos + surface, kin.pad_rot, lin_vel, ang_vel)
+    # The air cavities (water.cavity: lifetime): a sealed one puts water over the face (no hydrostatic
+    # term); a pad back inside its own open cavity meets air (no force).  Tracked under either reading.
+    cavity = cavity_init(pos.shape[0], pos.dtype) if cavity is None else cavity
+    cavity, sealed, in_air = cavity_step(cavity, pos + surface, t, seal_time(params.radius, params.gravity,
+                                                                         params.seal_coefficient), params.radius)
+    on = 1.0 - params.cavity_lifetime * sealed
+    wrench = jax.vmap(lambda p, r, v, w, h: water(p, r, v, w, params.radius, params.pullout_ratio, h))
+    force, torque = wrench(pos + surface, kin.pad_rot, lin_vel, ang_vel, on)
+    wet = (1.0 - params.cavity_lifetime * in_air)[:, None]
+    force, torque = force * wet, torque * wet
     q_water = jnp.einsum("kvi,ki->v", jacp, force) + jnp.einsum("kvi,ki->v", jacr, torque)
     tail_force = jnp.zeros(3, pos.dtype)
     extra_moment = jnp.zeros(3, pos.dtype)
@@ -114,6 +131,16 @@ def signals(kin: Kinematics, mass_matrix, bias, basis, t, params: RunParams,
                                         kin.tail_jacr.T @ kin.qvel, params.tail_radius, 1.0)
         q_water = q_water + kin.tail_jacp @ tail_force + kin.tail_jacr @ tail_torque
         extra_moment = jnp.cross(kin.tail_pos - kin.com, tail_force) + tail_torque
+    zero = jnp.zeros((), pos.dtype)
+    hull = (jnp.zeros(3, pos.dtype), zero, jnp.full((), jnp.nan, pos.dtype))
+    if kin.torso_rot is not None:  # a free torso: its hull meets the water (a held one's goes into the mount)
+        h = hull_wrench(kin.com, kin.torso_rot, kin.torso_jacp.T @ kin.qvel, kin.torso_jacr.T @ kin.qvel,
+                        length=params.body_length, width=params.body_width, depth=params.hull_depth,
+                        height=params.hull_height, drag_coefficient=params.hull_drag, density=params.density,
+                        gravity=params.gravity, cells=static.hull_cells)
+        q_water = q_water + kin.torso_jacp @ h.force + kin.torso_jacr @ h.torque
+        extra_moment = extra_moment + h.torque
+        hull = (h.force, h.volume, h.clearance)
 
     tau = control.motor_torque(mass_matrix, bias, q_water, kin.shaft, kin.shaft_vel, t, params, basis,
                                static.feedforward)
@@ -121,5 +148,5 @@ def signals(kin: Kinematics, mass_matrix, bias, basis, t, params: RunParams,
     moment = jnp.sum(jnp.cross(pos - kin.com, force) + torque, axis=0) + extra_moment
     out = StepOut(force, pos + surface, lin_vel, tau, kin.shaft, kin.shaft_vel, omega_ref, kin.loop_gap,
                   moment[0], kin.com[2] + shift, kin.roll_angle, kin.pitch_angle, -moment[1], kin.surge_velocity,
-                  tail_force)
+                  tail_force, *hull, cavity)
     return tau, q_water, out

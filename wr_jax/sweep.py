@@ -62,7 +62,7 @@ def _apply_cli(cfg, sets: list[str], sweeps: list[str]):
 def _yaml(text: str, where: str):
     """A command-line value read as YAML (``[7, 9]``, ``{start: 5, ...}``, ``0.05``); malformed: a ConfigError."""
     try:
-        return yaml.safe_load(text)
+        return config_mod.read_yaml(text)
     except yaml.YAMLError as err:
         problem = getattr(err, "problem", None) or type(err).__name__
         raise config_mod.ConfigError(f"{where}: {text!r} is not a valid YAML value ({problem}); e.g. a number, "

@@ -19,6 +19,7 @@ from .model import Layout, compile_model
 from .params import run_params, static_of
 from .rollout import track
 from .signals import StepOut
+from .water import Cavity
 
 _TRACK: dict = {}
 
@@ -77,7 +78,7 @@ def _program(c: Config, n_frames: int, every: int):
 
 
 # track's output, (qpos, qvel, StepOut), as a tree of leaves: the exported program returns leaves.
-_OUT = jax.tree_util.tree_structure((0, 0, StepOut(*range(len(StepOut._fields)))))
+_OUT = jax.tree_util.tree_structure((0, 0, StepOut(*range(len(StepOut._fields) - 1), Cavity(0, 0, 0, 0))))
 
 
 def _compile_track(static, leaves, tree, key, optimize: str):

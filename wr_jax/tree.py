@@ -54,6 +54,9 @@ def kinematics(d: mjx.Data, layout: Layout, loop_gap) -> Kinematics:
         tp = d.site_xpos[layout.tail_site][None]
         tj, tr = point_jacobians(d, tp, layout.tail_dof_mask[None])
         tail = dict(tail_pos=tp[0], tail_rot=d.site_xmat[layout.tail_site], tail_jacp=tj[0], tail_jacr=tr[0])
+    if layout.torso_dof_mask is not None:  # a free torso: its hull meets the water
+        hj, hr = point_jacobians(d, d.xpos[1][None], layout.torso_dof_mask[None])
+        tail.update(torso_rot=d.xmat[1], torso_jacp=hj[0], torso_jacr=hr[0])
     return Kinematics(
         pos, d.site_xmat[layout.pad_site], jacp, jacr, d.qvel, d.xipos[1],
         d.qpos[layout.crank_dof], d.qvel[layout.crank_dof],

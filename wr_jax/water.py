@@ -37,6 +37,7 @@ Two readings of the paper are parameters (docs/model.md gives the evidence for t
 from __future__ import annotations
 
 from functools import partial
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -79,6 +80,7 @@ def foot_wrench(
     n_strips: int = 16,
     hydrostatic_stroke=0.0,
     compliant_band=0.0,
+    hydrostatic_on=1.0,
 ):
     """Force and torque of the water on one footpad, in the world frame.
 
@@ -98,6 +100,8 @@ def foot_wrench(
         water ("stroke" reading), 0 on every wet strip ("always"); may be traced.
       compliant_band: 1 folds the pad to the central band |y| <= q r ("band" reading), 0 to
         the concentric disc of radius q r ("disc"); may be traced.
+      hydrostatic_on: 0 drops the hydrostatic term: the air cavity above the face has sealed, so
+        water presses on both faces and their pressures cancel (``cavity_step``); may be traced.
 
     Returns:
       ``(force, torque)``: (3,) force on the pad (N) and (3,) torque about ``pos`` (N m).
@@ -107,15 +111,15 @@ def foot_wrench(
       on).  Inputs of the wrong shape raise ValueError.
     """
     return _broadcast(jnp, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, gravity,
-                      pullout_radius_ratio, n_strips, hydrostatic_stroke, compliant_band)
+                      pullout_radius_ratio, n_strips, hydrostatic_stroke, compliant_band, hydrostatic_on)
 
 
 def foot_wrench_numpy(pos, rot, lin_vel, ang_vel, *, radius=0.02, drag_coefficient=0.703, density=1000.0,
                       gravity=9.81, pullout_radius_ratio=1.0, n_strips: int = 16, hydrostatic_stroke=0.0,
-                      compliant_band=0.0):
+                      compliant_band=0.0, hydrostatic_on=1.0):
     """``foot_wrench`` evaluated with numpy (float64), the same code: for per-step Python loops."""
     return _broadcast(np, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, gravity,
-                      pullout_radius_ratio, n_strips, hydrostatic_stroke, compliant_band)
+                      pullout_radius_ratio, n_strips, hydrostatic_stroke, compliant_band, hydrostatic_on)
 
 
 _TRAILING = {"pos": (3,), "rot": (3, 3), "lin_vel": (3,), "ang_vel": (3,)}
@@ -129,8 +133,8 @@ def _broadcast(xp, pos, rot, lin_vel, ang_vel, *params):
         if shape[len(shape) - len(tail):] != tail or len(shape) < len(tail):
             dims = ", ".join(["..."] + [str(t) for t in tail])
             raise ValueError(f"foot_wrench: {name} must have shape ({dims}), got {shape}")
-    *scalars, n_strips, stroke, band = params
-    scalars = [xp.asarray(v) for v in (*scalars, stroke, band)]
+    *scalars, n_strips, stroke, band, hydro_on = params
+    scalars = [xp.asarray(v) for v in (*scalars, stroke, band, hydro_on)]
     lead = np.broadcast_shapes(*(arrays[k].shape[: arrays[k].ndim - len(t)] for k, t in _TRAILING.items()),
                                *(v.shape for v in scalars))
     if not lead:
@@ -138,8 +142,8 @@ def _broadcast(xp, pos, rot, lin_vel, ang_vel, *params):
     flat = [xp.broadcast_to(arrays[k], lead + t).reshape((-1, *t)) for k, t in _TRAILING.items()]
     flat += [xp.broadcast_to(v, lead).reshape(-1) for v in scalars]
 
-    def one(p, r, v, w, rad, cd, rho, g, q, st, bd):
-        return _wrench(xp, p, r, v, w, rad, cd, rho, g, q, n_strips, st, bd)
+    def one(p, r, v, w, rad, cd, rho, g, q, st, bd, on):
+        return _wrench(xp, p, r, v, w, rad, cd, rho, g, q, n_strips, st, bd, on)
 
     if xp is jnp:
         force, torque = jax.vmap(one)(*flat)
@@ -150,7 +154,7 @@ def _broadcast(xp, pos, rot, lin_vel, ang_vel, *params):
 
 
 def _wrench(xp, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, gravity, pullout_radius_ratio,
-            n_strips, hydrostatic_stroke=0.0, compliant_band=0.0):
+            n_strips, hydrostatic_stroke=0.0, compliant_band=0.0, hydrostatic_on=1.0):
     """The strip integral, written once for any numpy-like array namespace ``xp``."""
     pos, rot, lin_vel, ang_vel = (xp.asarray(x) for x in (pos, rot, lin_vel, ang_vel))
     dtype = xp.result_type(pos, rot, lin_vel, ang_vel, float)
@@ -206,7 +210,7 @@ def _wrench(xp, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, g
     v_n = vn0 + y_mid * dvn
     depth = xp.maximum(-(pos[2] + y_mid * slope), 0.0)
     # Hydrostatic term: everywhere wet, or ("stroke") only where an air cavity is open above the face.
-    static_on = xp.where(xp.asarray(hydrostatic_stroke) > 0.5, pushing, True)
+    static_on = xp.where(xp.asarray(hydrostatic_stroke) > 0.5, pushing, True) * hydrostatic_on
     pressure = drag_coefficient * density * (v_n * xp.abs(v_n) + 2.0 * gravity * depth * static_on)
     pressure = xp.where(wet, pressure, 0.0)
 
@@ -214,3 +218,100 @@ def _wrench(xp, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, g
     # Torque of -n p dA at y e_v about the centre: (y e_v) x (-n) = -y e_h.
     torque = -e_h * xp.sum(pressure * moment)
     return force, torque
+
+
+class HullWrench(NamedTuple):
+    """The water on the hull's underside, in the world frame."""
+
+    force: jax.Array  # (3,) N
+    torque: jax.Array  # (3,) N m, about the hull's centre (the torso frame's origin, the COM)
+    volume: jax.Array  # immersed volume (m^3)
+    clearance: jax.Array  # height of the underside's lowest corner above the surface (m; < 0: in the water)
+
+
+def hull_wrench(centre, rot, lin_vel, ang_vel, *, length, width, depth, height, drag_coefficient, density,
+                gravity, cells=(16, 4), xp=jnp) -> HullWrench:
+    """Buoyancy and drag of the water on a box hull (docs/model.md, "The body and the water").
+
+    The hull is a box of ``length`` x ``width`` (along the torso's x and y axes, centred on
+    ``centre``) whose underside lies ``depth`` below ``centre`` along the torso's -z axis
+    (``rot``'s columns are the torso's axes).  The underside is cut into ``cells`` (nx, ny)
+    cells of area A; at its centre p a cell has the immersed column c = clip(-p_z, 0, height)
+    (m) and the velocity v = lin_vel + ang_vel x (p - centre).  Each wet cell (c > 0) takes
+
+      * Archimedes' buoyancy rho g c A |n_z| upward (c A |n_z|: the water column above its
+        horizontal projection, so the sum is the immersed volume, exact for a level hull); and
+      * the slap and stroke drag -n C_D rho A v_n |v_n| / 2 along the underside's outward normal
+        n = -rot[:, 2], v_n = n . v (> 0 moving into the water, < 0 pulling out: the water
+        resists both ways), in the pads' form (``foot_wrench``'s dynamic term: Glasheen &
+        McMahon's F = C_D S rho (u^2 / 2 + g h)).
+
+    The hull is not a cavity-making pad: water closes round it, so its hydrostatic term is
+    Archimedes' on every wet cell.  Midpoint cells converge in ``cells`` for a tilted hull
+    (tests/test_hull.py).  ``xp``: ``jnp`` (traced) or ``np``.
+    """
+    centre, rot, lin_vel, ang_vel = (xp.asarray(x) for x in (centre, rot, lin_vel, ang_vel))
+    dtype = xp.result_type(centre, rot, float)
+    nx, ny = cells
+    x = (xp.arange(nx, dtype=dtype) + 0.5) / nx - 0.5
+    y = (xp.arange(ny, dtype=dtype) + 0.5) / ny - 0.5
+    gx, gy = xp.meshgrid(x * length, y * width, indexing="ij")
+    local = xp.stack([gx.ravel(), gy.ravel(), xp.full(nx * ny, -depth, dtype)], axis=-1)  # (c, 3) torso frame
+    arm = local @ rot.T  # (c, 3) world offsets from the centre
+    p = centre + arm
+    v = lin_vel + xp.cross(ang_vel, arm)
+    n = -rot[:, 2]
+    area = length * width / (nx * ny)
+    column = xp.clip(-p[:, 2], 0.0, height)
+    wet = column > 0.0
+    v_n = v @ n
+    drag = -0.5 * drag_coefficient * density * area * xp.where(wet, v_n * xp.abs(v_n), 0.0)  # along n
+    lift = density * gravity * area * xp.abs(n[2]) * column  # upward
+    f = drag[:, None] * n + lift[:, None] * xp.asarray([0.0, 0.0, 1.0], dtype)
+    corners = xp.asarray([[sx * 0.5, sy * 0.5, 0.0] for sx in (-1, 1) for sy in (-1, 1)], dtype)
+    corners = corners * xp.asarray([length, width, 0.0], dtype) + xp.asarray([0.0, 0.0, -depth], dtype)
+    lowest = xp.min((centre + corners @ rot.T)[:, 2])
+    return HullWrench(f.sum(0), xp.cross(arm, f).sum(0), (area * xp.abs(n[2]) * column).sum(), lowest)
+
+
+class Cavity(NamedTuple):
+    """Each pad's air cavity (``water.cavity: lifetime``): the memory one step hands the next.
+
+    A pad **opens** a cavity when its centre goes under the surface.  The cavity seals
+    ``seal_time`` later (:func:`seal_time`); a pad that re-enters the water within ``radius`` of
+    where its cavity opened before that, re-enters its own open cavity.
+    """
+
+    opened: jax.Array  # (k,) when the pad's last cavity opened (s); -inf before the first
+    where: jax.Array  # (k, 2) the pad centre's horizontal position then (m)
+    wet: jax.Array  # (k,) the centre was under the surface at the last step
+    inside: jax.Array  # (k,) the pad is in the water inside its own earlier cavity
+
+
+def cavity_init(k: int, dtype) -> Cavity:
+    return Cavity(jnp.full(k, -jnp.inf, dtype), jnp.zeros((k, 2), dtype), jnp.zeros(k, bool), jnp.zeros(k, bool))
+
+
+def seal_time(radius, gravity, coefficient):
+    """How long a disc's air cavity stays open: ``coefficient`` sqrt(r / g) (docs/model.md, "The air
+    cavity's lifetime": Glasheen & McMahon 1996's low-Froude-number disc entry, independent of the
+    entry speed; 2.285 sqrt(r/g) = 0.103 s for the 2 cm pad)."""
+    return coefficient * jnp.sqrt(radius / gravity)
+
+
+def cavity_step(cav: Cavity, pos, t, seal, radius) -> tuple[Cavity, jax.Array, jax.Array]:
+    """The cavities after the step at ``t`` of pads at ``pos`` (k, 3), relative to the surface.
+
+    Returns (the new memory, ``sealed``: (k,) a wet pad whose cavity has sealed, so water lies above
+    its face; ``in_air``: (k,) a wet pad inside its own cavity that has not yet sealed: it meets air).
+    """
+    wet = pos[:, 2] < 0.0
+    enter = wet & ~cav.wet
+    near = jnp.linalg.norm(pos[:, :2] - cav.where, axis=-1) < radius
+    again = enter & (t - cav.opened < seal) & near
+    new = enter & ~again
+    opened = jnp.where(new, t, cav.opened)
+    where = jnp.where(new[:, None], pos[:, :2], cav.where)
+    inside = jnp.where(enter, again, cav.inside) & wet
+    sealed = wet & (t - opened >= seal)
+    return Cavity(opened, where, wet, inside), sealed, inside & ~sealed

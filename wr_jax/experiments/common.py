@@ -5,6 +5,13 @@ A run is **valid** when it stayed finite, its loops stayed closed (largest gap a
 worse motor at most ``limits.max_tracking_error``); ``reason`` says which test failed first.
 The rule is the same for every experiment; an invalid run's physical results are NaN, its
 diagnostics (tracking error, loop gap) stay visible.
+
+A free body **sank** (:func:`sank`, the one sink rule of the vertical, roll, pitch and free
+experiments) when its hull's immersed volume displaces the robot's mass, rho V >= m: buoyancy
+alone then carries the weight, so the body floats on its hull instead of running on its legs.
+For a level hull that is a draft of m / (rho L W), 3.25 mm for Table I's robot; a hull that only
+touches the water (a splash, a cycle's low point) has not sunk.  :class:`HullStats` records how
+close the hull came to the water and how long it was in it.
 """
 
 from __future__ import annotations
@@ -26,6 +33,53 @@ VARIABLES = {
     "valid": ("1", "run finished finite, loops closed and cranks tracked within limits"),
     "reason": ("1", "0 ok, 1 non-finite state, 2 loop gap over limit, 3 crank tracking lost"),
 }
+
+HULL_VARIABLES = {
+    "hull_clearance_min": ("m", "lowest height of the hull's underside (its lowest corner) above the surface over "
+                           "the run; negative: the hull was in the water"),
+    "hull_wet_time": ("s", "time the hull's underside was in the water"),
+    "hull_last_wet": ("s", "end of the last step with the hull's underside in the water (NaN: never)"),
+    "hull_force_max": ("N", "largest upward water force on the hull (buoyancy and drag)"),
+    "hull_volume_max": ("m^3", "largest immersed hull volume; the run sank where it reached the robot's "
+                        "displacement m / rho"),
+}
+
+
+def sank(out, params):
+    """The sink rule (module docstring): the immersed hull displaces the robot's mass."""
+    return out.hull_volume * params.density >= params.mass
+
+
+def hull_wet(out):
+    """Whether the hull's underside is in the water at this step."""
+    return out.hull_clearance < 0.0
+
+
+class HullStats(NamedTuple):
+    clearance_min: jax.Array
+    wet_time: jax.Array
+    last_wet: jax.Array
+    force_max: jax.Array
+    volume_max: jax.Array
+
+
+def hull_init(dtype) -> HullStats:
+    z = jnp.zeros((), dtype)
+    return HullStats(jnp.full((), jnp.inf, dtype), z, jnp.full((), jnp.nan, dtype), z, z)
+
+
+def hull_update(h: HullStats, out, t, dt) -> HullStats:
+    """Fold the step [t, t + dt)."""
+    wet = hull_wet(out)
+    return HullStats(jnp.minimum(h.clearance_min, out.hull_clearance), h.wet_time + dt * wet,
+                     jnp.where(wet, t + dt, h.last_wet), jnp.maximum(h.force_max, out.hull_force[2]),
+                     jnp.maximum(h.volume_max, out.hull_volume))
+
+
+def hull_values(h: HullStats) -> dict[str, jax.Array]:
+    return {"hull_clearance_min": h.clearance_min, "hull_wet_time": h.wet_time, "hull_last_wet": h.last_wet,
+            "hull_force_max": h.force_max,
+            "hull_volume_max": h.volume_max}
 
 
 class Health(NamedTuple):

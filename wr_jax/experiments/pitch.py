@@ -4,8 +4,8 @@ The torso's pitch hinge passes through its origin (the torso's own COM, as the r
 does); pitch is reported nose up positive.  After ``pitch.transient`` seconds the pitch
 angle's mean and half peak-to-peak (``amplitude``), the COM height and the forward speed are
 accumulated.  A run **pitches over** when |pitch| passes ``pitch.limit_angle`` (45 deg by
-default: the front or rear legs can no longer reach the water); it **sinks** when the COM
-comes within ``vertical.sink_height`` of the surface.  Either stops the run.
+default: the front or rear legs can no longer reach the water); it **sinks** by the sink rule
+of ``common.sank`` (the immersed hull displaces the robot's mass).  Either stops the run.
 Outcome: 0 steady, 1 nose down, 2 nose up, 3 sank, 4 diverged.
 """
 
@@ -37,6 +37,7 @@ VARIABLES = {
     "tracking_error_rms": ("1", "RMS crank-speed error relative to the command (worse motor), whole run"),
     "loop_gap_max": common.VARIABLES["loop_gap_max"],
     "sim_time": ("s", "simulated time when the run ended"),
+    **common.HULL_VARIABLES,
     "valid": common.VARIABLES["valid"],
     "reason": common.VARIABLES["reason"],
 }
@@ -56,6 +57,7 @@ class PitchStats(NamedTuple):
     failure_time: jax.Array
     t_end: jax.Array
     health: common.Health
+    hull: common.HullStats
 
 
 def model_values(mj: mujoco.MjModel) -> dict[str, float]:
@@ -67,7 +69,8 @@ def init(dtype) -> PitchStats:
     z = jnp.zeros((), dtype)
     return PitchStats(n=z, pitch_sum=z, pitch_hi=jnp.full((), -jnp.inf, dtype), pitch_lo=jnp.full((), jnp.inf, dtype),
                       pitch_max=z, height_sum=z, speed_sum=z, speed_max=z, over=jnp.int32(0), sank=jnp.array(False),
-                      failure_time=jnp.full((), jnp.nan, dtype), t_end=z, health=common.health_init(dtype))
+                      failure_time=jnp.full((), jnp.nan, dtype), t_end=z, health=common.health_init(dtype),
+                      hull=common.hull_init(dtype))
 
 
 def horizon(params):
@@ -82,7 +85,7 @@ def update(acc: PitchStats, out, t, dt, params, state_ok) -> PitchStats:
     pitch = out.pitch_angle
     after = t >= params.transient
     over = jnp.where(pitch < -params.pitch_limit, 1, jnp.where(pitch > params.pitch_limit, 2, 0)).astype(jnp.int32)
-    sank = out.height < params.sink_height
+    sank = common.sank(out, params)
     failed = (over > 0) | sank
     first = failed & (acc.over == 0) & ~acc.sank
     finite = state_ok & jnp.isfinite(out.pad_force).all() & jnp.isfinite(pitch)
@@ -100,6 +103,7 @@ def update(acc: PitchStats, out, t, dt, params, state_ok) -> PitchStats:
         failure_time=jnp.where(first, t, acc.failure_time),
         t_end=t + dt,
         health=common.health_update(acc.health, out, 1.0, finite),
+        hull=common.hull_update(acc.hull, out, t, dt),
     )
 
 
@@ -122,4 +126,5 @@ def finalize(acc: PitchStats, params) -> dict[str, jax.Array]:
     }, health["valid"])
     return {"outcome": outcome, "pitched_over": acc.over > 0, **physics, "failure_time": acc.failure_time,
             "tracking_error_rms": health["tracking_error_rms"], "loop_gap_max": health["loop_gap_max"],
-            "sim_time": acc.t_end, "valid": health["valid"], "reason": health["reason"]}
+            "sim_time": acc.t_end, **common.hull_values(acc.hull), "valid": health["valid"],
+            "reason": health["reason"]}

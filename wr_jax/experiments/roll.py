@@ -3,8 +3,8 @@
 After ``roll.transient`` seconds the roll angle's mean and half peak-to-peak (``amplitude``)
 are accumulated.  A run **capsizes** when |roll| passes ``roll.capsize_angle`` (60 deg by
 default: well past the 30 deg design limit of the pendulum model, and far enough that the
-legs on the high side have left the water and cannot right the body); it **sinks** when the
-COM comes within ``vertical.sink_height`` of the surface.  Either stops the run.
+legs on the high side have left the water and cannot right the body); it **sinks** by the
+sink rule of ``common.sank`` (the immersed hull displaces the robot's mass).  Either stops the run.
 Outcome: 0 stable, 1 capsized, 2 sank, 3 diverged.
 """
 
@@ -30,10 +30,14 @@ VARIABLES = {
     "roll_mean": ("rad", "mean roll after the transient"),
     "roll_max": ("rad", "largest |roll| over the run"),
     "height_mean": ("m", "mean COM height after the transient"),
+    "max_height": ("m", "highest COM height over the run"),
+    "air_time": ("s", "time with the COM above the water's reach (no pad can touch the water: nothing opposes "
+                 "the roll)"),
     "capsize_time": ("s", "time |roll| first passed the capsize angle"),
     "tracking_error_rms": ("1", "RMS crank-speed error relative to the command (worse motor), whole run"),
     "loop_gap_max": common.VARIABLES["loop_gap_max"],
     "sim_time": ("s", "simulated time when the run ended"),
+    **common.HULL_VARIABLES,
     "valid": common.VARIABLES["valid"],
     "reason": common.VARIABLES["reason"],
 }
@@ -46,11 +50,14 @@ class RollStats(NamedTuple):
     roll_lo: jax.Array
     roll_max: jax.Array
     height_sum: jax.Array
+    max_height: jax.Array
+    air_time: jax.Array
     capsized: jax.Array
     capsize_time: jax.Array
     sank: jax.Array
     t_end: jax.Array
     health: common.Health  # tracking and loop gap over the whole run
+    hull: common.HullStats
 
 
 def model_values(mj: mujoco.MjModel) -> dict[str, float]:
@@ -62,8 +69,9 @@ def init(dtype) -> RollStats:
     z = jnp.zeros((), dtype)
     f = jnp.array(False)
     return RollStats(n=z, roll_sum=z, roll_hi=jnp.full((), -jnp.inf, dtype), roll_lo=jnp.full((), jnp.inf, dtype),
-                     roll_max=z, height_sum=z, capsized=f, capsize_time=jnp.full((), jnp.nan, dtype), sank=f,
-                     t_end=z, health=common.health_init(dtype))
+                     roll_max=z, height_sum=z, max_height=jnp.full((), -jnp.inf, dtype), air_time=z, capsized=f,
+                     capsize_time=jnp.full((), jnp.nan, dtype), sank=f,
+                     t_end=z, health=common.health_init(dtype), hull=common.hull_init(dtype))
 
 
 def horizon(params):
@@ -86,11 +94,14 @@ def update(acc: RollStats, out, t, dt, params, state_ok) -> RollStats:
         roll_lo=jnp.where(after, jnp.minimum(acc.roll_lo, roll), acc.roll_lo),
         roll_max=jnp.maximum(acc.roll_max, jnp.abs(roll)),
         height_sum=acc.height_sum + jnp.where(after, out.height, 0.0),
+        max_height=jnp.maximum(acc.max_height, out.height),
+        air_time=acc.air_time + dt * (out.height > params.reach),
         capsized=acc.capsized | over,
         capsize_time=jnp.where(over & ~acc.capsized, t, acc.capsize_time),
-        sank=acc.sank | (out.height < params.sink_height),
+        sank=acc.sank | common.sank(out, params),
         t_end=t + dt,
         health=common.health_update(acc.health, out, 1.0, finite),
+        hull=common.hull_update(acc.hull, out, t, dt),
     )
 
 
@@ -107,7 +118,10 @@ def finalize(acc: RollStats, params) -> dict[str, jax.Array]:
         "roll_mean": jnp.where(stable, acc.roll_sum / n, nan),
         "roll_max": acc.roll_max,
         "height_mean": jnp.where(stable, acc.height_sum / n, nan),
+        "max_height": acc.max_height,
+        "air_time": acc.air_time,
     }, health["valid"])
     return {"outcome": outcome, "capsized": acc.capsized, **physics, "capsize_time": acc.capsize_time,
             "tracking_error_rms": health["tracking_error_rms"], "loop_gap_max": health["loop_gap_max"],
-            "sim_time": acc.t_end, "valid": health["valid"], "reason": health["reason"]}
+            "sim_time": acc.t_end, **common.hull_values(acc.hull), "valid": health["valid"],
+            "reason": health["reason"]}

@@ -4,13 +4,18 @@ The COM height is averaged over each crank cycle j (period 1/f) to give m_j; the
 oscillation is the gait's own and never dies out, so steady state is judged on cycle means.
 The run is **settled** at the end of cycle j when the last ``settle_cycles`` changes
 |m_i - m_(i-1)| are all below ``settle_tolerance``: the cycle-averaged height has stopped
-drifting.  Defaults: 3 changes under 0.5 mm, i.e. four cycle means within 0.5 mm steps of one
-another, small next to the 5-20 mm spread of steady heights over frequency and the
-~2-6 mm in-cycle oscillation.  Time to settle is the start of the first of those cycles.
+drifting, and the hull stayed out of the water through those cycles (a cycle in which the
+hull touched the water is not steady: the body is not yet running on its legs alone).
+Defaults: 3 changes under 0.5 mm, i.e. four cycle means within 0.5 mm steps of one another,
+small next to the 5-20 mm spread of steady heights over frequency and the ~2-6 mm in-cycle
+oscillation.  Time to settle is the start of the first of those cycles.
 
 Outcome classes (checked every step, first match wins):
   diverged - non-finite state (the run stops);
-  sank     - the COM came within ``sink_height`` of the surface: the body is in the water;
+  splashed - it flew (below), then sank: the paper's "fly momentarily and splash back into
+             the water, potentially submerging it" (the run stops);
+  sank     - the sink rule of ``common.sank``: the immersed hull displaces the robot's mass
+             (the run stops);
   settled  - the criterion above (the run stops);
   flew     - at some time the COM rose above the water's reach (no pad could touch the
              water) and the run neither settled nor sank afterwards;
@@ -26,11 +31,12 @@ import jax.numpy as jnp
 
 from . import common
 
-SETTLED, SANK, FLEW, DIVERGED, UNSETTLED = 0, 1, 2, 3, 4
-OUTCOMES = {SETTLED: "settled", SANK: "sank", FLEW: "flew", DIVERGED: "diverged", UNSETTLED: "unsettled"}
+SETTLED, SANK, FLEW, DIVERGED, UNSETTLED, SPLASHED = 0, 1, 2, 3, 4, 5
+OUTCOMES = {SETTLED: "settled", SANK: "sank", FLEW: "flew", DIVERGED: "diverged", UNSETTLED: "unsettled",
+            SPLASHED: "splashed"}
 
 VARIABLES = {
-    "outcome": ("1", "0 settled, 1 sank, 2 flew, 3 diverged, 4 unsettled"),
+    "outcome": ("1", "0 settled (hull dry), 1 sank, 2 flew, 3 diverged, 4 unsettled, 5 splashed (flew, then sank)"),
     "steady_height": ("m", "cycle-mean COM height once settled"),
     "oscillation": ("m", "half the peak-to-peak COM height within the last cycle"),
     "settle_time": ("s", "start of the first cycle of the settled run"),
@@ -42,6 +48,7 @@ VARIABLES = {
     "tracking_error_rms": ("1", "RMS crank-speed error relative to the command (worse motor), whole run"),
     "loop_gap_max": common.VARIABLES["loop_gap_max"],
     "sim_time": ("s", "simulated time when the run ended"),
+    **common.HULL_VARIABLES,
     "valid": common.VARIABLES["valid"],
     "reason": common.VARIABLES["reason"],
 }
@@ -53,6 +60,8 @@ class VerticalStats(NamedTuple):
     cycle_n: jax.Array
     cycle_max: jax.Array
     cycle_min: jax.Array
+    cycle_wet: jax.Array  # the hull touched the water in the cycle being accumulated
+    last_wet: jax.Array  # ... in the last finished cycle
     last_mean: jax.Array  # mean of the last finished cycle (nan before the first)
     last_amp: jax.Array
     stable: jax.Array  # successive finished-cycle changes within tolerance
@@ -66,6 +75,7 @@ class VerticalStats(NamedTuple):
     health: common.Health  # tracking and loop gap over the whole run
     end_sum: jax.Array  # step-weighted height over the window before max_time (fractional steps at its edges)
     end_w: jax.Array
+    hull: common.HullStats
 
 
 def init(dtype) -> VerticalStats:
@@ -74,10 +84,11 @@ def init(dtype) -> VerticalStats:
     f = jnp.array(False)
     return VerticalStats(
         cycle=jnp.int32(0), cycle_sum=z, cycle_n=z, cycle_max=jnp.full((), -jnp.inf, dtype),
-        cycle_min=jnp.full((), jnp.inf, dtype), last_mean=nan, last_amp=nan, stable=jnp.int32(0),
+        cycle_min=jnp.full((), jnp.inf, dtype), cycle_wet=f, last_wet=f, last_mean=nan, last_amp=nan,
+        stable=jnp.int32(0),
         settled=f, settle_time=nan, min_height=jnp.full((), jnp.inf, dtype),
         max_height=jnp.full((), -jnp.inf, dtype), flew=f, sank=f, t_end=z, health=common.health_init(dtype),
-        end_sum=z, end_w=z,
+        end_sum=z, end_w=z, hull=common.hull_init(dtype),
     )
 
 
@@ -90,14 +101,18 @@ def done(acc: VerticalStats, t, params):
     return acc.settled | acc.sank | (t >= params.max_time)
 
 
-def observe(acc: VerticalStats, height, t, frequency, tolerance, n_stable, sink, reach) -> VerticalStats:
-    """Fold one sample of the COM height at time t into the detector (pure; testable alone)."""
+def observe(acc: VerticalStats, height, t, frequency, tolerance, n_stable, reach, sank, wet) -> VerticalStats:
+    """Fold one sample of the COM height at time t into the detector (pure; testable alone).
+
+    ``sank``: the sink rule holds at this sample; ``wet``: the hull's underside is in the water.
+    """
     cycle = jnp.floor(t * frequency).astype(jnp.int32)
     new_cycle = cycle > acc.cycle
     # Close the finished cycle when the first sample of the next one arrives.
     mean = acc.cycle_sum / jnp.maximum(acc.cycle_n, 1.0)
     amp = 0.5 * (acc.cycle_max - acc.cycle_min)
-    change_ok = jnp.abs(mean - acc.last_mean) < tolerance  # False while last_mean is nan
+    # A change counts only between two cycles with the hull dry (False while last_mean is nan).
+    change_ok = (jnp.abs(mean - acc.last_mean) < tolerance) & ~acc.cycle_wet & ~acc.last_wet
     stable = jnp.where(new_cycle, jnp.where(change_ok, acc.stable + 1, 0), acc.stable)
     settled_now = new_cycle & (stable >= n_stable) & ~acc.sank & ~acc.settled
     # The stable run is cycles (cycle - 1 - stable) .. (cycle - 1); it starts at the first.
@@ -113,10 +128,12 @@ def observe(acc: VerticalStats, height, t, frequency, tolerance, n_stable, sink,
         cycle_n=jnp.where(new_cycle, 0.0, acc.cycle_n) + 1.0,
         cycle_max=jnp.maximum(jnp.where(new_cycle, -jnp.inf, acc.cycle_max), height),
         cycle_min=jnp.minimum(jnp.where(new_cycle, jnp.inf, acc.cycle_min), height),
+        last_wet=jnp.where(new_cycle, acc.cycle_wet, acc.last_wet),
+        cycle_wet=jnp.where(new_cycle, False, acc.cycle_wet) | wet,
         min_height=jnp.minimum(acc.min_height, height),
         max_height=jnp.maximum(acc.max_height, height),
         flew=acc.flew | (height > reach),
-        sank=acc.sank | ((height < sink) & ~acc.settled),
+        sank=acc.sank | (sank & ~acc.settled),
     )
     return acc
 
@@ -124,20 +141,23 @@ def observe(acc: VerticalStats, height, t, frequency, tolerance, n_stable, sink,
 def update(acc: VerticalStats, out, t, dt, params, state_ok) -> VerticalStats:
     """Fold the step [t, t + dt) (a ``signals.StepOut``) into the statistics."""
     acc = observe(acc, out.height, t, params.frequency, params.settle_tolerance,
-                  params.settle_cycles.astype(jnp.int32), params.sink_height, params.reach)
+                  params.settle_cycles.astype(jnp.int32), params.reach, common.sank(out, params),
+                  common.hull_wet(out))
     finite = state_ok & jnp.isfinite(out.pad_force).all() & jnp.isfinite(out.height)
     # The last average_cycles before max_time, the step's overlap with it as its weight: smooth in the
     # frequency and the horizon (as the fixed base's window), so a derivative follows the window's edges.
     t1 = params.max_time
     w = jnp.clip(jnp.minimum(t + dt, t1) - jnp.maximum(t, t1 - params.average_cycles / params.frequency), 0.0, dt) / dt
     return acc._replace(t_end=t + dt, health=common.health_update(acc.health, out, 1.0, finite),
-                        end_sum=acc.end_sum + w * out.height, end_w=acc.end_w + w)
+                        end_sum=acc.end_sum + w * out.height, end_w=acc.end_w + w,
+                        hull=common.hull_update(acc.hull, out, t, dt))
 
 
 def classify(acc: VerticalStats):
     return jnp.where(
         ~acc.health.finite, DIVERGED,
-        jnp.where(acc.sank, SANK, jnp.where(acc.settled, SETTLED, jnp.where(acc.flew, FLEW, UNSETTLED))),
+        jnp.where(acc.sank, jnp.where(acc.flew, SPLASHED, SANK),
+                  jnp.where(acc.settled, SETTLED, jnp.where(acc.flew, FLEW, UNSETTLED))),
     ).astype(jnp.int32)
 
 
@@ -158,5 +178,6 @@ def finalize(acc: VerticalStats, params) -> dict[str, jax.Array]:
         "end_height": jnp.where(acc.t_end >= params.max_time, acc.end_sum / jnp.maximum(acc.end_w, 1e-30), nan),
     }, health["valid"])
     return {"outcome": outcome, **physics, "tracking_error_rms": health["tracking_error_rms"],
-            "loop_gap_max": health["loop_gap_max"], "sim_time": acc.t_end, "valid": health["valid"],
+            "loop_gap_max": health["loop_gap_max"], "sim_time": acc.t_end, **common.hull_values(acc.hull),
+            "valid": health["valid"],
             "reason": health["reason"]}
