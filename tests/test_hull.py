@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from types import SimpleNamespace
 
+import jax
 import numpy as np
 import pytest
 from conftest import fast_config
@@ -103,15 +104,20 @@ def test_the_hull_reaches_the_free_coordinates_as_its_force_and_moment():
     from wr_jax._mjx import mjx
 
     m = mjx.put_model(mj)
-    state = exact.initial_data(m, p, static)
-    dyn = exact.dynamics(m, state, lay, p.link_lengths)
-    basis = exact.shaft_basis(state)
-    _, with_hull, out = signals(dyn.kinematics, dyn.mass, dyn.bias, basis, 0.0, p, static)
-    _, without, _ = signals(dyn.kinematics._replace(torso_rot=None), dyn.mass, dyn.bias, basis, 0.0, p, static)
-    extra = np.asarray(with_hull - without)
+
+    @jax.jit  # one program: MJX op by op is slow
+    def both(m, p):
+        state = exact.initial_data(m, p, static)
+        dyn = exact.dynamics(m, state, lay, p.link_lengths)
+        basis = exact.shaft_basis(state)
+        _, with_hull, out = signals(dyn.kinematics, dyn.mass, dyn.bias, basis, 0.0, p, static)
+        _, without, _ = signals(dyn.kinematics._replace(torso_rot=None), dyn.mass, dyn.bias, basis, 0.0, p, static)
+        return with_hull - without, out, dyn.kinematics
+
+    extra, out, kin = both(m, p)
+    extra = np.asarray(extra)
     free = list(exact.free_dofs(lay))
     z, roll = 2 + free.index(lay.torso_z_dof), 2 + free.index(lay.torso_roll_dof)
-    kin = dyn.kinematics
     w = hull_wrench(np.asarray(kin.com), np.asarray(kin.torso_rot), np.asarray(kin.torso_jacp).T @ np.asarray(kin.qvel),
                     np.asarray(kin.torso_jacr).T @ np.asarray(kin.qvel), xp=np, cells=static.hull_cells,
                     length=cfg.robot.length, width=cfg.robot.width, depth=cfg.robot.hull.depth,

@@ -301,9 +301,7 @@ def vertical_rows(window: xr.Dataset, lift: xr.Dataset, defaults: dict, reach: f
         if below:
             cause.append(f"at {below[-1]:g} Hz, of the runs started above the optimum: {_counts(per[below[-1]])}")
         if m["window"] and not math.isfinite(upper):
-            cause.append(f"no upper limit up to {fs[-1]:g} Hz: the highest COM at {fs[-3]:g}-{fs[-1]:g} Hz, "
-                         f"{max(per[f]['highest'] for f in fs[-3:]) * 1e3:.0f} mm, stays below the "
-                         f"{reach * 1e3:.0f} mm from which no pad reaches the water, so no run flies off")
+            cause.append(f"no upper limit up to {fs[-1]:g} Hz: " + _flights(per, fs[-3:], reach))
         elif m["window"]:
             f1 = next(f for f in fs if f > upper)
             cause.append(f"at {f1:g} Hz, of the runs started above the optimum: {_counts(per[f1])}")
@@ -343,11 +341,21 @@ def vertical_rows(window: xr.Dataset, lift: xr.Dataset, defaults: dict, reach: f
             + (", ".join(f"{f:g} Hz: {n}" for f, n in splash.items() if n) or "none"),
             "splashes above 12 Hz and none at 7-12 Hz agree; above 12 Hz and some at 7-12 Hz partial",
             "agree" if high and not inside else ("partial" if high else "differ"),
-            cause="" if high else ("splashes only at " + ", ".join(f"{f:g}" for f in inside) + " Hz" if inside else
-                                   f"no run rises past the {reach * 1e3:.0f} mm from which no pad reaches the water "
-                                   f"(highest COM {max(p['highest'] for p in per.values()) * 1e3:.0f} mm)"),
+            cause="" if high else ("splashes only at " + ", ".join(f"{f:g}" for f in inside) + " Hz" if inside
+                                   else _flights(per, fs, reach)),
             reading=reading))
     return rows, measures
+
+
+def _flights(per: dict, fs: list[float], reach: float) -> str:
+    """How high the runs started at rest or moving down rose at ``fs``, against the water's reach."""
+    top = max(per[f]["highest"] for f in fs)
+    at = max(fs, key=lambda f: per[f]["highest"])
+    if top <= reach:
+        return (f"no run rises past the {reach * 1e3:.0f} mm from which no pad reaches the water (highest COM "
+                f"{top * 1e3:.0f} mm, at {at:g} Hz)")
+    return (f"runs fly past the {reach * 1e3:.0f} mm from which no pad reaches the water (up to {top * 1e3:.0f} mm, "
+            f"at {at:g} Hz) and land without sinking")
 
 
 def _list(ds: xr.Dataset, dim: str) -> str:

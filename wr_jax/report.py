@@ -137,7 +137,8 @@ FILMS = [
     ("pads_9Hz.mp4", "rigid (top) and compliant (bottom) pads at 9 Hz, 50 mm", "lift",
      [{"frequency": 9, "height": 0.05, "footpad": "rigid"}, {"frequency": 9, "height": 0.05, "footpad": "compliant"}],
      ("side",)),
-    ("roll_7Hz.mp4", "roll at 7 Hz, pace: the prototype's 3.99e-5 kg m^2 (top) capsizes, 1.2e-3 (bottom) does not",
+    ("roll_7Hz.mp4", "roll at 7 Hz, pace: the prototype's 3.99e-5 kg m^2 (top) rolls over, its hull's low side in "
+     "the water, 1.2e-3 (bottom) does not",
      "roll",
      [{"frequency": 7, "inertia": 3.99e-5, "gait": "pace"}, {"frequency": 7, "inertia": 1.2e-3, "gait": "pace"}],
      ("front", "follow")),
