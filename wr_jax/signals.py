@@ -29,7 +29,7 @@ class StepOut(NamedTuple):
     shaft_vel: jax.Array  # (2,) rad/s
     omega_ref: jax.Array  # (2,) rad/s
     loop_gap: jax.Array  # (4,) m
-    roll_moment: jax.Array  # water moment about the COM's x axis, N m
+    roll_moment: jax.Array  # water moment about the COM's x axis (pads, tail plate, hull), N m
     height: jax.Array  # COM height above the free surface, m
     roll_angle: jax.Array  # torso roll, rad (0 when the torso cannot roll)
     pitch_angle: jax.Array  # torso pitch, nose up, rad (0 when the torso cannot pitch)
@@ -131,8 +131,7 @@ def signals(kin: Kinematics, mass_matrix, bias, basis, t, params: RunParams,
                                         kin.tail_jacr.T @ kin.qvel, params.tail_radius, 1.0)
         q_water = q_water + kin.tail_jacp @ tail_force + kin.tail_jacr @ tail_torque
         extra_moment = jnp.cross(kin.tail_pos - kin.com, tail_force) + tail_torque
-    zero = jnp.zeros((), pos.dtype)
-    hull = (jnp.zeros(3, pos.dtype), zero, jnp.full((), jnp.nan, pos.dtype))
+    hull = (jnp.zeros(3, pos.dtype), jnp.zeros((), pos.dtype), jnp.full((), jnp.nan, pos.dtype))
     if kin.torso_rot is not None:  # a free torso: its hull meets the water (a held one's goes into the mount)
         h = hull_wrench(kin.com, kin.torso_rot, kin.torso_jacp.T @ kin.qvel, kin.torso_jacr.T @ kin.qvel,
                         length=params.body_length, width=params.body_width, depth=params.hull_depth,

@@ -78,8 +78,7 @@ def hull_update(h: HullStats, out, t, dt) -> HullStats:
 
 def hull_values(h: HullStats) -> dict[str, jax.Array]:
     return {"hull_clearance_min": h.clearance_min, "hull_wet_time": h.wet_time, "hull_last_wet": h.last_wet,
-            "hull_force_max": h.force_max,
-            "hull_volume_max": h.volume_max}
+            "hull_force_max": h.force_max, "hull_volume_max": h.volume_max}
 
 
 class Health(NamedTuple):
