@@ -103,7 +103,7 @@ def run_chunk(models: list[mujoco.MjModel], params: RunParams, static: Static, n
     rows, cols = (jnp.asarray(x) for x in _dense_index(mj))
     anchors = jnp.stack([loop_anchors(jnp.asarray(m.eq_data, dtype), static.layout) for m in models])
     acc = jax.vmap(lambda _: exp.init(dtype))(jnp.arange(n))
-    cavity = jax.vmap(lambda _: cavity_init(4, dtype))(jnp.arange(n))
+    cavity = jax.vmap(lambda _: cavity_init(len(static.layout.pad_site), dtype))(jnp.arange(n))
     failed = np.zeros(n, bool)
     np_dtype = np.dtype(dtype).type
     dt = float(mj.opt.timestep)

@@ -25,6 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .config import Config, ConfigError
+from .experiments import common
 from .experiments import vertical as settle
 from .kinematics import LinkLengths, leg_pose, pad_axes_torso, to_torso
 from .model import leg_phases, links_of
@@ -184,8 +185,8 @@ def _vertical(frequency, height0, velocity0, ratio, phases, direction, mass, dt,
             w = hull_wrench(jnp.stack([0.0, 0.0, h]), jnp.eye(3), jnp.stack([0.0, 0.0, v]), jnp.zeros(3),
                             length=length, width=width, depth=depth, height=box, drag_coefficient=cd,
                             density=rho, gravity=g, cells=cells)
-            acc = settle.observe(acc, h, t, f, tol, n_stable, reach, w.volume * rho >= mass,
-                                 w.clearance < 0.0)  # common.sank and common.hull_wet, in one dimension
+            acc = settle.observe(acc, h, t, f, tol, n_stable, reach, common.afloat(w.volume, rho, mass),
+                                 w.clearance < 0.0)
             v = v + dt * ((fz + w.force[2]) / mass - g)
             return (h + dt * v, v, acc), None
 

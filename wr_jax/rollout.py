@@ -141,7 +141,8 @@ def _backend(static: Static):
 def _init(m, params: RunParams, static: Static):
     d0 = _backend(static)[0](m, params, static)
     dtype = d0.qpos.dtype
-    return d0, experiments.get(static.experiment).init(dtype), jnp.int32(0), cavity_init(4, dtype)
+    pads = len(static.layout.pad_site)
+    return d0, experiments.get(static.experiment).init(dtype), jnp.int32(0), cavity_init(pads, dtype)
 
 
 def _going(m, params: RunParams, carry, static: Static):
@@ -240,7 +241,8 @@ def track(m: mjx.Model, params: RunParams, static: Static, n_frames: int, every:
         return carry_next, (*joints(carry[0]), jax.tree.map(lambda x: x[0], outs))
 
     d0 = start(m, params, static)
-    _, (qpos, qvel, out) = jax.lax.scan(frame, (d0, cavity_init(4, d0.qpos.dtype)), jnp.arange(n_frames))
+    cavity0 = cavity_init(len(static.layout.pad_site), d0.qpos.dtype)
+    _, (qpos, qvel, out) = jax.lax.scan(frame, (d0, cavity0), jnp.arange(n_frames))
     return qpos, qvel, out
 
 

@@ -45,9 +45,14 @@ HULL_VARIABLES = {
 }
 
 
+def afloat(volume, density, mass):
+    """The sink rule (module docstring) on its numbers: the immersed ``volume`` displaces ``mass``."""
+    return volume * density >= mass
+
+
 def sank(out, params):
-    """The sink rule (module docstring): the immersed hull displaces the robot's mass."""
-    return out.hull_volume * params.density >= params.mass
+    """The sink rule at one step (a ``signals.StepOut``) of a run with ``params``."""
+    return afloat(out.hull_volume, params.density, params.mass)
 
 
 def hull_wet(out):
