@@ -166,7 +166,7 @@ def is_cached(static: Static, varying, *args) -> bool:
     with _LOCK:
         if any(k == key for k, _ in _COMPILED):
             return True
-    return compile_cache.has_program(_name(static, key))
+    return static.backend != "warp" and compile_cache.has_program(_name(static, key))
 
 
 class ChunkProgram:
@@ -220,14 +220,15 @@ def _build(static: Static, varying, args, key, optimize: str) -> ChunkProgram:
     the cache and one without compile the same module: bit-identical results.  Over several
     local devices the program is exported with its shardings (a 1-D mesh over the batch): the
     device count is part of its name.  The exported program does not depend on ``optimize``
-    (only XLA's compile of it does).
+    (only XLA's compile of it does).  The Warp backend's program is not exported: MuJoCo Warp's
+    FFI targets exist only in the process that registered them, so it is jitted and compiled here.
     """
     leaves, tree = jax.tree_util.tree_flatten(args)
     n_args = len(leaves)
     shard = _io_shardings(len(jax.tree_util.tree_leaves(args[0])), n_args)
     name = _name(static, key)
 
-    def export():  # traced only when the cache has no file of this name
+    def jitted():  # (the jitted program, its arguments' spec)
         start = _start(static, varying)
         segment = _segment(static, varying, start)
         # The carry's shapes from the start traced as the program traces it (per device where the
@@ -244,9 +245,20 @@ def _build(static: Static, varying, args, key, optimize: str) -> ChunkProgram:
 
         spec = (*leaves, *carry_leaves, np.bool_(True), np.int32(0))
         if shard is None:
-            return jax.export.export(jax.jit(flat))(*spec)
+            return jax.jit(flat), spec
         ins, outs = shard[0](len(carry_leaves)), shard[1]
-        return jax.export.export(jax.jit(_per_device(flat, ins, outs), in_shardings=ins, out_shardings=outs))(*spec)
+        return jax.jit(_per_device(flat, ins, outs), in_shardings=ins, out_shardings=outs), spec
+
+    if static.backend == "warp":
+        program, spec = jitted()
+        out = ChunkProgram(compile_lowered(program.lower(*spec), optimize), spec[n_args:-2],
+                           None if shard is None else shard[1][0])
+        out.traced = True
+        return out
+
+    def export():  # traced only when the cache has no file of this name
+        program, spec = jitted()
+        return jax.export.export(program)(*spec)
 
     traced = not compile_cache.has_program(name)
     exported = compile_cache.exported_program(name, export)

@@ -50,9 +50,9 @@ def memory_budget(cfg: Config) -> int:
     return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 4
 
 
-def sim_bytes(model: mjx.Model, dtype) -> int:
-    """Estimated working memory of one simulation (DATA_FACTOR x its mjx.Data)."""
-    data = mjx.make_data(model, device=jax.local_devices()[0])
+def sim_bytes(model: mjx.Model, dtype, data: mjx.Data | None = None) -> int:
+    """Estimated working memory of one simulation (DATA_FACTOR x its mjx.Data: MJX's own, or ``data``)."""
+    data = mjx.make_data(model, device=jax.local_devices()[0]) if data is None else data
     itemsize = np.dtype(dtype).itemsize
     return int(DATA_FACTOR * sum(x.size * (itemsize if jnp.issubdtype(x.dtype, jnp.floating) else x.itemsize)
                                  for x in jax.tree_util.tree_leaves(data)))

@@ -621,10 +621,12 @@ class Config(_Frozen):
         "full", description="full: the 3-D robot under MJX or C MuJoCo; reduced: closed-form legs at ideal "
         "crank speed (wr_jax.reduced), fixed or vertical experiments", json_schema_extra=NOT_SWEPT
     )
-    backend: Literal["exact", "mjx-soft", "native"] = Field(
+    backend: Literal["exact", "mjx-soft", "warp", "native"] = Field(
         "exact", description="exact: MJX's dynamics of the joint tree projected onto the closed-form leg loops, "
         "jit + vmap (wr_jax.exact, docs/exact.md); mjx-soft: MJX's whole step, the loops held by soft equality "
-        "constraints (any MJCF; a cross-check); native: C MuJoCo on all cores (mujoco.batch), soft loops",
+        "constraints (any MJCF; a cross-check); warp: MuJoCo Warp's step of the soft-loop MJCF inside the same "
+        "JAX program (wr_jax.mjwarp; float32, needs pip install 'wr_jax[warp]'); native: C MuJoCo on all cores "
+        "(mujoco.batch), soft loops",
         json_schema_extra=NOT_SWEPT
     )
     robot: Robot = Robot()
@@ -665,9 +667,9 @@ class Config(_Frozen):
     @model_validator(mode="after")
     def _derivatives_possible(self):
         if self.derivatives and (self.experiment not in ("fixed", "vertical") or self.model != "full"
-                                 or self.backend == "native"):
-            raise ValueError(f"derivatives need experiment fixed or vertical, model full and a JAX backend "
-                             f"(exact or mjx-soft) "
+                                 or self.backend in ("native", "warp")):
+            raise ValueError(f"derivatives need experiment fixed or vertical, model full and a differentiable "
+                             f"backend (exact or mjx-soft) "
                              f"(this config: {self.experiment}, {self.model}, {self.backend})")
         if self.experiment == "vertical" and "run.frequency" in self.derivatives:
             # docs/design.md: over a free body's long run the pads' entry and exit times drift with the
@@ -680,6 +682,13 @@ class Config(_Frozen):
     def _reduced_pairs_alike(self):
         if self.model == "reduced" and self.robot.pairs_unlike:
             raise ValueError(self.robot.pairs_unlike)
+        return self
+
+    @model_validator(mode="after")
+    def _warp_float32(self):
+        if self.backend == "warp" and self.sim.precision != "float32":
+            raise ValueError(f"backend warp computes in float32 (Warp's kernels): sim.precision = "
+                             f"{self.sim.precision!r} needs backend exact or mjx-soft")
         return self
 
     @model_validator(mode="after")

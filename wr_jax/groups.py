@@ -16,7 +16,7 @@ import jax
 import numpy as np
 
 from . import config as config_mod
-from . import experiments
+from . import experiments, mjwarp
 from ._mjx import put_model
 from .chunking import chunk_len, sim_bytes
 from .config import Config
@@ -81,7 +81,7 @@ def make_groups(cfg: Config, design: Design, dtype) -> list[Group]:
         c = config_mod.with_overrides(cfg, {ax[i].key: ax[i].values[j] for i, j in zip(model_cols, combo, strict=True)},
                                       keep_sweep=False)
         mj, lay = compile_model(c)
-        m = put_model(mj, device=device)
+        m = mjwarp.put_model(mj, lay, device) if c.backend == "warp" else put_model(mj, device=device)
         st = static_of(c, lay)
         # Native C MuJoCo steps a chunk in lock step: one time step per group there.
         key = (st, jax.tree_util.tree_structure(m), c.sim.timestep if c.backend == "native" else None)
@@ -133,7 +133,8 @@ def optimization(cfg: Config, env_steps: int) -> str:
 
 def model_bytes(g: Group, dtype) -> int:
     """Working memory of one simulation of a group (the exact engine's: the soft engine's, an upper bound)."""
-    return sim_bytes(g.models[0], dtype)
+    warp = mjwarp.template(g.static.layout) if g.static.backend == "warp" else None
+    return sim_bytes(g.models[0], dtype, warp)
 
 
 def _as_read(cfg: Config, key: str, values: np.ndarray) -> np.ndarray:

@@ -19,7 +19,7 @@ import functools
 import jax
 import jax.numpy as jnp
 
-from . import control, exact, experiments, tree
+from . import control, exact, experiments, mjwarp, tree
 from ._mjx import jac_dot, mjx
 from .model import Layout
 from .params import RunParams, Static
@@ -125,6 +125,18 @@ def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static,
     return _dynamics(m, d, integrator=static.integrator), out
 
 
+def warp_step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static,
+              cavity=None) -> tuple[mjx.Data, StepOut]:
+    """:func:`step` with MuJoCo Warp's dynamics (``backend: warp``, ``wr_jax.mjwarp``): its forward
+    pass for the kinematics, M and bias at ``t``, our forces, then its whole step.  ``d`` is
+    one world's state without the batch-wide fields (``mjwarp.strip``)."""
+    d = mjx.forward(m, mjwarp.dress(d, static.layout))
+    tau, q_water, out = forces(d, mjwarp.mass_matrix(m, d), t, params, static, loop_anchors(m.eq_data, static.layout),
+                               cavity)
+    d = d.replace(ctrl=tau.astype(d.ctrl.dtype), qfrc_applied=q_water.astype(d.qfrc_applied.dtype))
+    return mjwarp.strip(mjx.step(m, d)), out
+
+
 # One simulation's loop in four pure pieces (carry = (state, statistics, step index, the pads' air
 # cavities: the water's memory, signals.StepOut.cavity)), so that
 # ``simulate`` (one run) and ``batch_advance`` (a batch, the loop outside the vmap) share them.
@@ -132,9 +144,11 @@ def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static,
 # coordinates) or the soft-loop engine's (an ``mjx.Data``); both run on an ``mjx.Model``.
 
 def _backend(static: Static):
-    """(initial state, step) of ``static.backend``: the exact engine's or the soft-loop one's."""
+    """(initial state, step) of ``static.backend``: the exact engine's, MuJoCo Warp's or the soft-loop one's."""
     if static.backend == "exact":
         return exact.initial_data, exact.step
+    if static.backend == "warp":
+        return mjwarp.initial_data, warp_step
     return initial_data, step
 
 
