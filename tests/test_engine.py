@@ -168,6 +168,18 @@ def test_a_chunk_run_in_segments_is_the_chunk_run_at_once():
         program(*args, segment_steps=37, on_segment=stop)
 
 
+def test_an_unrolled_loop_stops_each_point_at_its_own_step():
+    # sim.unroll 3: the loop tests every 3 steps, but the 12 Hz point (done first) and a segment
+    # end of 37 steps (not a multiple of 3) still stop each point at its own step.
+    cfg = fast_config(sweep={"frequency": [7.0, 12.0], "height": [0.05]})
+    program, args = _one_program(cfg)
+    rolled, rolled_args = _one_program(config.with_overrides(cfg, {"sim.unroll": 3}))
+    once, parts = program(*args, segment_steps=10**6), rolled(*rolled_args, segment_steps=37)
+    np.testing.assert_array_equal(parts["steps"], once["steps"])
+    for k in ("lift", "thrust", "lift_max", "loop_gap_max"):  # XLA fuses the unrolled body its own way
+        np.testing.assert_allclose(parts[k], once[k], rtol=1e-5, atol=1e-6, err_msg=k)
+
+
 def test_progress_within_a_chunk_is_logged(capfd, monkeypatch):
     monkeypatch.setattr(engine._Progress, "LOG_EVERY_S", 0.0)
     monkeypatch.setattr(batch.ChunkProgram, "FIRST_SEGMENT", 50)

@@ -325,6 +325,11 @@ class Sim(_Frozen):
     matmul_precision: Literal["highest", "default"] = Field(
         "highest", description="float32 matrix products: highest (full float32) or default (the device's: TF32 "
         "on NVIDIA GPUs); no effect on a CPU", json_schema_extra=NOT_SWEPT)
+    # Each iteration of the batch program's loop asks the device whether any point is still going
+    # (on a GPU a device-to-host copy and a sync per iteration); unrolled, it asks every k steps.
+    unroll: int = Field(1, ge=1, le=64, description="time steps per iteration of the batch program's loop (the "
+                        "same steps, each point stopping at its own; fewer loop tests on a GPU)",
+                        json_schema_extra=NOT_SWEPT)
     warmup_cycles: float = Field(1.0, ge=0, description="crank cycles discarded before averaging")
     average_cycles: int = Field(3, ge=1, description="whole crank cycles averaged over")
     chunk_size: int | Literal["auto"] = Field("auto", description="simulations per compiled batch",

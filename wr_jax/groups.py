@@ -17,7 +17,6 @@ import numpy as np
 
 from . import config as config_mod
 from . import experiments, mjwarp
-from ._mjx import put_model
 from .chunking import chunk_len, sim_bytes
 from .config import Config
 from .grid import Design
@@ -81,7 +80,7 @@ def make_groups(cfg: Config, design: Design, dtype) -> list[Group]:
         c = config_mod.with_overrides(cfg, {ax[i].key: ax[i].values[j] for i, j in zip(model_cols, combo, strict=True)},
                                       keep_sweep=False)
         mj, lay = compile_model(c)
-        m = mjwarp.put_model(mj, lay, device) if c.backend == "warp" else put_model(mj, device=device)
+        m = mjwarp.device_model(mj, lay, c.backend, device)
         st = static_of(c, lay)
         # Native C MuJoCo steps a chunk in lock step: one time step per group there.
         key = (st, jax.tree_util.tree_structure(m), c.sim.timestep if c.backend == "native" else None)

@@ -33,6 +33,7 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
+from . import _mjx
 from ._mjx import mjx
 from .config import ConfigError
 from .model import Layout
@@ -53,19 +54,26 @@ _TEMPLATES: dict[Layout, mjx.Data] = {}
 def missing() -> str | None:
     """Why the Warp backend cannot run here (None: it can)."""
     if importlib.util.find_spec("warp") is None:
-        return "backend warp needs warp-lang: pip install 'wr_jax[warp]'"
+        return ("backend: 'warp' needs warp-lang, which is not installed: pip install 'wr_jax[warp]', "
+                "or choose backend exact, mjx-soft or native")
     with contextlib.redirect_stdout(io.StringIO()):
         from mujoco.mjx import warp as mjxw
     if not mjxw.WARP_INSTALLED:
-        return "backend warp: warp-lang is installed but does not import (python -c 'import warp')"
+        return ("backend: 'warp': warp-lang is installed but MuJoCo Warp does not import with it (python -c "
+                "'import mujoco.mjx.warp' says why); choose backend exact, mjx-soft or native")
     return None
+
+
+def require() -> None:
+    """ConfigError (one line: the key, the value, the remedy) unless the Warp backend can run here."""
+    reason = missing()
+    if reason:
+        raise ConfigError(reason)
 
 
 def put_model(mj: mujoco.MjModel, layout: Layout, device=None) -> mjx.Model:
     """MJWarp's model of ``mj``, and its data template registered for ``layout``."""
-    reason = missing()
-    if reason:
-        raise ConfigError(reason)
+    require()
     njmax = NJMAX_PER_LOOP * len(layout.loop_eq)
     with contextlib.redirect_stdout(io.StringIO()):
         m = mjx.put_model(mj, impl="warp", device=device)
@@ -74,6 +82,13 @@ def put_model(mj: mujoco.MjModel, layout: Layout, device=None) -> mjx.Model:
     # MJWarp prints a warning from inside the step when the solver stops at its iteration limit;
     # the soft loops' solve is set to a fixed count on purpose (``sim.iterations``).
     return m.tree_replace({"opt._impl.warn_overflow": 0})
+
+
+def device_model(mj: mujoco.MjModel, layout: Layout, backend: str, device=None) -> mjx.Model:
+    """The model a JAX backend's program runs: MJWarp's for ``backend: warp``, else MJX's own."""
+    if backend == "warp":
+        return put_model(mj, layout, device)
+    return _mjx.put_model(mj, device=device)
 
 
 def template(layout: Layout) -> mjx.Data:

@@ -212,6 +212,8 @@ def batch_advance(m: mjx.Model, model_axes, params: RunParams, carry, until, sta
     progress and stop between them.  Why the loop is outside the vmap: JAX's batching rule of
     a ``while_loop`` re-batches the body's jaxpr until the carry's batched-ness reaches a fixed
     point (three passes over ~19 000 equations here), which was two thirds of the trace time.
+    ``static.unroll`` steps run per iteration (``sim.unroll``), each point stopping at its own step
+    as before: the loop's test of whether any point goes is made every ``unroll`` steps.
     """
     def going(m1, p1, carry, static):
         return _going(m1, p1, carry, static) & (carry[2] < until)
@@ -224,8 +226,12 @@ def batch_advance(m: mjx.Model, model_axes, params: RunParams, carry, until, sta
     def over_batch(piece):
         return jax.vmap(functools.partial(piece, static=static), in_axes=(model_axes, 0, 0))
 
-    carry = jax.lax.while_loop(lambda c: over_batch(going)(m, params, c).any(),
-                               lambda c: over_batch(step_unless_stopped)(m, params, c), carry)
+    def steps(c):
+        for _ in range(static.unroll):
+            c = over_batch(step_unless_stopped)(m, params, c)
+        return c
+
+    carry = jax.lax.while_loop(lambda c: over_batch(going)(m, params, c).any(), steps, carry)
     still = over_batch(_going)(m, params, carry)
     return carry, over_batch(_results)(m, params, carry), jnp.sum(still, dtype=jnp.int32)
 

@@ -13,7 +13,7 @@ import jax
 import xarray as xr
 import yaml
 
-from . import compile_cache, engine, explore, grid, plots, reduced, results, roll_boundary, sensitivity, store, traces
+from . import compile_cache, engine, explore, grid, mjwarp, plots, reduced, results, roll_boundary, sensitivity, store, traces
 from . import config as config_mod
 
 # Figures each experiment draws, with the variables or axes they need.
@@ -68,6 +68,8 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | 
     cfg = config_mod.load(config_or_path)
     compile_cache.configure(cfg.sim.compile_cache)  # before any compile, the reduced model's included
     design = grid.design(cfg)  # refused first if its points would not fit the host's memory
+    if cfg.backend == "warp" and cfg.model == "full":
+        mjwarp.require()  # before anything is written
     if out is None:
         return _simulate(cfg, design, None, quiet, resume, stream=False)
     with store.folder_lock(out) as out:

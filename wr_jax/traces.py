@@ -8,9 +8,8 @@ import jax
 import mujoco
 import numpy as np
 
-from . import compile_cache, experiments
+from . import compile_cache, experiments, mjwarp
 from . import config as config_mod
-from ._mjx import put_model
 from .batch import cast, compile_lowered
 from .config import Config
 from .engine import dtype_of, precision
@@ -63,7 +62,7 @@ def _program(c: Config, n_frames: int, every: int):
     dtype = dtype_of(c)
     mj, lay = compile_model(c)
     # Cast on the host (batch.cast), then put on the first device once.
-    m, p = jax.device_put((cast(put_model(mj), dtype), jax.tree.map(lambda x: np.asarray(x[0], dtype), run_params(c))),
+    m, p = jax.device_put((cast(mjwarp.device_model(mj, lay, c.backend), dtype), jax.tree.map(lambda x: np.asarray(x[0], dtype), run_params(c))),
                           jax.local_devices()[0])
     static = static_of(c, lay)
     optimize = optimization(c, n_frames * every)
@@ -84,15 +83,19 @@ _OUT = jax.tree_util.tree_structure((0, 0, StepOut(*range(len(StepOut._fields) -
 def _compile_track(static, leaves, tree, key, optimize: str):
     """The trajectory program through ``jax.export``, as the batch program (``batch._build``): a
     process that finds it in the cache's ``programs/`` reads it back instead of tracing it, and
-    the exported module is compiled either way (the same results with and without the cache)."""
+    the exported module is compiled either way (the same results with and without the cache).
+    The Warp backend's is jitted, not exported (as its batch program)."""
     n_frames, every = key[3], key[4]
 
     def flat(*xs):
         return jax.tree_util.tree_leaves(track(*jax.tree_util.tree_unflatten(tree, xs), static, n_frames, every))
 
-    name = compile_cache.program_key("track", static.layout._key(), static[1:], key[1:])
-    exported = compile_cache.exported_program(name, lambda: jax.export.export(jax.jit(flat))(*leaves))
-    program = compile_lowered(jax.jit(exported.call).lower(*leaves), optimize)
+    if static.backend == "warp":
+        program = compile_lowered(jax.jit(flat).lower(*leaves), optimize)
+    else:
+        name = compile_cache.program_key("track", static.layout._key(), static[1:], key[1:])
+        exported = compile_cache.exported_program(name, lambda: jax.export.export(jax.jit(flat))(*leaves))
+        program = compile_lowered(jax.jit(exported.call).lower(*leaves), optimize)
     return lambda m, p: jax.tree_util.tree_unflatten(_OUT, program(*jax.tree_util.tree_leaves((m, p))))
 
 
