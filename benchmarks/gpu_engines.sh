@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Four engines side by side on one GPU (issue 36), in device calls prepared by benchmarks/gpu_carry.sh
 # (.whl/, .wA/, .wB/ carried; see its header).  Results to $OUT, one JSON/log per measurement.
-#   bash benchmarks/gpu_engines.sh speed    raw MJWarp physics (testspeed, no water), then the roofline
+#   bash benchmarks/gpu_engines.sh speed    raw MJWarp physics (testspeed, no water), the water wrench alone
+#                                           (XLA against the Pallas kernel: benchmarks.water_kernel), the roofline
 #                                           benchmark (env-steps/s, compile, XLA's flops and bytes per
 #                                           env-step, peak memory, top kernels) of exact, mjx-soft, warp
 #   bash benchmarks/gpu_engines.sh maps     configs/lift.yaml with each engine (results.nc back, to compare
-#                                           with this CPU's: benchmarks/gpu_compare.py), and the default
-#                                           engine at sim.unroll 1, 2, 4
+#                                           with this CPU's: python -m benchmarks.maps --file ...), and the default
+#                                           engine at sim.unroll 2, 4 and with sim.water_kernel pallas
 # BATCHES="..." picks the batches (default 16384 32768 65536 131072).
 set -uo pipefail
 part=${1:-speed}
@@ -42,6 +43,8 @@ open('/tmp/fixed.xml', 'w').write(build_mjcf(config.with_overrides(config.load('
         --nstep 200 --njmax 12 --naconmax 0 2>&1 | grep -i "jit time\|steps per second\|error" | tail -3
     done
   done 2>&1 | tee "$OUT/testspeed.log"
+  python3 -m benchmarks.water_kernel --pads 65536 262144 524288 --out "$OUT/water_kernel.json" 2>&1 \
+    | tee "$OUT/water_kernel.log"
   TAG= roofline exact
   TAG= roofline mjx-soft
   TAG= roofline warp
@@ -52,6 +55,7 @@ elif [ "$part" = maps ]; then
   done 2>&1 | tee "$OUT/maps.log"
   BATCHES=${BATCHES_UNROLL:-65536}
   for u in 2 4; do TAG=-unroll$u roofline exact --set sim.unroll=$u; done
+  TAG=-pallas roofline exact --set sim.water_kernel=pallas
 else
   echo "usage: bash benchmarks/gpu_engines.sh speed|maps"; exit 2
 fi

@@ -330,6 +330,10 @@ class Sim(_Frozen):
     unroll: int = Field(1, ge=1, le=64, description="time steps per iteration of the batch program's loop (the "
                         "same steps, each point stopping at its own; fewer loop tests on a GPU)",
                         json_schema_extra=NOT_SWEPT)
+    water_kernel: Literal["xla", "pallas"] = Field(
+        "xla", description="the pads' water wrench: xla (XLA's fusion of water.foot_wrench) or pallas (one Pallas "
+        "kernel over every pad of the batch, wr_jax.water_kernel; on a CPU in interpret mode: for checks)",
+        json_schema_extra=NOT_SWEPT)
     warmup_cycles: float = Field(1.0, ge=0, description="crank cycles discarded before averaging")
     average_cycles: int = Field(3, ge=1, description="whole crank cycles averaged over")
     chunk_size: int | Literal["auto"] = Field("auto", description="simulations per compiled batch",
@@ -672,10 +676,10 @@ class Config(_Frozen):
     @model_validator(mode="after")
     def _derivatives_possible(self):
         if self.derivatives and (self.experiment not in ("fixed", "vertical") or self.model != "full"
-                                 or self.backend in ("native", "warp")):
+                                 or self.backend in ("native", "warp") or self.sim.water_kernel != "xla"):
             raise ValueError(f"derivatives need experiment fixed or vertical, model full and a differentiable "
-                             f"backend (exact or mjx-soft) "
-                             f"(this config: {self.experiment}, {self.model}, {self.backend})")
+                             f"backend (exact or mjx-soft) with sim.water_kernel xla "
+                             f"(this config: {self.experiment}, {self.model}, {self.backend}, {self.sim.water_kernel})")
         if self.experiment == "vertical" and "run.frequency" in self.derivatives:
             # docs/design.md: over a free body's long run the pads' entry and exit times drift with the
             # frequency, which the time-stepped derivative does not follow (AD and differences disagree).

@@ -143,12 +143,14 @@ class Static(NamedTuple):
     backend: str = "exact"  # config ``backend``: whose state and step the loop runs (rollout._backend)
     hull_cells: tuple[int, int] = (16, 4)  # robot.hull.cells
     unroll: int = 1  # sim.unroll: steps per iteration of the batch loop (rollout.batch_advance)
+    water_kernel: str = "xla"  # sim.water_kernel: how the pads' wrench is computed (signals.signals)
 
 
 def static_of(cfg: Config, layout: Layout) -> Static:
     """The static settings of ``cfg`` for a model compiled with ``layout``."""
     return Static(layout, cfg.water.n_strips, cfg.control.feedforward, cfg.sim.integrator,
-                  cfg.sim.exact_loops, cfg.experiment, cfg.backend, tuple(cfg.robot.hull.cells), cfg.sim.unroll)
+                  cfg.sim.exact_loops, cfg.experiment, cfg.backend, tuple(cfg.robot.hull.cells), cfg.sim.unroll,
+                  cfg.sim.water_kernel)
 
 
 def run_params(cfg: Config, columns: dict[str, np.ndarray] | None = None, n: int | None = None) -> RunParams:

@@ -13,7 +13,20 @@ import jax
 import xarray as xr
 import yaml
 
-from . import compile_cache, engine, explore, grid, mjwarp, plots, reduced, results, roll_boundary, sensitivity, store, traces
+from . import (
+    compile_cache,
+    engine,
+    explore,
+    grid,
+    mjwarp,
+    plots,
+    reduced,
+    results,
+    roll_boundary,
+    sensitivity,
+    store,
+    traces,
+)
 from . import config as config_mod
 
 # Figures each experiment draws, with the variables or axes they need.

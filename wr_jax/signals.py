@@ -16,6 +16,7 @@ import jax.numpy as jnp
 from . import control
 from .params import RunParams, Static
 from .water import Cavity, cavity_init, cavity_step, foot_wrench, hull_wrench, seal_time
+from .water_kernel import foot_wrench_pallas
 
 
 class StepOut(NamedTuple):
@@ -119,8 +120,15 @@ def signals(kin: Kinematics, mass_matrix, bias, basis, t, params: RunParams,
     cavity, sealed, in_air = cavity_step(cavity, pos + surface, t, seal_time(params.radius, params.gravity,
                                                                          params.seal_coefficient), params.radius)
     on = 1.0 - params.cavity_lifetime * sealed
-    wrench = jax.vmap(lambda p, r, v, w, h: water(p, r, v, w, params.radius, params.pullout_ratio, h))
-    force, torque = wrench(pos + surface, kin.pad_rot, lin_vel, ang_vel, on)
+    if static.water_kernel == "pallas":  # one kernel over every pad of the batch (its vmap folds the worlds)
+        force, torque = foot_wrench_pallas(
+            pos + surface, kin.pad_rot, lin_vel, ang_vel, n_strips=static.n_strips, radius=params.radius,
+            drag_coefficient=params.drag_coefficient, density=params.density, gravity=params.gravity,
+            pullout_radius_ratio=params.pullout_ratio, hydrostatic_stroke=params.hydrostatic_stroke,
+            compliant_band=params.compliant_band, hydrostatic_on=on)
+    else:
+        wrench = jax.vmap(lambda p, r, v, w, h: water(p, r, v, w, params.radius, params.pullout_ratio, h))
+        force, torque = wrench(pos + surface, kin.pad_rot, lin_vel, ang_vel, on)
     wet = (1.0 - params.cavity_lifetime * in_air)[:, None]
     force, torque = force * wet, torque * wet
     q_water = jnp.einsum("kvi,ki->v", jacp, force) + jnp.einsum("kvi,ki->v", jacr, torque)

@@ -62,8 +62,9 @@ def _program(c: Config, n_frames: int, every: int):
     dtype = dtype_of(c)
     mj, lay = compile_model(c)
     # Cast on the host (batch.cast), then put on the first device once.
-    m, p = jax.device_put((cast(mjwarp.device_model(mj, lay, c.backend), dtype), jax.tree.map(lambda x: np.asarray(x[0], dtype), run_params(c))),
-                          jax.local_devices()[0])
+    model = cast(mjwarp.device_model(mj, lay, c.backend), dtype)
+    point = jax.tree.map(lambda x: np.asarray(x[0], dtype), run_params(c))
+    m, p = jax.device_put((model, point), jax.local_devices()[0])
     static = static_of(c, lay)
     optimize = optimization(c, n_frames * every)
     leaves, tree = jax.tree_util.tree_flatten((m, p))
