@@ -1,3 +1,3 @@
-# expect: a JAX backend
+# expect: a differentiable backend (exact or mjx-soft)
 backend: native
 derivatives: [frequency]

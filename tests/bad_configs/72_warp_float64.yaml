@@ -1,0 +1,3 @@
+# expect: backend warp computes in float32
+backend: warp
+sim: {precision: float64}

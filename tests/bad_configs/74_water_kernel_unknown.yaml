@@ -1,0 +1,2 @@
+# expect: sim.water_kernel: Input should be 'xla' or 'pallas'
+sim: {water_kernel: triton}

@@ -1,0 +1,3 @@
+# expect: with sim.water_kernel xla
+sim: {water_kernel: pallas}
+derivatives: [frequency]
