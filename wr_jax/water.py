@@ -65,6 +65,18 @@ def _half_moment(y, r, xp=jnp):
     return -xp.maximum((r - y) * (r + y), 0.0) ** 1.5 / 3.0
 
 
+def wet_interval(z, slope, r, xp=jnp):
+    """(lo, hi): the pad's wet interval of y, where z + y * slope < 0 (elementwise).  Bounds beyond
+    +-r mean "no limit" (2 r); a dry flat pad gets lo > hi."""
+    far = 2.0 * r
+    flat = xp.abs(slope) < 1e-9
+    y_cut = -z / xp.where(flat, 1.0, slope)
+    wet_all = z < 0.0
+    lo = xp.where(flat, xp.where(wet_all, -far, far), xp.where(slope < 0, y_cut, -far))
+    hi = xp.where(flat, xp.where(wet_all, far, -far), xp.where(slope > 0, y_cut, far))
+    return lo, hi
+
+
 @partial(jax.jit, static_argnames=("n_strips",))
 def foot_wrench(
     pos,
@@ -170,13 +182,8 @@ def _wrench(xp, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, g
     e_v = xp.cross(n, e_h)
     slope = e_v[2]  # depth(y) = -(pos_z + y * slope)
 
-    # Wet interval of y: where pos_z + y * slope < 0.  Bounds beyond +-r mean "no limit".
     far = 2.0 * r
-    flat = xp.abs(slope) < 1e-9
-    y_cut = -pos[2] / xp.where(flat, 1.0, slope)
-    wet_all = pos[2] < 0.0
-    lo = xp.where(flat, xp.where(wet_all, -far, far), xp.where(slope < 0, y_cut, -far))
-    hi = xp.where(flat, xp.where(wet_all, far, -far), xp.where(slope > 0, y_cut, far))
+    lo, hi = wet_interval(pos[2], slope, r, xp)
 
     edges = xp.linspace(-r, r, n_strips + 1)
     a = xp.maximum(edges[:-1], lo)

@@ -19,6 +19,8 @@ import jax.numpy as jnp
 import numpy as np
 from jax.experimental import pallas as pl
 
+from .water import _half_area, _half_moment, wet_interval
+
 # Rows of the kernel's input, one lane per pad: pos 3, rot 9 (row-major), lin_vel 3, ang_vel 3,
 # then the per-pad parameters.  Padded to a power of two (GPU blocks are).
 PARAMS = ("radius", "drag_coefficient", "density", "gravity", "pullout_radius_ratio", "hydrostatic_stroke",
@@ -33,20 +35,6 @@ def _cross(a, b):
 
 def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-def _half_area(y, r):  # water._half_area, elementwise
-    y = jnp.clip(y, -r, r)
-    s = (r - y) * (r + y)
-    inside = s > 0.0
-    c = jnp.where(inside, jnp.sqrt(jnp.where(inside, s, 1.0)), 0.0)
-    return 0.5 * (y * c + r * r * jnp.arctan2(y, c))
-
-
-def _half_moment(y, r):  # water._half_moment: -max(s, 0)^1.5 / 3
-    y = jnp.clip(y, -r, r)
-    s = jnp.maximum((r - y) * (r + y), 0.0)
-    return -(s * jnp.sqrt(s)) / 3.0
 
 
 def lane_wrench(x: list, n_strips: int) -> list:
@@ -64,11 +52,7 @@ def lane_wrench(x: list, n_strips: int) -> list:
     slope = e_v[2]
 
     far = 2.0 * r
-    flat = jnp.abs(slope) < 1e-9
-    y_cut = -pos[2] / jnp.where(flat, 1.0, slope)
-    wet_all = pos[2] < 0.0
-    lo = jnp.where(flat, jnp.where(wet_all, -far, far), jnp.where(slope < 0, y_cut, -far))
-    hi = jnp.where(flat, jnp.where(wet_all, far, -far), jnp.where(slope > 0, y_cut, far))
+    lo, hi = wet_interval(pos[2], slope, r)
 
     vn0 = _dot(n, v)
     dvn = _dot(n, _cross(w, e_v))
@@ -90,7 +74,7 @@ def lane_wrench(x: list, n_strips: int) -> list:
             r_eff = jnp.where(pushing | band, r, q_r)
             lim = jnp.where(pushing | ~band, 2.0 * r, q_r)
             a_eff, b_eff = jnp.clip(lo_s, -lim, lim), jnp.clip(hi_s, -lim, lim)
-            area = _half_area(b_eff, r_eff) - _half_area(a_eff, r_eff)
+            area = _half_area(b_eff, r_eff) - _half_area(a_eff, r_eff)  # water's own elementwise pieces
             moment = _half_moment(b_eff, r_eff) - _half_moment(a_eff, r_eff)
             y_mid = 0.5 * (a_eff + b_eff)
             v_n = vn0 + y_mid * dvn
