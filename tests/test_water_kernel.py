@@ -74,7 +74,7 @@ def test_vmap_folds_the_worlds_into_one_kernel(monkeypatch):
 def test_the_engine_with_the_kernel_is_the_engine_with_xla():
     # sim.water_kernel: pallas through the whole batch program (worlds folded into lanes, the
     # cavity's switch per pad): the map equals XLA's to float32 rounding (configs/lift.yaml's 270
-    # runs: 4.4e-7 of the largest lift, python -m benchmarks.maps, docs/gpu.md).
+    # runs: 2.2e-7 of the largest lift, python -m benchmarks.maps, docs/gpu.md).
     from conftest import fast_config
 
     from wr_jax.search import grid_search
