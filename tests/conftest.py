@@ -9,13 +9,17 @@ import jax
 import pytest
 from hypothesis import settings
 
-from wr_jax import config, engine, grid
+from wr_jax import config
+from wr_jax.config import grid
+from wr_jax.engine import runner
 
 # Compiled programs are cached for the whole test session (subprocesses inherit it) in a fresh
 # directory: fast, and nothing is written into the user's own cache.
 os.environ.setdefault("WR_JAX_CACHE_DIR", tempfile.mkdtemp(prefix="wr_jax_test_cache_"))
 # Measured rates (--dry-run's estimate) likewise go to a file of the session, not the user's.
-os.environ.setdefault("WR_JAX_RATES", os.path.join(tempfile.mkdtemp(prefix="wr_jax_test_rates_"), "rates.json"))
+os.environ.setdefault(
+    "WR_JAX_RATES", os.path.join(tempfile.mkdtemp(prefix="wr_jax_test_rates_"), "rates.json")
+)
 
 # Under CI the property tests draw the same examples every run (a red CI is then reproducible).
 settings.register_profile("ci", derandomize=True, print_blob=True)
@@ -46,7 +50,9 @@ def x64():
 @pytest.fixture(scope="session")
 def tiny_sweep():
     """A 2 x 2 x 2 grid (frequency x height x footpad) run through the engine once."""
-    cfg = fast_config(sweep={"frequency": [7.0, 12.0], "height": [0.04, 0.06], "footpad": ["rigid", "compliant"]})
+    cfg = fast_config(
+        sweep={"frequency": [7.0, 12.0], "height": [0.04, 0.06], "footpad": ["rigid", "compliant"]}
+    )
     ax = grid.axes(cfg)
-    flat, info = engine.run(cfg, ax, quiet=True)
+    flat, info = runner.run(cfg, ax, quiet=True)
     return cfg, ax, flat, info

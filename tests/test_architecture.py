@@ -1,4 +1,9 @@
-"""The import graph follows the data flow of docs/architecture.md: no cycle, no arrow back up."""
+"""The import graph follows the layers of docs/architecture.md: no cycle, no arrow back up.
+
+The tree in docs/architecture.md lists the layers (packages) in the order the data flows: a module
+imports only from layers listed before its own and, inside its package, from modules listed
+before it.
+"""
 
 from __future__ import annotations
 
@@ -11,59 +16,78 @@ PKG = ROOT / "wr_jax"
 
 
 def _order() -> list[str]:
-    """Module names in the order docs/architecture.md lists them."""
-    text = (ROOT / "docs" / "architecture.md").read_text()
-    tree = text.split("```")[1]
-    out, sub = [], None
+    """Package and module names (``physics``, ``physics.water``) in the order docs/architecture.md lists them."""
+    tree = (ROOT / "docs" / "architecture.md").read_text().split("```")[1]
+    out, package = [], None
     for line in tree.splitlines():
-        stripped = line.strip()
-        if not stripped or stripped.startswith("wr_jax/"):
-            continue
+        entry = line.strip().split("  ")[0]
         indent = len(line) - len(line.lstrip())
-        for m in re.finditer(r"\b([a-z_]+)(\.py|/)", stripped.split("  ")[0]):
+        if not entry or entry.startswith("wr_jax/") or indent < 2:
+            continue
+        for m in re.finditer(r"\b([a-z_]+)(\.py|/)", entry):
             name = m.group(1)
-            if m.group(2) == "/":
-                sub = name
+            if indent == 2:
+                package = name if m.group(2) == "/" else None
                 out.append(name)
-            elif indent > 2 and sub:
-                out.append(f"{sub}.{name}")
-            else:
-                sub = None if indent <= 2 else sub
-                out.append(name)
+            elif package:
+                out.append(f"{package}.{name}")
     return out
 
 
+def _name(path: Path) -> str:
+    return ".".join(path.relative_to(PKG).with_suffix("").parts).removesuffix(".__init__")
+
+
+MODULES = {_name(p): p for p in PKG.rglob("*.py") if _name(p) != "__init__"}
+
+
 def _imports(path: Path) -> set[str]:
-    """wr_jax modules imported by a source file (relative imports resolved)."""
-    rel = path.relative_to(PKG).with_suffix("")
-    package = list(rel.parts[:-1])
+    """The wr_jax modules a source file imports (every import is absolute: ``from wr_jax.x import y``)."""
     found = set()
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.ImportFrom) and node.level:
-            base = package[: len(package) - (node.level - 1)]
-            mod = base + (node.module.split(".") if node.module else [])
-            if node.module is None or (PKG.joinpath(*mod).is_dir()):
-                for alias in node.names:
-                    if PKG.joinpath(*mod, alias.name + ".py").exists():
-                        found.add(".".join([*mod, alias.name]))
-                    elif mod:
-                        found.add(".".join(mod))
-            else:
-                found.add(".".join(mod))
+            raise AssertionError(
+                f"{_name(path)}: relative import (the layers are read from absolute ones)"
+            )
+        names = []
+        if isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] == "wr_jax":
+            base = node.module.removeprefix("wr_jax").lstrip(".")
+            names = [f"{base}.{a.name}".lstrip(".") for a in node.names]
+            names = [n if n in MODULES else base for n in names]
+        elif isinstance(node, ast.Import):
+            names = [
+                a.name.removeprefix("wr_jax.") for a in node.names if a.name.startswith("wr_jax.")
+            ]
+        found |= {n for n in names if n}
     return found
 
 
-def test_every_module_is_listed_and_imports_only_those_above_it():
+def _layer(name: str) -> str:
+    return name.split(".")[0]
+
+
+def test_every_module_is_listed_and_imports_only_what_stands_above_it():
     order = _order()
     rank = {name: i for i, name in enumerate(order)}
-    modules = {".".join(p.relative_to(PKG).with_suffix("").parts) for p in PKG.rglob("*.py")}
-    modules = {m.removesuffix(".__init__") for m in modules if m != "__init__"}
-    assert modules <= set(rank), f"not in docs/architecture.md: {sorted(modules - set(rank))}"
-    for path in PKG.rglob("*.py"):
-        name = ".".join(path.relative_to(PKG).with_suffix("").parts).removesuffix(".__init__")
-        if name == "__init__":
-            continue
+    assert set(MODULES) <= set(rank), (
+        f"not in docs/architecture.md: {sorted(set(MODULES) - set(rank))}"
+    )
+    assert not set(rank) - set(MODULES), f"listed but absent: {sorted(set(rank) - set(MODULES))}"
+    for name, path in MODULES.items():
         for dep in _imports(path):
             if dep == name or dep.startswith(name + "."):  # a package importing its own modules
                 continue
-            assert rank[dep] < rank[name], f"{name} imports {dep}, which stands below it in the data flow"
+            if _layer(dep) != _layer(name):
+                assert rank[_layer(dep)] < rank[_layer(name)], (
+                    f"{name} imports {dep}, a layer listed after its own"
+                )
+            elif dep in rank and name in rank and dep != _layer(name):
+                assert rank[dep] < rank[name], (
+                    f"{name} imports {dep}, listed after it in its package"
+                )
+
+
+def test_the_layers_are_the_packages():
+    # Below wr_jax/ there are packages only (and the two entry points of ``python -m``).
+    flat = sorted(p.name for p in PKG.glob("*.py"))
+    assert flat == ["__init__.py", "__main__.py", "sweep.py"], flat

@@ -43,7 +43,9 @@ def test_compile_benchmark_reads_the_cache_back(tmp_path):
     cfg.write_text(compile_bench.ONE_POINT)
     r = compile_bench.cold_and_warm(str(cfg), tmp_path)
     # The warm process found the cold one's programs (exported and compiled) and made nothing new.
-    assert r["cold"]["cache_entries"] > 0 and r["warm"]["cache_entries"] == r["cold"]["cache_entries"]
+    assert (
+        r["cold"]["cache_entries"] > 0 and r["warm"]["cache_entries"] == r["cold"]["cache_entries"]
+    )
     assert r["cold"]["program_files"] == r["warm"]["program_files"] == 1
     assert r["bit_identical"]
 
@@ -62,7 +64,11 @@ def test_exact_benchmark_lift_difference():
     from benchmarks import exact as exact_bench
 
     d = exact_bench.lift_difference([1.0, 2.0, 0.01], [1.0, 2.2, 0.0])  # the 0 lies below the floor
-    assert d["points"] == 2 and d["max_rel"] == pytest.approx(0.2 / 2.2) and d["median_rel"] == pytest.approx(0.1 / 2.2)
+    assert (
+        d["points"] == 2
+        and d["max_rel"] == pytest.approx(0.2 / 2.2)
+        and d["median_rel"] == pytest.approx(0.1 / 2.2)
+    )
     assert d["max_over_largest"] == pytest.approx(0.2 / 2.2)
 
 
@@ -72,7 +78,12 @@ def test_exact_benchmark_quick_parts(tmp_path):
 
     from benchmarks import exact as exact_bench
 
-    assert exact_bench.main(["--quick", "--parts", "default,roll,pitch", "--out", str(tmp_path / "m.json")]) == 0
+    assert (
+        exact_bench.main(
+            ["--quick", "--parts", "default,roll,pitch", "--out", str(tmp_path / "m.json")]
+        )
+        == 0
+    )
     res = json.loads((tmp_path / "m.json").read_text())
     assert res["roll"]["points"] == 4 and res["pitch"]["points"] == 2
     assert res["pitch"]["same_outcome"] == 2
@@ -80,8 +91,16 @@ def test_exact_benchmark_quick_parts(tmp_path):
     assert res["default"]["exact"]["max_abs_rel"] < 5e-3
     b = exact_bench.breakdown(4)
     assert b["batch"] == 4
-    assert all(b[k] > 0 for k in ("soft_step_ms", "exact_step_ms", "exact_dynamics_ms", "mjx_smooth_ms",
-                                  "water_and_control_ms"))
+    assert all(
+        b[k] > 0
+        for k in (
+            "soft_step_ms",
+            "exact_step_ms",
+            "exact_dynamics_ms",
+            "mjx_smooth_ms",
+            "water_and_control_ms",
+        )
+    )
 
 
 def test_render_benchmark_times_a_tiny_film():
@@ -89,7 +108,12 @@ def test_render_benchmark_times_a_tiny_film():
 
     r = render.measure(cases=[((64, 48), ("side",))], duration=0.03)
     (case,) = r["cases"]
-    assert r["frames"] == 9 and case["render_s_per_film_s"] > 0 and case["mp4_mb"] > 0 and case["gif_mb"] > 0
+    assert (
+        r["frames"] == 9
+        and case["render_s_per_film_s"] > 0
+        and case["mp4_mb"] > 0
+        and case["gif_mb"] > 0
+    )
 
 
 def test_roofline_counts_one_step_of_the_batch_and_lists_kernels(tmp_path):
@@ -103,7 +127,10 @@ def test_roofline_counts_one_step_of_the_batch_and_lists_kernels(tmp_path):
     assert long["bytes_per_env_step"] == short["bytes_per_env_step"]
     shares = [k["share"] for k in short["top_kernels"]]
     assert shares and all(0 < s <= 1 for s in shares) and shares == sorted(shares, reverse=True)
-    assert roofline.peak_for("NVIDIA H100 80GB HBM3")["bytes_per_s"] == 3.35e12 and roofline.peak_for("cpu") is None
+    assert (
+        roofline.peak_for("NVIDIA H100 80GB HBM3")["bytes_per_s"] == 3.35e12
+        and roofline.peak_for("cpu") is None
+    )
 
 
 def test_reduced_benchmark_times_both_paths(tmp_path):

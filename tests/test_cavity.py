@@ -6,8 +6,10 @@ import jax.numpy as jnp
 import numpy as np
 from conftest import fast_config
 
-from wr_jax import engine, grid, params, traces
-from wr_jax.water import cavity_init, cavity_step, foot_wrench, seal_time
+from wr_jax.config import grid
+from wr_jax.engine import runner, traces
+from wr_jax.physics import params
+from wr_jax.physics.water import cavity_init, cavity_step, foot_wrench, seal_time
 
 R, CD, RHO, G = 0.02, 0.703, 1000.0, 9.81
 S = np.pi * R**2
@@ -24,8 +26,18 @@ def _plunge(lifetime: bool, v=0.3, dt=1e-3, steps=200):
         pos = np.array([[0.0, 0.0, -1e-9 - v * t]])
         cav, sealed, in_air = cavity_step(cav, jnp.asarray(pos), t, T_SEAL, R)
         on = 1.0 - float(lifetime) * float(sealed[0])
-        f, _ = foot_wrench(pos[0], down, np.array([0.0, 0.0, -v]), np.zeros(3), radius=R, drag_coefficient=CD,
-                           density=RHO, gravity=G, hydrostatic_stroke=1.0, hydrostatic_on=on)
+        f, _ = foot_wrench(
+            pos[0],
+            down,
+            np.array([0.0, 0.0, -v]),
+            np.zeros(3),
+            radius=R,
+            drag_coefficient=CD,
+            density=RHO,
+            gravity=G,
+            hydrostatic_stroke=1.0,
+            hydrostatic_on=on,
+        )
         out.append(float(f[2]) * (1.0 - float(lifetime) * float(in_air[0])))
     return np.arange(steps) * dt, np.array(out)
 
@@ -48,7 +60,9 @@ def test_the_lifetime_changes_the_stroke_only_after_the_seal(x64):
     assert np.array_equal(open_[before], life[before]) and np.all(open_[~before] > life[~before])
     # The stroke's impulse: open C_D S rho (v^2 T + g v T^2) / 2, lifetime C_D S rho (v^2 T + g v t_s^2) / 2.
     dt, big_t = t[1], t[-1] + t[1]
-    np.testing.assert_allclose(life.sum() * dt, 0.5 * CD * RHO * S * (v**2 * big_t + G * v * T_SEAL**2), rtol=2e-2)
+    np.testing.assert_allclose(
+        life.sum() * dt, 0.5 * CD * RHO * S * (v**2 * big_t + G * v * T_SEAL**2), rtol=2e-2
+    )
 
 
 def test_a_pad_back_in_its_open_cavity_meets_air():
@@ -59,7 +73,9 @@ def test_a_pad_back_in_its_open_cavity_meets_air():
     cav, _, air = cavity_step(cav, pos(-0.01), 0.0, T_SEAL, R)
     assert not air.any()
     cav, _, air = cavity_step(cav, pos(0.01), 0.03, T_SEAL, R)
-    cav = cav._replace(where=cav.where.at[1].set(jnp.array([-0.05, 0.0])))  # pad 1's cavity lies 5 cm back
+    cav = cav._replace(
+        where=cav.where.at[1].set(jnp.array([-0.05, 0.0]))
+    )  # pad 1's cavity lies 5 cm back
     cav, sealed, air = cavity_step(cav, pos(-0.01), 0.06, T_SEAL, R)
     assert list(np.asarray(air)) == [True, False] and not sealed.any()
     cav, sealed, air = cavity_step(cav, pos(-0.01), 0.11, T_SEAL, R)
@@ -70,11 +86,16 @@ def test_both_readings_run_in_one_program_and_differ_only_after_the_seal():
     # Fixed base at 3 Hz: a pad stays in the water longer than the seal time.  The reading is traced
     # (one program for both); their lift traces agree until the first pad's cavity seals.
     frequency = 3.0
-    cfg = fast_config(run={"frequency": frequency, "height": 0.04}, sim={"warmup_cycles": 0.0, "average_cycles": 1},
-                      sweep={"water.cavity": ["open", "lifetime"]})
+    cfg = fast_config(
+        run={"frequency": frequency, "height": 0.04},
+        sim={"warmup_cycles": 0.0, "average_cycles": 1},
+        sweep={"water.cavity": ["open", "lifetime"]},
+    )
     assert params.is_traced_per_point(cfg, "water.cavity", ["open", "lifetime"])
-    flat, _ = engine.run(cfg, grid.axes(cfg), quiet=True)
-    assert flat["lift"][1] < flat["lift"][0]  # the lifetime loses the hydrostatic lift of the long stance
+    flat, _ = runner.run(cfg, grid.axes(cfg), quiet=True)
+    assert (
+        flat["lift"][1] < flat["lift"][0]
+    )  # the lifetime loses the hydrostatic lift of the long stance
     runs, _ = traces.runs_of(cfg, [{"water.cavity": "open"}, {"water.cavity": "lifetime"}])
     n = int(round(1 / frequency / cfg.sim.timestep))
     a, b = (traces.record(c, n).out for c in runs)

@@ -8,7 +8,8 @@ import jax
 import numpy as np
 from conftest import fast_config
 
-from wr_jax import batch, compile_cache, engine, grid
+from wr_jax.config import grid
+from wr_jax.engine import batch, compile_cache, runner
 
 
 def test_where_the_cache_lives(monkeypatch, tmp_path):
@@ -31,7 +32,10 @@ def test_off_as_yaml_reads_it(tmp_path):
     from wr_jax import config
 
     assert config.set_values(["sim.compile_cache=off"]) == {"sim.compile_cache": False}
-    assert config.with_overrides(config.from_dict({}), {"sim.compile_cache": False}).sim.compile_cache == "off"
+    assert (
+        config.with_overrides(config.from_dict({}), {"sim.compile_cache": False}).sim.compile_cache
+        == "off"
+    )
     path = tmp_path / "c.yaml"
     path.write_text("sim: {compile_cache: off}\n")
     assert config.load(path).sim.compile_cache == "off"
@@ -48,17 +52,19 @@ def test_a_cached_program_gives_bit_identical_results(tmp_path, monkeypatch):
     on = fast_config(sim={"compile_cache": str(where)}, **base)
     try:
         batch.clear_cache()
-        plain, _ = engine.run(off, grid.axes(off), quiet=True)
+        plain, _ = runner.run(off, grid.axes(off), quiet=True)
         batch.clear_cache()
-        cold, _ = engine.run(on, grid.axes(on), quiet=True)
+        cold, _ = runner.run(on, grid.axes(on), quiet=True)
         entries = list(where.glob("*-cache"))
         assert entries, "the compiled batch program was not written to the cache"
         programs = list((where / "programs").glob("*.jaxexport"))
         assert len(programs) == 1, "the exported batch program was not written"
         batch.clear_cache()  # a new process in all but name: the program comes from the files
-        with monkeypatch.context() as mp:  # read back, not traced: tracing starts with the start program
+        with (
+            monkeypatch.context() as mp
+        ):  # read back, not traced: tracing starts with the start program
             mp.setattr(batch, "_start", _must_not_trace)
-            warm, _ = engine.run(on, grid.axes(on), quiet=True)
+            warm, _ = runner.run(on, grid.axes(on), quiet=True)
         assert sorted(where.glob("*-cache")) == sorted(entries)  # read back, nothing compiled anew
         assert list((where / "programs").glob("*.jaxexport")) == programs
         for k in plain:
@@ -70,14 +76,16 @@ def test_a_cached_program_gives_bit_identical_results(tmp_path, monkeypatch):
 
 def test_an_unreadable_program_file_is_traced_anew(tmp_path, capfd):
     where = tmp_path / "cache"
-    cfg = fast_config(sim={"compile_cache": str(where)}, sweep={"frequency": [9.0], "height": [0.05]})
+    cfg = fast_config(
+        sim={"compile_cache": str(where)}, sweep={"frequency": [9.0], "height": [0.05]}
+    )
     try:
         batch.clear_cache()
-        first, _ = engine.run(cfg, grid.axes(cfg), quiet=True)
+        first, _ = runner.run(cfg, grid.axes(cfg), quiet=True)
         (program,) = (where / "programs").glob("*.jaxexport")
         program.write_bytes(program.read_bytes()[:1000])  # a truncated file (a full disk, a kill)
         batch.clear_cache()
-        again, _ = engine.run(cfg, grid.axes(cfg), quiet=True)
+        again, _ = runner.run(cfg, grid.axes(cfg), quiet=True)
         assert "ignoring unreadable cached program" in capfd.readouterr().err
         np.testing.assert_array_equal(again["lift"], first["lift"])
         assert program.stat().st_size > 1000  # written anew
@@ -88,8 +96,8 @@ def test_an_unreadable_program_file_is_traced_anew(tmp_path, capfd):
 def test_program_names_are_the_same_in_every_process_and_change_with_the_code(monkeypatch):
     """The file name of a program is a digest of what shapes it; MJX's static arrays sit in
     wrappers whose repr is an address, so the name must be built from their contents."""
-    from wr_jax._mjx import put_model
-    from wr_jax.model import compile_model
+    from wr_jax.backends._mjx import put_model
+    from wr_jax.physics.model import compile_model
 
     cfg = fast_config()
     trees = [jax.tree_util.tree_structure(put_model(compile_model(cfg)[0])) for _ in range(2)]
@@ -97,8 +105,12 @@ def test_program_names_are_the_same_in_every_process_and_change_with_the_code(mo
     assert " at 0x" not in text and text == compile_cache._canonical(trees[1])
     assert " at 0x" in repr(trees[0])  # what a plain repr would have put in the name
     name = compile_cache.program_key(trees[0], (3, 4))
-    assert name == compile_cache.program_key(trees[1], (3, 4)) != compile_cache.program_key(trees[0], (3, 5))
-    monkeypatch.setitem(compile_cache._ACTIVE, "source", "another version of the package")
+    assert (
+        name
+        == compile_cache.program_key(trees[1], (3, 4))
+        != compile_cache.program_key(trees[0], (3, 5))
+    )
+    monkeypatch.setattr(compile_cache, "code_hash", lambda: "another version of the package")
     assert compile_cache.program_key(trees[0], (3, 4)) != name
     assert compile_cache.program_key(object()) is None  # known only by its address: never cached
 
@@ -106,7 +118,7 @@ def test_program_names_are_the_same_in_every_process_and_change_with_the_code(mo
 def test_a_trajectory_program_is_exported_and_read_back(tmp_path, monkeypatch):
     # traces.record's program goes through the cache's programs/ as the batch program does: a
     # process that finds the file does not trace it, and the frames are bit-identical.
-    from wr_jax import traces
+    from wr_jax.engine import traces
 
     where = tmp_path / "cache"
     cfg = fast_config(sim={"compile_cache": str(where)})

@@ -6,8 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from wr_jax import config, grid
-from wr_jax.model import compile_model
+from wr_jax import config
+from wr_jax.config import grid
+from wr_jax.physics.model import compile_model
 
 CONFIGS = sorted((Path(__file__).parents[1] / "configs").glob("*.yaml"))
 

@@ -12,33 +12,47 @@ import numpy as np
 import pytest
 from conftest import fast_config
 
-from wr_jax import batch, config, cpu_devices, engine, grid
-from wr_jax.groups import AUTO_COMPILE_STEPS, make_groups, optimization
+from wr_jax import config
+from wr_jax.config import grid
+from wr_jax.engine import batch, devices, runner
+from wr_jax.engine.groups import AUTO_COMPILE_STEPS, make_groups, optimization
 
 
 def test_the_setting_is_read(monkeypatch):
     cores = len(os.sched_getaffinity(0))
-    assert cpu_devices.wanted("auto") == cpu_devices.wanted("") == cores
-    assert cpu_devices.wanted("3") == 3 and cpu_devices.wanted(" 1 ") == 1
+    assert devices.wanted("auto") == devices.wanted("") == cores
+    assert devices.wanted("3") == 3 and devices.wanted(" 1 ") == 1
     for bad in ("0", "-2", "two", "1.5"):
-        assert cpu_devices.wanted(bad) is None, bad
+        assert devices.wanted(bad) is None, bad
     monkeypatch.setenv("XLA_FLAGS", "--xla_cpu_enable_fast_math=false")
-    monkeypatch.setenv(cpu_devices.ENV, "3")
-    cpu_devices.apply()
-    assert os.environ["XLA_FLAGS"] == "--xla_cpu_enable_fast_math=false --xla_force_host_platform_device_count=3"
-    cpu_devices.apply()  # a count already there wins (and is not added twice)
-    monkeypatch.setenv(cpu_devices.ENV, "5")
-    cpu_devices.apply()
-    assert os.environ["XLA_FLAGS"].count("device_count") == 1 and os.environ["XLA_FLAGS"].endswith("=3")
-    monkeypatch.setenv(cpu_devices.ENV, "two")
-    with pytest.raises(config.ConfigError, match="WR_JAX_CPU_DEVICES='two': expected auto or a whole number >= 1"):
-        cpu_devices.check()
+    monkeypatch.setenv(devices.ENV, "3")
+    devices.apply()
+    assert (
+        os.environ["XLA_FLAGS"]
+        == "--xla_cpu_enable_fast_math=false --xla_force_host_platform_device_count=3"
+    )
+    devices.apply()  # a count already there wins (and is not added twice)
+    monkeypatch.setenv(devices.ENV, "5")
+    devices.apply()
+    assert os.environ["XLA_FLAGS"].count("device_count") == 1 and os.environ["XLA_FLAGS"].endswith(
+        "=3"
+    )
+    monkeypatch.setenv(devices.ENV, "two")
+    with pytest.raises(
+        config.ConfigError, match="WR_JAX_CPU_DEVICES='two': expected auto or a whole number >= 1"
+    ):
+        devices.check()
 
 
 def _child(code: str, **env) -> subprocess.CompletedProcess:
-    clean = {k: v for k, v in os.environ.items() if k not in ("XLA_FLAGS", cpu_devices.ENV)}
-    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env={**clean, **env},
-                          timeout=600)
+    clean = {k: v for k, v in os.environ.items() if k not in ("XLA_FLAGS", devices.ENV)}
+    return subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        env={**clean, **env},
+        timeout=600,
+    )
 
 
 def test_importing_wr_jax_gives_one_device_per_core():
@@ -55,8 +69,17 @@ def test_importing_wr_jax_gives_one_device_per_core():
 
 def test_a_bad_device_setting_is_a_config_error(tmp_path):
     (tmp_path / "c.yaml").write_text("sweep: {frequency: [9.0]}\n")
-    cmd = [sys.executable, "-m", "wr_jax.sweep", str(tmp_path / "c.yaml"), "--out", str(tmp_path / "o")]
-    proc = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, cpu_devices.ENV: "lots"}, timeout=600)
+    cmd = [
+        sys.executable,
+        "-m",
+        "wr_jax.sweep",
+        str(tmp_path / "c.yaml"),
+        "--out",
+        str(tmp_path / "o"),
+    ]
+    proc = subprocess.run(
+        cmd, capture_output=True, text=True, env={**os.environ, devices.ENV: "lots"}, timeout=600
+    )
     assert proc.returncode == 2, proc.stderr
     assert "WR_JAX_CPU_DEVICES='lots'" in proc.stderr and "Traceback" not in proc.stderr
     assert not (tmp_path / "o").exists()
@@ -64,13 +87,15 @@ def test_a_bad_device_setting_is_a_config_error(tmp_path):
 
 ONE_DEVICE = """
 import json, numpy as np
-from wr_jax import batch, config, engine, grid
+from wr_jax import config
+from wr_jax.config import grid
+from wr_jax.engine import batch, runner
 cfg = config.from_dict({"sim": {"warmup_cycles": 0.5, "average_cycles": 1, "compile_cache": %r},
                         "sweep": {"frequency": [9.0, 11.0], "height": [0.05]}})
-cold, _ = engine.run(cfg, grid.axes(cfg), quiet=True)
+cold, _ = runner.run(cfg, grid.axes(cfg), quiet=True)
 batch.clear_cache()
 batch._start = None  # the warm run must read the exported program back, not trace it
-warm, info = engine.run(cfg, grid.axes(cfg), quiet=True)
+warm, info = runner.run(cfg, grid.axes(cfg), quiet=True)
 print("RESULT" + json.dumps({"devices": info.devices, "lift": cold["lift"].tolist(),
                              "same": bool(np.array_equal(cold["lift"], warm["lift"]))}))
 """
@@ -81,11 +106,13 @@ def test_programs_of_one_and_of_several_devices_are_exported_and_read_back(tmp_p
     # export; here one device, in a child process.
     proc = _child(ONE_DEVICE % str(tmp_path / "cache"), WR_JAX_CPU_DEVICES="1")
     assert proc.returncode == 0, proc.stderr[-3000:]
-    one = json.loads(next(line[6:] for line in proc.stdout.splitlines() if line.startswith("RESULT")))
+    one = json.loads(
+        next(line[6:] for line in proc.stdout.splitlines() if line.startswith("RESULT"))
+    )
     assert one["devices"] == 1 and one["same"]
     assert len(list((tmp_path / "cache" / "programs").glob("*.jaxexport"))) == 1
     cfg = fast_config(sweep={"frequency": [9.0, 11.0], "height": [0.05]})
-    here, info = engine.run(cfg, grid.axes(cfg), quiet=True)
+    here, info = runner.run(cfg, grid.axes(cfg), quiet=True)
     assert info.devices == jax.local_device_count()
     # Each device runs its share of the batch, vectorised as a batch of that size: float32 rounding.
     np.testing.assert_allclose(here["lift"], one["lift"], rtol=1e-5)
@@ -97,12 +124,18 @@ def test_auto_compiles_small_groups_for_compile_time():
     assert [g.optimize for g in make_groups(one, grid.design(one), np.float32)] == ["compile"]
     lift = config.load("configs/lift.yaml")
     assert [g.optimize for g in make_groups(lift, grid.design(lift), np.float32)] == ["run"]
-    assert optimization(one, AUTO_COMPILE_STEPS) == "compile" and optimization(one, AUTO_COMPILE_STEPS + 1) == "run"
+    assert (
+        optimization(one, AUTO_COMPILE_STEPS) == "compile"
+        and optimization(one, AUTO_COMPILE_STEPS + 1) == "run"
+    )
     # An explicit chunk length keeps a point's result independent of its study: always "run".
     fixed = config.with_overrides(one, {"sim.chunk_size": 8})
     assert optimization(fixed, 10) == "run"
     for setting in ("run", "compile"):
-        assert optimization(config.with_overrides(lift, {"sim.optimize_for": setting}), 10**9) == setting
+        assert (
+            optimization(config.with_overrides(lift, {"sim.optimize_for": setting}), 10**9)
+            == setting
+        )
     with pytest.raises(config.ConfigError, match="optimize_for"):
         config.with_overrides(one, {"sim.optimize_for": "fast"})
 
@@ -119,9 +152,11 @@ def test_compile_time_programs_are_compiled_at_level_0_and_agree(monkeypatch):
     monkeypatch.setattr(batch, "compile_lowered", spy)
     out = {}
     for setting in ("run", "compile"):
-        cfg = fast_config(sim={"optimize_for": setting}, sweep={"frequency": [7.0, 12.0], "height": [0.04, 0.06]})
+        cfg = fast_config(
+            sim={"optimize_for": setting}, sweep={"frequency": [7.0, 12.0], "height": [0.04, 0.06]}
+        )
         batch.clear_cache()
-        out[setting], _ = engine.run(cfg, grid.axes(cfg), quiet=True)
+        out[setting], _ = runner.run(cfg, grid.axes(cfg), quiet=True)
     assert [s for s, _ in seen] == ["run", "compile"]
     # The same module, compiled with other options (XLA's backend optimisation level 0): results
     # equal to float32 rounding (the quick report's studies: 1.4e-6 to 2.7e-5 relative).

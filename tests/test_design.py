@@ -1,4 +1,4 @@
-"""Design derivatives (wr_jax.sensitivity) against central differences, and gradient-based design."""
+"""Design derivatives (wr_jax.studies.sensitivity) against central differences, and gradient-based design."""
 
 from __future__ import annotations
 
@@ -8,14 +8,28 @@ import numpy as np
 import pytest
 from conftest import fast_config
 
-from wr_jax import config, engine, grid, optimize, sensitivity
-from wr_jax.search import grid_search
+from wr_jax import config
+from wr_jax.config import grid
+from wr_jax.engine import runner
+from wr_jax.output import derivatives
+from wr_jax.studies import optimize, sensitivity
+from wr_jax.studies.search import grid_search
 
 # Two points, nine parameters, float64: the derivative program compiles once for the module.
-KEYS = ["frequency", "height", "radius", "l2", "l5", "front_rear_phase", "h_com", "pad_angle", "drag_coefficient"]
+KEYS = [
+    "frequency",
+    "height",
+    "radius",
+    "l2",
+    "l5",
+    "front_rear_phase",
+    "h_com",
+    "pad_angle",
+    "drag_coefficient",
+]
 # Central differences at this relative step (the builder's own tangents use 1e-3).
 FD_STEP = 1e-4
-# Claims of docs/design.md (python -m wr_jax.sensitivity): AD equals central differences to 1%
+# Claims of docs/design.md (python -m wr_jax sensitivity): AD equals central differences to 1%
 # (the issue's bar; measured <= 3e-3), and to 1e-6 for the drag coefficient, which scales
 # every water force linearly (measured 1e-10).  The frequency moves the averaging window's edges over the time steps:
 # the discrete mean has a kink wherever an edge lands on a step (round frequencies: 8 Hz with
@@ -30,8 +44,12 @@ RTOL, LINEAR_RTOL = 1e-2, 1e-6
 
 @pytest.fixture(scope="module")
 def swept():
-    cfg = fast_config(sim={"precision": "float64"}, run={"height": 0.05}, sweep={"frequency": FREQUENCIES},
-                      derivatives=KEYS)
+    cfg = fast_config(
+        sim={"precision": "float64"},
+        run={"height": 0.05},
+        sweep={"frequency": FREQUENCIES},
+        derivatives=KEYS,
+    )
     return cfg, grid_search(cfg, quiet=True, explorer=False)
 
 
@@ -44,7 +62,11 @@ def differences(swept):
 def test_sweep_adds_derivatives_with_units(swept):
     _, ds = swept
     d = ds["d_lift_d_radius"]
-    assert d.dims == ("frequency",) and d.attrs["units"] == "N/m" and d.attrs["parameter"] == "water.radius"
+    assert (
+        d.dims == ("frequency",)
+        and d.attrs["units"] == "N/m"
+        and d.attrs["parameter"] == "water.radius"
+    )
     assert ds["d_power_d_front_rear_phase"].attrs["units"] == "W/deg"
     assert ds["d_lift_per_watt_d_l2"].attrs["units"] == "(N/W)/m"
     assert np.isfinite(d).all() and (d > 0).all()  # a bigger pad lifts more
@@ -52,21 +74,32 @@ def test_sweep_adds_derivatives_with_units(swept):
 
 def test_derivatives_equal_central_differences(swept, differences):
     cfg, ds = swept
-    for stat in sensitivity.STATISTICS["fixed"]:
+    for stat in derivatives.STATISTICS["fixed"]:
         for j, name in enumerate(KEYS):
             key = config.design_key(name)
-            ad = ds[sensitivity.name_of(stat, key)].values
+            ad = ds[derivatives.name_of(stat, key)].values
             linear = name == "drag_coefficient"
-            scale = np.abs(_value(ds, stat)).min() / sensitivity.value_of(cfg, key) if linear else 0.0
-            np.testing.assert_allclose(ad, differences[stat][:, j], rtol=LINEAR_RTOL if linear else RTOL,
-                                       atol=LINEAR_RTOL * scale, err_msg=f"d {stat} / d {key}")
+            scale = (
+                np.abs(_value(ds, stat)).min() / derivatives.value_of(cfg, key) if linear else 0.0
+            )
+            np.testing.assert_allclose(
+                ad,
+                differences[stat][:, j],
+                rtol=LINEAR_RTOL if linear else RTOL,
+                atol=LINEAR_RTOL * scale,
+                err_msg=f"d {stat} / d {key}",
+            )
 
 
 def _value(ds, stat: str) -> np.ndarray:
     """A differentiated statistic's own value from the dataset (``sensitivity.statistics``' names)."""
     power = ds["motor_power"].sum("motor").values
-    return {"lift": ds["lift"].values, "thrust": ds["thrust"].values, "power": power,
-            "lift_per_watt": ds["lift"].values / power}[stat]
+    return {
+        "lift": ds["lift"].values,
+        "thrust": ds["thrust"].values,
+        "power": power,
+        "lift_per_watt": ds["lift"].values / power,
+    }[stat]
 
 
 def test_the_programs_primal_is_the_sweeps_value(swept):
@@ -83,7 +116,9 @@ def test_lowering_the_legs_is_lowering_the_body(swept):
     of the compiled model (the builder's tangent)."""
     _, ds = swept
     for stat in ("lift", "thrust", "power"):
-        np.testing.assert_allclose(ds[f"d_{stat}_d_h_com"].values, -ds[f"d_{stat}_d_height"].values, rtol=1e-6)
+        np.testing.assert_allclose(
+            ds[f"d_{stat}_d_h_com"].values, -ds[f"d_{stat}_d_height"].values, rtol=1e-6
+        )
 
 
 def test_every_design_parameter_is_documented():
@@ -104,9 +139,14 @@ def test_design_parameters_are_checked():
 
 @pytest.mark.slow
 def test_optimize_improves_the_objective_and_keeps_the_constraint(tmp_path):
-    cfg = fast_config(run={"frequency": 9.0, "height": 0.05},
-                      optimize={"bounds": {"radius": [0.014, 0.026], "l2": [0.017, 0.026]}, "starts": 2,
-                                "max_iterations": 8})
+    cfg = fast_config(
+        run={"frequency": 9.0, "height": 0.05},
+        optimize={
+            "bounds": {"radius": [0.014, 0.026], "l2": [0.017, 0.026]},
+            "starts": 2,
+            "max_iterations": 8,
+        },
+    )
     out = optimize.run(cfg)
     first, best = out.history[0], out.best
     assert best.values["lift_per_watt"] > first.values["lift_per_watt"]
@@ -114,24 +154,34 @@ def test_optimize_improves_the_objective_and_keeps_the_constraint(tmp_path):
     written = optimize.write(out, tmp_path)
     assert all(p.exists() for p in written)
     again = config.load(tmp_path / "design.yaml")
-    assert again.water.radius == pytest.approx(best.theta[0]) and again.robot.links.l2 == pytest.approx(best.theta[1])
+    assert again.water.radius == pytest.approx(
+        best.theta[0]
+    ) and again.robot.links.l2 == pytest.approx(best.theta[1])
 
 
 @pytest.mark.slow
 def test_lowest_frequency_that_carries_the_weight_is_where_the_lift_crosses_it():
     """objective: frequency at a fixed height: the optimum is the root of lift(f) = weight, which the sweep
     engine's own lift confirms from both sides (0.05 Hz below: short of the weight; above: over it)."""
-    cfg = fast_config(run={"frequency": 9.0, "height": 0.05},
-                      optimize={"objective": "frequency", "goal": "minimize", "bounds": {"frequency": [5.0, 12.0]},
-                                "starts": 1, "max_iterations": 20})
+    cfg = fast_config(
+        run={"frequency": 9.0, "height": 0.05},
+        optimize={
+            "objective": "frequency",
+            "goal": "minimize",
+            "bounds": {"frequency": [5.0, 12.0]},
+            "starts": 1,
+            "max_iterations": 20,
+        },
+    )
     out = optimize.run(cfg)
     best = out.best
     assert best.gradient["frequency"].tolist() == [1.0]
     assert best.values["lift"] == pytest.approx(out.min_lift, rel=1e-4)
     f = best.values["frequency"]
     swept = config.with_overrides(cfg, {}, keep_sweep=False).model_copy(
-        update={"sweep": {"frequency": [round(f - 0.05, 4), round(f + 0.05, 4)]}})
-    flat, _ = engine.run(swept, grid.design(swept), quiet=True)
+        update={"sweep": {"frequency": [round(f - 0.05, 4), round(f + 0.05, 4)]}}
+    )
+    flat, _ = runner.run(swept, grid.design(swept), quiet=True)
     assert flat["lift"][0] < out.min_lift < flat["lift"][1]
 
 
@@ -140,14 +190,22 @@ def test_free_body_steady_height_derivatives():
     d steady height / d h_com + d / d initial height = 1 (two routes: the compiled model's moved bodies, the
     traced start); the start is nearly forgotten after 1 s; AD = central differences for the pad radius and
     the mass (same compiled program, float64)."""
-    cfg = config.from_dict({"experiment": "vertical", "sim": {"precision": "float64"},
-                            "run": {"frequency": 9.7, "height": 0.074}, "vertical": {"max_time": 1.0}})
+    cfg = config.from_dict(
+        {
+            "experiment": "vertical",
+            "sim": {"precision": "float64"},
+            "run": {"frequency": 9.7, "height": 0.074},
+            "vertical": {"max_time": 1.0},
+        }
+    )
     design = grid.design(cfg)
     keys = ["robot.h_com", "run.height", "water.radius", "robot.mass"]
     values, ad = sensitivity.derivatives(cfg, design, keys)
     fd = sensitivity.finite_differences(cfg, design, keys, 1e-4)["steady_height"][0]
     d = ad["steady_height"][0]
-    assert 0.07 < values["steady_height"][0] < 0.08  # docs/vertical.md: 73.3 mm at 9 Hz, 76.5 at 10 Hz
+    assert (
+        0.07 < values["steady_height"][0] < 0.08
+    )  # docs/vertical.md: 73.3 mm at 9 Hz, 76.5 at 10 Hz
     assert d[0] + d[1] == pytest.approx(1.0, abs=1e-5)  # 4.2e-7 measured (1.5 s)
     assert abs(d[1]) < 0.05
     np.testing.assert_allclose(d[2:], fd[2:], rtol=1e-3)  # 5e-6, 1.4e-5 measured
@@ -166,18 +224,27 @@ def test_designs_of_different_geometry_share_one_derivative_call():
         alone_values, alone = sensitivity.derivatives(c, grid.design(c), keys)
         np.testing.assert_allclose(values["lift"], alone_values["lift"], rtol=1e-5)
         np.testing.assert_allclose(derivs["lift"], alone["lift"], rtol=1e-4)
-    assert abs(together[1][0]["lift"][0] / together[0][0]["lift"][0] - 1) > 0.1  # the designs differ
+    assert (
+        abs(together[1][0]["lift"][0] / together[0][0]["lift"][0] - 1) > 0.1
+    )  # the designs differ
 
 
 @pytest.mark.slow
 def test_batched_starts_follow_the_same_paths_as_one_after_another():
-    cfg = fast_config(run={"frequency": 9.0, "height": 0.05},
-                      optimize={"bounds": {"radius": [0.014, 0.026], "l2": [0.017, 0.026]}, "starts": 2,
-                                "max_iterations": 4})
+    cfg = fast_config(
+        run={"frequency": 9.0, "height": 0.05},
+        optimize={
+            "bounds": {"radius": [0.014, 0.026], "l2": [0.017, 0.026]},
+            "starts": 2,
+            "max_iterations": 4,
+        },
+    )
     alone = optimize.run(cfg)
     together = optimize.run(config.with_overrides(cfg, {"optimize.batch_starts": True}))
 
-    def path(outcome, start):  # the designs a start visits, a repeated evaluation of one counted once
+    def path(
+        outcome, start
+    ):  # the designs a start visits, a repeated evaluation of one counted once
         out = []
         for e in outcome.history:
             if e.start == start and not (out and np.allclose(e.theta, out[-1], rtol=1e-4)):

@@ -10,10 +10,13 @@ import pytest
 from conftest import fast_config
 from mujoco import mjx
 
-from wr_jax import batch, config, engine, grid, rollout
-from wr_jax.model import compile_model
-from wr_jax.params import run_params, static_of
-from wr_jax.rollout import simulate
+from wr_jax import config
+from wr_jax.backends import rollout
+from wr_jax.backends.rollout import simulate
+from wr_jax.config import grid
+from wr_jax.engine import batch, precision, runner
+from wr_jax.physics.model import compile_model
+from wr_jax.physics.params import run_params, static_of
 
 # One run alone vs the same run in a batch: same float32 operations, but XLA may fuse and
 # vectorise a batch differently, so agreement is to rounding, not bit for bit.
@@ -32,9 +35,13 @@ def test_vmapped_equals_looped(tiny_sweep):
         cols = {"run.frequency": [f], "run.height": [h], "run.footpad": [pad]}
         p = jax.tree.map(lambda x: np.float32(x[0]), run_params(cfg, cols))
         alone = one(p)
-        assert int(alone["steps"]) == flat["steps"][i]  # a point that is done stops in the batch too
+        assert (
+            int(alone["steps"]) == flat["steps"][i]
+        )  # a point that is done stops in the batch too
         for k in ("lift", "thrust", "lift_max", "lift_min", "loop_gap_max"):
-            np.testing.assert_allclose(float(alone[k]), flat[k][i], rtol=BATCH_RTOL, atol=1e-6, err_msg=k)
+            np.testing.assert_allclose(
+                float(alone[k]), flat[k][i], rtol=BATCH_RTOL, atol=1e-6, err_msg=k
+            )
 
 
 @pytest.mark.parametrize("backend, stage", [("exact", "kinematics"), ("mjx-soft", "fwd_position")])
@@ -50,7 +57,9 @@ def test_programs_over_one_model_structure_trace_mjx_once(monkeypatch, backend, 
         cfg = fast_config(backend=backend, water={"n_strips": strips})
         mj, lay = compile_model(cfg)
         p = jax.tree.map(lambda x: np.float32(x[0]), run_params(cfg, {"run.frequency": [9.0]}))
-        jax.eval_shape(functools.partial(simulate, static=static_of(cfg, lay)), mjx.put_model(mj), p)
+        jax.eval_shape(
+            functools.partial(simulate, static=static_of(cfg, lay)), mjx.put_model(mj), p
+        )
     assert len(traced) == 1
 
 
@@ -81,9 +90,9 @@ def test_stacked_models_equal_separate_compiles():
     # Roll inertia is a model field: points with different inertia share one batch.
     base = {"sweep": {"frequency": [9.0], "height": [0.05]}}
     cfg = fast_config(**{**base, "sweep": {**base["sweep"], "robot.inertia.roll": [4e-5, 1e-3]}})
-    stacked, _ = engine.run(cfg, grid.axes(cfg), quiet=True)
+    stacked, _ = runner.run(cfg, grid.axes(cfg), quiet=True)
     cfg_b = fast_config(robot={"inertia": {"roll": 1e-3}}, **base)
-    alone, _ = engine.run(cfg_b, grid.axes(cfg_b), quiet=True)
+    alone, _ = runner.run(cfg_b, grid.axes(cfg_b), quiet=True)
     np.testing.assert_allclose(stacked["lift"][1], alone["lift"][0], rtol=BATCH_RTOL)
 
 
@@ -107,9 +116,9 @@ def test_native_backend_matches_soft_mjx(tiny_sweep):
     """
     cfg, ax, _, _ = tiny_sweep
     soft_cfg = config.with_overrides(cfg, {"backend": "mjx-soft"})
-    flat, _ = engine.run(soft_cfg, grid.axes(soft_cfg), quiet=True)
+    flat, _ = runner.run(soft_cfg, grid.axes(soft_cfg), quiet=True)
     native_cfg = config.with_overrides(cfg, {"backend": "native"})
-    nat, _ = engine.run(native_cfg, grid.axes(native_cfg), quiet=True)
+    nat, _ = runner.run(native_cfg, grid.axes(native_cfg), quiet=True)
     assert nat["valid"].all()
     scale = np.abs(flat["lift"]).max()
     for k in ("lift", "thrust", "lift_max", "lift_min"):
@@ -121,7 +130,7 @@ def test_float32_matrix_products_are_traced_at_full_precision():
     """sim.matmul_precision (default highest) reaches every dot of the compiled sweep program: a GPU's
     default is TF32, under which the 2 ms step of configs/million.yaml diverged (benchmarks/README.md)."""
     cfg = fast_config(sweep={"frequency": [9.0]})
-    engine.run(cfg, grid.design(cfg), quiet=True)
+    runner.run(cfg, grid.design(cfg), quiet=True)
     programs = [p for (k, _), p in batch.programs().items() if k[-1] == "highest"]
     dots = [line for p in programs for line in p.as_text().splitlines() if " dot(" in line]
     assert programs and dots
@@ -140,8 +149,8 @@ def _one_program(cfg):
 
     batch.compiled, saved = grab, batch.compiled
     try:
-        with engine.precision(cfg):
-            engine.run(cfg, grid.axes(cfg), quiet=True)
+        with precision.precision(cfg):
+            runner.run(cfg, grid.axes(cfg), quiet=True)
     finally:
         batch.compiled = saved
     return seen["program"], seen["args"]
@@ -153,7 +162,9 @@ def test_a_chunk_run_in_segments_is_the_chunk_run_at_once():
     program, args = _one_program(cfg)
     whole = program(*args, segment_steps=10**6)
     seen = []
-    parts = program(*args, segment_steps=37, on_segment=lambda steps, going: seen.append((steps, going)))
+    parts = program(
+        *args, segment_steps=37, on_segment=lambda steps, going: seen.append((steps, going))
+    )
     for k in whole:
         np.testing.assert_array_equal(parts[k], whole[k], err_msg=k)
     steps, going = zip(*seen, strict=True)
@@ -176,16 +187,21 @@ def test_an_unrolled_loop_stops_each_point_at_its_own_step():
     rolled, rolled_args = _one_program(config.with_overrides(cfg, {"sim.unroll": 3}))
     once, parts = program(*args, segment_steps=10**6), rolled(*rolled_args, segment_steps=37)
     np.testing.assert_array_equal(parts["steps"], once["steps"])
-    for k in ("lift", "thrust", "lift_max", "loop_gap_max"):  # XLA fuses the unrolled body its own way
+    for k in (
+        "lift",
+        "thrust",
+        "lift_max",
+        "loop_gap_max",
+    ):  # XLA fuses the unrolled body its own way
         np.testing.assert_allclose(parts[k], once[k], rtol=1e-5, atol=1e-6, err_msg=k)
 
 
 def test_progress_within_a_chunk_is_logged(capfd, monkeypatch):
-    monkeypatch.setattr(engine._Progress, "LOG_EVERY_S", 0.0)
+    monkeypatch.setattr(runner._Progress, "LOG_EVERY_S", 0.0)
     monkeypatch.setattr(batch.ChunkProgram, "FIRST_SEGMENT", 50)
     monkeypatch.setattr(batch.ChunkProgram, "SEGMENT_S", 1e-9)  # the smallest segments: 8 steps
     cfg = fast_config(sweep={"frequency": [9.0], "height": [0.05]})
-    flat, _ = engine.run(cfg, grid.axes(cfg), quiet=False)
+    flat, _ = runner.run(cfg, grid.axes(cfg), quiet=False)
     lines = [x for x in capfd.readouterr().err.splitlines() if ": step " in x]
     total = int(flat["steps"][0])
     assert lines[0].startswith(f"chunk 1/1: step 50/{total}, 1 of 1 going")
@@ -194,7 +210,7 @@ def test_progress_within_a_chunk_is_logged(capfd, monkeypatch):
 
 
 def test_compiled_from_two_threads_builds_each_program_once(monkeypatch):
-    # Threads compile side by side (engine.compile_threads): a program one thread is building is
+    # Threads compile side by side (runner.compile_threads): a program one thread is building is
     # waited for by the other, not built twice; a failed build is forgotten (a retry builds).
     import threading
     import time as time_mod
@@ -211,8 +227,10 @@ def test_compiled_from_two_threads_builds_each_program_once(monkeypatch):
     monkeypatch.setattr(batch, "_build", slow_build)
     monkeypatch.setattr(batch, "_COMPILED", {})
     got = []
-    threads = [threading.Thread(target=lambda: got.append(batch.compiled("s", (), np.zeros(3))))
-               for _ in range(2)]
+    threads = [
+        threading.Thread(target=lambda: got.append(batch.compiled("s", (), np.zeros(3))))
+        for _ in range(2)
+    ]
     for t in threads:
         t.start()
     for t in threads:
@@ -226,16 +244,16 @@ def test_compiled_from_two_threads_builds_each_program_once(monkeypatch):
 
 
 def test_programs_compiled_ahead_are_the_ones_the_run_uses():
-    # Two strip counts: two programs, compiled side by side by engine.compile_programs; the run
+    # Two strip counts: two programs, compiled side by side by runner.compile_programs; the run
     # then compiles nothing and its results are bit-identical to a run that compiled its own.
     cfg = fast_config(sweep={"frequency": [10.0], "height": [0.05], "water.n_strips": [8, 12]})
     design = grid.design(cfg)
     batch.clear_cache()
-    assert engine.compile_programs(cfg, design) == 2
-    ahead, info = engine.run(cfg, design, quiet=True)
+    assert runner.compile_programs(cfg, design) == 2
+    ahead, info = runner.run(cfg, design, quiet=True)
     assert info.compiles == 0
     batch.clear_cache()
-    own, info = engine.run(cfg, design, quiet=True)
+    own, info = runner.run(cfg, design, quiet=True)
     assert info.compiles == 2
     for k in ("lift", "thrust", "lift_max", "steps"):
         np.testing.assert_array_equal(ahead[k], own[k], err_msg=k)

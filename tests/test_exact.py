@@ -11,20 +11,39 @@ import numpy as np
 import pytest
 from conftest import fast_config
 
-from wr_jax import batch, config, control, engine, exact, grid, reduced
-from wr_jax._mjx import put_model
-from wr_jax.model import compile_model
-from wr_jax.params import run_params, static_of
-from wr_jax.rollout import simulate
+from wr_jax import config
+from wr_jax.backends import exact, reduced
+from wr_jax.backends._mjx import put_model
+from wr_jax.backends.rollout import simulate
+from wr_jax.config import grid
+from wr_jax.engine import batch, runner
+from wr_jax.physics import control
+from wr_jax.physics.model import compile_model
+from wr_jax.physics.params import run_params, static_of
 
 # A sprung tail with a drag plate, on the pitching body: every kind of term (slides, hinges in
 # x and y, a spring, damping, a fifth site).
-SPRUNG_TAIL = {"experiment": "pitch", "robot": {"tail": {"length": 0.15, "mass": 0.005, "drop": 0.07,
-                                                          "plate_radius": 0.03, "stiffness": 0.05,
-                                                          "damping": 1e-4}}}
-CASES = {"fixed": {}, "vertical": {"experiment": "vertical"}, "roll": {"experiment": "roll"},
-         "free": {"experiment": "free"}, "sprung_tail": SPRUNG_TAIL,
-         "pitched_weld": {"run": {"pitch": 10.0}}}
+SPRUNG_TAIL = {
+    "experiment": "pitch",
+    "robot": {
+        "tail": {
+            "length": 0.15,
+            "mass": 0.005,
+            "drop": 0.07,
+            "plate_radius": 0.03,
+            "stiffness": 0.05,
+            "damping": 1e-4,
+        }
+    },
+}
+CASES = {
+    "fixed": {},
+    "vertical": {"experiment": "vertical"},
+    "roll": {"experiment": "roll"},
+    "free": {"experiment": "free"},
+    "sprung_tail": SPRUNG_TAIL,
+    "pitched_weld": {"run": {"pitch": 10.0}},
+}
 
 
 def _at_random_state(case: str, seed: int = 0, gravity: bool = True):
@@ -45,7 +64,11 @@ def _at_random_state(case: str, seed: int = 0, gravity: bool = True):
 
     # G and qdd0 here by finite-free autodiff of the closed form alone, independently of exact.loop_map.
     g = np.asarray(jax.jit(jax.jacfwd(joint_q))(r))
-    qdd0 = np.asarray(jax.jit(lambda x, v: jax.jvp(lambda y: jax.jvp(joint_q, (y,), (v,))[1], (x,), (v,))[1])(r, rd))
+    qdd0 = np.asarray(
+        jax.jit(lambda x, v: jax.jvp(lambda y: jax.jvp(joint_q, (y,), (v,))[1], (x,), (v,))[1])(
+            r, rd
+        )
+    )
     d = mujoco.MjData(mj)
     d.qpos[:] = np.asarray(joint_q(r))
     d.qvel[:] = g @ np.asarray(rd)
@@ -69,11 +92,15 @@ def test_equations_of_motion_equal_mujoco(x64, case):
     mj, d, lay, links, m, state, g, qdd0 = _at_random_state(case)
     dyn = _DYNAMICS(m, state, lay, links)
     full = _full_m(mj, d)
-    assert np.abs(mj.dof_armature).max() > 0  # the crank armature is in M (dropping it fails the first check)
+    assert (
+        np.abs(mj.dof_armature).max() > 0
+    )  # the crank armature is in M (dropping it fails the first check)
     np.testing.assert_allclose(dyn.mass, g.T @ full @ g, rtol=1e-10, atol=1e-15)
     np.testing.assert_allclose(dyn.bias, g.T @ (full @ qdd0 + d.qfrc_bias), rtol=1e-10, atol=1e-13)
     np.testing.assert_allclose(dyn.passive, g.T @ d.qfrc_passive, rtol=1e-10, atol=1e-15)
-    np.testing.assert_allclose(dyn.damping, g.T @ np.diag(mj.dof_damping) @ g, rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(
+        dyn.damping, g.T @ np.diag(mj.dof_damping) @ g, rtol=1e-12, atol=1e-18
+    )
     np.testing.assert_allclose(dyn.kinematics.com, d.xipos[1], atol=1e-15)
     np.testing.assert_allclose(dyn.q, d.qpos, atol=1e-15)
     np.testing.assert_allclose(dyn.qvel, d.qvel, rtol=1e-12, atol=1e-14)
@@ -123,8 +150,17 @@ def test_step_equals_mujoco_projection(x64):
     full = _full_m(mj, d)
     m_r, c_r = g.T @ full @ g, g.T @ (full @ qdd0 + d.qfrc_bias)
     nr = g.shape[1]
-    tau = control.motor_torque(m_r, c_r, np.zeros(nr), state.qpos[:2], state.qvel[:2], 0.01, p,
-                               (np.eye(nr, 2), np.zeros(nr)), st.feedforward)
+    tau = control.motor_torque(
+        m_r,
+        c_r,
+        np.zeros(nr),
+        state.qpos[:2],
+        state.qvel[:2],
+        0.01,
+        p,
+        (np.eye(nr, 2), np.zeros(nr)),
+        st.feedforward,
+    )
     dt = mj.opt.timestep
     force = g.T @ d.qfrc_passive + np.eye(nr, 2) @ np.asarray(tau) - c_r
     qacc = np.linalg.solve(m_r + dt * g.T @ np.diag(mj.dof_damping) @ g, force)
@@ -142,21 +178,27 @@ def test_closed_form_closes_the_loops(x64):
 
 def test_batch_equals_one_run():
     # The exact engine through the engine's batch program = its step in rollout.simulate alone.
-    cfg = fast_config(backend="exact", sweep={"frequency": [7.0, 12.0], "height": [0.05],
-                                                "footpad": ["rigid", "compliant"]})
+    cfg = fast_config(
+        backend="exact",
+        sweep={"frequency": [7.0, 12.0], "height": [0.05], "footpad": ["rigid", "compliant"]},
+    )
     ax = grid.axes(cfg)
-    flat, info = engine.run(cfg, ax, quiet=True)
+    flat, info = runner.run(cfg, ax, quiet=True)
     assert flat["valid"].all() and info.env_steps > 0
     np.testing.assert_array_equal(flat["loop_gap_max"], 0.0)  # closed by construction
-    assert np.all(flat["tracking_error_rms"] < 1e-4)  # the feedforward is the exact inverse dynamics
+    assert np.all(
+        flat["tracking_error_rms"] < 1e-4
+    )  # the feedforward is the exact inverse dynamics
     mj, lay = compile_model(cfg)
     m = batch.cast(put_model(mj), jnp.float32)
     one = jax.jit(lambda p: simulate(m, p, static_of(cfg, lay)))
     idx = grid.index_grid(ax)
     for i in (0, 3):
         f, h, pad = (a.values[j] for a, j in zip(ax, idx[i], strict=True))
-        p = jax.tree.map(lambda x: np.float32(x[0]), run_params(cfg, {"run.frequency": [f], "run.height": [h],
-                                                                       "run.footpad": [pad]}))
+        p = jax.tree.map(
+            lambda x: np.float32(x[0]),
+            run_params(cfg, {"run.frequency": [f], "run.height": [h], "run.footpad": [pad]}),
+        )
         alone = one(p)
         assert int(alone["steps"]) == flat["steps"][i]
         np.testing.assert_allclose(float(alone["lift"]), flat["lift"][i], rtol=2e-4)
@@ -164,9 +206,14 @@ def test_batch_equals_one_run():
 
 def _lift(backend: str, **sim) -> np.ndarray:
     # The default averaging window (1 warm-up cycle, 3 averaged): the one the claims below were measured on.
-    cfg = config.from_dict({"backend": backend, "sim": {"precision": "float64", **sim},
-                            "sweep": {"frequency": [7.0, 13.0], "height": [0.04], "footpad": ["rigid"]}})
-    return engine.run(cfg, grid.axes(cfg), quiet=True)[0]["lift"]
+    cfg = config.from_dict(
+        {
+            "backend": backend,
+            "sim": {"precision": "float64", **sim},
+            "sweep": {"frequency": [7.0, 13.0], "height": [0.04], "footpad": ["rigid"]},
+        }
+    )
+    return runner.run(cfg, grid.axes(cfg), quiet=True)[0]["lift"]
 
 
 # benchmarks.exact (configs/lift.yaml, float64, docs/exact.md): the exact engine at 0.5 ms is
@@ -193,8 +240,19 @@ def test_soft_loops_converge_to_exact():
     # MJX's soft loop closures, refined in step with the time step (timeconst 2 dt, impedance ->
     # 1), approach the exact engine's closed-form ones at first order: the error halves with dt.
     ref = _lift("exact")
-    errors = [np.abs(_lift("mjx-soft", timestep=dt, **({"solref": [2 * dt, 1.0], "solimp": [0.999, 0.9999, 0.001]}
-                                                        if dt < 5e-4 else {})) - ref).max() / ref.max()
-              for dt in (5e-4, 2.5e-4, 1.25e-4)]
+    errors = [
+        np.abs(
+            _lift(
+                "mjx-soft",
+                timestep=dt,
+                **(
+                    {"solref": [2 * dt, 1.0], "solimp": [0.999, 0.9999, 0.001]} if dt < 5e-4 else {}
+                ),
+            )
+            - ref
+        ).max()
+        / ref.max()
+        for dt in (5e-4, 2.5e-4, 1.25e-4)
+    ]
     assert errors[0] > errors[1] > errors[2]
     assert 1.6 < errors[1] / errors[2] < 2.4

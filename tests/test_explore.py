@@ -18,14 +18,30 @@ import time
 import numpy as np
 import pytest
 
-from wr_jax import explore, film
-from wr_jax.search import grid_search
+from wr_jax import config
+from wr_jax.cli import main
+from wr_jax.config.grid import slug
+from wr_jax.output import explore, film
+from wr_jax.studies.search import grid_search
 
 TINY = {"name": "tiny", "sim": {"warmup_cycles": 0.5, "average_cycles": 1}}
-GRID = {**TINY, "sweep": {"frequency": [8.0, 10.0], "height": [0.04, 0.05, 0.06], "footpad": ["rigid", "compliant"]}}
-SAMPLED = {**TINY, "sampling": {"method": "random", "samples": 12, "seed": 1},
-           "sweep": {"frequency": {"start": 7, "stop": 11}, "height": {"start": 0.03, "stop": 0.07},
-                     "footpad": ["rigid", "compliant"]}}
+GRID = {
+    **TINY,
+    "sweep": {
+        "frequency": [8.0, 10.0],
+        "height": [0.04, 0.05, 0.06],
+        "footpad": ["rigid", "compliant"],
+    },
+}
+SAMPLED = {
+    **TINY,
+    "sampling": {"method": "random", "samples": 12, "seed": 1},
+    "sweep": {
+        "frequency": {"start": 7, "stop": 11},
+        "height": {"start": 0.03, "stop": 0.07},
+        "footpad": ["rigid", "compliant"],
+    },
+}
 CHROMIUM, DRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
 
 
@@ -47,7 +63,9 @@ def _install_browser() -> str | None:
     if os.path.exists(CHROMIUM) and os.path.exists(DRIVER):
         return None
     if os.geteuid() != 0 or not shutil.which("apt-get"):
-        return "no Chromium, and no root or apt-get to install Debian's chromium and chromium-driver"
+        return (
+            "no Chromium, and no root or apt-get to install Debian's chromium and chromium-driver"
+        )
     env = {**os.environ, "DEBIAN_FRONTEND": "noninteractive"}
     cmd = ["apt-get", "install", "-y", "-qq", "chromium", "chromium-driver"]
     if subprocess.run(cmd, env=env, capture_output=True).returncode != 0:  # a stale package index
@@ -73,9 +91,19 @@ def browser():
     opts.binary_location = CHROMIUM
     profile = tempfile.mkdtemp()
     # No network here: without the background-networking flags Chromium keeps dialling out.
-    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                "--enable-unsafe-swiftshader", "--window-size=1200,1600", f"--user-data-dir={profile}"):
+    for arg in (
+        "--headless=new",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--enable-unsafe-swiftshader",
+        "--window-size=1200,1600",
+        f"--user-data-dir={profile}",
+    ):
         opts.add_argument(arg)
     opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
     driver = webdriver.Chrome(service=Service(DRIVER), options=opts)
@@ -87,7 +115,9 @@ def browser():
 def _open(driver, path):
     driver.get(path.resolve().as_uri())
     for _ in range(100):  # plotly draws after load
-        if driver.execute_script("return document.querySelectorAll('.plot .main-svg, .plot canvas').length > 0"):
+        if driver.execute_script(
+            "return document.querySelectorAll('.plot .main-svg, .plot canvas').length > 0"
+        ):
             break
         time.sleep(0.1)
     return [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]
@@ -96,7 +126,8 @@ def _open(driver, path):
 def _curves(driver):
     return driver.execute_script(
         "return document.getElementById('curves').data.filter(t => t.meta !== 'reference')"
-        ".map(t => ({name: t.name, x: t.x, y: t.y}))")
+        ".map(t => ({name: t.name, x: t.x, y: t.y}))"
+    )
 
 
 def test_payload_holds_every_per_point_variable(grid):
@@ -116,19 +147,21 @@ def test_films_beside_the_dataset_are_matched_to_their_points(grid, tmp_path):
     point = {"frequency": 10.0, "height": 0.05, "footpad": "compliant"}
     films = tmp_path / "films"
     films.mkdir()
-    (films / f"{film.slug(point)}.mp4").write_bytes(b"x")
+    (films / f"{slug(point)}.mp4").write_bytes(b"x")
     data = explore.payload(ds, films)
     flat = np.ravel_multi_index((1, 1, 1), ds["lift"].shape)
-    assert data["films"] == {flat: f"films/{film.slug(point)}.mp4"}
+    assert data["films"] == {flat: f"films/{slug(point)}.mp4"}
 
 
 def test_explore_command_writes_the_page_and_refuses_bad_input(grid, tmp_path, capsys):
     _, out = grid
     assert (out / "explorer.html").stat().st_size > 1e6  # written by the sweep itself
-    assert explore.main([str(out / "results.nc"), "--out", str(tmp_path / "e.html")]) == 0
+    assert main(["explore", str(out / "results.nc"), "--out", str(tmp_path / "e.html")]) == 0
     text = (tmp_path / "e.html").read_text()
-    assert "<script src" not in text and "<link" not in text  # self-contained: nothing loaded from elsewhere
-    assert explore.main([str(tmp_path / "missing.nc")]) == 2
+    assert (
+        "<script src" not in text and "<link" not in text
+    )  # self-contained: nothing loaded from elsewhere
+    assert main(["explore", str(tmp_path / "missing.nc")]) == 2
     assert "is not a results file" in capsys.readouterr().err
 
 
@@ -140,7 +173,9 @@ def test_page_loads_and_curves_follow_the_dataset(grid, browser):
     for k, f in enumerate(ds["frequency"].values):
         browser.execute_script(
             "const r = document.getElementById('slider-frequency'); r.value = arguments[0];"
-            "r.dispatchEvent(new Event('input'));", k)
+            "r.dispatchEvent(new Event('input'));",
+            k,
+        )
         for c in _curves(browser):
             want = ds["lift"].sel(frequency=f, footpad=c["name"]).values
             np.testing.assert_allclose(np.array(c["y"], float), want, rtol=1e-6)
@@ -166,17 +201,21 @@ def test_a_clicked_point_shows_its_command_and_its_film(grid, browser):
     films = out / "films"
     films.mkdir(exist_ok=True)
     frames = np.random.default_rng(0).integers(0, 255, (3, 48, 64, 3), dtype=np.uint8)
-    film.write(films / f"{film.slug(point)}.mp4", frames, 10.0)
+    film.write(films / f"{slug(point)}.mp4", frames, 10.0)
     page = explore.write(ds, out / "with_film.html", films)
     _open(browser, page)
     flat = int(np.ravel_multi_index((0, 2, 0), ds["lift"].shape))
     browser.execute_script(
-        "document.getElementById('curves').emit('plotly_click', {points: [{customdata: arguments[0]}]})", flat)
+        "document.getElementById('curves').emit('plotly_click', {points: [{customdata: arguments[0]}]})",
+        flat,
+    )
     command = browser.execute_script("return document.getElementById('render-command').textContent")
-    src = browser.execute_script("const v = document.getElementById('film'); return v ? v.getAttribute('src') : null")
-    assert src == f"films/{film.slug(point)}.mp4"
+    src = browser.execute_script(
+        "const v = document.getElementById('film'); return v ? v.getAttribute('src') : null"
+    )
+    assert src == f"films/{slug(point)}.mp4"
     at = re.search(r"--at (.*)", command).group(1).split()
-    assert film.slug(film._points([at])[0]) == film.slug(point)  # running the command makes that film
+    assert slug(config.set_values(at, "--at")) == slug(point)  # running the command makes that film
 
 
 def test_map_cells_are_the_dataset_values(grid, browser):
@@ -193,8 +232,13 @@ def test_sampled_design_brushing_selects_the_points_in_range(sampled, browser):
     assert _open(browser, out / "explorer.html") == []
     lo, hi = 8.0, 10.0
     browser.execute_script(
-        "Plotly.restyle('parcoords', {'dimensions[0].constraintrange': [[arguments[0], arguments[1]]]})", lo, hi)
-    rows = browser.execute_script("return document.querySelectorAll('#selected tr[data-point]').length")
+        "Plotly.restyle('parcoords', {'dimensions[0].constraintrange': [[arguments[0], arguments[1]]]})",
+        lo,
+        hi,
+    )
+    rows = browser.execute_script(
+        "return document.querySelectorAll('#selected tr[data-point]').length"
+    )
     f = ds["frequency"].values
     assert rows == int(((f >= lo) & (f <= hi)).sum()) and 0 < rows < len(f)
     shown = browser.execute_script("return document.getElementById('selected-count').textContent")
@@ -205,9 +249,16 @@ def test_a_page_past_its_point_limit_is_refused_and_a_sweep_skips_it(tmp_path, m
     from wr_jax import ConfigError, grid_search
 
     monkeypatch.setattr(explore, "MAX_POINTS", 5)
-    ds = grid_search({"model": "reduced", "sweep": {"frequency": [8.0, 10.0], "height": [0.04, 0.05, 0.06],
-                                                    "footpad": ["rigid"]}}, out=tmp_path / "d")
-    assert (tmp_path / "d" / "results.nc").exists() and not (tmp_path / "d" / "explorer.html").exists()
+    ds = grid_search(
+        {
+            "model": "reduced",
+            "sweep": {"frequency": [8.0, 10.0], "height": [0.04, 0.05, 0.06], "footpad": ["rigid"]},
+        },
+        out=tmp_path / "d",
+    )
+    assert (tmp_path / "d" / "results.nc").exists() and not (
+        tmp_path / "d" / "explorer.html"
+    ).exists()
     with pytest.raises(ConfigError, match="6 points are more than a page holds"):
         explore.write(ds, tmp_path / "page.html")
     assert not (tmp_path / "page.html").exists()

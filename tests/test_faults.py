@@ -17,7 +17,8 @@ import pytest
 import xarray as xr
 import yaml
 
-from wr_jax import config, store
+from wr_jax import config
+from wr_jax.engine import store
 
 SWEEP = {
     "name": "faults",
@@ -42,10 +43,14 @@ def sweep_file(tmp_path_factory):
 def reference(sweep_file, tmp_path_factory):
     """(dataset, wall seconds) of one uninterrupted run (its programs then in the session's cache)."""
     out = tmp_path_factory.mktemp("reference")
-    subprocess.run(_cli(sweep_file, "--out", out, "--quiet"), check=True, capture_output=True, timeout=600)
+    subprocess.run(
+        _cli(sweep_file, "--out", out, "--quiet"), check=True, capture_output=True, timeout=600
+    )
     out2 = tmp_path_factory.mktemp("reference_timed")  # timed warm, as the interrupted runs are
     t = time.perf_counter()
-    subprocess.run(_cli(sweep_file, "--out", out2, "--quiet"), check=True, capture_output=True, timeout=600)
+    subprocess.run(
+        _cli(sweep_file, "--out", out2, "--quiet"), check=True, capture_output=True, timeout=600
+    )
     return xr.load_dataset(out / "results.nc", engine="h5netcdf"), time.perf_counter() - t
 
 
@@ -57,16 +62,28 @@ def _same(out, ref: xr.Dataset) -> None:
 
 
 def _resume_to_reference(sweep_file, out, ref) -> None:
-    proc = subprocess.run(_cli(sweep_file, "--out", out, "--resume", "--quiet"), capture_output=True, text=True,
-                          timeout=600)
+    proc = subprocess.run(
+        _cli(sweep_file, "--out", out, "--resume", "--quiet"),
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert proc.returncode == 0, proc.stderr
     _same(out, ref)
-    assert not (out / "chunks").exists() and not list(out.glob("*.tmp")) and not list(out.glob(".*.partial"))
+    assert (
+        not (out / "chunks").exists()
+        and not list(out.glob("*.tmp"))
+        and not list(out.glob(".*.partial"))
+    )
 
 
 def _sigint_after(delay: float, sweep_file, out) -> tuple[int, str]:
-    proc = subprocess.Popen(_cli(sweep_file, "--out", out, "--quiet"), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        _cli(sweep_file, "--out", out, "--quiet"),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     time.sleep(delay)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=300)
@@ -74,7 +91,9 @@ def _sigint_after(delay: float, sweep_file, out) -> tuple[int, str]:
 
 
 def _ends_cleanly(rc: int, err: str) -> None:
-    if rc == -signal.SIGINT and not err:  # before the interpreter itself had started: the shell's 130, silently
+    if (
+        rc == -signal.SIGINT and not err
+    ):  # before the interpreter itself had started: the shell's 130, silently
         return
     assert rc in (0, 130), (rc, err)
     assert "Traceback" not in err and "Exception ignored" not in err, err
@@ -84,7 +103,9 @@ def _ends_cleanly(rc: int, err: str) -> None:
 
 
 @pytest.mark.parametrize("fraction", [0.15, 0.5, 0.9])
-def test_ctrl_c_at_a_moment_ends_cleanly_and_resumes_bit_identically(fraction, sweep_file, reference, tmp_path):
+def test_ctrl_c_at_a_moment_ends_cleanly_and_resumes_bit_identically(
+    fraction, sweep_file, reference, tmp_path
+):
     ref, wall = reference
     rc, err = _sigint_after(fraction * wall, sweep_file, tmp_path / "out")
     _ends_cleanly(rc, err)
@@ -107,8 +128,12 @@ def test_ctrl_c_while_compiling_is_honoured_within_a_second(tmp_path):
     cfg = {**SWEEP, "sim": {**SWEEP["sim"], "compile_cache": str(tmp_path / "cold_cache")}}
     path = tmp_path / "cold.yaml"
     path.write_text(yaml.safe_dump(cfg))
-    proc = subprocess.Popen(_cli(path, "--out", tmp_path / "out"), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+    proc = subprocess.Popen(
+        _cli(path, "--out", tmp_path / "out"),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     seen = ""
     while "compiling" not in seen and proc.poll() is None:
         seen += proc.stderr.readline()
@@ -117,13 +142,15 @@ def test_ctrl_c_while_compiling_is_honoured_within_a_second(tmp_path):
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert time.perf_counter() - t < 1.0 and proc.returncode == 130, err
-    assert "interrupted; 0 of 4 chunks saved" in err and "--resume" in err and "Traceback" not in err
+    assert (
+        "interrupted; 0 of 4 chunks saved" in err and "--resume" in err and "Traceback" not in err
+    )
 
 
 KILL_WHILE_WRITING = """
 import os, signal, sys
 import xarray as xr
-from wr_jax import search
+from wr_jax.studies import search
 
 real = xr.Dataset.to_netcdf
 def dying(self, path, *args, **kwargs):  # half a results file, then the kernel's kill
@@ -137,15 +164,22 @@ search.grid_search(sys.argv[1], out=sys.argv[2], quiet=True)
 """
 
 
-def test_sigkill_while_results_nc_is_written_keeps_the_previous_file_and_resumes(sweep_file, reference, tmp_path):
+def test_sigkill_while_results_nc_is_written_keeps_the_previous_file_and_resumes(
+    sweep_file, reference, tmp_path
+):
     ref, _ = reference
     out = tmp_path / "out"
     out.mkdir()
     (out / "results.nc").write_bytes(b"the previous results")
-    proc = subprocess.run([sys.executable, "-c", KILL_WHILE_WRITING, sweep_file, out], capture_output=True,
-                          timeout=600)
+    proc = subprocess.run(
+        [sys.executable, "-c", KILL_WHILE_WRITING, sweep_file, out],
+        capture_output=True,
+        timeout=600,
+    )
     assert proc.returncode == -signal.SIGKILL, proc.stderr
-    assert (out / "results.nc").read_bytes() == b"the previous results"  # untouched: the tmp file took the write
+    assert (
+        out / "results.nc"
+    ).read_bytes() == b"the previous results"  # untouched: the tmp file took the write
     assert len(list((out / "chunks").glob("*.npz"))) == N_CHUNKS  # every chunk kept
     (out / "results.nc").unlink()  # a folder that never finished: resumable
     _resume_to_reference(sweep_file, out, ref)
@@ -154,7 +188,7 @@ def test_sigkill_while_results_nc_is_written_keeps_the_previous_file_and_resumes
 FULL_DISK = """
 import errno, sys
 import numpy as np
-from wr_jax import sweep
+from wr_jax.cli import main
 
 saves = {"n": 0}
 real = np.savez
@@ -165,20 +199,28 @@ def full(f, *args, **kwargs):  # the disk fills after the first chunk
         raise OSError(errno.ENOSPC, "No space left on device", getattr(f, "name", None))
     return real(f, *args, **kwargs)
 np.savez = full
-sys.exit(sweep.main(sys.argv[1:]))
+sys.exit(main(sys.argv[1:], prog="wr_jax.sweep", command="sweep"))
 """
 
 
-def test_a_full_disk_stops_with_one_line_and_resumes_when_space_is_back(sweep_file, reference, tmp_path):
+def test_a_full_disk_stops_with_one_line_and_resumes_when_space_is_back(
+    sweep_file, reference, tmp_path
+):
     ref, _ = reference
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-c", FULL_DISK, sweep_file, "--out", out, "--quiet"], capture_output=True,
-                          text=True, timeout=600)
+    proc = subprocess.run(
+        [sys.executable, "-c", FULL_DISK, sweep_file, "--out", out, "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert proc.returncode == 1, proc.stderr
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and "No space left on device" in lines[0], proc.stderr
     assert f"1 of {N_CHUNKS} chunks saved" in lines[0] and "--resume" in lines[0]
-    assert [p.name for p in (out / "chunks").iterdir() if p.name.startswith(".")] == []  # no partial chunk
+    assert [
+        p.name for p in (out / "chunks").iterdir() if p.name.startswith(".")
+    ] == []  # no partial chunk
     assert not (out / "results.nc").exists()
     _resume_to_reference(sweep_file, out, ref)
 
@@ -186,8 +228,15 @@ def test_a_full_disk_stops_with_one_line_and_resumes_when_space_is_back(sweep_fi
 def test_two_runs_into_one_folder_exactly_one_proceeds(sweep_file, reference, tmp_path):
     ref, _ = reference
     out = tmp_path / "out"
-    procs = [subprocess.Popen(_cli(sweep_file, "--out", out, "--quiet"), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                              text=True) for _ in range(2)]
+    procs = [
+        subprocess.Popen(
+            _cli(sweep_file, "--out", out, "--quiet"),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for _ in range(2)
+    ]
     results = [(p.communicate(timeout=600)[1], p.returncode)[::-1] for p in procs]
     assert sorted(rc for rc, _ in results) == [0, 2], results
     refused = next(err for rc, err in results if rc == 2)
@@ -197,7 +246,7 @@ def test_two_runs_into_one_folder_exactly_one_proceeds(sweep_file, reference, tm
 
 HOLD_LOCK = """
 import sys, time
-from wr_jax import store
+from wr_jax.engine import store
 with store.folder_lock(sys.argv[1]):
     print("locked", flush=True)
     time.sleep(600)
@@ -205,11 +254,15 @@ with store.folder_lock(sys.argv[1]):
 
 
 def test_a_live_lock_names_its_owner_and_a_dead_ones_is_taken_over(tmp_path):
-    with subprocess.Popen([sys.executable, "-c", HOLD_LOCK, tmp_path], stdout=subprocess.PIPE, text=True) as holder:
+    with subprocess.Popen(
+        [sys.executable, "-c", HOLD_LOCK, tmp_path], stdout=subprocess.PIPE, text=True
+    ) as holder:
         try:
             assert holder.stdout.readline().strip() == "locked"
             owner = json.loads((tmp_path / store.OWNER).read_text())
-            with pytest.raises(config.ConfigError, match=rf"is in use by process {holder.pid} on host .* since "):
+            with pytest.raises(
+                config.ConfigError, match=rf"is in use by process {holder.pid} on host .* since "
+            ):
                 with store.folder_lock(tmp_path):
                     pass
             assert owner["pid"] == holder.pid
@@ -225,6 +278,8 @@ def test_an_output_folder_that_cannot_be_made_is_one_line(sweep_file, tmp_path):
     blocker = tmp_path / "a_file"
     blocker.write_text("")
     for out in ("/proc/wr_jax_out", blocker / "out"):
-        proc = subprocess.run(_cli(sweep_file, "--out", out), capture_output=True, text=True, timeout=300)
+        proc = subprocess.run(
+            _cli(sweep_file, "--out", out), capture_output=True, text=True, timeout=300
+        )
         assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
         assert len(proc.stderr.strip().splitlines()) == 1 and str(out) in proc.stderr

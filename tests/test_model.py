@@ -9,12 +9,14 @@ import pytest
 from conftest import fast_config
 from mujoco import mjx
 
-from wr_jax import config, engine, grid
+from wr_jax import config
+from wr_jax.backends.rollout import trajectory
+from wr_jax.config import grid
+from wr_jax.engine import runner
 from wr_jax.experiments import roll
-from wr_jax.kinematics import leg_pose
-from wr_jax.model import LEGS, assembled_inertia, compile_model, legs_inertia, links_of
-from wr_jax.params import run_params, static_of
-from wr_jax.rollout import trajectory
+from wr_jax.physics.kinematics import leg_pose
+from wr_jax.physics.model import LEGS, assembled_inertia, compile_model, legs_inertia, links_of
+from wr_jax.physics.params import run_params, static_of
 
 
 def test_closed_form_matches_model_brief():
@@ -35,7 +37,9 @@ def test_mass_inertia_and_structure():
     np.testing.assert_allclose(mj.body_mass.sum(), cfg.robot.mass, rtol=1e-12)
     torso = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, "torso")
     # Table I's inertias are the assembled robot's: the torso holds them less the legs' share.
-    np.testing.assert_allclose(mj.body_inertia[torso] + legs_inertia(mj), [3.99e-5, 5.31e-4, 5.32e-4], rtol=1e-8)
+    np.testing.assert_allclose(
+        mj.body_inertia[torso] + legs_inertia(mj), [3.99e-5, 5.31e-4, 5.32e-4], rtol=1e-8
+    )
     assert np.all(mj.body_inertia[torso] < [3.99e-5, 5.31e-4, 5.32e-4])
     assert mj.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
 
@@ -67,8 +71,14 @@ def test_foot_path_matches_closed_form(cycle):
         phi = lay.leg_phi_ref[k] + out.shaft[:, lay.leg_motor[k]]
         foot = np.asarray(leg_pose(phi, links).foot)
         x_o = x_axes[name.split("_")[0]]
-        expected = np.stack([x_o - foot[:, 0], np.full(len(phi), r.leg_width / 2 * (1 if "left" in name else -1)),
-                             -r.h_com + foot[:, 1]], axis=-1)
+        expected = np.stack(
+            [
+                x_o - foot[:, 0],
+                np.full(len(phi), r.leg_width / 2 * (1 if "left" in name else -1)),
+                -r.h_com + foot[:, 1],
+            ],
+            axis=-1,
+        )
         err = np.linalg.norm(pos[:, k] - expected, axis=-1)
         assert err.max() < 0.5e-3, (name, err.max())
     # The cycle really is a full turn.
@@ -87,8 +97,10 @@ def test_loop_gap_small_at_default_settings(cycle):
 def test_crank_direction_sign_of_lift(direction):
     # docs/model.md: with phi increasing the legs make net lift and forward thrust; reversed,
     # net downforce.  Whole fixed-base runs at 10 Hz, 50 mm.
-    cfg = fast_config(gait={"crank_direction": direction}, sweep={"frequency": [10.0], "height": [0.05]})
-    flat, _ = engine.run(cfg, grid.axes(cfg), quiet=True)
+    cfg = fast_config(
+        gait={"crank_direction": direction}, sweep={"frequency": [10.0], "height": [0.05]}
+    )
+    flat, _ = runner.run(cfg, grid.axes(cfg), quiet=True)
     lift, thrust = float(flat["lift"][0]), float(flat["thrust"][0])
     if direction == 1:
         assert lift > 0.5 and thrust > 0.3
@@ -107,24 +119,29 @@ def test_configured_inertias_are_the_assembled_robots():
         cfg = fast_config(experiment="roll", robot={"inertia": {"roll": inertia}})
         mj, lay = compile_model(cfg)
         assert abs(roll.model_values(mj)["roll_inertia_assembled"] / inertia - 1) < rtol
-        np.testing.assert_allclose(assembled_inertia(mj), [inertia, 5.31e-4, cfg.robot.inertia.effective_yaw],
-                                   rtol=rtol)
+        np.testing.assert_allclose(
+            assembled_inertia(mj), [inertia, 5.31e-4, cfg.robot.inertia.effective_yaw], rtol=rtol
+        )
         # The legs' share is what MuJoCo's mass matrix holds on the roll hinge beyond the torso.
         d = mujoco.MjData(mj)
         mujoco.mj_forward(mj, d)
         full = np.zeros((mj.nv, mj.nv))
         mujoco.mj_fullM(mj, d, full)
         roll_dof = lay.torso_roll_dof
-        np.testing.assert_allclose(full[roll_dof, roll_dof] - mj.body_inertia[1][0], legs_inertia(mj)[0], rtol=1e-12)
+        np.testing.assert_allclose(
+            full[roll_dof, roll_dof] - mj.body_inertia[1][0], legs_inertia(mj)[0], rtol=1e-12
+        )
     # The prototype's legs hold ~1.9e-5 of its 3.99e-5: a value below the legs' share is refused.
-    with pytest.raises(config.ConfigError, match=r"robot.inertia.roll = 1e-05 kg m\^2 is the whole robot's"):
+    with pytest.raises(
+        config.ConfigError, match=r"robot.inertia.roll = 1e-05 kg m\^2 is the whole robot's"
+    ):
         compile_model(fast_config(experiment="roll", robot={"inertia": {"roll": 1e-5}}))
 
 
 def test_pad_angle_turns_the_stroke_face_about_the_hinge():
     """The compiled pad's normal is the closed form's at theta3 + alpha; 0 is the paper's pad, bit for bit."""
-    from wr_jax.kinematics import pad_axes_torso
-    from wr_jax.model import build_mjcf, leg_reference_angles
+    from wr_jax.physics.kinematics import pad_axes_torso
+    from wr_jax.physics.model import build_mjcf, leg_reference_angles
 
     base = config.from_dict({})
     tilted = config.with_overrides(base, {"robot.pad_angle": 20.0})
@@ -139,16 +156,18 @@ def test_pad_angle_turns_the_stroke_face_about_the_hinge():
         expected = np.asarray(pad_axes_torso(theta3, np.radians(20.0)))[:, 2]
         np.testing.assert_allclose(n, expected, atol=1e-8)
         untilted = np.asarray(pad_axes_torso(theta3))[:, 2]
-        assert np.degrees(np.arccos(np.clip(n @ untilted, -1, 1))) == pytest.approx(20.0, abs=1e-5)  # 9 digits
+        assert np.degrees(np.arccos(np.clip(n @ untilted, -1, 1))) == pytest.approx(
+            20.0, abs=1e-5
+        )  # 9 digits
 
 
 def test_pad_angle_moves_lift_the_same_in_mjx_and_the_reduced_model():
-    from wr_jax import reduced
+    from wr_jax.backends import reduced
 
     out = {}
     for angle in (0.0, 15.0):
         cfg = fast_config(robot={"pad_angle": angle}, run={"frequency": 9.7, "height": 0.05})
-        flat, _ = engine.run(cfg, grid.design(cfg), quiet=True)
+        flat, _ = runner.run(cfg, grid.design(cfg), quiet=True)
         red = reduced.fixed_base(cfg, 9.7, 0.05, "rigid")
         out[angle] = (float(flat["lift"][0]), float(red["lift"]))
     (m0, r0), (m1, r1) = out[0.0], out[15.0]
@@ -161,30 +180,44 @@ def test_pad_angle_moves_lift_the_same_in_mjx_and_the_reduced_model():
 def test_rear_pair_takes_its_own_crank_height_and_pad_angle():
     """robot.rear: the rear shaft and rockers sit at their own depth, the rear pads at their own angle (closed
     form per pair, MuJoCo's kinematics at the reference pose); null is the front's value, MJCF bit for bit."""
-    from wr_jax.kinematics import pad_axes_torso
-    from wr_jax.model import build_mjcf, leg_reference_angles
+    from wr_jax.physics.kinematics import pad_axes_torso
+    from wr_jax.physics.model import build_mjcf, leg_reference_angles
 
     base = config.from_dict({})
-    assert build_mjcf(config.with_overrides(base, {"robot.rear.h_com": base.robot.h_com,
-                                                   "robot.rear.pad_angle": base.robot.pad_angle})) == build_mjcf(base)
-    cfg = config.with_overrides(base, {"robot.pad_angle": 5.0, "robot.rear.h_com": 0.02,
-                                       "robot.rear.pad_angle": -12.0})
+    assert build_mjcf(
+        config.with_overrides(
+            base,
+            {"robot.rear.h_com": base.robot.h_com, "robot.rear.pad_angle": base.robot.pad_angle},
+        )
+    ) == build_mjcf(base)
+    cfg = config.with_overrides(
+        base, {"robot.pad_angle": 5.0, "robot.rear.h_com": 0.02, "robot.rear.pad_angle": -12.0}
+    )
     mj, lay = compile_model(cfg)
     d = mujoco.MjData(mj)
     mujoco.mj_kinematics(mj, d)
     r = cfg.robot
-    for k, (name, phi) in enumerate(zip(LEGS, leg_reference_angles(base.gait.left_right_phase), strict=True)):
+    for k, (name, phi) in enumerate(
+        zip(LEGS, leg_reference_angles(base.gait.left_right_phase), strict=True)
+    ):
         rear = name.startswith("rear")
         depth, angle = (0.02, -12.0) if rear else (r.h_com, 5.0)
         pose = leg_pose(phi, links_of(cfg))
         foot = np.asarray(pose.foot)
         x_o = -r.l_com if rear else r.links.l7 - r.l_com
         side = r.leg_width / 2 * (1 if "left" in name else -1)
-        np.testing.assert_allclose(d.site_xpos[lay.pad_site[k]], [x_o - foot[0], side, -depth + foot[1]], atol=1e-8)
+        np.testing.assert_allclose(
+            d.site_xpos[lay.pad_site[k]], [x_o - foot[0], side, -depth + foot[1]], atol=1e-8
+        )
         n = d.site_xmat[lay.pad_site[k]].reshape(3, 3)[:, 2]
-        np.testing.assert_allclose(n, np.asarray(pad_axes_torso(float(pose.coupler_angle), np.radians(angle)))[:, 2],
-                                   atol=1e-8)
-    with pytest.raises(config.ConfigError, match="model: reduced needs the rear pair like the front"):
-        from wr_jax import reduced
+        np.testing.assert_allclose(
+            n,
+            np.asarray(pad_axes_torso(float(pose.coupler_angle), np.radians(angle)))[:, 2],
+            atol=1e-8,
+        )
+    with pytest.raises(
+        config.ConfigError, match="model: reduced needs the rear pair like the front"
+    ):
+        from wr_jax.backends import reduced
 
         reduced.fixed_base(cfg, 9.0, 0.05, "rigid")

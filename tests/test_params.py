@@ -8,7 +8,10 @@ import numpy as np
 import pytest
 from conftest import fast_config
 
-from wr_jax import batch, config, engine, grid, params
+from wr_jax import config
+from wr_jax.config import grid
+from wr_jax.engine import batch, runner
+from wr_jax.physics import params
 
 # Same runs in a different batch: same float32 operations, but XLA may fuse and vectorise a
 # batch differently, so agreement is to rounding (tests/test_engine.py BATCH_RTOL).
@@ -27,7 +30,9 @@ def _two_values(cfg, key):
         return ["band", "disc"]
     if key == "water.cavity":
         return ["open", "lifetime"]
-    if key == "robot.tail.mass":  # a tail's mass needs a tail (a model axis then: its sphere's mass)
+    if (
+        key == "robot.tail.mass"
+    ):  # a tail's mass needs a tail (a model axis then: its sphere's mass)
         return [0.0, 0.01]
     if isinstance(v, int):
         return [v, v + 1]
@@ -40,11 +45,25 @@ def test_every_traced_field_names_real_settings():
         assert config.resolve_axis(key) == key and config.is_sweepable(key)
 
 
-MJCF_SHAPING = {"water.gravity": 1, "water.radius": 1, "robot.tail.plate_radius": 2, "run.pitch": 1,
-                **{f"robot.links.l{i}": 1 for i in range(1, 6)},
-                # the hull is the drawn torso; the mass is the torso's inertial (the sink rule reads it traced)
-                **{k: 1 for k in ("robot.length", "robot.width", "robot.hull.depth", "robot.hull.height", "robot.mass",
-                                 "robot.tail.mass")}}
+MJCF_SHAPING = {
+    "water.gravity": 1,
+    "water.radius": 1,
+    "robot.tail.plate_radius": 2,
+    "run.pitch": 1,
+    **{f"robot.links.l{i}": 1 for i in range(1, 6)},
+    # the hull is the drawn torso; the mass is the torso's inertial (the sink rule reads it traced)
+    **{
+        k: 1
+        for k in (
+            "robot.length",
+            "robot.width",
+            "robot.hull.depth",
+            "robot.hull.height",
+            "robot.mass",
+            "robot.tail.mass",
+        )
+    },
+}
 
 
 @pytest.mark.parametrize("key", sorted(params.SOURCES))
@@ -57,7 +76,7 @@ def test_a_traced_key_builds_one_model_unless_it_shapes_the_mjcf(key):
     if key == "robot.tail.mass":
         cfg = config.with_overrides(cfg, {"robot.tail.length": 0.15})
     swept = cfg.model_copy(update={"sweep": {key: values}})
-    plan = engine.plan(swept, grid.design(swept))
+    plan = runner.plan(swept, grid.design(swept))
     # Gravity, the pad radius, the link lengths, the tail's plate and (for the fixed base) the
     # weld's pitch also enter the MJCF (option gravity, pad geom, body positions, equality
     # anchors, plate geom and site, torso euler): model axes.
@@ -75,12 +94,18 @@ def test_model_axes_stack_and_static_ones_compile_again():
     # Stacked: inertias, masses, the leg planes' spacing, the COM offsets, link lengths, the time
     # step (array leaves of the MJX model; the link lengths are RunParams too, for the
     # controller's four-bar). Compiled again: the strip count and solver iterations.
-    for key, values, groups in [("robot.inertia.roll", [4e-5, 1e-3], 1), ("robot.mass", [0.06163, 0.07], 1),
-                                ("robot.leg_width", [0.05375, 0.06], 1), ("robot.h_com", [0.011, 0.015], 1),
-                                ("sim.timestep", [5e-4, 2.5e-4], 1), ("water.n_strips", [8, 16], 2),
-                                ("sim.iterations", [1, 2], 2), ("robot.links.l2", [0.0218, 0.02], 1)]:
+    for key, values, groups in [
+        ("robot.inertia.roll", [4e-5, 1e-3], 1),
+        ("robot.mass", [0.06163, 0.07], 1),
+        ("robot.leg_width", [0.05375, 0.06], 1),
+        ("robot.h_com", [0.011, 0.015], 1),
+        ("sim.timestep", [5e-4, 2.5e-4], 1),
+        ("water.n_strips", [8, 16], 2),
+        ("sim.iterations", [1, 2], 2),
+        ("robot.links.l2", [0.0218, 0.02], 1),
+    ]:
         swept = cfg.model_copy(update={"sweep": {key: values}})
-        plan = engine.plan(swept, grid.design(swept))
+        plan = runner.plan(swept, grid.design(swept))
         assert (plan["models"], plan["compiled_groups"]) == (2, groups), key
 
 
@@ -111,18 +136,25 @@ TRACED_SAMPLE = {
 
 
 def test_traced_axes_compile_once_and_equal_one_compile_per_point():
-    cfg = fast_config(sim={"chunk_size": 3}, sampling={"method": "random", "samples": 3, "seed": 2},
-                      sweep=TRACED_SAMPLE)
+    cfg = fast_config(
+        sim={"chunk_size": 3},
+        sampling={"method": "random", "samples": 3, "seed": 2},
+        sweep=TRACED_SAMPLE,
+    )
     design = grid.design(cfg)
     batch.clear_cache()
-    flat, info = engine.run(cfg, design, quiet=True)
-    assert info.compiles == 1 and engine.plan(cfg, design)["compiled_groups"] == 1
+    flat, info = runner.run(cfg, design, quiet=True)
+    assert info.compiles == 1 and runner.plan(cfg, design)["compiled_groups"] == 1
     assert flat["valid"].all()
     for i in range(design.n_points):
         point = {a.key: a.values[design.index[i, j]] for j, a in enumerate(design.axes)}
-        alone = config.with_overrides(cfg, point, keep_sweep=False).model_copy(update={"sampling": config.Sampling()})
+        alone = config.with_overrides(cfg, point, keep_sweep=False).model_copy(
+            update={"sampling": config.Sampling()}
+        )
         batch.clear_cache()
-        one, one_info = engine.run(alone, [], quiet=True)
+        one, one_info = runner.run(alone, [], quiet=True)
         assert one_info.compiles == 1
         for k in ("lift", "thrust", "lift_max", "lift_min", "motor_power"):
-            np.testing.assert_allclose(one[k][0], flat[k][i], rtol=BATCH_RTOL, atol=1e-6, err_msg=f"{k} at {point}")
+            np.testing.assert_allclose(
+                one[k][0], flat[k][i], rtol=BATCH_RTOL, atol=1e-6, err_msg=f"{k} at {point}"
+            )

@@ -11,11 +11,15 @@ import numpy as np
 import pytest
 from PIL import Image, ImageSequence
 
-from wr_jax import config, film, footpath, scene, traces
-from wr_jax._mjx import put_model
-from wr_jax.batch import cast
-from wr_jax.params import run_params, static_of
-from wr_jax.rollout import trajectory
+from wr_jax import config
+from wr_jax.backends._mjx import put_model
+from wr_jax.backends.rollout import trajectory
+from wr_jax.cli import main
+from wr_jax.config import grid
+from wr_jax.engine import traces
+from wr_jax.engine.batch import cast
+from wr_jax.output import film, footpath, scene
+from wr_jax.physics.params import run_params, static_of
 
 POINT = {"frequency": 9.0, "height": 0.05, "footpad": "compliant"}
 DURATION = 0.03  # s: 9 frames of 7 steps at 30 fps, 10x slow
@@ -41,8 +45,22 @@ def rec(cfg, made):
 
 def _read_mp4(path, w, h):
     """Decode with the ffmpeg binary itself (imageio-ffmpeg's reader leaves its pipes open)."""
-    raw = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-loglevel", "error", "-i", str(path), "-f", "rawvideo",
-                          "-pix_fmt", "rgb24", "-"], capture_output=True, check=True).stdout
+    raw = subprocess.run(
+        [
+            imageio_ffmpeg.get_ffmpeg_exe(),
+            "-loglevel",
+            "error",
+            "-i",
+            str(path),
+            "-f",
+            "rawvideo",
+            "-pix_fmt",
+            "rgb24",
+            "-",
+        ],
+        capture_output=True,
+        check=True,
+    ).stdout
     return np.frombuffer(raw, np.uint8).reshape(-1, h, w, 3)
 
 
@@ -53,8 +71,10 @@ def test_frame_step_plays_slow_times_slower():
 
 
 def test_slug_is_independent_of_key_order():
-    assert film.slug({"height": 0.05, "frequency": 9.0}) == film.slug({"frequency": 9, "height": 0.05})
-    assert film.slug({"frequency": 9.0, "footpad": "rigid"}) == "footpad=rigid_frequency=9"
+    assert grid.slug({"height": 0.05, "frequency": 9.0}) == grid.slug(
+        {"frequency": 9, "height": 0.05}
+    )
+    assert grid.slug({"frequency": 9.0, "footpad": "rigid"}) == "footpad=rigid_frequency=9"
 
 
 def test_film_has_the_expected_frames_not_blank_and_moving(made, cfg):
@@ -88,7 +108,9 @@ def test_track_is_the_sweeps_step_sampled_every_k_steps(rec):
 def _polygon_centroid(p):
     x, y = p[:, 0], p[:, 1]
     a = x * np.roll(y, -1) - np.roll(x, -1) * y
-    return np.array([((x + np.roll(x, -1)) * a).sum(), ((y + np.roll(y, -1)) * a).sum()]) / (3 * a.sum())
+    return np.array([((x + np.roll(x, -1)) * a).sum(), ((y + np.roll(y, -1)) * a).sum()]) / (
+        3 * a.sum()
+    )
 
 
 def test_projected_pad_matches_the_rendered_pad(rec):
@@ -109,13 +131,19 @@ def test_projected_pad_matches_the_rendered_pad(rec):
         centre = rec.out.pad_pos[i] + np.array([0.0, 0.0, rec.surface_z])
         for k, geom in enumerate(sc.pads):
             s = scene.pose(sc, i, cam, decorate=False)
-            for g in s.geoms[: s.ngeom]:  # every other geom out of the way: nothing occludes the pad
+            for g in s.geoms[
+                : s.ngeom
+            ]:  # every other geom out of the way: nothing occludes the pad
                 if g.objid != geom:
                     g.pos[:] = (0.0, 0.0, 1e3)
             seg = sc.renderer.render()
-            rows, cols = np.nonzero((seg[..., 1] == mujoco.mjtObj.mjOBJ_GEOM) & (seg[..., 0] == geom))
+            rows, cols = np.nonzero(
+                (seg[..., 1] == mujoco.mjtObj.mjOBJ_GEOM) & (seg[..., 0] == geom)
+            )
             axes = sc.data.site_xmat[rec.layout.pad_site[k]].reshape(3, 3)
-            disc = centre[k] + r * (np.cos(rim)[:, None] * axes[:, 0] + np.sin(rim)[:, None] * axes[:, 1])
+            disc = centre[k] + r * (
+                np.cos(rim)[:, None] * axes[:, 0] + np.sin(rim)[:, None] * axes[:, 1]
+            )
             predicted = _polygon_centroid(scene.project(s, disc, w, h))
             assert len(rows) > 150
             errors.append(np.linalg.norm(np.array([cols.mean(), rows.mean()]) + 0.5 - predicted))
@@ -134,7 +162,9 @@ def test_arrows_follow_the_simulated_forces(rec):
         wet = np.flatnonzero(np.linalg.norm(force, axis=1) > 0)
         assert len(arrows) == len(wet)
         for g, k in zip(arrows, wet, strict=True):
-            assert g.size[2] == pytest.approx(0.05 * np.linalg.norm(force[k]), rel=1e-5)  # length, m
+            assert g.size[2] == pytest.approx(
+                0.05 * np.linalg.norm(force[k]), rel=1e-5
+            )  # length, m
             direction = np.asarray(g.mat).reshape(3, 3)[:, 2]
             np.testing.assert_allclose(direction, force[k] / np.linalg.norm(force[k]), atol=1e-5)
             np.testing.assert_allclose(g.pos, sc.data.site_xpos[rec.layout.pad_site[k]], atol=1e-6)
@@ -178,7 +208,10 @@ def test_gait_figures_cover_the_last_cycle(cfg, tmp_path):
     assert abs(len(idx) - 1 / 9.0 / c.sim.timestep) < 1  # one whole crank cycle of steps
     angle = footpath.leg_crank_angle(rec)
     assert angle.shape == (400, 4) and angle.min() >= 0 and angle.max() < 360
-    for draw, name in ((footpath.foot_path_figure, "a.png"), (footpath.force_phase_figure, "b.png")):
+    for draw, name in (
+        (footpath.foot_path_figure, "a.png"),
+        (footpath.force_phase_figure, "b.png"),
+    ):
         with Image.open(draw(rec, tmp_path / name)) as im:
             assert im.size[0] > 500
 
@@ -187,16 +220,19 @@ def test_camera_names_are_the_views():
     assert set(film.CAMERA_NAMES) == set(scene._VIEW)
 
 
-@pytest.mark.parametrize("args, needle", [
-    (["--at", "frequency=-1"], "frequency"),
-    (["--at", "frequency"], "expected KEY=VALUE"),
-    (["--camera", "top"], "allowed are side, front, follow"),
-    (["--size", "10x10"], "16 to 4096"),
-    (["--size", "big"], "WIDTHxHEIGHT"),
-    (["--slow", "0"], "--slow"),
-])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--at", "frequency=-1"], "frequency"),
+        (["--at", "frequency"], "expected KEY=VALUE"),
+        (["--camera", "top"], "allowed are side, front, follow"),
+        (["--size", "10x10"], "16 to 4096"),
+        (["--size", "big"], "WIDTHxHEIGHT"),
+        (["--slow", "0"], "--slow"),
+    ],
+)
 def test_bad_input_exits_2_naming_it(args, needle, capsys):
-    assert film.main(["lift", *args]) == 2
+    assert main(["render", "lift", *args]) == 2
     err = capsys.readouterr().err
     assert needle in err and err.count("\n") == 1
 
@@ -204,15 +240,26 @@ def test_bad_input_exits_2_naming_it(args, needle, capsys):
 def test_no_opengl_backend_is_one_line_and_exit_2():
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     env["MUJOCO_GL"] = "glfw"  # GLFW needs a display, and there is none
-    r = subprocess.run([sys.executable, "-m", "wr_jax", "render", "lift"], env=env, capture_output=True, text=True,
-                       timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-m", "wr_jax", "render", "lift"],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 2, r.stderr
     assert r.stderr.count("\n") == 1 and "MUJOCO_GL=egl" in r.stderr
 
 
 def test_render_refuses_an_unknown_suffix(tmp_path):
     for name in ("film.avi", "film"):
-        proc = subprocess.run([sys.executable, "-m", "wr_jax", "render", "lift", "--out", tmp_path / name],
-                              capture_output=True, text=True, timeout=300)
-        assert proc.returncode == 2 and "a film is written as .mp4 or .gif" in proc.stderr, proc.stderr
+        proc = subprocess.run(
+            [sys.executable, "-m", "wr_jax", "render", "lift", "--out", tmp_path / name],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+        assert proc.returncode == 2 and "a film is written as .mp4 or .gif" in proc.stderr, (
+            proc.stderr
+        )
     assert list(tmp_path.iterdir()) == []

@@ -21,16 +21,22 @@ import yaml
 from conftest import fast_config
 from mujoco import mjx
 
-from wr_jax import chunking, config, engine, grid, search, store
-from wr_jax.grid import unit_samples
-from wr_jax.model import compile_model
-from wr_jax.store import ChunkStore
+from wr_jax import config
+from wr_jax.config import grid
+from wr_jax.config.grid import unit_samples
+from wr_jax.engine import chunking, runner, store
+from wr_jax.engine.store import ChunkStore
+from wr_jax.physics.model import compile_model
+from wr_jax.studies import search
 
 SWEEP = {
     "name": "scale",
     "sim": {"warmup_cycles": 0.5, "average_cycles": 1, "chunk_size": 32},
-    "sweep": {"frequency": {"start": 6, "stop": 13, "num": 8}, "height": {"start": 0.03, "stop": 0.08, "num": 12},
-              "footpad": ["rigid", "compliant"]},
+    "sweep": {
+        "frequency": {"start": 6, "stop": 13, "num": 8},
+        "height": {"start": 0.03, "stop": 0.08, "num": 12},
+        "footpad": ["rigid", "compliant"],
+    },
 }
 N_CHUNKS = 6
 
@@ -58,7 +64,9 @@ def sweep_file(tmp_path_factory):
 def reference(sweep_file, tmp_path_factory):
     """One uninterrupted single-process run of the sweep."""
     out = tmp_path_factory.mktemp("reference")
-    proc = subprocess.run(_cli(sweep_file, "--out", out), capture_output=True, text=True, timeout=600)
+    proc = subprocess.run(
+        _cli(sweep_file, "--out", out), capture_output=True, text=True, timeout=600
+    )
     assert proc.returncode == 0, proc.stderr
     assert not (out / "chunks").exists()  # chunks go once the dataset is written
     return xr.load_dataset(out / "results.nc", engine="h5netcdf")
@@ -80,9 +88,14 @@ def test_samples_are_seeded_and_fill_the_unit_cube(method):
 
 
 def test_sampled_design_maps_ranges_and_lists():
-    cfg = fast_config(sampling={"method": "lhs", "samples": 40, "seed": 3},
-                      sweep={"frequency": {"start": 6, "stop": 12}, "footpad": ["rigid", "compliant"],
-                             "inertia": [1e-4, 1e-3]})
+    cfg = fast_config(
+        sampling={"method": "lhs", "samples": 40, "seed": 3},
+        sweep={
+            "frequency": {"start": 6, "stop": 12},
+            "footpad": ["rigid", "compliant"],
+            "inertia": [1e-4, 1e-3],
+        },
+    )
     d = grid.design(cfg)
     assert d.sampled and d.index.shape == (40, 3)
     f = np.asarray(d.axes[0].values)[d.index[:, 0]]
@@ -92,7 +105,9 @@ def test_sampled_design_maps_ranges_and_lists():
 
 
 def test_a_grid_config_turns_into_a_sample_by_override():
-    cfg = config.load(Path(__file__).parents[1] / "configs" / "lift.yaml")  # num is unused once sampled
+    cfg = config.load(
+        Path(__file__).parents[1] / "configs" / "lift.yaml"
+    )  # num is unused once sampled
     sampled = config.with_overrides(cfg, {"sampling.method": "random", "sampling.samples": 5})
     d = grid.design(sampled.model_copy(update={"sweep": cfg.sweep}))
     assert d.sampled and d.n_points == 5 and grid.design(cfg).n_points == 270
@@ -102,18 +117,26 @@ def test_a_grid_config_turns_into_a_sample_by_override():
 
 def test_sampled_sweep_gives_a_dataset_by_sample_equal_to_grid_runs(tmp_path):
     common = {"sim": {"chunk_size": 8}}
-    cfg = fast_config(**common, sampling={"method": "sobol", "samples": 8, "seed": 1},
-                      sweep={"frequency": {"start": 6, "stop": 12}, "height": {"start": 0.04, "stop": 0.07},
-                             "footpad": ["rigid", "compliant"]})
+    cfg = fast_config(
+        **common,
+        sampling={"method": "sobol", "samples": 8, "seed": 1},
+        sweep={
+            "frequency": {"start": 6, "stop": 12},
+            "height": {"start": 0.04, "stop": 0.07},
+            "footpad": ["rigid", "compliant"],
+        },
+    )
     ds = search.grid_search(cfg, out=tmp_path)
     assert dict(ds["lift"].sizes) == {"sample": 8} and ds.attrs["sampling"] == "sobol"
-    assert (tmp_path / "lift_samples.png").stat().st_size > 1000 and not (tmp_path / "lift_map.png").exists()
+    assert (tmp_path / "lift_samples.png").stat().st_size > 1000 and not (
+        tmp_path / "lift_map.png"
+    ).exists()
     assert ds["frequency"].dims == ("sample",) and ds["footpad"].dims == ("sample",)
     # Independent check: the same points as a plain list of runs, one grid axis each.
     for i in (0, 5):
         f, h, pad = float(ds["frequency"][i]), float(ds["height"][i]), str(ds["footpad"].values[i])
         one = fast_config(**common, run={"frequency": f, "height": h, "footpad": pad})
-        flat, _ = engine.run(one, [], quiet=True)
+        flat, _ = runner.run(one, [], quiet=True)
         np.testing.assert_allclose(ds["lift"].values[i], flat["lift"][0], rtol=1e-6)
 
 
@@ -126,16 +149,22 @@ def test_memory_budget_caps_the_chunk_and_the_estimate_is_conservative(tiny_swee
     # XLA's own account of the compiled batch stays within the estimate chunks are sized by.
     assert 0 < info.bytes_per_sim <= per_sim, (info.bytes_per_sim, per_sim)
     # A budget of 40 simulations splits 1000 points into 25 chunks of 40.
-    small = fast_config(sim={"memory_budget_mb": 40 * per_sim / 2**20},
-                        sweep={"frequency": {"start": 5, "stop": 13, "num": 1000}})
-    p = engine.plan(small, grid.design(small))
-    assert p["chunk_size"] == 40 and p["chunks"] == 25 and p["chunk_memory_mb"] <= 40 * per_sim / 2**20 + 1e-9
-    assert engine.plan(cfg, ax)["chunk_size"] == 8  # the default budget leaves small grids alone
+    small = fast_config(
+        sim={"memory_budget_mb": 40 * per_sim / 2**20},
+        sweep={"frequency": {"start": 5, "stop": 13, "num": 1000}},
+    )
+    p = runner.plan(small, grid.design(small))
+    assert (
+        p["chunk_size"] == 40
+        and p["chunks"] == 25
+        and p["chunk_memory_mb"] <= 40 * per_sim / 2**20 + 1e-9
+    )
+    assert runner.plan(cfg, ax)["chunk_size"] == 8  # the default budget leaves small grids alone
 
 
 def test_same_config_is_bit_identical_in_one_process(tiny_sweep):
     cfg, ax, flat, _ = tiny_sweep
-    again, _ = engine.run(cfg, ax, quiet=True)
+    again, _ = runner.run(cfg, ax, quiet=True)
     for k in flat:
         np.testing.assert_array_equal(flat[k], again[k], err_msg=k)
 
@@ -146,8 +175,11 @@ def test_same_config_is_bit_identical_in_one_process(tiny_sweep):
 def test_killed_run_resumes_to_the_uninterrupted_dataset(sweep_file, reference, tmp_path):
     out = tmp_path / "out"
     chunks = out / "chunks"
-    proc = subprocess.Popen(_cli(sweep_file, "--out", out, "--quiet"), stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        _cli(sweep_file, "--out", out, "--quiet"),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.monotonic() + 300
     while not list(chunks.glob("*.npz")) and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.01)
@@ -157,13 +189,28 @@ def test_killed_run_resumes_to_the_uninterrupted_dataset(sweep_file, reference, 
     assert 1 <= done < N_CHUNKS and not (out / "results.nc").exists()
     assert not list(chunks.glob(".*"))  # no half-written chunk is left visible
 
-    again = subprocess.run(_cli(sweep_file, "--out", out), capture_output=True, text=True, timeout=300)
-    assert again.returncode == 2 and "holds an unfinished run" in again.stderr and "--resume" in again.stderr
-    changed = subprocess.run(_cli(sweep_file, "--out", out, "--resume", "--set", "sim.timestep=0.00025"),
-                             capture_output=True, text=True, timeout=300)
-    assert changed.returncode == 2 and "different config (sim.timestep: 0.0005 -> 0.00025)" in changed.stderr
+    again = subprocess.run(
+        _cli(sweep_file, "--out", out), capture_output=True, text=True, timeout=300
+    )
+    assert (
+        again.returncode == 2
+        and "holds an unfinished run" in again.stderr
+        and "--resume" in again.stderr
+    )
+    changed = subprocess.run(
+        _cli(sweep_file, "--out", out, "--resume", "--set", "sim.timestep=0.00025"),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert (
+        changed.returncode == 2
+        and "different config (sim.timestep: 0.0005 -> 0.00025)" in changed.stderr
+    )
 
-    resumed = subprocess.run(_cli(sweep_file, "--out", out, "--resume"), capture_output=True, text=True, timeout=600)
+    resumed = subprocess.run(
+        _cli(sweep_file, "--out", out, "--resume"), capture_output=True, text=True, timeout=600
+    )
     assert resumed.returncode == 0, resumed.stderr
     assert f"resuming: {done} chunk(s) already done" in resumed.stderr
     assert f"chunk {N_CHUNKS - done}/{N_CHUNKS - done}" in resumed.stderr  # only the rest simulated
@@ -200,9 +247,25 @@ def _free_port() -> int:
 @pytest.mark.slow  # ~65 s: two processes compiling on two cores (CI ran it on 730e83c: passed)
 def test_two_processes_on_localhost_merge_into_one_dataset(sweep_file, reference, tmp_path):
     out, port = tmp_path / "out", _free_port()
-    procs = [subprocess.Popen(_cli(sweep_file, "--out", out, "--coordinator", f"localhost:{port}",
-                                   "--num-processes", 2, "--process-id", i),
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for i in (0, 1)]
+    procs = [
+        subprocess.Popen(
+            _cli(
+                sweep_file,
+                "--out",
+                out,
+                "--coordinator",
+                f"localhost:{port}",
+                "--num-processes",
+                2,
+                "--process-id",
+                i,
+            ),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for i in (0, 1)
+    ]
     logs = [p.communicate(timeout=600) for p in procs]
     for p, (_, stderr) in zip(procs, logs, strict=True):
         assert p.returncode == 0, stderr
@@ -215,12 +278,23 @@ def test_two_processes_on_localhost_merge_into_one_dataset(sweep_file, reference
 
 
 def test_distributed_flags_are_checked(sweep_file, tmp_path):
-    for args, message in [(["--num-processes", 2, "--process-id", 0], "--coordinator: required"),
-                          (["--coordinator", "localhost:1", "--num-processes", 2, "--process-id", 2],
-                           "--process-id 2: must be in 0..1"),
-                          (["--coordinator", "nohost", "--num-processes", 2, "--process-id", 0], "expected HOST:PORT")]:
-        proc = subprocess.run(_cli(sweep_file, "--out", tmp_path / "o", *args), capture_output=True, text=True,
-                              timeout=120)
+    for args, message in [
+        (["--num-processes", 2, "--process-id", 0], "--coordinator: required"),
+        (
+            ["--coordinator", "localhost:1", "--num-processes", 2, "--process-id", 2],
+            "--process-id 2: must be in 0..1",
+        ),
+        (
+            ["--coordinator", "nohost", "--num-processes", 2, "--process-id", 0],
+            "expected HOST:PORT",
+        ),
+    ]:
+        proc = subprocess.run(
+            _cli(sweep_file, "--out", tmp_path / "o", *args),
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
         assert proc.returncode == 2 and message in proc.stderr, proc.stderr
     assert not (tmp_path / "o").exists()
 
@@ -230,18 +304,28 @@ def test_resume_refuses_chunks_of_other_code(tmp_path):
     ChunkStore(tmp_path, cfg).open([[2, 32]])
     manifest = tmp_path / "chunks" / "manifest.json"
     data = json.loads(manifest.read_text())
-    assert data["code_hash"] == store.code_hash() and data["wr_jax_version"] == store.package_version()
+    assert (
+        data["code_hash"] == store.code_hash() and data["wr_jax_version"] == store.package_version()
+    )
     ChunkStore(tmp_path, cfg, resume=True).open([[2, 32]])  # the same code resumes
     manifest.write_text(json.dumps({**data, "code_hash": "0123456789abcdef"}))
-    with pytest.raises(config.ConfigError, match="computed by other code .*source 0123456789abcdef"):
+    with pytest.raises(
+        config.ConfigError, match="computed by other code .*source 0123456789abcdef"
+    ):
         ChunkStore(tmp_path, cfg, resume=True).open([[2, 32]])
 
 
 def test_ctrl_c_ends_cleanly_and_says_how_to_resume(sweep_file, tmp_path):
     out = tmp_path / "out"
-    proc = subprocess.Popen(_cli(sweep_file, "--out", out), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        _cli(sweep_file, "--out", out), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
     deadline = time.monotonic() + 300
-    while not list((out / "chunks").glob("*.npz")) and time.monotonic() < deadline and proc.poll() is None:
+    while (
+        not list((out / "chunks").glob("*.npz"))
+        and time.monotonic() < deadline
+        and proc.poll() is None
+    ):
         time.sleep(0.01)
     proc.send_signal(signal.SIGINT)
     _, stderr = proc.communicate(timeout=300)
@@ -255,9 +339,19 @@ def test_ctrl_c_ends_cleanly_and_says_how_to_resume(sweep_file, tmp_path):
 def test_a_streamed_dataset_equals_the_gathered_one(sampled, tmp_path, monkeypatch):
     """Past search.STREAM_POINTS the dataset is written chunk by chunk from the store, never gathered:
     the same file, value for value, as the in-memory path's (a grid with vector variables, and samples)."""
-    extra = ({"sampling": {"method": "random", "samples": 10, "seed": 2},
-              "sweep": {"frequency": {"start": 7, "stop": 12}, "height": {"start": 0.04, "stop": 0.06}}}
-             if sampled else {"sweep": {"frequency": [7.0, 9.0, 12.0], "height": [0.04, 0.06], "footpad": ["rigid"]}})
+    extra = (
+        {
+            "sampling": {"method": "random", "samples": 10, "seed": 2},
+            "sweep": {
+                "frequency": {"start": 7, "stop": 12},
+                "height": {"start": 0.04, "stop": 0.06},
+            },
+        }
+        if sampled
+        else {
+            "sweep": {"frequency": [7.0, 9.0, 12.0], "height": [0.04, 0.06], "footpad": ["rigid"]}
+        }
+    )
     cfg = fast_config(sim={"chunk_size": 4}, **extra)
     gathered = search.grid_search(cfg, out=tmp_path / "gathered", explorer=False)
     monkeypatch.setattr(search, "STREAM_POINTS", 0)
@@ -267,9 +361,16 @@ def test_a_streamed_dataset_equals_the_gathered_one(sampled, tmp_path, monkeypat
         assert set(ds.variables) == set(gathered.variables)
         for k in gathered.variables:
             np.testing.assert_array_equal(ds[k].values, gathered[k].values, err_msg=k)
-            assert ds[k].dtype == gathered[k].dtype and set(ds[k].attrs) == set(gathered[k].attrs), k
+            assert ds[k].dtype == gathered[k].dtype and set(ds[k].attrs) == set(
+                gathered[k].attrs
+            ), k
             for a, v in gathered[k].attrs.items():
                 np.testing.assert_array_equal(ds[k].attrs[a], v, err_msg=f"{k}.{a}")
-    assert not (tmp_path / "streamed" / search.STREAMED).exists() and not (tmp_path / "streamed" / "chunks").exists()
-    flat, _ = engine.run(cfg, grid.design(cfg), quiet=True, store=ChunkStore(tmp_path / "s", cfg), gather=False)
+    assert (
+        not (tmp_path / "streamed" / search.STREAMED).exists()
+        and not (tmp_path / "streamed" / "chunks").exists()
+    )
+    flat, _ = runner.run(
+        cfg, grid.design(cfg), quiet=True, store=ChunkStore(tmp_path / "s", cfg), gather=False
+    )
     assert flat == {}

@@ -11,10 +11,12 @@ import numpy as np
 
 CODE = """
 import json, jax
-from wr_jax import batch, config, grid, engine
+from wr_jax import config
+from wr_jax.config import grid
+from wr_jax.engine import batch, runner
 cfg = config.from_dict({"sim": {"warmup_cycles": 0.5, "average_cycles": 1, "chunk_size": 8},
                         "sweep": {"frequency": [7.0, 12.0], "height": [0.04, 0.06], "footpad": ["rigid", "compliant"]}})
-f, _ = engine.run(cfg, grid.axes(cfg), quiet=True)
+f, _ = runner.run(cfg, grid.axes(cfg), quiet=True)
 (program,) = batch.programs().values()
 print("RESULT" + json.dumps({"devices": jax.local_device_count(), "lift": f["lift"].tolist(),
                              "all_reduces": program.as_text().count(" all-reduce("),
@@ -24,9 +26,13 @@ print("RESULT" + json.dumps({"devices": jax.local_device_count(), "lift": f["lif
 
 def _run(devices: int) -> dict:
     env = dict(os.environ, XLA_FLAGS=f"--xla_force_host_platform_device_count={devices}")
-    proc = subprocess.run([sys.executable, "-c", CODE], capture_output=True, text=True, env=env, timeout=600)
+    proc = subprocess.run(
+        [sys.executable, "-c", CODE], capture_output=True, text=True, env=env, timeout=600
+    )
     assert proc.returncode == 0, proc.stderr
-    return json.loads(next(line[6:] for line in proc.stdout.splitlines() if line.startswith("RESULT")))
+    return json.loads(
+        next(line[6:] for line in proc.stdout.splitlines() if line.startswith("RESULT"))
+    )
 
 
 def test_four_cpu_devices_match_one():

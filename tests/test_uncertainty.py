@@ -9,13 +9,24 @@ import numpy as np
 import pytest
 from conftest import fast_config
 
-from wr_jax import config, engine, grid, uncertainty
+from wr_jax import config
+from wr_jax.config import grid
+from wr_jax.engine import runner
+from wr_jax.studies import uncertainty
 
 # The rigid pad never folds, so the compliant pad's ratio is inert for it: with the drag
 # coefficient the only active parameter, every index has a closed form in the A and B runs.
-STUDY = {"run": {"footpad": "rigid", "frequency": 9.7}, "sweep": {"frequency": [9.7], "footpad": ["rigid"]},
-         "uncertainty": {"samples": 16, "parameters": {"water.drag_coefficient": {"start": 0.56, "stop": 0.84},
-                                                       "water.footpads.compliant": {"start": 0.15, "stop": 0.35}}}}
+STUDY = {
+    "run": {"footpad": "rigid", "frequency": 9.7},
+    "sweep": {"frequency": [9.7], "footpad": ["rigid"]},
+    "uncertainty": {
+        "samples": 16,
+        "parameters": {
+            "water.drag_coefficient": {"start": 0.56, "stop": 0.84},
+            "water.footpads.compliant": {"start": 0.15, "stop": 0.35},
+        },
+    },
+}
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +48,9 @@ def test_indices_equal_their_closed_forms_for_one_active_parameter(study):
     s1, st = ds["S1"].squeeze(), ds["ST"].squeeze()
     drag, ratio = "water.drag_coefficient", "water.footpads.compliant"
     assert float(s1.sel(parameter=drag)) == pytest.approx(np.mean(b * (b - a)) / var, rel=1e-5)
-    assert float(st.sel(parameter=drag)) == pytest.approx(0.5 * np.mean((a - b) ** 2) / var, rel=1e-5)
+    assert float(st.sel(parameter=drag)) == pytest.approx(
+        0.5 * np.mean((a - b) ** 2) / var, rel=1e-5
+    )
     assert abs(float(s1.sel(parameter=ratio))) < 1e-9 and abs(float(st.sel(parameter=ratio))) < 1e-9
     assert int(ds["runs_invalid"].sum()) == 0 and ds.attrs["uncertainty_runs"] == 16 * 4 + 1
 
@@ -53,10 +66,11 @@ def test_drawn_runs_equal_sweeps_at_the_drawn_values(study):
         for col, row in ((0, base * (d + 2)), (1, base * (d + 2) + d + 1)):
             point = {p.key: float(p.values(u[row, j])) for j, p in enumerate(params)}
             one = config.with_overrides(cfg, point, keep_sweep=False)
-            flat, _ = engine.run(one, grid.design(one), quiet=True)
-            assert float(ds["lift_samples"].squeeze()[2 * base + col]) == pytest.approx(float(flat["lift"][0]),
-                                                                                      rel=1e-5)
-    nominal, _ = engine.run(cfg, grid.design(cfg), quiet=True)
+            flat, _ = runner.run(one, grid.design(one), quiet=True)
+            assert float(ds["lift_samples"].squeeze()[2 * base + col]) == pytest.approx(
+                float(flat["lift"][0]), rel=1e-5
+            )
+    nominal, _ = runner.run(cfg, grid.design(cfg), quiet=True)
     assert float(ds["lift"].squeeze()) == pytest.approx(float(nominal["lift"][0]), rel=1e-5)
     draws = ds["lift_samples"].squeeze().values
     assert float(ds["lift_low"].squeeze()) == pytest.approx(np.quantile(draws, 0.05), rel=1e-12)
@@ -73,17 +87,23 @@ def test_figures_and_dataset_are_written(study, tmp_path):
 
 def test_a_footpads_ratio_is_traced_and_equals_its_own_config():
     base = fast_config(run={"frequency": 9.7})
-    swept = base.model_copy(update={"sweep": {"footpad": ["rigid", "compliant"],
-                                              "water.footpads.compliant": [0.2, 0.3]}})
-    flat, info = engine.run(swept, grid.design(swept), quiet=True)
+    swept = base.model_copy(
+        update={
+            "sweep": {"footpad": ["rigid", "compliant"], "water.footpads.compliant": [0.2, 0.3]}
+        }
+    )
+    flat, info = runner.run(swept, grid.design(swept), quiet=True)
     assert info.compiles <= 1
     lift = flat["lift"].reshape(2, 2)
     assert lift[0, 0] == lift[0, 1]  # the rigid pad ignores the compliant pad's ratio
     for j, q in enumerate((0.2, 0.3)):
-        own = config.with_overrides(base, {"water.footpads": {"rigid": 1.0, "compliant": q},
-                                           "run.footpad": "compliant"})
-        ref, _ = engine.run(own, grid.design(own), quiet=True)
-        assert lift[1, j] == pytest.approx(float(ref["lift"][0]), rel=1e-5)  # float32, other batch shape
+        own = config.with_overrides(
+            base, {"water.footpads": {"rigid": 1.0, "compliant": q}, "run.footpad": "compliant"}
+        )
+        ref, _ = runner.run(own, grid.design(own), quiet=True)
+        assert lift[1, j] == pytest.approx(
+            float(ref["lift"][0]), rel=1e-5
+        )  # float32, other batch shape
 
 
 def test_bootstrap_intervals_are_reproducible():
@@ -94,23 +114,49 @@ def test_bootstrap_intervals_are_reproducible():
 
 
 def test_readings_are_equally_likely():
-    p = uncertainty.Parameter("water.hydrostatic", "water.hydrostatic", readings=("always", "stroke"))
-    assert list(p.values(np.array([0.0, 0.49, 0.5, 0.999, 1.0]))) == ["always", "always", "stroke", "stroke",
-                                                                      "stroke"]
+    p = uncertainty.Parameter(
+        "water.hydrostatic", "water.hydrostatic", readings=("always", "stroke")
+    )
+    assert list(p.values(np.array([0.0, 0.49, 0.5, 0.999, 1.0]))) == [
+        "always",
+        "always",
+        "stroke",
+        "stroke",
+        "stroke",
+    ]
 
 
-@pytest.mark.parametrize("change, fragment", [
-    ({"uncertainty": {"parameters": {}}}, "no parameter to draw"),
-    ({"uncertainty": {"parameters": {"water.drag_coeficient": {"start": 0.5, "stop": 0.9}}}},
-     "did you mean 'water.drag_coefficient'"),
-    ({"uncertainty": {"parameters": {"frequency": {"start": 7, "stop": 9}}}}, "is also a sweep axis"),
-    ({"uncertainty": {"parameters": {"water.hydrostatic": ["always"]}}}, "is one reading"),
-    ({"uncertainty": {"parameters": {"water.footpads.compliant": {"start": 0.2, "stop": 1.3}}}},
-     "uncertainty.parameters.water.footpads.compliant.stop = 1.3"),
-    ({"experiment": "roll"}, "fixed-base statistics"),
-    ({"sampling": {"method": "sobol", "samples": 8}, "sweep": {"frequency": {"start": 7, "stop": 9}}},
-     "the map of an uncertainty study is a grid"),
-])
+@pytest.mark.parametrize(
+    "change, fragment",
+    [
+        ({"uncertainty": {"parameters": {}}}, "no parameter to draw"),
+        (
+            {"uncertainty": {"parameters": {"water.drag_coeficient": {"start": 0.5, "stop": 0.9}}}},
+            "did you mean 'water.drag_coefficient'",
+        ),
+        (
+            {"uncertainty": {"parameters": {"frequency": {"start": 7, "stop": 9}}}},
+            "is also a sweep axis",
+        ),
+        ({"uncertainty": {"parameters": {"water.hydrostatic": ["always"]}}}, "is one reading"),
+        (
+            {
+                "uncertainty": {
+                    "parameters": {"water.footpads.compliant": {"start": 0.2, "stop": 1.3}}
+                }
+            },
+            "uncertainty.parameters.water.footpads.compliant.stop = 1.3",
+        ),
+        ({"experiment": "roll"}, "fixed-base statistics"),
+        (
+            {
+                "sampling": {"method": "sobol", "samples": 8},
+                "sweep": {"frequency": {"start": 7, "stop": 9}},
+            },
+            "the map of an uncertainty study is a grid",
+        ),
+    ],
+)
 def test_bad_input_is_refused(change, fragment):
     data = {**STUDY, **change}
     with pytest.raises(config.ConfigError) as err:
@@ -121,7 +167,13 @@ def test_bad_input_is_refused(change, fragment):
 def test_cli_exit_2_writes_nothing(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("uncertainty: {parameters: {water.hydrostatic: [always]}}\n")
-    proc = subprocess.run([sys.executable, "-m", "wr_jax", "uncertainty", str(bad), "--out", str(tmp_path / "o")],
-                          capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 2 and proc.stderr.startswith("wr-jax uncertainty: error: uncertainty.parameters")
+    proc = subprocess.run(
+        [sys.executable, "-m", "wr_jax", "uncertainty", str(bad), "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2 and proc.stderr.startswith(
+        "wr-jax uncertainty: error: uncertainty.parameters"
+    )
     assert "Traceback" not in proc.stderr and not (tmp_path / "o").exists()

@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 from conftest import fast_config
 
-from wr_jax import config, engine, grid, traces
+from wr_jax import config
+from wr_jax.config import grid
+from wr_jax.engine import runner, traces
 from wr_jax.experiments import vertical as settle
 
 
@@ -39,7 +41,11 @@ def test_detector_on_decaying_oscillation(x64):
     # Reference: first cycle j whose mean and the next n_stable means change by < tol each.
     m = _cycle_means(t, h, f)
     ok = np.abs(np.diff(m)) < tol  # ok[i]: change from cycle i to i + 1
-    j = next(i for i in range(len(ok)) if ok[i:i + n_stable].all() and len(ok[i:i + n_stable]) == n_stable)
+    j = next(
+        i
+        for i in range(len(ok))
+        if ok[i : i + n_stable].all() and len(ok[i : i + n_stable]) == n_stable
+    )
     # Detector settles when the first sample of cycle j + n_stable + 1 arrives; stop there.
     t_stop = (j + n_stable + 1) / f
     keep = t <= t_stop + dt / 2
@@ -75,7 +81,9 @@ def test_detector_flags_sinking_and_flying(x64):
     flying = 0.3 - 0.1 * t  # above the 0.2 m reach throughout
     acc = _run_detector(t, flying, 8.0, 0.5e-3, 3)
     assert int(settle.classify(acc)) == settle.FLEW
-    splash = 0.06 + 2.5 * t - 4.905 * t**2  # thrown up past the reach, falls below the sink level at 0.53 s
+    splash = (
+        0.06 + 2.5 * t - 4.905 * t**2
+    )  # thrown up past the reach, falls below the sink level at 0.53 s
     acc = _run_detector(t, splash, 8.0, 0.5e-3, 3)
     assert int(settle.classify(acc)) == settle.SPLASHED
 
@@ -87,9 +95,15 @@ def _vertical(**kw):
 def test_outcome_classes_on_constructed_cases():
     # 11 Hz, rigid, from 70 mm: the prototype settles in ~1.5 s; a 0.25 kg body is far too
     # heavy and sinks; thrown up at 3 m/s it is still in the air at 0.3 s.
-    cfg = _vertical(run={"frequency": 11.0, "height": 0.07},
-                    sweep={"robot.mass": [0.06163, 0.25], "velocity": [0.0, 3.0], "vertical.max_time": [0.3, 2.5]})
-    flat, _ = engine.run(cfg, grid.axes(cfg), quiet=True)
+    cfg = _vertical(
+        run={"frequency": 11.0, "height": 0.07},
+        sweep={
+            "robot.mass": [0.06163, 0.25],
+            "velocity": [0.0, 3.0],
+            "vertical.max_time": [0.3, 2.5],
+        },
+    )
+    flat, _ = runner.run(cfg, grid.axes(cfg), quiet=True)
     o = flat["outcome"].reshape(2, 2, 2)  # mass, velocity, max_time
     assert o[0, 0, 0] == settle.UNSETTLED
     assert o[0, 0, 1] == settle.SETTLED
@@ -104,17 +118,23 @@ def test_low_frequency_sinks_where_high_recovers():
     # Our model has no static point of no return (docs/vertical.md): the body sinks only
     # with downward momentum.  Dropped at 1 m/s from 20 mm (rigid pads), 3 Hz sinks and 13 Hz
     # recovers.
-    cfg = _vertical(run={"height": 0.02, "velocity": -1.0}, vertical={"max_time": 2.5},
-                    sweep={"frequency": [3.0, 13.0]})
-    flat, _ = engine.run(cfg, grid.axes(cfg), quiet=True)
+    cfg = _vertical(
+        run={"height": 0.02, "velocity": -1.0},
+        vertical={"max_time": 2.5},
+        sweep={"frequency": [3.0, 13.0]},
+    )
+    flat, _ = runner.run(cfg, grid.axes(cfg), quiet=True)
     assert list(flat["outcome"]) == [settle.SANK, settle.SETTLED]
 
 
 @pytest.fixture(scope="module")
 def settled_11hz():
-    cfg = _vertical(run={"frequency": 11.0, "height": 0.08}, vertical={"max_time": 2.5},
-                    sweep={"footpad": ["rigid", "compliant"]})
-    flat, _ = engine.run(cfg, grid.axes(cfg), quiet=True)
+    cfg = _vertical(
+        run={"frequency": 11.0, "height": 0.08},
+        vertical={"max_time": 2.5},
+        sweep={"footpad": ["rigid", "compliant"]},
+    )
+    flat, _ = runner.run(cfg, grid.axes(cfg), quiet=True)
     return cfg, flat
 
 
@@ -129,15 +149,22 @@ def test_settled_height_matches_fixed_base_lift_map(settled_11hz):
     cfg, flat = settled_11hz
     assert np.all(flat["outcome"] == settle.SETTLED)
     heights = np.round(np.arange(0.070, 0.0861, 0.002), 4).tolist()
-    fixed = fast_config(sweep={"frequency": [11.0], "height": heights, "footpad": ["rigid", "compliant"]})
-    lift = engine.run(fixed, grid.axes(fixed), quiet=True)[0]["lift"].reshape(len(heights), 2)
+    fixed = fast_config(
+        sweep={"frequency": [11.0], "height": heights, "footpad": ["rigid", "compliant"]}
+    )
+    lift = runner.run(fixed, grid.axes(fixed), quiet=True)[0]["lift"].reshape(len(heights), 2)
     weight = cfg.robot.mass * cfg.water.gravity
     for k in range(2):
         curve = lift[:, k]
         assert np.all(np.diff(curve) < 0), "the window must lie on the falling branch"
         crossing = np.interp(-weight, -curve, heights)
         tol = 2 * flat["oscillation"][k] + 0.5e-3
-        assert abs(flat["steady_height"][k] - crossing) < tol, (k, flat["steady_height"][k], crossing, tol)
+        assert abs(flat["steady_height"][k] - crossing) < tol, (
+            k,
+            flat["steady_height"][k],
+            crossing,
+            tol,
+        )
 
 
 def test_settled_cycle_mean_is_stable(settled_11hz):
@@ -146,7 +173,7 @@ def test_settled_cycle_mean_is_stable(settled_11hz):
     tr = traces.trajectories(run, [{"footpad": "rigid"}])
     t, h = tr["time"], tr["height"][0]
     m = _cycle_means(t, h, 11.0)
-    after = m[int(np.ceil(flat["settle_time"][0] * 11.0)):]
+    after = m[int(np.ceil(flat["settle_time"][0] * 11.0)) :]
     # Every cycle after the detector's settle time stays within tolerance steps of the last,
     # and within 1 mm of the reported steady height, up to 3 s.
     assert len(after) > 10

@@ -10,7 +10,7 @@ import pytest
 from scipy import integrate
 from scipy.spatial.transform import Rotation
 
-from wr_jax.water import foot_wrench
+from wr_jax.physics.water import foot_wrench
 
 CD, RHO, G, R = 0.703, 1000.0, 9.81, 0.02
 # float32 arithmetic on sums of ~1e2 terms: relative error ~1e-6; 1e-5 leaves margin.
@@ -65,8 +65,13 @@ def reference(pos, rot, v, w, ratio=1.0, stroke=False, band=False):
 def test_horizontal_pad_is_glasheen_mcmahon():
     # Face down, moving down at u, centre at depth d: F = C_D S rho (u^2/2 + g d), straight up.
     u, d = 1.3, 0.015
-    f, t = foot_wrench(np.array([0.0, 0.0, -d]), pad_axes([0, 0, -1]), np.array([0.0, 0.0, -u]), np.zeros(3),
-                       n_strips=4)
+    f, t = foot_wrench(
+        np.array([0.0, 0.0, -d]),
+        pad_axes([0, 0, -1]),
+        np.array([0.0, 0.0, -u]),
+        np.zeros(3),
+        n_strips=4,
+    )
     expected = CD * math.pi * R**2 * RHO * (u**2 / 2 + G * d)
     np.testing.assert_allclose(np.asarray(f), [0, 0, expected], rtol=F32_RTOL, atol=1e-9)
     np.testing.assert_allclose(np.asarray(t), 0.0, atol=1e-9)
@@ -77,8 +82,9 @@ def test_above_water_is_zero(z):
     for normal in ([0, 0, -1], [1, 0, 0], [0.3, 0.2, -0.9]):
         # Centre above the surface by more than r when tilted, or exactly at it when flat.
         height = z if normal == [0, 0, -1] else R + z
-        f, t = foot_wrench(np.array([0.0, 0.0, height]), pad_axes(normal), np.array([0.0, 0.0, -2.0]),
-                           np.zeros(3))
+        f, t = foot_wrench(
+            np.array([0.0, 0.0, height]), pad_axes(normal), np.array([0.0, 0.0, -2.0]), np.zeros(3)
+        )
         assert np.all(np.asarray(f) == 0) and np.all(np.asarray(t) == 0)
 
 
@@ -86,7 +92,9 @@ def test_half_submerged_vertical_pad():
     # Normal along +x, centre on the surface, moving at v along +x: the lower half-disc is wet.
     # F_x = -C_D rho [v^2 pi r^2 / 4 + 2 g r^3 / 3]; the hydrostatic part acts below the centre.
     v = 0.8
-    f, t = foot_wrench(np.zeros(3), pad_axes([1, 0, 0]), np.array([v, 0, 0]), np.zeros(3), n_strips=256)
+    f, t = foot_wrench(
+        np.zeros(3), pad_axes([1, 0, 0]), np.array([v, 0, 0]), np.zeros(3), n_strips=256
+    )
     fx = -CD * RHO * (v**2 * math.pi * R**2 / 4 + 2 * G * R**3 / 3)
     np.testing.assert_allclose(float(f[0]), fx, rtol=1e-4)
     np.testing.assert_allclose(np.asarray(f)[1:], 0.0, atol=1e-9)
@@ -100,12 +108,19 @@ def test_half_submerged_vertical_pad():
 def test_compliant_pad_pulling_out():
     # Face down, moving *up* (v_n < 0): the folded pad has radius ratio * r.
     u, d, ratio = 0.9, 0.02, 0.25
-    f, _ = foot_wrench(np.array([0.0, 0.0, -d]), pad_axes([0, 0, -1]), np.array([0.0, 0.0, u]), np.zeros(3),
-                       pullout_radius_ratio=ratio)
+    f, _ = foot_wrench(
+        np.array([0.0, 0.0, -d]),
+        pad_axes([0, 0, -1]),
+        np.array([0.0, 0.0, u]),
+        np.zeros(3),
+        pullout_radius_ratio=ratio,
+    )
     area = math.pi * (ratio * R) ** 2
     expected = CD * RHO * area / 2 * (-(u**2) + 2 * G * d)  # along -n = +z
     np.testing.assert_allclose(float(f[2]), expected, rtol=F32_RTOL)
-    rigid, _ = foot_wrench(np.array([0.0, 0.0, -d]), pad_axes([0, 0, -1]), np.array([0.0, 0.0, u]), np.zeros(3))
+    rigid, _ = foot_wrench(
+        np.array([0.0, 0.0, -d]), pad_axes([0, 0, -1]), np.array([0.0, 0.0, u]), np.zeros(3)
+    )
     np.testing.assert_allclose(float(rigid[2]), expected / ratio**2, rtol=F32_RTOL)
 
 
@@ -128,10 +143,17 @@ def test_tilted_spinning_pads_match_quadrature(x64):
 
 
 def test_strip_convergence_is_second_order(x64):
-    pos, rot, v, w = np.array([0, 0, -0.004]), pad_axes([0.5, 0.1, -0.8]), np.array([0.3, 0, -1.2]), np.array(
-        [0, 20.0, 0])
+    pos, rot, v, w = (
+        np.array([0, 0, -0.004]),
+        pad_axes([0.5, 0.1, -0.8]),
+        np.array([0.3, 0, -1.2]),
+        np.array([0, 20.0, 0]),
+    )
     f_ref, _ = reference(pos, rot, v, w)
-    errs = [np.linalg.norm(np.asarray(foot_wrench(pos, rot, v, w, n_strips=n)[0]) - f_ref) for n in (8, 16, 32, 64)]
+    errs = [
+        np.linalg.norm(np.asarray(foot_wrench(pos, rot, v, w, n_strips=n)[0]) - f_ref)
+        for n in (8, 16, 32, 64)
+    ]
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     assert np.all(orders > 1.5), (errs, orders)
 
@@ -154,7 +176,7 @@ def test_edge_cases_are_finite():
 
 
 def test_numpy_evaluation_is_the_same_integral():
-    from wr_jax.water import foot_wrench_numpy
+    from wr_jax.physics.water import foot_wrench_numpy
 
     for pos, rot, v, w, ratio in _random_cases(seed=2, n=8):
         f, t = foot_wrench(pos, rot, v, w, pullout_radius_ratio=ratio)
@@ -173,22 +195,40 @@ def test_folded_band_and_stroke_hydrostatics_on_a_horizontal_pad():
     for stroke in (0.0, 1.0):
         static = 0.0 if stroke else 2 * G * d  # no cavity over a face pulling out: no 2 g d
         for band, area in ((0.0, math.pi * (q * R) ** 2), (1.0, band_area)):
-            f, t = foot_wrench(*args, pullout_radius_ratio=q, hydrostatic_stroke=stroke, compliant_band=band)
-            np.testing.assert_allclose(float(f[2]), CD * RHO * area / 2 * (-(u**2) + static), rtol=F32_RTOL)
+            f, t = foot_wrench(
+                *args, pullout_radius_ratio=q, hydrostatic_stroke=stroke, compliant_band=band
+            )
+            np.testing.assert_allclose(
+                float(f[2]), CD * RHO * area / 2 * (-(u**2) + static), rtol=F32_RTOL
+            )
             np.testing.assert_allclose(np.asarray(t), 0.0, atol=1e-9)
     # Pushing (v_n > 0) neither reading changes anything.
     down = (args[0], args[1], -args[2], args[3])
     base = np.asarray(foot_wrench(*down)[0])
     for stroke, band in ((1.0, 0.0), (0.0, 1.0), (1.0, 1.0)):
-        np.testing.assert_array_equal(np.asarray(foot_wrench(*down, hydrostatic_stroke=stroke, compliant_band=band,
-                                                             pullout_radius_ratio=q)[0]), base)
+        np.testing.assert_array_equal(
+            np.asarray(
+                foot_wrench(
+                    *down, hydrostatic_stroke=stroke, compliant_band=band, pullout_radius_ratio=q
+                )[0]
+            ),
+            base,
+        )
 
 
 @pytest.mark.parametrize("stroke, band", [(True, False), (False, True), (True, True)])
 def test_readings_on_tilted_spinning_pads_match_quadrature(stroke, band, x64):
     for pos, rot, v, w, ratio in _random_cases(seed=7, n=12):
-        f, t = foot_wrench(pos, rot, v, w, pullout_radius_ratio=ratio, n_strips=512, hydrostatic_stroke=float(stroke),
-                           compliant_band=float(band))
+        f, t = foot_wrench(
+            pos,
+            rot,
+            v,
+            w,
+            pullout_radius_ratio=ratio,
+            n_strips=512,
+            hydrostatic_stroke=float(stroke),
+            compliant_band=float(band),
+        )
         f_ref, t_ref = reference(pos, rot, v, w, ratio, stroke=stroke, band=band)
         scale = max(np.linalg.norm(f_ref), 1e-3)
         # As for the default reading: midpoint values in each piece, 512 strips -> < 1e-4.
@@ -197,7 +237,7 @@ def test_readings_on_tilted_spinning_pads_match_quadrature(stroke, band, x64):
 
 
 def test_leading_dimensions_broadcast_and_shapes_are_checked(x64):
-    from wr_jax.water import foot_wrench_numpy
+    from wr_jax.physics.water import foot_wrench_numpy
 
     rng = np.random.default_rng(3)
     pos = np.column_stack([np.zeros((5, 2)), rng.uniform(-0.03, 0.01, 5)])
@@ -205,9 +245,13 @@ def test_leading_dimensions_broadcast_and_shapes_are_checked(x64):
     vel = rng.normal(0, 1.0, (5, 3))
     radius = np.array([0.02, 0.015, 0.02, 0.01, 0.02])
     f, t = foot_wrench(pos, rot, vel, np.zeros(3), radius=radius, pullout_radius_ratio=0.25)
-    assert f.shape == t.shape == (5, 3) and f.dtype == np.float64  # float64 in, float64 out (x64 on)
+    assert (
+        f.shape == t.shape == (5, 3) and f.dtype == np.float64
+    )  # float64 in, float64 out (x64 on)
     for i in range(5):
-        fi, ti = foot_wrench(pos[i], rot, vel[i], np.zeros(3), radius=radius[i], pullout_radius_ratio=0.25)
+        fi, ti = foot_wrench(
+            pos[i], rot, vel[i], np.zeros(3), radius=radius[i], pullout_radius_ratio=0.25
+        )
         np.testing.assert_allclose(np.asarray(f[i]), np.asarray(fi), rtol=1e-12, atol=1e-15)
         np.testing.assert_allclose(np.asarray(t[i]), np.asarray(ti), rtol=1e-12, atol=1e-15)
     fn, _ = foot_wrench_numpy(pos, rot, vel, np.zeros(3), radius=radius, pullout_radius_ratio=0.25)
