@@ -41,8 +41,13 @@ print(json.dumps({{k: r[k] for k in ("device", "env_steps_per_s", "compile_s", "
 def measure(tree: Path, batch: int, steps: int) -> dict:
     code = CHILD.format(tree=str(tree), batch=batch, steps=steps)
     env = {"WR_JAX_CACHE_DIR": "off", "PYTHONPATH": str(ROOT)}
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tree,
-                         env={**os.environ, **env})
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        cwd=tree,
+        env={**os.environ, **env},
+    )
     if out.returncode:
         raise RuntimeError(out.stderr[-3000:])
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -61,28 +66,41 @@ def run(baseline_tree: Path, batches: list[int], steps: int, log=print) -> dict:
 
 
 def table(res: dict, name: str) -> str:
-    lines = ["| device | batch | baseline env-steps/s | this tree env-steps/s | ratio | compile (s) base / this |",
-             "|---|---|---|---|---|---|"]
+    lines = [
+        "| device | batch | baseline env-steps/s | this tree env-steps/s | ratio | compile (s) base / this |",
+        "|---|---|---|---|---|---|",
+    ]
     for r in res["rows"]:
         a, b = r["baseline"], r["this tree"]
-        lines.append(f"| {b['device']} | {r['batch']} | {a['env_steps_per_s']:,.0f} | {b['env_steps_per_s']:,.0f} | "
-                     f"{r['ratio']:.3f} | {a['compile_s']:.1f} / {b['compile_s']:.1f} |")
+        lines.append(
+            f"| {b['device']} | {r['batch']} | {a['env_steps_per_s']:,.0f} | {b['env_steps_per_s']:,.0f} | "
+            f"{r['ratio']:.3f} | {a['compile_s']:.1f} / {b['compile_s']:.1f} |"
+        )
     return f"baseline: {name}\n" + "\n".join(lines)
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="benchmarks.ab", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="benchmarks.ab",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     which = ap.add_mutually_exclusive_group(required=True)
     which.add_argument("--baseline", metavar="REV", help="git revision to compare with")
-    which.add_argument("--baseline-tree", metavar="DIR", help="a directory holding the baseline's wr_jax/")
+    which.add_argument(
+        "--baseline-tree", metavar="DIR", help="a directory holding the baseline's wr_jax/"
+    )
     ap.add_argument("--batch", type=int, nargs="*", default=[256], help="batch sizes (default 256)")
     ap.add_argument("--steps", type=int, default=400, help="steps a run (default 400)")
     ap.add_argument("--out", help="JSON file (default benchmarks/results/ab-<time>.json)")
     args = ap.parse_args(argv)
     log = lambda m: print(m, file=sys.stderr, flush=True)  # noqa: E731
     with tempfile.TemporaryDirectory() as tmp:
-        tree = Path(args.baseline_tree).resolve() if args.baseline_tree else extract(args.baseline, Path(tmp))
+        tree = (
+            Path(args.baseline_tree).resolve()
+            if args.baseline_tree
+            else extract(args.baseline, Path(tmp))
+        )
         res = run(tree, args.batch, args.steps, log)
     res["baseline"] = args.baseline or args.baseline_tree
     print(table(res, res["baseline"]))

@@ -16,11 +16,11 @@ import mujoco
 import numpy as np
 
 from wr_jax.config import Config
-from wr_jax.control import kinematic_basis
-from wr_jax.model import compile_model, links_of
-from wr_jax.params import run_params, static_of
-from wr_jax.signals import initial_state
-from wr_jax.water import foot_wrench_numpy
+from wr_jax.physics.control import kinematic_basis
+from wr_jax.physics.model import compile_model, links_of
+from wr_jax.physics.params import run_params, static_of
+from wr_jax.physics.signals import initial_state
+from wr_jax.physics.water import foot_wrench_numpy
 
 
 def run(cfg: Config, frequency: float, height: float, footpad: str, n_steps: int) -> dict:
@@ -33,7 +33,10 @@ def run(cfg: Config, frequency: float, height: float, footpad: str, n_steps: int
     d = mujoco.MjData(mj)
     d.qpos[:], d.qvel[:] = q0, v0
     mujoco.mj_forward(mj, d)
-    g, _ = (np.asarray(x) for x in kinematic_basis(q0[lay.crank_dof], v0[lay.crank_dof], lay, links_of(cfg)))
+    g, _ = (
+        np.asarray(x)
+        for x in kinematic_basis(q0[lay.crank_dof], v0[lay.crank_dof], lay, links_of(cfg))
+    )
     full = np.zeros((mj.nv, mj.nv))
     mujoco.mj_fullM(mj, d, full)
     inertia = np.diag(g.T @ full @ g)  # reflected inertia of each shaft at the start
@@ -51,10 +54,18 @@ def run(cfg: Config, frequency: float, height: float, footpad: str, n_steps: int
             pos = d.site_xpos[site].copy()
             mujoco.mj_jac(mj, d, jacp, jacr, pos, body)
             pos[2] += height  # torso fixed at the origin, water at z = -height
-            f, tq = foot_wrench_numpy(pos, d.site_xmat[site].reshape(3, 3), jacp @ d.qvel, jacr @ d.qvel,
-                                      radius=cfg.water.radius, drag_coefficient=cfg.water.drag_coefficient,
-                                      density=cfg.water.density, gravity=cfg.water.gravity,
-                                      pullout_radius_ratio=ratio, n_strips=cfg.water.n_strips)
+            f, tq = foot_wrench_numpy(
+                pos,
+                d.site_xmat[site].reshape(3, 3),
+                jacp @ d.qvel,
+                jacr @ d.qvel,
+                radius=cfg.water.radius,
+                drag_coefficient=cfg.water.drag_coefficient,
+                density=cfg.water.density,
+                gravity=cfg.water.gravity,
+                pullout_radius_ratio=ratio,
+                n_strips=cfg.water.n_strips,
+            )
             q_water += jacp.T @ f + jacr.T @ tq
             lift += f[2]
         d.qfrc_applied[:] = q_water

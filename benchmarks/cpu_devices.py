@@ -22,37 +22,79 @@ import numpy as np
 
 from .files import write_result
 
-CODE = ("import json; from benchmarks.suite import measure; "
-        "print('RESULT' + json.dumps(measure({batch}, {steps}, backend={backend!r})))")
+CODE = (
+    "import json; from benchmarks.suite import measure; "
+    "print('RESULT' + json.dumps(measure({batch}, {steps}, backend={backend!r})))"
+)
 
 
 def case(backend: str, devices: str, batch: int, steps: int) -> dict:
     """``suite.measure`` of one backend under ``WR_JAX_CPU_DEVICES=devices``, in a child process."""
     env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
     env.update(WR_JAX_CPU_DEVICES=devices, WR_JAX_CACHE_DIR="off")  # every compile a cold one
-    proc = subprocess.run([sys.executable, "-c", CODE.format(batch=batch, steps=steps, backend=backend)],
-                          capture_output=True, text=True, env=env, check=True)
-    return json.loads(next(line[6:] for line in proc.stdout.splitlines() if line.startswith("RESULT")))
+    proc = subprocess.run(
+        [sys.executable, "-c", CODE.format(batch=batch, steps=steps, backend=backend)],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=True,
+    )
+    return json.loads(
+        next(line[6:] for line in proc.stdout.splitlines() if line.startswith("RESULT"))
+    )
 
 
 def run(batch: int = 256, steps: int = 1000, repeat: int = 2, log=print) -> dict:
     cores = str(len(os.sched_getaffinity(0)))
-    cases = [("native", "1"), ("exact", "1"), ("exact", cores), ("mjx-soft", "1"), ("mjx-soft", cores)]
+    cases = [
+        ("native", "1"),
+        ("exact", "1"),
+        ("exact", cores),
+        ("mjx-soft", "1"),
+        ("mjx-soft", cores),
+    ]
     best: dict = {}
     for r in range(repeat):
         for backend, devices in cases:
             res = case(backend, devices, batch, steps)
             key = f"{backend}, {devices} device" + ("s" if devices != "1" else "")
-            log(f"round {r + 1}: {key}: {res['env_steps_per_s']:,.0f} env-steps/s, compile {res['compile_s']:.1f} s")
+            log(
+                f"round {r + 1}: {key}: {res['env_steps_per_s']:,.0f} env-steps/s, compile {res['compile_s']:.1f} s"
+            )
             if key not in best or res["env_steps_per_s"] > best[key]["env_steps_per_s"]:
                 best[key] = res
     native = best["native, 1 device"]["env_steps_per_s"]
-    rows = [{"case": k, "env_steps_per_s": v["env_steps_per_s"], "over_native": v["env_steps_per_s"] / native,
-             "compile_s": v["compile_s"]} for k, v in best.items()]
-    lift = {b: float(np.max(np.abs(np.subtract(best[f"{b}, {cores} devices"]["lift"], best[f"{b}, 1 device"]["lift"]))
-                            / np.max(np.abs(best[f"{b}, 1 device"]["lift"])))) for b in ("exact", "mjx-soft")}
-    return {"batch": batch, "steps": steps, "repeat": repeat, "cores": int(cores), "rows": rows,
-            "lift_difference_over_largest": lift, "device": best["exact, 1 device"]["device"]}
+    rows = [
+        {
+            "case": k,
+            "env_steps_per_s": v["env_steps_per_s"],
+            "over_native": v["env_steps_per_s"] / native,
+            "compile_s": v["compile_s"],
+        }
+        for k, v in best.items()
+    ]
+    lift = {
+        b: float(
+            np.max(
+                np.abs(
+                    np.subtract(
+                        best[f"{b}, {cores} devices"]["lift"], best[f"{b}, 1 device"]["lift"]
+                    )
+                )
+                / np.max(np.abs(best[f"{b}, 1 device"]["lift"]))
+            )
+        )
+        for b in ("exact", "mjx-soft")
+    }
+    return {
+        "batch": batch,
+        "steps": steps,
+        "repeat": repeat,
+        "cores": int(cores),
+        "rows": rows,
+        "lift_difference_over_largest": lift,
+        "device": best["exact, 1 device"]["device"],
+    }
 
 
 def main(argv=None) -> int:
@@ -62,13 +104,21 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--out", help="JSON file (default benchmarks/results/cpu-devices-<time>.json)")
     args = ap.parse_args(argv)
-    res = run(args.batch, args.steps, args.repeat, log=lambda m: print(m, file=sys.stderr, flush=True))
-    print(f"| case (batch {res['batch']}, {res['cores']} cores) | env-steps/s | over native | compile (s) |")
+    res = run(
+        args.batch, args.steps, args.repeat, log=lambda m: print(m, file=sys.stderr, flush=True)
+    )
+    print(
+        f"| case (batch {res['batch']}, {res['cores']} cores) | env-steps/s | over native | compile (s) |"
+    )
     print("|---|---|---|---|")
     for r in res["rows"]:
-        print(f"| {r['case']} | {r['env_steps_per_s']:,.0f} | {r['over_native']:.2f} | {r['compile_s']:.1f} |")
-    print("lift, several devices vs one (max / largest): "
-          + ", ".join(f"{b} {v:.1e}" for b, v in res["lift_difference_over_largest"].items()))
+        print(
+            f"| {r['case']} | {r['env_steps_per_s']:,.0f} | {r['over_native']:.2f} | {r['compile_s']:.1f} |"
+        )
+    print(
+        "lift, several devices vs one (max / largest): "
+        + ", ".join(f"{b} {v:.1e}" for b, v in res["lift_difference_over_largest"].items())
+    )
     write_result(res, args.out, "cpu-devices")
     return 0
 

@@ -12,12 +12,14 @@ Attributes are not compared (they hold timings, dates and the code's fingerprint
 Three configs are cut so that one tree runs in well under an hour on a 2-core CPU (the cut is
 the same for both trees, so the comparison still covers every code path they reach):
 million to a 3 x 8 x 2 grid, design and design_frequency to one start of two iterations at
-each frequency.  Used for issue 33 (the package's new layout must not change a number).
+each frequency.  The measured rates are off (``WR_JAX_RATES=off``), so both trees cut the
+same chunks.  Used for issue 33 (the package's new layout must not change a number).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import time
@@ -29,14 +31,24 @@ ROOT = Path(__file__).resolve().parent.parent
 _CUT_DESIGN = ["--set", "optimize.starts=1", "--set", "optimize.max_iterations=2"]
 # name -> (subcommand, extra arguments); every other config runs as ``sweep`` unchanged.
 SPECIAL = {
-    "million": ("sweep", ["--sweep", "frequency=10,11.5,13",
-                          "--sweep", "height=0.03,0.037,0.044,0.051,0.058,0.065,0.072,0.08"]),
+    "million": (
+        "sweep",
+        [
+            "--sweep",
+            "frequency=10,11.5,13",
+            "--sweep",
+            "height=0.03,0.037,0.044,0.051,0.058,0.065,0.072,0.08",
+        ],
+    ),
     "design": ("optimize", _CUT_DESIGN),
     "design_frequency": ("optimize", _CUT_DESIGN),
     "uncertainty": ("uncertainty", []),
 }
 _SWEEP_ONLY = ["--no-explorer"]
 DATA = {".nc", ".csv", ".yaml"}  # what a run writes that holds numbers
+# The chunk length follows this machine's measured rates (wr_jax.engine.rates) unless they are
+# off; a chunk of another length is a batch XLA vectorises otherwise (float32 rounding moves).
+ENV = {**os.environ, "WR_JAX_RATES": "off"}
 
 
 def configs() -> list[str]:
@@ -47,11 +59,20 @@ def run(out: Path, only: list[str] | None) -> int:
     failed = []
     for name in only or configs():
         command, extra = SPECIAL.get(name, ("sweep", []))
-        argv = [sys.executable, "-m", "wr_jax", command, str(ROOT / "configs" / f"{name}.yaml"),
-                "--out", str(out / name), "--quiet", *extra,
-                *(_SWEEP_ONLY if command == "sweep" else [])]
+        argv = [
+            sys.executable,
+            "-m",
+            "wr_jax",
+            command,
+            str(ROOT / "configs" / f"{name}.yaml"),
+            "--out",
+            str(out / name),
+            "--quiet",
+            *extra,
+            *(_SWEEP_ONLY if command == "sweep" else []),
+        ]
         t0 = time.perf_counter()
-        rc = subprocess.run(argv, cwd=ROOT).returncode
+        rc = subprocess.run(argv, cwd=ROOT, env=ENV).returncode
         print(f"{name}: exit {rc}, {time.perf_counter() - t0:.0f} s", flush=True)
         if rc:
             failed.append(name)
@@ -82,13 +103,20 @@ def _nc_difference(a: Path, b: Path) -> str | None:
 
     with xr.open_dataset(a) as x, xr.open_dataset(b) as y:
         names = sorted(set(x.variables) | set(y.variables))
-        diffs = {n: ("missing on one side" if n not in x.variables or n not in y.variables
-                     else _difference(x[n], y[n])) for n in names}
+        diffs = {
+            n: (
+                "missing on one side"
+                if n not in x.variables or n not in y.variables
+                else _difference(x[n], y[n])
+            )
+            for n in names
+        }
     return "; ".join(f"{n}: {d}" for n, d in diffs.items() if d) or None
 
 
 def compare(a: Path, b: Path) -> int:
     """Datasets (.nc) variable by variable; the optimiser's history (.csv) and designs (.yaml) byte by byte."""
+
     def found(root: Path) -> set[Path]:
         return {p.relative_to(root) for p in root.rglob("*") if p.suffix in DATA}
 
@@ -109,8 +137,11 @@ def compare(a: Path, b: Path) -> int:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="benchmarks.datasets", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="benchmarks.datasets",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     sub = ap.add_subparsers(dest="what", required=True)
     r = sub.add_parser("run", help="write every shipped config's dataset under OUT")
     r.add_argument("out", type=Path)

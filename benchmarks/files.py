@@ -16,8 +16,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def extract(rev: str, dest: Path) -> Path:
     """``wr_jax/`` and ``configs/`` of git revision ``rev`` written into ``dest`` (a baseline tree)."""
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "wr_jax", "configs"],
-                             check=True, capture_output=True).stdout
+    archive = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", rev, "wr_jax", "configs"],
+        check=True,
+        capture_output=True,
+    ).stdout
     dest.mkdir(parents=True, exist_ok=True)
     subprocess.run(["tar", "-x", "-C", str(dest)], input=archive, check=True)
     return dest
@@ -25,7 +28,11 @@ def extract(rev: str, dest: Path) -> Path:
 
 def write_result(res: dict, out: str | None, stem: str) -> Path:
     """Write a result as JSON to ``out``, or to benchmarks/results/<stem>-<time>.json."""
-    path = Path(out) if out else Path("benchmarks/results") / f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}.json"
+    path = (
+        Path(out)
+        if out
+        else Path("benchmarks/results") / f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}.json"
+    )
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(res, indent=1))
     print(f"wrote {path}")

@@ -38,7 +38,7 @@ if [ "$part" = speed ]; then  # the most wanted first: a call stopped at its lim
   TAG= roofline exact
   TAG= roofline warp
   TAG= roofline mjx-soft
-  python3 -c "from wr_jax import config; from wr_jax.model import build_mjcf
+  python3 -c "from wr_jax import config; from wr_jax.physics.model import build_mjcf
 open('/tmp/fixed.xml', 'w').write(build_mjcf(config.with_overrides(config.load('configs/lift.yaml'), {}, keep_sweep=False)))"
   for n in $BATCHES; do  # physics only: MJWarp's own loop of CUDA graphs, then through JAX's FFI
     for bench in warp jax_warp; do

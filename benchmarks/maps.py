@@ -18,16 +18,26 @@ import json
 import numpy as np
 import xarray as xr
 
-VARIABLES = ("lift", "thrust", "lift_max", "lift_min", "motor_power", "roll_moment_max", "pitch_moment")
+VARIABLES = (
+    "lift",
+    "thrust",
+    "lift_max",
+    "lift_min",
+    "motor_power",
+    "roll_moment_max",
+    "pitch_moment",
+)
 
 
 def run_map(config: str, case: str) -> xr.Dataset:
     """The sweep of ``config`` with ``case``: a backend, then optional ``,KEY=VALUE`` settings."""
     from wr_jax import config as config_mod
-    from wr_jax.search import grid_search
+    from wr_jax.studies.search import grid_search
 
     backend, *sets = case.split(",")
-    cfg = config_mod.with_overrides(config_mod.load(config), {"backend": backend, **config_mod.set_values(sets)})
+    cfg = config_mod.with_overrides(
+        config_mod.load(config), {"backend": backend, **config_mod.set_values(sets)}
+    )
     return grid_search(cfg, quiet=True, explorer=False)
 
 
@@ -45,8 +55,12 @@ def compare(ref: xr.Dataset, other: xr.Dataset, names=VARIABLES) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="benchmarks.maps", description=__doc__.splitlines()[0])
     ap.add_argument("--config", default="configs/lift.yaml")
-    ap.add_argument("--backend", action="append", default=[], help="run the map with this backend (repeatable)")
-    ap.add_argument("--file", action="append", default=[], metavar="NAME=PATH", help="a finished results.nc")
+    ap.add_argument(
+        "--backend", action="append", default=[], help="run the map with this backend (repeatable)"
+    )
+    ap.add_argument(
+        "--file", action="append", default=[], metavar="NAME=PATH", help="a finished results.nc"
+    )
     ap.add_argument("--json", help="also write the comparison as JSON here")
     args = ap.parse_args(argv)
     maps = {}

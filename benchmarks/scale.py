@@ -24,12 +24,22 @@ import xarray as xr
 from .files import write_result
 
 
-def sweep(config: str, out: Path, *args: str, env: dict | None = None, cwd: Path | None = None) -> dict:
+def sweep(
+    config: str, out: Path, *args: str, env: dict | None = None, cwd: Path | None = None
+) -> dict:
     """Run the sweep CLI once (in ``cwd``: that tree's wr_jax); wall time, peak RSS, stdout's tail."""
     t = time.perf_counter()
-    with tempfile.TemporaryFile() as so, tempfile.TemporaryFile() as se:  # files: a full pipe cannot block
-        proc = subprocess.Popen([sys.executable, "-m", "wr_jax.sweep", config, "--out", str(out), "--quiet", *args],
-                                env={**os.environ, **(env or {})}, stdout=so, stderr=se, cwd=cwd)
+    with (
+        tempfile.TemporaryFile() as so,
+        tempfile.TemporaryFile() as se,
+    ):  # files: a full pipe cannot block
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "wr_jax.sweep", config, "--out", str(out), "--quiet", *args],
+            env={**os.environ, **(env or {})},
+            stdout=so,
+            stderr=se,
+            cwd=cwd,
+        )
         _, status, usage = os.wait4(proc.pid, 0)
         proc.returncode = os.waitstatus_to_exitcode(status)
         wall = time.perf_counter() - t
@@ -48,10 +58,16 @@ def _dataset(out: Path) -> xr.Dataset:
 def million(config: str, work: Path) -> dict:
     r = sweep(config, work / "million", "--yes")
     ds = _dataset(work / "million")
-    r.update(points=int(ds["lift"].size), env_steps=int(ds.attrs["env_steps"]),
-             env_steps_per_s=float(ds.attrs["env_steps_per_s"]), compile_s=float(ds.attrs["compile_s"]),
-             chunk_size=int(ds.attrs["chunk_size"]), bytes_per_sim=float(ds.attrs["bytes_per_sim"]),
-             valid_fraction=float(ds["valid"].mean()), results_mb=ds.nbytes / 2**20)
+    r.update(
+        points=int(ds["lift"].size),
+        env_steps=int(ds.attrs["env_steps"]),
+        env_steps_per_s=float(ds.attrs["env_steps_per_s"]),
+        compile_s=float(ds.attrs["compile_s"]),
+        chunk_size=int(ds.attrs["chunk_size"]),
+        bytes_per_sim=float(ds.attrs["bytes_per_sim"]),
+        valid_fraction=float(ds["valid"].mean()),
+        results_mb=ds.nbytes / 2**20,
+    )
     return r
 
 
@@ -61,16 +77,26 @@ def growth(config: str, work: Path) -> dict:
     runs = {}
     for share, heights in (("quarter", 250), ("whole", 1000)):
         out = work / f"growth_{share}"
-        runs[share] = sweep(config, out, "--yes", "--no-explorer", "--sweep",
-                            f"height={{start: 0.03, stop: 0.08, num: {heights}}}")
+        runs[share] = sweep(
+            config,
+            out,
+            "--yes",
+            "--no-explorer",
+            "--sweep",
+            f"height={{start: 0.03, stop: 0.08, num: {heights}}}",
+        )
         runs[share]["points"] = int(_dataset(out)["lift"].size)
     added = runs["whole"]["points"] - runs["quarter"]["points"]
-    runs["rss_bytes_per_added_point"] = (runs["whole"]["peak_rss_mb"] - runs["quarter"]["peak_rss_mb"]) * 2**20 / added
+    runs["rss_bytes_per_added_point"] = (
+        (runs["whole"]["peak_rss_mb"] - runs["quarter"]["peak_rss_mb"]) * 2**20 / added
+    )
     return runs
 
 
 def _lift_difference(a: xr.Dataset, b: xr.Dataset) -> float:
-    return float(np.nanmax(np.abs(a["lift"].values - b["lift"].values)) / np.nanmax(np.abs(b["lift"].values)))
+    return float(
+        np.nanmax(np.abs(a["lift"].values - b["lift"].values)) / np.nanmax(np.abs(b["lift"].values))
+    )
 
 
 def sharded(config: str, work: Path, devices: int) -> dict:
@@ -78,11 +104,20 @@ def sharded(config: str, work: Path, devices: int) -> dict:
     runs = {}
     for n in (1, devices):
         out = work / f"devices{n}"
-        runs[n] = sweep(config, out, env={"XLA_FLAGS": f"--xla_force_host_platform_device_count={n}"})
+        runs[n] = sweep(
+            config, out, env={"XLA_FLAGS": f"--xla_force_host_platform_device_count={n}"}
+        )
         ds = _dataset(out)
-        runs[n].update(env_steps_per_s=float(ds.attrs["env_steps_per_s"]), compile_s=float(ds.attrs["compile_s"]))
-    return {"runs": runs, "lift_rel_difference": _lift_difference(_dataset(work / f"devices{devices}"),
-                                                                  _dataset(work / "devices1"))}
+        runs[n].update(
+            env_steps_per_s=float(ds.attrs["env_steps_per_s"]),
+            compile_s=float(ds.attrs["compile_s"]),
+        )
+    return {
+        "runs": runs,
+        "lift_rel_difference": _lift_difference(
+            _dataset(work / f"devices{devices}"), _dataset(work / "devices1")
+        ),
+    }
 
 
 def processes(config: str, work: Path) -> dict:
@@ -93,27 +128,58 @@ def processes(config: str, work: Path) -> dict:
         port = s.getsockname()[1]
     out = work / "proc2"
     t = time.perf_counter()
-    children = [subprocess.Popen([sys.executable, "-m", "wr_jax.sweep", config, "--out", str(out), "--quiet",
-                                  "--coordinator", f"localhost:{port}", "--num-processes", "2", "--process-id", str(i)],
-                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE) for i in (0, 1)]
+    children = [
+        subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "wr_jax.sweep",
+                config,
+                "--out",
+                str(out),
+                "--quiet",
+                "--coordinator",
+                f"localhost:{port}",
+                "--num-processes",
+                "2",
+                "--process-id",
+                str(i),
+            ],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+        )
+        for i in (0, 1)
+    ]
     for c in children:
         _, err = c.communicate()
         if c.returncode != 0:
             raise RuntimeError(err.decode()[-3000:])
     two = {"wall_s": time.perf_counter() - t}
     a, b = _dataset(out), _dataset(work / "proc1")
-    same = all(np.array_equal(a[k].values, b[k].values, equal_nan=a[k].dtype.kind == "f") for k in b.data_vars)
+    same = all(
+        np.array_equal(a[k].values, b[k].values, equal_nan=a[k].dtype.kind == "f")
+        for k in b.data_vars
+    )
     return {"one": one, "two": two, "bit_identical": same}
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="benchmarks.scale", description=__doc__)
     ap.add_argument("--million", default="configs/million.yaml", help="the 1e6-point config")
-    ap.add_argument("--skip-million", action="store_true", help="only the device and process comparisons")
-    ap.add_argument("--config", default="configs/lift.yaml", help="sweep for the device and process comparisons")
-    ap.add_argument("--devices", type=int, default=2, help="forced host devices to compare with one")
-    ap.add_argument("--growth", action="store_true",
-                    help="only the memory growth: the 1e6-point config at 2.5e5 and 1e6 points (~7 min)")
+    ap.add_argument(
+        "--skip-million", action="store_true", help="only the device and process comparisons"
+    )
+    ap.add_argument(
+        "--config", default="configs/lift.yaml", help="sweep for the device and process comparisons"
+    )
+    ap.add_argument(
+        "--devices", type=int, default=2, help="forced host devices to compare with one"
+    )
+    ap.add_argument(
+        "--growth",
+        action="store_true",
+        help="only the memory growth: the 1e6-point config at 2.5e5 and 1e6 points (~7 min)",
+    )
     ap.add_argument("--out", help="JSON file (default benchmarks/results/scale-<time>.json)")
     args = ap.parse_args(argv)
     res: dict = {"config": args.config}

@@ -74,7 +74,7 @@ def test_sweep_adds_derivatives_with_units(swept):
 
 def test_derivatives_equal_central_differences(swept, differences):
     cfg, ds = swept
-    for stat in derivatives.STATISTICS["fixed"]:
+    for stat in derivatives.statistics("fixed"):
         for j, name in enumerate(KEYS):
             key = config.design_key(name)
             ad = ds[derivatives.name_of(stat, key)].values

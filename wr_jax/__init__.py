@@ -13,17 +13,17 @@ if sys.platform.startswith("linux") and "mujoco" not in sys.modules:
     # display (Mesa on a CPU, the driver on a GPU).  A user's own MUJOCO_GL wins.
     os.environ.setdefault("MUJOCO_GL", "egl")
 
-# One JAX device per CPU core, set before JAX starts its CPU backend (wr_jax.cpu_devices).
-import_module(".cpu_devices", __name__).apply()
+# One JAX device per CPU core, set before JAX starts its CPU backend (wr_jax.engine.devices).
+import_module(".engine.devices", __name__).apply()
 
 _PUBLIC = {
     "Config": ("config", "Config"),
     "ConfigError": ("config", "ConfigError"),
     "load_config": ("config", "load"),
-    "grid_search": ("search", "grid_search"),
-    "foot_wrench": ("water", "foot_wrench"),
-    "foot_wrench_numpy": ("water", "foot_wrench_numpy"),
-    "render": ("film", "render"),
+    "grid_search": ("studies.search", "grid_search"),
+    "foot_wrench": ("physics.water", "foot_wrench"),
+    "foot_wrench_numpy": ("physics.water", "foot_wrench_numpy"),
+    "render": ("output.film", "render"),
 }
 __all__ = list(_PUBLIC)
 

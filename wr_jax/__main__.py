@@ -1,5 +1,5 @@
 """``python -m wr_jax ...``: the ``wr-jax`` command line (wr_jax.cli)."""
 
-from .cli import main
+from wr_jax.cli import main
 
 raise SystemExit(main())

@@ -34,11 +34,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import control, tree
-from ._mjx import mjx
-from .model import Layout
-from .params import RunParams, Static
-from .signals import Kinematics, StepOut, initial_state, signals
+from wr_jax.backends import tree
+from wr_jax.backends._mjx import mjx
+from wr_jax.physics import control
+from wr_jax.physics.model import Layout
+from wr_jax.physics.params import RunParams, Static
+from wr_jax.physics.signals import Kinematics, StepOut, initial_state, signals
 
 
 class State(NamedTuple):
@@ -56,7 +57,9 @@ def free_dofs(layout: Layout) -> tuple[int, ...]:
 
 def coordinate_index(layout: Layout) -> np.ndarray:
     """The dof of each coordinate: the two shafts' crank dofs, then the free dofs."""
-    return np.concatenate([np.asarray(layout.crank_dof), np.asarray(free_dofs(layout), int)]).astype(np.int32)
+    return np.concatenate(
+        [np.asarray(layout.crank_dof), np.asarray(free_dofs(layout), int)]
+    ).astype(np.int32)
 
 
 def joint_q(r, layout: Layout, links):
@@ -70,10 +73,13 @@ def joint_q(r, layout: Layout, links):
 
 def _motion(state: State, layout: Layout, links):
     """(q, q̇ = G ṙ, q̈₀ = Ġ ṙ): q and q̇, and their rates along ṙ, in one nested forward pass."""
+
     def q_of(r):
         return joint_q(r, layout, links)
 
-    (q, qd), (_, qdd0) = jax.jvp(lambda r: jax.jvp(q_of, (r,), (state.qvel,)), (state.qpos,), (state.qvel,))
+    (q, qd), (_, qdd0) = jax.jvp(
+        lambda r: jax.jvp(q_of, (r,), (state.qvel,)), (state.qpos,), (state.qvel,)
+    )
     return q, qd, qdd0
 
 
@@ -103,9 +109,14 @@ def project(kin: Kinematics, g, state: State) -> Kinematics:
         tail = dict(tail_jacp=g.T @ kin.tail_jacp, tail_jacr=g.T @ kin.tail_jacr)
     if kin.torso_rot is not None:
         tail.update(torso_jacp=g.T @ kin.torso_jacp, torso_jacr=g.T @ kin.torso_jacr)
-    return kin._replace(pad_jacp=jnp.einsum("kvi,vr->kri", kin.pad_jacp, g),
-                        pad_jacr=jnp.einsum("kvi,vr->kri", kin.pad_jacr, g), qvel=state.qvel,
-                        shaft=state.qpos[:2], shaft_vel=state.qvel[:2], **tail)
+    return kin._replace(
+        pad_jacp=jnp.einsum("kvi,vr->kri", kin.pad_jacp, g),
+        pad_jacr=jnp.einsum("kvi,vr->kri", kin.pad_jacr, g),
+        qvel=state.qvel,
+        shaft=state.qpos[:2],
+        shaft_vel=state.qvel[:2],
+        **tail,
+    )
 
 
 def dynamics(m: mjx.Model, state: State, layout: Layout, links) -> Dynamics:
@@ -133,11 +144,15 @@ def shaft_basis(state: State):
     return jnp.eye(nr, 2, dtype=state.qpos.dtype), jnp.zeros(nr, state.qpos.dtype)
 
 
-def step(m: mjx.Model, state: State, t, params: RunParams, static: Static, cavity=None) -> tuple[State, StepOut]:
+def step(
+    m: mjx.Model, state: State, t, params: RunParams, static: Static, cavity=None
+) -> tuple[State, StepOut]:
     """Advance one time step from ``t`` with fresh water forces and motor torques (as ``rollout.step``)."""
     dyn = dynamics(m, state, static.layout, params.link_lengths)
     basis = shaft_basis(state)
-    tau, q_water, out = signals(dyn.kinematics, dyn.mass, dyn.bias, basis, t, params, static, cavity)
+    tau, q_water, out = signals(
+        dyn.kinematics, dyn.mass, dyn.bias, basis, t, params, static, cavity
+    )
     dt = m.opt.timestep
     force = q_water + basis[0] @ tau + dyn.passive - dyn.bias
     qacc = jnp.linalg.solve(dyn.mass + dt * dyn.damping, force)

@@ -33,12 +33,12 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from . import _mjx
-from ._mjx import mjx
-from .config import ConfigError
-from .model import Layout
-from .params import RunParams, Static
-from .signals import initial_state
+from wr_jax.backends import _mjx
+from wr_jax.backends._mjx import mjx
+from wr_jax.config import ConfigError
+from wr_jax.physics.model import Layout
+from wr_jax.physics.params import RunParams, Static
+from wr_jax.physics.signals import initial_state
 
 # Constraint rows one world may hold: 3 per loop closure (``connect``), and no contacts (the robot
 # meets only the water, whose forces are ours).  Spare rows cost memory in every state.
@@ -54,13 +54,17 @@ _TEMPLATES: dict[Layout, mjx.Data] = {}
 def missing() -> str | None:
     """Why the Warp backend cannot run here (None: it can)."""
     if importlib.util.find_spec("warp") is None:
-        return ("backend: 'warp' needs warp-lang, which is not installed: pip install 'wr_jax[warp]', "
-                "or choose backend exact, mjx-soft or native")
+        return (
+            "backend: 'warp' needs warp-lang, which is not installed: pip install 'wr_jax[warp]', "
+            "or choose backend exact, mjx-soft or native"
+        )
     with contextlib.redirect_stdout(io.StringIO()):
         from mujoco.mjx import warp as mjxw
     if not mjxw.WARP_INSTALLED:
-        return ("backend: 'warp': warp-lang is installed but MuJoCo Warp does not import with it (python -c "
-                "'import mujoco.mjx.warp' says why); choose backend exact, mjx-soft or native")
+        return (
+            "backend: 'warp': warp-lang is installed but MuJoCo Warp does not import with it (python -c "
+            "'import mujoco.mjx.warp' says why); choose backend exact, mjx-soft or native"
+        )
     return None
 
 
@@ -78,7 +82,9 @@ def put_model(mj: mujoco.MjModel, layout: Layout, device=None) -> mjx.Model:
     with contextlib.redirect_stdout(io.StringIO()):
         m = mjx.put_model(mj, impl="warp", device=device)
         if layout not in _TEMPLATES:
-            _TEMPLATES[layout] = mjx.make_data(mj, impl="warp", naconmax=NACONMAX, njmax=njmax, device=device)
+            _TEMPLATES[layout] = mjx.make_data(
+                mj, impl="warp", naconmax=NACONMAX, njmax=njmax, device=device
+            )
     # MJWarp prints a warning from inside the step when the solver stops at its iteration limit;
     # the soft loops' solve is set to a fixed count on purpose (``sim.iterations``).
     return m.tree_replace({"opt._impl.warn_overflow": 0})

@@ -25,13 +25,24 @@ import mujoco
 import numpy as np
 from mujoco import batch as mj_batch
 
-from . import experiments
-from .params import RunParams, Static
-from .rollout import forces, loop_anchors
-from .signals import initial_state
-from .water import cavity_init
+from wr_jax import experiments
+from wr_jax.backends.rollout import forces, loop_anchors
+from wr_jax.physics.params import RunParams, Static
+from wr_jax.physics.signals import initial_state
+from wr_jax.physics.water import cavity_init
 
-FIELDS = ("site_xpos", "site_xmat", "cdof", "subtree_com", "xpos", "xmat", "xipos", "qpos", "qvel", "qfrc_bias")
+FIELDS = (
+    "site_xpos",
+    "site_xmat",
+    "cdof",
+    "subtree_com",
+    "xpos",
+    "xmat",
+    "xipos",
+    "qpos",
+    "qvel",
+    "qfrc_bias",
+)
 
 
 class State(NamedTuple):
@@ -56,11 +67,26 @@ def _dense_index(mj: mujoco.MjModel):
 
 
 @partial(jax.jit, static_argnames=("static", "nv"))
-def _step(state: State, m_vals, rows, cols, acc, cavity, t, dt, params: RunParams, failed, anchors, static: Static,
-          nv: int):
+def _step(
+    state: State,
+    m_vals,
+    rows,
+    cols,
+    acc,
+    cavity,
+    t,
+    dt,
+    params: RunParams,
+    failed,
+    anchors,
+    static: Static,
+    nv: int,
+):
     exp = experiments.get(static.experiment)
     lower = jnp.zeros((m_vals.shape[0], nv, nv), m_vals.dtype).at[:, rows, cols].set(m_vals)
-    mass = lower + jnp.swapaxes(lower, 1, 2) - jnp.eye(nv, dtype=m_vals.dtype) * lower  # symmetric fill
+    mass = (
+        lower + jnp.swapaxes(lower, 1, 2) - jnp.eye(nv, dtype=m_vals.dtype) * lower
+    )  # symmetric fill
 
     def one(s, m, a, c, p, bad, anc):
         tau, q_water, out = forces(s, m, t, p, static, anc, c)
@@ -70,7 +96,9 @@ def _step(state: State, m_vals, rows, cols, acc, cavity, t, dt, params: RunParam
         a = jax.tree.map(lambda old, nw: jnp.where(frozen, old, nw), a, new)
         return tau, q_water, a, out.cavity, frozen
 
-    tau, q_water, acc, cavity, frozen = jax.vmap(one)(state, mass, acc, cavity, params, failed, anchors)
+    tau, q_water, acc, cavity, frozen = jax.vmap(one)(
+        state, mass, acc, cavity, params, failed, anchors
+    )
     return tau, q_water, acc, cavity, frozen.all()
 
 
@@ -79,8 +107,14 @@ def _initial(params: RunParams, static: Static):
     return jax.vmap(lambda p: initial_state(p, static, p.frequency.dtype))(params)
 
 
-def run_chunk(models: list[mujoco.MjModel], params: RunParams, static: Static, n_steps: int, dtype=jnp.float32,
-              nthread: int | None = None) -> dict[str, np.ndarray]:
+def run_chunk(
+    models: list[mujoco.MjModel],
+    params: RunParams,
+    static: Static,
+    n_steps: int,
+    dtype=jnp.float32,
+    nthread: int | None = None,
+) -> dict[str, np.ndarray]:
     """Simulate one chunk natively: ``models[i]`` with ``params`` row i; the experiment's statistics.
 
     C MuJoCo integrates in float64; the per-step JAX part (wrench, torques, statistics) runs in
@@ -90,7 +124,9 @@ def run_chunk(models: list[mujoco.MjModel], params: RunParams, static: Static, n
     exp = experiments.get(static.experiment)
     n = len(models)
     mj = models[0]
-    b = mj_batch.Batch(mj, n, nthread=nthread if nthread is not None else os.cpu_count() or 1, persistent=True)
+    b = mj_batch.Batch(
+        mj, n, nthread=nthread if nthread is not None else os.cpu_count() or 1, persistent=True
+    )
     if any(m is not mj for m in models):
         b.set_models(list(models))
     fields = {f: b.bind(f) for f in FIELDS}
@@ -101,7 +137,9 @@ def run_chunk(models: list[mujoco.MjModel], params: RunParams, static: Static, n
     fields["qvel"][:] = np.asarray(v0)
     b.forward(stage=mujoco.mjtStage.mjSTAGE_VEL)
     rows, cols = (jnp.asarray(x) for x in _dense_index(mj))
-    anchors = jnp.stack([loop_anchors(jnp.asarray(m.eq_data, dtype), static.layout) for m in models])
+    anchors = jnp.stack(
+        [loop_anchors(jnp.asarray(m.eq_data, dtype), static.layout) for m in models]
+    )
     acc = jax.vmap(lambda _: exp.init(dtype))(jnp.arange(n))
     cavity = jax.vmap(lambda _: cavity_init(len(static.layout.pad_site), dtype))(jnp.arange(n))
     failed = np.zeros(n, bool)
@@ -109,11 +147,29 @@ def run_chunk(models: list[mujoco.MjModel], params: RunParams, static: Static, n
     dt = float(mj.opt.timestep)
     steps = 0
     for k in range(n_steps):
-        state = State(**{f: np.asarray(fields[f], dtype).reshape(n, -1, 3, 3) if f.endswith("xmat")
-                         else np.asarray(fields[f], dtype) for f in FIELDS})
-        tau, q_water, acc, cavity, all_done = _step(state, np.asarray(m_csr, dtype), rows, cols, acc, cavity,
-                                                    np_dtype(k * dt),
-                                            np_dtype(dt), params, failed, anchors, static, mj.nv)
+        state = State(
+            **{
+                f: np.asarray(fields[f], dtype).reshape(n, -1, 3, 3)
+                if f.endswith("xmat")
+                else np.asarray(fields[f], dtype)
+                for f in FIELDS
+            }
+        )
+        tau, q_water, acc, cavity, all_done = _step(
+            state,
+            np.asarray(m_csr, dtype),
+            rows,
+            cols,
+            acc,
+            cavity,
+            np_dtype(k * dt),
+            np_dtype(dt),
+            params,
+            failed,
+            anchors,
+            static,
+            mj.nv,
+        )
         if bool(all_done):
             break
         steps = k + 1

@@ -24,12 +24,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .config import Config, ConfigError
-from .experiments import common
-from .experiments import vertical as settle
-from .kinematics import LinkLengths, leg_pose, pad_axes_torso, to_torso
-from .model import leg_phases, links_of
-from .water import foot_wrench, hull_wrench
+from wr_jax.config import Config, ConfigError
+from wr_jax.experiments import common
+from wr_jax.experiments import vertical as settle
+from wr_jax.physics.kinematics import LinkLengths, leg_pose, pad_axes_torso, to_torso
+from wr_jax.physics.model import leg_phases, links_of
+from wr_jax.physics.water import foot_wrench, hull_wrench
 
 
 def _pad_state(phi, links: LinkLengths, x_o: float, h_com: float, mount: float = 0.0):
@@ -51,9 +51,20 @@ def leg_force(phi, omega, height, body_velocity, ratio, cfg_tuple, n_strips):
     vel = dcentre * omega + jnp.array([0.0, 0.0, 1.0]) * body_velocity
     # A hinge about +y increases the (u, z) angle, so the pad's angular velocity is +y dtheta3/dt.
     ang = jnp.array([0.0, 1.0, 0.0]) * dtheta3 * omega
-    f, _ = foot_wrench(pos, rot, vel, ang, radius=radius, drag_coefficient=cd, density=rho, gravity=g,
-                       pullout_radius_ratio=ratio, n_strips=n_strips, hydrostatic_stroke=stroke,
-                       compliant_band=band)
+    f, _ = foot_wrench(
+        pos,
+        rot,
+        vel,
+        ang,
+        radius=radius,
+        drag_coefficient=cd,
+        density=rho,
+        gravity=g,
+        pullout_radius_ratio=ratio,
+        n_strips=n_strips,
+        hydrostatic_stroke=stroke,
+        compliant_band=band,
+    )
     return f
 
 
@@ -61,18 +72,40 @@ def _cfg_tuple(cfg: Config):
     r, w = cfg.robot, cfg.water
     if r.pairs_unlike:  # one leg's series stands for all four: the pairs must be alike
         raise ConfigError(r.pairs_unlike)
-    return (links_of(cfg), r.links.l7 - r.l_com, r.h_com, w.radius, w.drag_coefficient, w.density, w.gravity,
-            float(w.hydrostatic == "stroke"), float(w.compliant_shape == "band"), float(np.radians(r.pad_angle)))
+    return (
+        links_of(cfg),
+        r.links.l7 - r.l_com,
+        r.h_com,
+        w.radius,
+        w.drag_coefficient,
+        w.density,
+        w.gravity,
+        float(w.hydrostatic == "stroke"),
+        float(w.compliant_shape == "band"),
+        float(np.radians(r.pad_angle)),
+    )
 
 
-def _wrench_at(centre, rot, dcentre, dtheta3, omega, height, body_velocity, ratio, cfg_tuple, n_strips):
+def _wrench_at(
+    centre, rot, dcentre, dtheta3, omega, height, body_velocity, ratio, cfg_tuple, n_strips
+):
     """Water force (3,) on a pad with precomputed kinematics (per unit crank speed)."""
     _, _, _, radius, cd, rho, g, stroke, band, _ = cfg_tuple
     up = jnp.array([0.0, 0.0, 1.0])
-    f, _ = foot_wrench(centre + up * height, rot, dcentre * omega + up * body_velocity,
-                       jnp.array([0.0, 1.0, 0.0]) * dtheta3 * omega, radius=radius, drag_coefficient=cd, density=rho,
-                       gravity=g, pullout_radius_ratio=ratio, n_strips=n_strips, hydrostatic_stroke=stroke,
-                       compliant_band=band)
+    f, _ = foot_wrench(
+        centre + up * height,
+        rot,
+        dcentre * omega + up * body_velocity,
+        jnp.array([0.0, 1.0, 0.0]) * dtheta3 * omega,
+        radius=radius,
+        drag_coefficient=cd,
+        density=rho,
+        gravity=g,
+        pullout_radius_ratio=ratio,
+        n_strips=n_strips,
+        hydrostatic_stroke=stroke,
+        compliant_band=band,
+    )
     return f
 
 
@@ -127,8 +160,9 @@ def _fixed_shared(scale, pair, height, ratio, direction, cfg_key, shifts, n_samp
     return lift, thrust, series.max(axis=1), series.min(axis=1)
 
 
-def fixed_base(cfg: Config, frequency, height, footpad, n_samples: int = 128,
-               shared: bool | None = None) -> dict[str, np.ndarray]:
+def fixed_base(
+    cfg: Config, frequency, height, footpad, n_samples: int = 128, shared: bool | None = None
+) -> dict[str, np.ndarray]:
     """Cycle-mean lift and thrust (N) and lift extrema of the four legs, vectorised over points.
 
     ``shared`` (default: when the points hold at most half as many distinct (height, footpad)
@@ -136,28 +170,50 @@ def fixed_base(cfg: Config, frequency, height, footpad, n_samples: int = 128,
     (``_fixed_shared``); otherwise every point computes its own (``_fixed``).  Both give the same
     numbers up to float32 rounding (tests/test_report.py).
     """
-    frequency, height, footpad = np.broadcast_arrays(np.asarray(frequency, float), np.asarray(height, float),
-                                                     np.asarray(footpad))
+    frequency, height, footpad = np.broadcast_arrays(
+        np.asarray(frequency, float), np.asarray(height, float), np.asarray(footpad)
+    )
     ratio = cfg.water.pullout_ratio(footpad)
     # Leg phases as whole sample shifts (exact for pace and trot with an even n_samples).
-    shifts = tuple(int(s) for s in np.round(leg_phases(cfg.gait) / (2 * np.pi) * n_samples).astype(int) % n_samples)
-    pairs, pair = np.unique(np.stack([height.ravel(), ratio.ravel()], axis=-1), axis=0, return_inverse=True)
+    shifts = tuple(
+        int(s)
+        for s in np.round(leg_phases(cfg.gait) / (2 * np.pi) * n_samples).astype(int) % n_samples
+    )
+    pairs, pair = np.unique(
+        np.stack([height.ravel(), ratio.ravel()], axis=-1), axis=0, return_inverse=True
+    )
     if shared is None:
         shared = 2 * len(pairs) <= frequency.size
     if shared:
         scale = (frequency.ravel() / F_REF) ** 2
         lift, thrust, lmax, lmin = _fixed_shared(
-            jnp.asarray(scale, jnp.float32), jnp.asarray(pair.reshape(-1)), jnp.asarray(pairs[:, 0], jnp.float32),
-            jnp.asarray(pairs[:, 1], jnp.float32), float(cfg.gait.crank_direction), _cfg_tuple(cfg), shifts,
-            n_samples, cfg.water.n_strips)
+            jnp.asarray(scale, jnp.float32),
+            jnp.asarray(pair.reshape(-1)),
+            jnp.asarray(pairs[:, 0], jnp.float32),
+            jnp.asarray(pairs[:, 1], jnp.float32),
+            float(cfg.gait.crank_direction),
+            _cfg_tuple(cfg),
+            shifts,
+            n_samples,
+            cfg.water.n_strips,
+        )
     else:
-        lift, thrust, lmax, lmin = _fixed(jnp.asarray(frequency.ravel(), jnp.float32), jnp.asarray(height.ravel()),
-                                          jnp.asarray(ratio.ravel()), float(cfg.gait.crank_direction),
-                                          _cfg_tuple(cfg), shifts, n_samples, cfg.water.n_strips,
-                                          min(1024, frequency.size))
+        lift, thrust, lmax, lmin = _fixed(
+            jnp.asarray(frequency.ravel(), jnp.float32),
+            jnp.asarray(height.ravel()),
+            jnp.asarray(ratio.ravel()),
+            float(cfg.gait.crank_direction),
+            _cfg_tuple(cfg),
+            shifts,
+            n_samples,
+            cfg.water.n_strips,
+            min(1024, frequency.size),
+        )
     shape = frequency.shape
-    return {k: np.asarray(v).reshape(shape) for k, v in
-            (("lift", lift), ("thrust", thrust), ("lift_max", lmax), ("lift_min", lmin))}
+    return {
+        k: np.asarray(v).reshape(shape)
+        for k, v in (("lift", lift), ("thrust", thrust), ("lift_max", lmax), ("lift_min", lmin))
+    }
 
 
 def _hull(cfg: Config):
@@ -167,8 +223,21 @@ def _hull(cfg: Config):
 
 
 @partial(jax.jit, static_argnames=("n_steps", "n_strips", "cfg_key", "detector", "hull"))
-def _vertical(frequency, height0, velocity0, ratio, phases, direction, mass, dt, detector, cfg_key, n_steps,
-              n_strips, hull):
+def _vertical(
+    frequency,
+    height0,
+    velocity0,
+    ratio,
+    phases,
+    direction,
+    mass,
+    dt,
+    detector,
+    cfg_key,
+    n_steps,
+    n_strips,
+    hull,
+):
     cfg_tuple = cfg_key
     rho, g = cfg_tuple[5], cfg_tuple[6]
     tol, n_stable, reach = detector
@@ -181,16 +250,40 @@ def _vertical(frequency, height0, velocity0, ratio, phases, direction, mass, dt,
             h, v, acc = carry
             t = k * dt
             angles = phases + omega * t
-            fz = jax.vmap(lambda a: leg_force(a, omega, h, v, q, cfg_tuple, n_strips))(angles)[:, 2].sum()
-            w = hull_wrench(jnp.stack([0.0, 0.0, h]), jnp.eye(3), jnp.stack([0.0, 0.0, v]), jnp.zeros(3),
-                            length=length, width=width, depth=depth, height=box, drag_coefficient=cd,
-                            density=rho, gravity=g, cells=cells)
-            acc = settle.observe(acc, h, t, f, tol, n_stable, reach, common.afloat(w.volume, rho, mass),
-                                 w.clearance < 0.0)
+            fz = jax.vmap(lambda a: leg_force(a, omega, h, v, q, cfg_tuple, n_strips))(angles)[
+                :, 2
+            ].sum()
+            w = hull_wrench(
+                jnp.stack([0.0, 0.0, h]),
+                jnp.eye(3),
+                jnp.stack([0.0, 0.0, v]),
+                jnp.zeros(3),
+                length=length,
+                width=width,
+                depth=depth,
+                height=box,
+                drag_coefficient=cd,
+                density=rho,
+                gravity=g,
+                cells=cells,
+            )
+            acc = settle.observe(
+                acc,
+                h,
+                t,
+                f,
+                tol,
+                n_stable,
+                reach,
+                common.afloat(w.volume, rho, mass),
+                w.clearance < 0.0,
+            )
             v = v + dt * ((fz + w.force[2]) / mass - g)
             return (h + dt * v, v, acc), None
 
-        (_, _, acc), _ = jax.lax.scan(body, (h0, v0, settle.init(jnp.float32)), jnp.arange(n_steps, dtype=jnp.float32))
+        (_, _, acc), _ = jax.lax.scan(
+            body, (h0, v0, settle.init(jnp.float32)), jnp.arange(n_steps, dtype=jnp.float32)
+        )
         return settle.classify(acc), jnp.where(acc.settled, acc.last_mean, jnp.nan)
 
     return jax.vmap(one)(frequency, height0, velocity0, ratio)
@@ -198,35 +291,51 @@ def _vertical(frequency, height0, velocity0, ratio, phases, direction, mass, dt,
 
 def vertical(cfg: Config, frequency, height, footpad, velocity=0.0) -> dict[str, np.ndarray]:
     """1-D body on a vertical slide: outcome and steady height (m) per point (no early stop)."""
-    from .model import reach
+    from wr_jax.physics.model import reach
 
     frequency, height, velocity, footpad = np.broadcast_arrays(
-        *(np.asarray(x, float) for x in (frequency, height, velocity)), np.asarray(footpad))
+        *(np.asarray(x, float) for x in (frequency, height, velocity)), np.asarray(footpad)
+    )
     ratio = cfg.water.pullout_ratio(footpad)
     v = cfg.vertical
     n_steps = int(np.ceil(v.max_time / cfg.sim.timestep))
     outcome, steady = _vertical(
-        jnp.asarray(frequency.ravel(), jnp.float32), jnp.asarray(height.ravel(), jnp.float32),
-        jnp.asarray(velocity.ravel(), jnp.float32), jnp.asarray(ratio.ravel(), jnp.float32),
-        jnp.asarray(leg_phases(cfg.gait), jnp.float32), float(cfg.gait.crank_direction),
-        float(cfg.robot.mass + cfg.robot.tail.mass), float(cfg.sim.timestep),
-        (v.settle_tolerance, v.settle_cycles, reach(cfg)), _cfg_tuple(cfg), n_steps, cfg.water.n_strips, _hull(cfg))
-    return {"outcome": np.asarray(outcome).reshape(frequency.shape),
-            "steady_height": np.asarray(steady).reshape(frequency.shape)}
+        jnp.asarray(frequency.ravel(), jnp.float32),
+        jnp.asarray(height.ravel(), jnp.float32),
+        jnp.asarray(velocity.ravel(), jnp.float32),
+        jnp.asarray(ratio.ravel(), jnp.float32),
+        jnp.asarray(leg_phases(cfg.gait), jnp.float32),
+        float(cfg.gait.crank_direction),
+        float(cfg.robot.mass + cfg.robot.tail.mass),
+        float(cfg.sim.timestep),
+        (v.settle_tolerance, v.settle_cycles, reach(cfg)),
+        _cfg_tuple(cfg),
+        n_steps,
+        cfg.water.n_strips,
+        _hull(cfg),
+    )
+    return {
+        "outcome": np.asarray(outcome).reshape(frequency.shape),
+        "steady_height": np.asarray(steady).reshape(frequency.shape),
+    }
 
 
 def run_grid(cfg: Config, design) -> dict[str, np.ndarray]:
     """Flat per-point results (design order) of ``model: reduced`` over the run axes of the sweep."""
-    from .grid import as_design
+    from wr_jax.config.grid import as_design
 
     design = as_design(design)
     ax, idx = design.axes, design.index
     allowed = {"run.frequency", "run.height", "run.footpad", "run.velocity"}
     other = [a.name for a in ax if a.key not in allowed]
     if other:
-        raise ConfigError(f"model: reduced sweeps only frequency, height, footpad, velocity (got {other})")
+        raise ConfigError(
+            f"model: reduced sweeps only frequency, height, footpad, velocity (got {other})"
+        )
     if cfg.experiment not in ("fixed", "vertical"):
-        raise ConfigError(f"model: reduced has no experiment {cfg.experiment!r} (allowed: fixed, vertical)")
+        raise ConfigError(
+            f"model: reduced has no experiment {cfg.experiment!r} (allowed: fixed, vertical)"
+        )
     cols = {a.key: np.asarray(a.values, dtype=object)[idx[:, i]] for i, a in enumerate(ax)}
 
     def col(key, default):

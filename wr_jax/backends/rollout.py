@@ -1,7 +1,7 @@
 """One simulation of the robot on water: the soft-loop MJX step, and the loop (with its statistics) of either engine.
 
 Written for one robot; the batch program vmaps the step inside the loop.  The loop runs the exact
-engine's step (``wr_jax.exact``: MJX's tree projected onto the closed-form loops, the default)
+engine's step (``wr_jax.backends.exact``: MJX's tree projected onto the closed-form loops, the default)
 or MJX's whole step with the loops held by soft equality constraints (``backend: mjx-soft``,
 below), as ``Static.backend`` says.  The step uses fresh kinematics:
 the water wrench and the motor torques of step k are computed from the state at t_k and
@@ -19,12 +19,14 @@ import functools
 import jax
 import jax.numpy as jnp
 
-from . import control, exact, experiments, mjwarp, tree
-from ._mjx import jac_dot, mjx
-from .model import Layout
-from .params import RunParams, Static
-from .signals import StepOut, initial_state, signals
-from .water import cavity_init
+from wr_jax import experiments
+from wr_jax.backends import exact, mjwarp, tree
+from wr_jax.backends._mjx import jac_dot, mjx
+from wr_jax.physics import control
+from wr_jax.physics.model import Layout
+from wr_jax.physics.params import RunParams, Static
+from wr_jax.physics.signals import StepOut, initial_state, signals
+from wr_jax.physics.water import cavity_init
 
 
 def initial_data(m: mjx.Model, params: RunParams, static: Static) -> mjx.Data:
@@ -72,8 +74,9 @@ def _close_loops_exactly(m: mjx.Model, d: mjx.Data, layout: Layout) -> mjx.Data:
     return d.tree_replace({"_impl.efc_aref": aref})
 
 
-def forces(d, mass_matrix, t, params: RunParams, static: Static, anchors,
-           cavity=None) -> tuple[jax.Array, jax.Array, StepOut]:
+def forces(
+    d, mass_matrix, t, params: RunParams, static: Static, anchors, cavity=None
+) -> tuple[jax.Array, jax.Array, StepOut]:
     """Motor torques, generalized water force and the step's signals from MuJoCo's current state.
 
     ``anchors`` are the loops' closure points (:func:`loop_anchors`).
@@ -106,8 +109,9 @@ def _dynamics(m: mjx.Model, d: mjx.Data, integrator: str) -> mjx.Data:
     return {"euler": mjx.euler, "implicitfast": mjx.implicit}[integrator](m, d)
 
 
-def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static,
-         cavity=None) -> tuple[mjx.Data, StepOut]:
+def step(
+    m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static, cavity=None
+) -> tuple[mjx.Data, StepOut]:
     """Advance one time step from time ``t`` (s) with fresh water forces and motor torques.
 
     ``t`` is passed as step index x dt rather than read from ``d.time``, whose float32
@@ -119,20 +123,30 @@ def step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static,
     if static.exact_loops:
         d = _closed_loops(m, d, layout=layout)
 
-    tau, q_water, out = forces(d, _mass_matrix(m, d), t, params, static, loop_anchors(m.eq_data, layout), cavity)
+    tau, q_water, out = forces(
+        d, _mass_matrix(m, d), t, params, static, loop_anchors(m.eq_data, layout), cavity
+    )
 
     d = d.replace(ctrl=tau.astype(d.ctrl.dtype), qfrc_applied=q_water)
     return _dynamics(m, d, integrator=static.integrator), out
 
 
-def warp_step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static,
-              cavity=None) -> tuple[mjx.Data, StepOut]:
-    """:func:`step` with MuJoCo Warp's dynamics (``backend: warp``, ``wr_jax.mjwarp``): its forward
+def warp_step(
+    m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static, cavity=None
+) -> tuple[mjx.Data, StepOut]:
+    """:func:`step` with MuJoCo Warp's dynamics (``backend: warp``, ``wr_jax.backends.mjwarp``): its forward
     pass for the kinematics, M and bias at ``t``, our forces, then its whole step.  ``d`` is
     one world's state without the batch-wide fields (``mjwarp.strip``)."""
     d = mjx.forward(m, mjwarp.dress(d, static.layout))
-    tau, q_water, out = forces(d, mjwarp.mass_matrix(m, d), t, params, static, loop_anchors(m.eq_data, static.layout),
-                               cavity)
+    tau, q_water, out = forces(
+        d,
+        mjwarp.mass_matrix(m, d),
+        t,
+        params,
+        static,
+        loop_anchors(m.eq_data, static.layout),
+        cavity,
+    )
     d = d.replace(ctrl=tau.astype(d.ctrl.dtype), qfrc_applied=q_water.astype(d.qfrc_applied.dtype))
     return mjwarp.strip(mjx.step(m, d)), out
 
@@ -142,6 +156,7 @@ def warp_step(m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static,
 # ``simulate`` (one run) and ``batch_advance`` (a batch, the loop outside the vmap) share them.
 # The state and the step are the backend's: the exact engine's (``exact.State``, the free
 # coordinates) or the soft-loop engine's (an ``mjx.Data``); both run on an ``mjx.Model``.
+
 
 def _backend(static: Static):
     """(initial state, step) of ``static.backend``: the exact engine's, MuJoCo Warp's or the soft-loop one's."""
@@ -156,7 +171,12 @@ def _init(m, params: RunParams, static: Static):
     d0 = _backend(static)[0](m, params, static)
     dtype = d0.qpos.dtype
     pads = len(static.layout.pad_site)
-    return d0, experiments.get(static.experiment).init(dtype), jnp.int32(0), cavity_init(pads, dtype)
+    return (
+        d0,
+        experiments.get(static.experiment).init(dtype),
+        jnp.int32(0),
+        cavity_init(pads, dtype),
+    )
 
 
 def _going(m, params: RunParams, carry, static: Static):
@@ -173,7 +193,12 @@ def _advance(m, params: RunParams, carry, static: Static):
     t = k.astype(dt.dtype) * dt
     d_next, out = advance(m, d, t, params, static, cavity)
     ok = jnp.isfinite(d_next.qpos).all() & jnp.isfinite(d_next.qvel).all()
-    return d_next, experiments.get(static.experiment).update(acc, out, t, dt, params, ok), k + 1, out.cavity
+    return (
+        d_next,
+        experiments.get(static.experiment).update(acc, out, t, dt, params, ok),
+        k + 1,
+        out.cavity,
+    )
 
 
 def _results(m, params: RunParams, carry, static: Static):
@@ -188,8 +213,11 @@ def simulate(m: mjx.Model, params: RunParams, static: Static) -> dict[str, jax.A
     (the averaging window's end, a settled or sunk body), and a run that goes non-finite stops
     at once.
     """
-    carry = jax.lax.while_loop(lambda c: _going(m, params, c, static), lambda c: _advance(m, params, c, static),
-                               _init(m, params, static))
+    carry = jax.lax.while_loop(
+        lambda c: _going(m, params, c, static),
+        lambda c: _advance(m, params, c, static),
+        _init(m, params, static),
+    )
     return _results(m, params, carry, static)
 
 
@@ -215,6 +243,7 @@ def batch_advance(m: mjx.Model, model_axes, params: RunParams, carry, until, sta
     ``static.unroll`` steps run per iteration (``sim.unroll``), each point stopping at its own step
     as before: the loop's test of whether any point goes is made every ``unroll`` steps.
     """
+
     def going(m1, p1, carry, static):
         return _going(m1, p1, carry, static) & (carry[2] < until)
 
@@ -254,7 +283,9 @@ def track(m: mjx.Model, params: RunParams, static: Static, n_frames: int, every:
 
     def frame(carry, j):
         def one(carry, i):
-            d_next, out = advance(m, carry[0], (j * every + i).astype(dt.dtype) * dt, params, static, carry[1])
+            d_next, out = advance(
+                m, carry[0], (j * every + i).astype(dt.dtype) * dt, params, static, carry[1]
+            )
             return (d_next, out.cavity), out
 
         carry_next, outs = jax.lax.scan(one, carry, jnp.arange(every))

@@ -1,8 +1,8 @@
 """MJX's dynamics of the joint tree at given joint coordinates, and what the water reads of it.
 
-Both JAX engines compute the tree with MJX: the exact one (``wr_jax.exact``) runs only the smooth
+Both JAX engines compute the tree with MJX: the exact one (``wr_jax.backends.exact``) runs only the smooth
 stages here at the closed-form loops' joint angles and projects their mass matrix and bias onto
-its free coordinates; the soft-loop one (``wr_jax.rollout``) runs MJX's whole step.  Both read
+its free coordinates; the soft-loop one (``wr_jax.backends.rollout``) runs MJX's whole step.  Both read
 the pads (positions, frames, Jacobians) the same way: :func:`kinematics`.
 """
 
@@ -11,9 +11,9 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from ._mjx import mjx
-from .model import Layout
-from .signals import Kinematics
+from wr_jax.backends._mjx import mjx
+from wr_jax.physics.model import Layout
+from wr_jax.physics.signals import Kinematics
 
 
 @jax.jit
@@ -53,14 +53,24 @@ def kinematics(d: mjx.Data, layout: Layout, loop_gap) -> Kinematics:
     if layout.tail_site >= 0:
         tp = d.site_xpos[layout.tail_site][None]
         tj, tr = point_jacobians(d, tp, layout.tail_dof_mask[None])
-        tail = dict(tail_pos=tp[0], tail_rot=d.site_xmat[layout.tail_site], tail_jacp=tj[0], tail_jacr=tr[0])
+        tail = dict(
+            tail_pos=tp[0], tail_rot=d.site_xmat[layout.tail_site], tail_jacp=tj[0], tail_jacr=tr[0]
+        )
     if layout.torso_dof_mask is not None:  # a free torso: its hull meets the water
         hj, hr = point_jacobians(d, d.xpos[1][None], layout.torso_dof_mask[None])
         tail.update(torso_rot=d.xmat[1], torso_jacp=hj[0], torso_jacr=hr[0])
     return Kinematics(
-        pos, d.site_xmat[layout.pad_site], jacp, jacr, d.qvel, d.xipos[1],
-        d.qpos[layout.crank_dof], d.qvel[layout.crank_dof],
+        pos,
+        d.site_xmat[layout.pad_site],
+        jacp,
+        jacr,
+        d.qvel,
+        d.xipos[1],
+        d.qpos[layout.crank_dof],
+        d.qvel[layout.crank_dof],
         d.qpos[layout.torso_roll_dof] if layout.torso_roll_dof >= 0 else zero,
         -d.qpos[layout.torso_pitch_dof] if layout.torso_pitch_dof >= 0 else zero,
         d.qvel[layout.torso_x_dof] if layout.torso_x_dof >= 0 else zero,
-        loop_gap, **tail)
+        loop_gap,
+        **tail,
+    )

@@ -37,7 +37,9 @@ def install(prog: str):
 def handled(prog: str):
     """:func:`install` for the block, then the handler before it back (a command line called from
     Python, e.g. by a test, leaves its caller's Ctrl-C as it was)."""
-    if threading.current_thread() is not threading.main_thread():  # only the main thread handles signals
+    if (
+        threading.current_thread() is not threading.main_thread()
+    ):  # only the main thread handles signals
         yield
         return
     before = install(prog)
@@ -77,7 +79,9 @@ def call(fn, *args, **kwargs):
         except BaseException as err:  # handed to the caller, whatever it is
             box["error"] = err
 
-    worker = threading.Thread(target=work, name="wr_jax-work", daemon=True)  # daemon: exit never waits on it
+    worker = threading.Thread(
+        target=work, name="wr_jax-work", daemon=True
+    )  # daemon: exit never waits on it
     worker.start()
     while worker.is_alive():
         worker.join(0.2)

@@ -17,7 +17,16 @@ from typing import Any
 import numpy as np
 from pydantic import ValidationError
 
-from .config import AXIS_ALIASES, Config, ConfigError, Range, get, is_sweepable, resolve_axis, with_overrides
+from wr_jax.config import (
+    AXIS_ALIASES,
+    Config,
+    ConfigError,
+    Range,
+    get,
+    is_sweepable,
+    resolve_axis,
+    with_overrides,
+)
 
 
 @dataclass(frozen=True)
@@ -39,7 +48,9 @@ def _values(name: str, spec, sampled: bool = False, section: str = "sweep") -> l
                 f"{section}.{name}.{where}: {e['msg']} (got {e.get('input')!r}); a range is {{start, stop, num >= 1}}"
             ) from None
     elif not isinstance(spec, list):
-        raise ConfigError(f"{section}.{name}: {spec!r} is neither a list of values nor {{start, stop, num}}")
+        raise ConfigError(
+            f"{section}.{name}: {spec!r} is neither a list of values nor {{start, stop, num}}"
+        )
     if isinstance(spec, Range):
         for field in ("start", "stop"):
             v = getattr(spec, field)
@@ -48,12 +59,16 @@ def _values(name: str, spec, sampled: bool = False, section: str = "sweep") -> l
         if sampled:
             return spec
         if spec.num is None:
-            raise ConfigError(f"{section}.{name}.num: Field required for a full grid (sampling.method: grid); "
-                              "a range is {start, stop, num >= 1}")
+            raise ConfigError(
+                f"{section}.{name}.num: Field required for a full grid (sampling.method: grid); "
+                "a range is {start, stop, num >= 1}"
+            )
         # 12 significant digits: 0.05, not 0.049999999999999996, so ds.sel(height=0.05) works.
         return [float(f"{v:.12g}") for v in np.linspace(spec.start, spec.stop, spec.num)]
     if len(spec) == 0:
-        raise ConfigError(f"{section}.{name}: the list of values is empty (give at least one value)")
+        raise ConfigError(
+            f"{section}.{name}: the list of values is empty (give at least one value)"
+        )
     return list(spec)
 
 
@@ -62,8 +77,9 @@ def axes(cfg: Config) -> list[Axis]:
     return [a for a, _ in checked_axes(cfg, sampled=False)]
 
 
-def checked_axes(cfg: Config, sampled: bool, spec_of: dict | None = None,
-                  where: str = "sweep") -> list[tuple[Axis, Range | None]]:
+def checked_axes(
+    cfg: Config, sampled: bool, spec_of: dict | None = None, where: str = "sweep"
+) -> list[tuple[Axis, Range | None]]:
     """(axis, its range when sampled) pairs; a sampled range is checked at both ends.
 
     ``spec_of`` (default ``cfg.sweep``) maps axis names to their specs; ``where`` names that
@@ -73,10 +89,14 @@ def checked_axes(cfg: Config, sampled: bool, spec_of: dict | None = None,
     for name, spec in (cfg.sweep if spec_of is None else spec_of).items():
         key = resolve_axis(name, f"{where}.")
         if key.startswith("sampling."):
-            raise ConfigError(f"{where}.{name}: the sampling settings choose the points; they cannot be swept")
+            raise ConfigError(
+                f"{where}.{name}: the sampling settings choose the points; they cannot be swept"
+            )
         if not is_sweepable(key):
-            raise ConfigError(f"{where}.{name}: {key} chooses how the sweep runs, not what it simulates; "
-                              "it cannot be swept (run one config per value)")
+            raise ConfigError(
+                f"{where}.{name}: {key} chooses how the sweep runs, not what it simulates; "
+                "it cannot be swept (run one config per value)"
+            )
         vals = _values(name, spec, sampled, where)
         rng = vals if isinstance(vals, Range) else None
         if rng is not None:
@@ -94,7 +114,9 @@ def checked_axes(cfg: Config, sampled: bool, spec_of: dict | None = None,
         out.append((Axis(name, key, tuple(vals)), rng))
     names = [AXIS_ALIASES.get(a.name, a.name) for a, _ in out]
     if len(set(names)) != len(names):
-        raise ConfigError(f"{where}: an axis is given twice (as an alias and as its dotted key): {names}")
+        raise ConfigError(
+            f"{where}: an axis is given twice (as an alias and as its dotted key): {names}"
+        )
     return out
 
 
@@ -120,7 +142,9 @@ class Design:
     """
 
     axes: list[Axis]
-    table: np.ndarray | None = None  # (n_points, n_axes) integers; None: the full grid over ``axes``
+    table: np.ndarray | None = (
+        None  # (n_points, n_axes) integers; None: the full grid over ``axes``
+    )
     sampled: bool = False
 
     @property
@@ -133,7 +157,11 @@ class Design:
             return self.table[points]
         shape = [len(a.values) for a in self.axes]
         points = np.asarray(points, np.int64)
-        return np.stack(np.unravel_index(points, shape), axis=-1) if shape else np.zeros((len(points), 0), np.int64)
+        return (
+            np.stack(np.unravel_index(points, shape), axis=-1)
+            if shape
+            else np.zeros((len(points), 0), np.int64)
+        )
 
     @cached_property
     def index(self) -> np.ndarray:
@@ -196,7 +224,8 @@ def check_memory(cfg: Config, n_points: int, n_axes: int, sampled: bool = False)
         raise ConfigError(
             f"sweep: {n_points:,} points need ~{_size(need)} of host memory ({each} B a point: "
             f"index, bookkeeping, results), more than the budget of {_size(budget)} ({source}); sweep fewer "
-            "points, split the sweep into several configs, or raise sim.host_memory_mb")
+            "points, split the sweep into several configs, or raise sim.host_memory_mb"
+        )
 
 
 def planned_points(cfg: Config) -> int:
@@ -228,7 +257,9 @@ def design(cfg: Config) -> Design:
             ax.append(a)
         else:  # a range: the drawn values are the axis, one per sample
             if _is_int_setting(cfg, a.key):
-                raise ConfigError(f"sweep.{a.name}: {a.key} takes whole numbers; sample it from a list of values")
+                raise ConfigError(
+                    f"sweep.{a.name}: {a.key} takes whole numbers; sample it from a list of values"
+                )
             vals = rng.start + u[:, j] * (rng.stop - rng.start)
             cols.append(np.arange(s.samples))
             ax.append(Axis(a.name, a.key, tuple(vals.tolist())))
@@ -251,3 +282,12 @@ def unit_samples(method: str, n: int, d: int, seed: int) -> np.ndarray:
     if method == "lhs":
         return qmc.LatinHypercube(d, rng=np.random.default_rng(seed)).random(n)
     raise ValueError(f"unknown sampling method {method!r}")
+
+
+def slug(case: dict) -> str:
+    """File-name stem of one point, independent of key order: 'footpad=rigid_frequency=9_height=0.05'."""
+
+    def fmt(v):
+        return f"{v:g}" if isinstance(v, (int, float)) and not isinstance(v, bool) else str(v)
+
+    return "_".join(f"{k}={fmt(v)}" for k, v in sorted(case.items()))

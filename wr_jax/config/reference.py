@@ -1,4 +1,4 @@
-"""The config reference, generated from the schema: ``python -m wr_jax.reference [--check]``.
+"""The config reference, generated from the schema: ``python -m wr_jax reference [--check]``.
 
 Writes ``docs/config.md`` (every key: type, default, allowed values, description) and
 ``docs/config.schema.json`` (JSON Schema, for editors' completion and checking of YAML
@@ -8,17 +8,15 @@ configs).  ``--check`` exits 1 when either file differs from what the schema giv
 
 from __future__ import annotations
 
-import argparse
 import json
-import sys
 import typing
 from pathlib import Path
 
 from pydantic import BaseModel
 
-from .config import AXIS_ALIASES, Config
+from wr_jax.config import AXIS_ALIASES, Config
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 MARKDOWN, SCHEMA = ROOT / "docs" / "config.md", ROOT / "docs" / "config.schema.json"
 
 
@@ -57,20 +55,33 @@ def rows(model: type[BaseModel] = Config, prefix: str = "") -> list[tuple[str, s
         default = info.get_default(call_default_factory=True)
         extra = info.json_schema_extra or {}
         note = " (not sweepable)" if extra.get("sweepable") is False else ""
-        out.append((key, _type(ann), json.dumps(default, default=str), _bounds(info),
-                    ((info.description or "") + note).strip()))
+        out.append(
+            (
+                key,
+                _type(ann),
+                json.dumps(default, default=str),
+                _bounds(info),
+                ((info.description or "") + note).strip(),
+            )
+        )
     return out
 
 
 def markdown() -> str:
-    lines = ["# Config reference", "",
-             "Generated from the schema by `python -m wr_jax.reference` (do not edit: "
-             "`tests/test_reference.py` fails when this page is stale). Units are SI unless the "
-             "description says otherwise; every key can be set in YAML, by `--set KEY=VALUE`, and "
-             "swept (`sweep: {KEY: [...]}`) unless marked not sweepable. "
-             "[`config.schema.json`](config.schema.json) is the same schema for editors.", "",
-             "Short axis names: " + ", ".join(f"`{a}` = `{k}`" for a, k in AXIS_ALIASES.items()) + ".", "",
-             "| key | type | default | bounds | description |", "|---|---|---|---|---|"]
+    lines = [
+        "# Config reference",
+        "",
+        "Generated from the schema by `python -m wr_jax reference` (do not edit: "
+        "`tests/test_reference.py` fails when this page is stale). Units are SI unless the "
+        "description says otherwise; every key can be set in YAML, by `--set KEY=VALUE`, and "
+        "swept (`sweep: {KEY: [...]}`) unless marked not sweepable. "
+        "[`config.schema.json`](config.schema.json) is the same schema for editors.",
+        "",
+        "Short axis names: " + ", ".join(f"`{a}` = `{k}`" for a, k in AXIS_ALIASES.items()) + ".",
+        "",
+        "| key | type | default | bounds | description |",
+        "|---|---|---|---|---|",
+    ]
     for key, typ, default, bounds, desc in rows():
         cells = [f"`{key}`", typ, f"`{default}`", bounds, desc]
         lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
@@ -81,21 +92,17 @@ def schema() -> str:
     return json.dumps(Config.model_json_schema(), indent=1) + "\n"
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="wr_jax.reference", description=__doc__)
-    ap.add_argument("--check", action="store_true", help="exit 1 if the files are stale; write nothing")
-    args = ap.parse_args(argv)
-    stale = [p for p, text in ((MARKDOWN, markdown()), (SCHEMA, schema()))
-             if not p.exists() or p.read_text() != text]
-    if args.check:
-        for p in stale:
-            print(f"{p.relative_to(ROOT)} is stale: run python -m wr_jax.reference", file=sys.stderr)
-        return 1 if stale else 0
+def stale() -> list[Path]:
+    """The generated files (relative to the checkout) whose text is not what the schema gives."""
+    return [
+        p.relative_to(ROOT)
+        for p, text in ((MARKDOWN, markdown()), (SCHEMA, schema()))
+        if not p.exists() or p.read_text() != text
+    ]
+
+
+def write() -> list[Path]:
+    """Write docs/config.md and docs/config.schema.json; the paths written (relative to the checkout)."""
     MARKDOWN.write_text(markdown())
     SCHEMA.write_text(schema())
-    print(f"wrote {MARKDOWN.relative_to(ROOT)}, {SCHEMA.relative_to(ROOT)}")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+    return [MARKDOWN.relative_to(ROOT), SCHEMA.relative_to(ROOT)]

@@ -20,6 +20,8 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from wr_jax import experiments
+
 Positive = Field(gt=0)
 # Settings that choose how a run executes, not what it simulates: never a sweep axis.
 NOT_SWEPT = {"sweepable": False}
@@ -32,12 +34,16 @@ class _Loader(yaml.SafeLoader):
 
 _Loader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
-    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+    re.compile(
+        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
                    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
                    |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
                    |[-+]?\.(?:inf|Inf|INF)
-                   |\.(?:nan|NaN|NAN))$""", re.X),
-    list("-+0123456789."))
+                   |\.(?:nan|NaN|NAN))$""",
+        re.X,
+    ),
+    list("-+0123456789."),
+)
 
 
 def read_yaml(text: str):
@@ -78,7 +84,9 @@ TABLE_ROLL_INERTIA = 3.99e-5
 class Inertia(_Frozen):
     """Torso principal moments of inertia (kg m^2) about its COM, paper Table I."""
 
-    roll: float = Field(3.99e-5, gt=0, description="whole robot's roll moment (kg m^2) about the torso's x axis")
+    roll: float = Field(
+        3.99e-5, gt=0, description="whole robot's roll moment (kg m^2) about the torso's x axis"
+    )
     pitch: float = Field(5.31e-4, gt=0, description="whole robot's pitch moment (kg m^2)")
     yaw: float = Field(5.32e-4, gt=0, description="whole robot's yaw moment (kg m^2)")
     roll_ballast: bool = Field(
@@ -116,36 +124,68 @@ class Tail(_Frozen):
     """A passive tail (issue 16): a massless rod from the torso's rear end, rigid or on a sprung hinge; a mass and a
     plate at its tip."""
 
-    length: float = Field(0.0, ge=0, le=1.0, description="rod length behind the torso's rear end (m); 0: no tail")
-    mass: float = Field(0.0, ge=0, le=1.0, description="point mass at the tip (kg), added to robot.mass")
-    drop: float = Field(0.0, ge=-0.2, le=0.2, description="tip below the COM's height (m); negative: above")
-    radius: float = Field(0.004, gt=0, description="the tip mass's sphere radius (m; its own inertia)")
-    plate_radius: float = Field(0.0, ge=0, le=0.1, description="a horizontal drag plate at the tip (m; 0: none); "
-                                "the water acts on it like on a rigid pad whose stroke face looks down")
-    stiffness: float | None = Field(None, gt=0, le=100.0, description="a torsion spring at the tail's root about "
-                                    "the pitch axis (N m/rad), preloaded to hold the rigid pose in still air; null: "
-                                    "rigid tail")
-    damping: float = Field(0.0, ge=0, le=10.0, description="the root hinge's viscous damping (N m s/rad); a rigid "
-                           "tail (stiffness null) has no hinge to damp, so a sweep may mix both")
-
+    length: float = Field(
+        0.0, ge=0, le=1.0, description="rod length behind the torso's rear end (m); 0: no tail"
+    )
+    mass: float = Field(
+        0.0, ge=0, le=1.0, description="point mass at the tip (kg), added to robot.mass"
+    )
+    drop: float = Field(
+        0.0, ge=-0.2, le=0.2, description="tip below the COM's height (m); negative: above"
+    )
+    radius: float = Field(
+        0.004, gt=0, description="the tip mass's sphere radius (m; its own inertia)"
+    )
+    plate_radius: float = Field(
+        0.0,
+        ge=0,
+        le=0.1,
+        description="a horizontal drag plate at the tip (m; 0: none); "
+        "the water acts on it like on a rigid pad whose stroke face looks down",
+    )
+    stiffness: float | None = Field(
+        None,
+        gt=0,
+        le=100.0,
+        description="a torsion spring at the tail's root about "
+        "the pitch axis (N m/rad), preloaded to hold the rigid pose in still air; null: "
+        "rigid tail",
+    )
+    damping: float = Field(
+        0.0,
+        ge=0,
+        le=10.0,
+        description="the root hinge's viscous damping (N m s/rad); a rigid "
+        "tail (stiffness null) has no hinge to damp, so a sweep may mix both",
+    )
 
     @model_validator(mode="after")
     def _plate_needs_a_tail(self):
         if self.plate_radius > 0 and self.length == 0:
-            raise ValueError(f"plate_radius = {self.plate_radius} needs a tail: set robot.tail.length > 0 "
-                             "(or plate_radius 0)")
+            raise ValueError(
+                f"plate_radius = {self.plate_radius} needs a tail: set robot.tail.length > 0 "
+                "(or plate_radius 0)"
+            )
         if self.stiffness is not None and (self.length == 0 or self.mass == 0):
-            raise ValueError(f"stiffness = {self.stiffness}: a sprung tail needs a length and a tip mass (a hinged "
-                             f"massless rod has no dynamics); got length {self.length}, mass {self.mass}")
+            raise ValueError(
+                f"stiffness = {self.stiffness}: a sprung tail needs a length and a tip mass (a hinged "
+                f"massless rod has no dynamics); got length {self.length}, mass {self.mass}"
+            )
         return self
 
 
 class Rear(_Frozen):
     """The rear pair's own geometry (issue 16), to tune the pitch: null = the front pair's value."""
 
-    h_com: float | None = Field(None, description="rear crank axis below the COM (m); null: robot.h_com")
-    pad_angle: float | None = Field(None, ge=-45.0, le=45.0, description="the rear pads' mounting angle (deg); "
-                                    "null: robot.pad_angle")
+    h_com: float | None = Field(
+        None, description="rear crank axis below the COM (m); null: robot.h_com"
+    )
+    pad_angle: float | None = Field(
+        None,
+        ge=-45.0,
+        le=45.0,
+        description="the rear pads' mounting angle (deg); null: robot.pad_angle",
+    )
 
 
 class Hull(_Frozen):
@@ -153,22 +193,41 @@ class Hull(_Frozen):
     (docs/model.md, "The body and the water").  Free-body experiments only; the fixed base's
     torso is held, and its lift is the legs'."""
 
-    depth: float = Field(0.015, gt=0, le=0.2, description="underside below the COM (m): the crank axes "
-                         "(robot.h_com, 11 mm) and the motors are inside the body; 4 mm more for the axles' bearing "
-                         "housings and the frame's floor below them (our assumption: the paper gives no underside)")
-    height: float = Field(0.025, gt=0, le=0.5, description="the box's height from its underside (m): its top is "
-                          "height - depth above the COM; bounds the immersed column")
-    drag_coefficient: float = Field(0.703, gt=0, description="C_D of the underside's slap and stroke, in the pads' "
-                                    "form C_D rho A v_n |v_n| / 2 (Glasheen & McMahon 1996's disc coefficient)")
-    cells: tuple[int, int] = Field((16, 4), description="cells along the length and across the width of the "
-                                   "underside (midpoint quadrature of depth and velocity)",
-                                   json_schema_extra=NOT_SWEPT)
+    depth: float = Field(
+        0.015,
+        gt=0,
+        le=0.2,
+        description="underside below the COM (m): the crank axes "
+        "(robot.h_com, 11 mm) and the motors are inside the body; 4 mm more for the axles' bearing "
+        "housings and the frame's floor below them (our assumption: the paper gives no underside)",
+    )
+    height: float = Field(
+        0.025,
+        gt=0,
+        le=0.5,
+        description="the box's height from its underside (m): its top is "
+        "height - depth above the COM; bounds the immersed column",
+    )
+    drag_coefficient: float = Field(
+        0.703,
+        gt=0,
+        description="C_D of the underside's slap and stroke, in the pads' "
+        "form C_D rho A v_n |v_n| / 2 (Glasheen & McMahon 1996's disc coefficient)",
+    )
+    cells: tuple[int, int] = Field(
+        (16, 4),
+        description="cells along the length and across the width of the "
+        "underside (midpoint quadrature of depth and velocity)",
+        json_schema_extra=NOT_SWEPT,
+    )
 
     @field_validator("cells")
     @classmethod
     def _cells(cls, v):
         if v[0] < 1 or v[1] < 1 or v[0] * v[1] > 4096:
-            raise ValueError(f"cells {list(v)} must be two positive integers with a product of at most 4096")
+            raise ValueError(
+                f"cells {list(v)} must be two positive integers with a product of at most 4096"
+            )
         return v
 
 
@@ -177,17 +236,32 @@ class Robot(_Frozen):
     inertia: Inertia = Inertia()
     links: Links = Links()
     link_mass: LinkMass = LinkMass()
-    length: float = Field(0.30, gt=0, description="body length (m): the torso's outline and its hull")
-    width: float = Field(0.0632, gt=0, description="body width (m): the torso's outline and its hull")
+    length: float = Field(
+        0.30, gt=0, description="body length (m): the torso's outline and its hull"
+    )
+    width: float = Field(
+        0.0632, gt=0, description="body width (m): the torso's outline and its hull"
+    )
     l_com: float = Field(0.129, description="COM ahead of the rear crank axis (m)")
-    h_com: float = Field(0.011, description="crank axes below the COM (m); the rear's may differ (robot.rear)")
-    pad_angle: float = Field(0.0, ge=-45.0, le=45.0, description="the pad's mounting angle on the coupler (deg), "
-                             "about the hinge axis in the coupler angle's sense; 0: the paper's pad, normal as "
-                             "Fig. 3 draws it; the rear pads' may differ (robot.rear)")
+    h_com: float = Field(
+        0.011, description="crank axes below the COM (m); the rear's may differ (robot.rear)"
+    )
+    pad_angle: float = Field(
+        0.0,
+        ge=-45.0,
+        le=45.0,
+        description="the pad's mounting angle on the coupler (deg), "
+        "about the hinge axis in the coupler angle's sense; 0: the paper's pad, normal as "
+        "Fig. 3 draws it; the rear pads' may differ (robot.rear)",
+    )
     rear: Rear = Rear()
-    leg_width: float = Field(0.05375, gt=0, description="W_a: lateral distance between leg planes (m)")
+    leg_width: float = Field(
+        0.05375, gt=0, description="W_a: lateral distance between leg planes (m)"
+    )
     crank_armature: float = Field(
-        1e-7, ge=0, description="reflected rotor inertia on each crank (kg m^2); keeps M well conditioned"
+        1e-7,
+        ge=0,
+        description="reflected rotor inertia on each crank (kg m^2); keeps M well conditioned",
     )
     tail: Tail = Tail()
     hull: Hull = Hull()
@@ -197,7 +271,9 @@ class Robot(_Frozen):
         lm = self.link_mass
         legs = 2 * lm.crank + 4 * (lm.coupler + lm.rocker + lm.pad)
         if legs >= self.mass:
-            raise ValueError(f"robot.mass = {self.mass} kg is not more than the leg parts' {legs:.5g} kg")
+            raise ValueError(
+                f"robot.mass = {self.mass} kg is not more than the leg parts' {legs:.5g} kg"
+            )
         return self
 
     @property
@@ -208,15 +284,23 @@ class Robot(_Frozen):
     @property
     def pad_angles(self) -> tuple[float, float]:
         """(front, rear) pad mounting angle (deg)."""
-        return self.pad_angle, self.pad_angle if self.rear.pad_angle is None else self.rear.pad_angle
+        return (
+            self.pad_angle,
+            self.pad_angle if self.rear.pad_angle is None else self.rear.pad_angle,
+        )
 
     @property
     def pairs_unlike(self) -> str:
         """Why the rear pair differs from the front ('' when alike): what ``model: reduced`` refuses."""
-        if self.crank_heights[0] == self.crank_heights[1] and self.pad_angles[0] == self.pad_angles[1]:
+        if (
+            self.crank_heights[0] == self.crank_heights[1]
+            and self.pad_angles[0] == self.pad_angles[1]
+        ):
             return ""
-        return (f"model: reduced needs the rear pair like the front (robot.rear = {self.rear.model_dump()}; "
-                "allowed: null or the front's robot.h_com / robot.pad_angle; or model: full)")
+        return (
+            f"model: reduced needs the rear pair like the front (robot.rear = {self.rear.model_dump()}; "
+            "allowed: null or the front's robot.h_com / robot.pad_angle; or model: full)"
+        )
 
     @property
     def torso_mass(self) -> float:
@@ -235,7 +319,8 @@ class Gait(_Frozen):
     )
     left_right_phase: float = Field(180.0, description="right crank arm ahead of the left (deg)")
     front_rear_phase: float = Field(
-        0.0, description="rear shaft ahead of the front (deg), or 'pace' (0: same side together) / 'trot' (180)"
+        0.0,
+        description="rear shaft ahead of the front (deg), or 'pace' (0: same side together) / 'trot' (180)",
     )
     initial_crank_angle: float = Field(0.0, description="front-left crank angle at t = 0 (deg)")
 
@@ -244,7 +329,9 @@ class Gait(_Frozen):
     def _named_gait(cls, v):
         if isinstance(v, str):
             if v not in GAITS:
-                raise ValueError(f"unknown gait {v!r} (allowed: {', '.join(GAITS)} or a phase in degrees)")
+                raise ValueError(
+                    f"unknown gait {v!r} (allowed: {', '.join(GAITS)} or a phase in degrees)"
+                )
             return GAITS[v]
         return v
 
@@ -261,19 +348,29 @@ class Water(_Frozen):
     # has an interior optimum at every frequency and a lower, unstable equilibrium (Fig. 4, §V-B);
     # "band" is the text's 69% smaller folded pad and gives the paper's +20% at 70 mm.
     hydrostatic: Literal["always", "stroke"] = Field(
-        "stroke", description="where the hydrostatic term 2 g d acts: on every wet strip, or only while the face "
-        "moves into the water (an air cavity open above it, paper §IV-B)")
+        "stroke",
+        description="where the hydrostatic term 2 g d acts: on every wet strip, or only while the face "
+        "moves into the water (an air cavity open above it, paper §IV-B)",
+    )
     compliant_shape: Literal["disc", "band"] = Field(
-        "band", description="the folded compliant pad while pulling out: a concentric disc of radius q r, or the "
-        "central band |y| <= q r at full chord (q = the footpad's pull-out ratio)")
+        "band",
+        description="the folded compliant pad while pulling out: a concentric disc of radius q r, or the "
+        "central band |y| <= q r at full chord (q = the footpad's pull-out ratio)",
+    )
     cavity: Literal["open", "lifetime"] = Field(
-        "open", description="the air cavity over a pad: open (the paper's model: it never closes while the pad "
+        "open",
+        description="the air cavity over a pad: open (the paper's model: it never closes while the pad "
         "is in the water) or lifetime (it seals water.seal_coefficient sqrt(r/g) after the pad entered: a pad "
         "still in the water then has water above its face and loses the hydrostatic term, and a pad re-entering "
-        "its own cavity before it seals meets air; wr_jax.water.cavity_step)")
+        "its own cavity before it seals meets air; wr_jax.physics.water.cavity_step)",
+    )
     seal_coefficient: float = Field(
-        2.285, gt=0, le=100, description="the cavity's seal time over sqrt(r/g) (Glasheen & McMahon 1996, disc "
-        "entry at low Froude number)")
+        2.285,
+        gt=0,
+        le=100,
+        description="the cavity's seal time over sqrt(r/g) (Glasheen & McMahon 1996, disc "
+        "entry at low Froude number)",
+    )
     footpads: dict[str, float] = Field(
         default_factory=lambda: {"rigid": 1.0, "compliant": 0.25},
         description="name -> pull-out radius ratio in (0, 1]",
@@ -282,7 +379,9 @@ class Water(_Frozen):
     def pullout_ratio(self, footpads) -> np.ndarray:
         """Pull-out radius ratio of each footpad name in ``footpads`` (any shape)."""
         names, inverse = np.unique(np.asarray(footpads, dtype=str), return_inverse=True)
-        return np.array([self.footpads[str(n)] for n in names], float)[inverse].reshape(np.shape(footpads))
+        return np.array([self.footpads[str(n)] for n in names], float)[inverse].reshape(
+            np.shape(footpads)
+        )
 
     @field_validator("footpads")
     @classmethod
@@ -291,7 +390,9 @@ class Water(_Frozen):
             raise ValueError("at least one footpad is needed")
         for name, ratio in v.items():
             if not (0.0 < ratio <= 1.0) or not math.isfinite(ratio):
-                raise ValueError(f"footpad {name!r}: pull-out radius ratio {ratio} is not in (0, 1]")
+                raise ValueError(
+                    f"footpad {name!r}: pull-out radius ratio {ratio} is not in (0, 1]"
+                )
         return v
 
 
@@ -310,8 +411,12 @@ class Sim(_Frozen):
     # Newton converges in one iteration without contacts; 1/2 measured 1.3x faster than 2/4 with
     # lift equal to 5e-7 (benchmarks/README.md).
     iterations: int = Field(1, ge=1, le=1000, description="solver iterations per step")
-    ls_iterations: int = Field(2, ge=1, le=1000, description="line-search iterations per solver iteration")
-    solref: tuple[float, float] = Field((0.002, 1.0), description="loop closures: timeconst (s), dampratio")
+    ls_iterations: int = Field(
+        2, ge=1, le=1000, description="line-search iterations per solver iteration"
+    )
+    solref: tuple[float, float] = Field(
+        (0.002, 1.0), description="loop closures: timeconst (s), dampratio"
+    )
     solimp: tuple[float, float, float] = Field(
         (0.99, 0.999, 0.001), description="loop closures: impedance dmin, dmax, width (m)"
     )
@@ -323,43 +428,67 @@ class Sim(_Frozen):
     # (configs/million.yaml) 999 997 of 10^6 runs went non-finite on an H100, all finite at highest,
     # which cost 1.7% of the speed there (benchmarks/README.md).  A CPU computes float32 in full either way.
     matmul_precision: Literal["highest", "default"] = Field(
-        "highest", description="float32 matrix products: highest (full float32) or default (the device's: TF32 "
-        "on NVIDIA GPUs); no effect on a CPU", json_schema_extra=NOT_SWEPT)
+        "highest",
+        description="float32 matrix products: highest (full float32) or default (the device's: TF32 "
+        "on NVIDIA GPUs); no effect on a CPU",
+        json_schema_extra=NOT_SWEPT,
+    )
     # Each iteration of the batch program's loop asks the device whether any point is still going
     # (on a GPU a device-to-host copy and a sync per iteration); unrolled, it asks every k steps.
-    unroll: int = Field(1, ge=1, le=64, description="time steps per iteration of the batch program's loop (the "
-                        "same steps, each point stopping at its own; fewer loop tests on a GPU)",
-                        json_schema_extra=NOT_SWEPT)
+    unroll: int = Field(
+        1,
+        ge=1,
+        le=64,
+        description="time steps per iteration of the batch program's loop (the "
+        "same steps, each point stopping at its own; fewer loop tests on a GPU)",
+        json_schema_extra=NOT_SWEPT,
+    )
     water_kernel: Literal["xla", "pallas"] = Field(
-        "xla", description="the pads' water wrench: xla (XLA's fusion of water.foot_wrench) or pallas (one Pallas "
-        "kernel over every pad of the batch, wr_jax.water_kernel; on a CPU in interpret mode: for checks)",
-        json_schema_extra=NOT_SWEPT)
+        "xla",
+        description="the pads' water wrench: xla (XLA's fusion of water.foot_wrench) or pallas (one Pallas "
+        "kernel over every pad of the batch, wr_jax.physics.water_kernel; on a CPU in interpret mode: for checks)",
+        json_schema_extra=NOT_SWEPT,
+    )
     warmup_cycles: float = Field(1.0, ge=0, description="crank cycles discarded before averaging")
     average_cycles: int = Field(3, ge=1, description="whole crank cycles averaged over")
-    chunk_size: int | Literal["auto"] = Field("auto", description="simulations per compiled batch",
-                                              json_schema_extra=NOT_SWEPT)
+    chunk_size: int | Literal["auto"] = Field(
+        "auto", description="simulations per compiled batch", json_schema_extra=NOT_SWEPT
+    )
     compile_cache: str = Field(
-        "auto", description="where compiled (JAX's persistent cache) and exported batch programs are "
+        "auto",
+        description="where compiled (JAX's persistent cache) and exported batch programs are "
         "kept: auto (WR_JAX_CACHE_DIR, else ~/.cache/wr_jax/jax), off, or a directory "
-        "(wr_jax.compile_cache)", json_schema_extra=NOT_SWEPT)
+        "(wr_jax.engine.compile_cache)",
+        json_schema_extra=NOT_SWEPT,
+    )
     optimize_for: Literal["auto", "run", "compile"] = Field(
-        "auto", description="what XLA optimises a batch program for: run (fully: the fastest simulation), "
+        "auto",
+        description="what XLA optimises a batch program for: run (fully: the fastest simulation), "
         "compile (optimisation level 0: up to ~35% shorter compile, ~2.4x slower simulation on a CPU), or auto "
         "(compile for a group of at most 20 000 env-steps on a CPU when sim.chunk_size is auto, else run; "
-        "wr_jax.groups.optimization)", json_schema_extra=NOT_SWEPT)
+        "wr_jax.engine.groups.optimization)",
+        json_schema_extra=NOT_SWEPT,
+    )
     memory_budget_mb: float | Literal["auto"] = Field(
-        "auto", description="device memory one chunk's simulations may use (MB); auto: half the "
-        "accelerator's memory, or a quarter of the host's RAM on a CPU (wr_jax.chunking.memory_budget)",
+        "auto",
+        description="device memory one chunk's simulations may use (MB); auto: half the "
+        "accelerator's memory, or a quarter of the host's RAM on a CPU (wr_jax.engine.chunking.memory_budget)",
         json_schema_extra=NOT_SWEPT,
     )
     host_memory_mb: float | Literal["auto"] = Field(
-        "auto", description="host memory a sweep's points may hold (MB): the design's index, the engine's per-point "
+        "auto",
+        description="host memory a sweep's points may hold (MB): the design's index, the engine's per-point "
         "bookkeeping and the gathered results; a larger sweep is refused before anything per point is made; auto: "
-        "half the host's available memory (wr_jax.grid.host_budget)", json_schema_extra=NOT_SWEPT)
+        "half the host's available memory (wr_jax.config.grid.host_budget)",
+        json_schema_extra=NOT_SWEPT,
+    )
     chunk_seconds: float | Literal["off"] = Field(
-        30.0, description="with chunk_size auto, a chunk is cut to about this many seconds of simulation (at the "
+        30.0,
+        description="with chunk_size auto, a chunk is cut to about this many seconds of simulation (at the "
         "rate last measured on this machine), so an interrupted run loses at most that; off: the platform's size "
-        "alone (wr_jax.chunking.chunk_len)", json_schema_extra=NOT_SWEPT)
+        "alone (wr_jax.engine.chunking.chunk_len)",
+        json_schema_extra=NOT_SWEPT,
+    )
 
     @field_validator("compile_cache", mode="before")
     @classmethod
@@ -371,7 +500,9 @@ class Sim(_Frozen):
     @classmethod
     def _solref(cls, v):
         if v[0] <= 0 or v[1] <= 0:
-            raise ValueError(f"solref {list(v)} must be two positive numbers (timeconst s, dampratio)")
+            raise ValueError(
+                f"solref {list(v)} must be two positive numbers (timeconst s, dampratio)"
+            )
         return v
 
     @field_validator("solimp")
@@ -413,7 +544,9 @@ class Limits(_Frozen):
     """Bounds past which a run is flagged invalid (its values become NaN)."""
 
     max_loop_gap: float = Field(2e-3, gt=0, description="largest loop-closure gap allowed (m)")
-    max_tracking_error: float = Field(0.1, gt=0, description="largest RMS relative crank-speed error")
+    max_tracking_error: float = Field(
+        0.1, gt=0, description="largest RMS relative crank-speed error"
+    )
 
 
 class Run(_Frozen):
@@ -421,13 +554,26 @@ class Run(_Frozen):
 
     frequency: float = Field(7.0, gt=0, le=100, description="crank frequency (Hz)")
     height: float = Field(
-        0.05, gt=0, le=1.0, description="COM height above the free surface (m); the initial one if the body moves"
+        0.05,
+        gt=0,
+        le=1.0,
+        description="COM height above the free surface (m); the initial one if the body moves",
     )
-    velocity: float = Field(0.0, ge=-10, le=10, description="initial vertical COM velocity (m/s), free body only")
-    roll: float = Field(0.0, ge=-90, le=90, description="initial roll angle (deg), roll experiment only")
-    pitch: float = Field(0.0, ge=-60, le=60, description="pitch angle, nose up (deg): initial for pitch and free, "
-                         "the weld's for fixed")
-    speed: float = Field(0.0, ge=-10, le=10, description="initial forward speed (m/s), free experiment only")
+    velocity: float = Field(
+        0.0, ge=-10, le=10, description="initial vertical COM velocity (m/s), free body only"
+    )
+    roll: float = Field(
+        0.0, ge=-90, le=90, description="initial roll angle (deg), roll experiment only"
+    )
+    pitch: float = Field(
+        0.0,
+        ge=-60,
+        le=60,
+        description="pitch angle, nose up (deg): initial for pitch and free, the weld's for fixed",
+    )
+    speed: float = Field(
+        0.0, ge=-10, le=10, description="initial forward speed (m/s), free experiment only"
+    )
     footpad: str = Field("rigid", description="a name of water.footpads")
 
 
@@ -437,13 +583,20 @@ class Roll(_Frozen):
     theta_max: float = Field(30.0, gt=0, lt=90, description="pendulum release angle (deg)")
     l0: float = Field(0.04672, gt=0, description="largest foot penetration depth (m)")
     f_max_source: Literal["total", "side", "leg"] = Field(
-        "total", description="f_max from the total lift of four legs, from one side's two legs or from one leg"
+        "total",
+        description="f_max from the total lift of four legs, from one side's two legs or from one leg",
     )
-    pivot_height: float = Field(0.05, gt=0, le=1.0, description="fixed-base height at which f_max is taken (m)")
-    inertia_range: tuple[float, float] = Field((1e-5, 1e-2), description="inertia axis of the Fig. 9 curves")
+    pivot_height: float = Field(
+        0.05, gt=0, le=1.0, description="fixed-base height at which f_max is taken (m)"
+    )
+    inertia_range: tuple[float, float] = Field(
+        (1e-5, 1e-2), description="inertia axis of the Fig. 9 curves"
+    )
     max_time: float = Field(3.0, gt=0, le=60, description="simulated time of a 3-D roll run (s)")
     transient: float = Field(1.0, ge=0, description="time discarded before roll statistics (s)")
-    capsize_angle: float = Field(60.0, gt=0, le=180, description="|roll| past which the robot has capsized (deg)")
+    capsize_angle: float = Field(
+        60.0, gt=0, le=180, description="|roll| past which the robot has capsized (deg)"
+    )
     trajectories: list[dict[str, Any]] = Field(
         default_factory=list, description="points (any swept keys) whose roll vs time is saved"
     )
@@ -452,7 +605,9 @@ class Roll(_Frozen):
     @classmethod
     def _range(cls, v):
         if not (0 < v[0] < v[1]):
-            raise ValueError(f"inertia_range {list(v)} must be two increasing positive inertias (kg m^2)")
+            raise ValueError(
+                f"inertia_range {list(v)} must be two increasing positive inertias (kg m^2)"
+            )
         return v
 
 
@@ -461,7 +616,9 @@ class Pitch(_Frozen):
 
     max_time: float = Field(3.0, gt=0, le=60, description="simulated time of a run (s)")
     transient: float = Field(1.0, ge=0, description="time discarded before pitch statistics (s)")
-    limit_angle: float = Field(45.0, gt=0, lt=90, description="|pitch| past which the robot has pitched over (deg)")
+    limit_angle: float = Field(
+        45.0, gt=0, lt=90, description="|pitch| past which the robot has pitched over (deg)"
+    )
     trajectories: list[dict[str, Any]] = Field(
         default_factory=list, description="points (any swept keys) whose pitch vs time is saved"
     )
@@ -472,9 +629,13 @@ class Vertical(_Frozen):
 
     max_time: float = Field(4.0, gt=0, le=60, description="longest simulated time (s)")
     settle_tolerance: float = Field(
-        0.5e-3, gt=0, description="largest change of the cycle-mean height between cycles when settled (m)"
+        0.5e-3,
+        gt=0,
+        description="largest change of the cycle-mean height between cycles when settled (m)",
     )
-    settle_cycles: int = Field(3, ge=1, description="successive cycle-to-cycle changes that must be within tolerance")
+    settle_cycles: int = Field(
+        3, ge=1, description="successive cycle-to-cycle changes that must be within tolerance"
+    )
     trajectories: list[dict[str, Any]] = Field(
         default_factory=list,
         description="run points (frequency, height, velocity, footpad) whose height vs time is saved",
@@ -496,20 +657,26 @@ class Sampling(_Frozen):
     """
 
     method: Literal["grid", "random", "sobol", "lhs"] = Field(
-        "grid", description="every combination, or sampled points (scipy.stats.qmc for sobol and lhs)")
+        "grid",
+        description="every combination, or sampled points (scipy.stats.qmc for sobol and lhs)",
+    )
     samples: int | None = Field(None, ge=1, description="number of points (random, sobol, lhs)")
     seed: int = Field(0, ge=0, description="seed of the random, Sobol scrambling or LHS draw")
 
     @model_validator(mode="after")
     def _samples(self):
         if self.method == "grid" and self.samples is not None:
-            raise ValueError(f"samples = {self.samples} is only used by method random, sobol or lhs "
-                             "(method is grid: every combination of the axes)")
+            raise ValueError(
+                f"samples = {self.samples} is only used by method random, sobol or lhs "
+                "(method is grid: every combination of the axes)"
+            )
         if self.method != "grid" and self.samples is None:
             raise ValueError(f"samples is required for method {self.method!r} (e.g. samples: 1024)")
         if self.method == "sobol" and self.samples & (self.samples - 1):
-            raise ValueError(f"samples = {self.samples}: Sobol points are balanced only in powers of two "
-                             f"(e.g. {1 << self.samples.bit_length()})")
+            raise ValueError(
+                f"samples = {self.samples}: Sobol points are balanced only in powers of two "
+                f"(e.g. {1 << self.samples.bit_length()})"
+            )
         return self
 
 
@@ -538,7 +705,9 @@ def design_key(name: str, where: str = "") -> str:
     key = DESIGN_SHORT.get(name, name)
     if key not in DESIGN_PARAMETERS:
         allowed = ", ".join(f"{k} ({s})" for k, (s, _) in DESIGN_PARAMETERS.items())
-        raise ConfigError(f"{where + ': ' if where else ''}{name!r} is not a design parameter (allowed: {allowed})")
+        raise ConfigError(
+            f"{where + ': ' if where else ''}{name!r} is not a design parameter (allowed: {allowed})"
+        )
     return key
 
 
@@ -546,21 +715,36 @@ class Optimize(_Frozen):
     """Gradient-based design (``wr-jax optimize``): a statistic at the run point, within bounds."""
 
     objective: Literal["lift", "thrust", "power", "lift_per_watt", "frequency"] = Field(
-        "lift_per_watt", description="the fixed-base statistic to optimise (power: both motors, W), or the running "
-        "frequency itself (then a design parameter in bounds: with min_lift, the lowest frequency that carries it)")
-    goal: Literal["maximize", "minimize"] = Field("maximize", description="maximise or minimise the objective")
+        "lift_per_watt",
+        description="the fixed-base statistic to optimise (power: both motors, W), or the running "
+        "frequency itself (then a design parameter in bounds: with min_lift, the lowest frequency that carries it)",
+    )
+    goal: Literal["maximize", "minimize"] = Field(
+        "maximize", description="maximise or minimise the objective"
+    )
     bounds: dict[str, tuple[float, float]] = Field(
-        default_factory=dict, description="design parameter (key or short name) -> [low, high], in its units")
+        default_factory=dict,
+        description="design parameter (key or short name) -> [low, high], in its units",
+    )
     min_lift: Literal["weight"] | float | None = Field(
-        "weight", description="constraint lift >= this (N), or 'weight' (the robot's weight), or null (none)")
-    starts: int = Field(4, ge=1, le=64, description="starting designs: the config's own, then uniform draws "
-                        "within the bounds")
+        "weight",
+        description="constraint lift >= this (N), or 'weight' (the robot's weight), or null (none)",
+    )
+    starts: int = Field(
+        4,
+        ge=1,
+        le=64,
+        description="starting designs: the config's own, then uniform draws within the bounds",
+    )
     seed: int = Field(0, ge=0, description="seed of the starting designs' draw")
     max_iterations: int = Field(25, ge=1, le=1000, description="SLSQP iterations per start")
-    batch_starts: bool = Field(False, description="advance the starts together, each round's designs in one "
-                               "compiled derivative call (worth it where lanes are cheap: a GPU); false: one start "
-                               "after another; the same designs visited either way, to float32 rounding "
-                               "(a converged start may be evaluated again more often)")
+    batch_starts: bool = Field(
+        False,
+        description="advance the starts together, each round's designs in one "
+        "compiled derivative call (worth it where lanes are cheap: a GPU); false: one start "
+        "after another; the same designs visited either way, to float32 rounding "
+        "(a converged start may be evaluated again more often)",
+    )
 
     @field_validator("bounds")
     @classmethod
@@ -576,8 +760,10 @@ class Optimize(_Frozen):
     @model_validator(mode="after")
     def _frequency_is_free(self):
         if self.objective == "frequency" and "run.frequency" not in self.bounds:
-            raise ValueError(f"objective: frequency needs frequency in bounds (got {', '.join(self.bounds) or 'none'}; "
-                             "e.g. bounds: {frequency: [5, 12], height: [0.03, 0.08]})")
+            raise ValueError(
+                f"objective: frequency needs frequency in bounds (got {', '.join(self.bounds) or 'none'}; "
+                "e.g. bounds: {frequency: [5, 12], height: [0.03, 0.08]})"
+            )
         return self
 
 
@@ -592,51 +778,72 @@ class Uncertainty(_Frozen):
     """
 
     parameters: dict[str, Any] = Field(
-        default_factory=dict, description="setting (dotted key or alias) -> {start, stop} (drawn uniformly) or a "
-        "list of readings (equally likely)")
-    samples: int = Field(64, ge=8, le=65536, description="Saltelli base samples N (a power of two): N (D + 2) "
-                         "runs per map point for D parameters")
+        default_factory=dict,
+        description="setting (dotted key or alias) -> {start, stop} (drawn uniformly) or a "
+        "list of readings (equally likely)",
+    )
+    samples: int = Field(
+        64,
+        ge=8,
+        le=65536,
+        description="Saltelli base samples N (a power of two): N (D + 2) "
+        "runs per map point for D parameters",
+    )
     seed: int = Field(0, ge=0, description="seed of the Sobol scrambling and of the bootstrap")
     statistic: Literal[UNCERTAIN_STATISTICS] = Field(  # type: ignore[valid-type]
-        "lift", description="the fixed-base statistic whose uncertainty is analysed")
-    band: float = Field(0.9, gt=0, lt=1, description="central probability of the drawn band (0.9: 5-95%)")
+        "lift", description="the fixed-base statistic whose uncertainty is analysed"
+    )
+    band: float = Field(
+        0.9, gt=0, lt=1, description="central probability of the drawn band (0.9: 5-95%)"
+    )
 
     @field_validator("samples")
     @classmethod
     def _power_of_two(cls, v):
         if v & (v - 1):
-            raise ValueError(f"samples = {v}: Saltelli's Sobol points are balanced only in powers of two "
-                             f"(e.g. {1 << v.bit_length()})")
+            raise ValueError(
+                f"samples = {v}: Saltelli's Sobol points are balanced only in powers of two "
+                f"(e.g. {1 << v.bit_length()})"
+            )
         return v
 
 
 # Backends of earlier versions, and what replaced them (issue 32).
 RENAMED_BACKENDS = {
     "mjx": "the soft-loop MJX engine is now 'mjx-soft'; the default, 'exact', is MJX's dynamics with the loops "
-           "closed in closed form",
+    "closed in closed form",
     "minimal": "its closed-form loops are now the default engine, 'exact' (MJX's dynamics of the joint tree "
-               "projected onto them)",
+    "projected onto them)",
 }
 
 
 class Config(_Frozen):
-    name: str = Field("run", description="the study's name (default output sweeps/<name>/; a YAML file's stem)",
-                      json_schema_extra=NOT_SWEPT)
-    experiment: Literal["fixed", "vertical", "roll", "pitch", "free"] = Field(
-        "fixed", description="fixed: torso held (Fig. 4); vertical: on a vertical slide (Fig. 7); roll: heave and "
-        "roll (Figs. 9-10); pitch: heave and pitch; free: surge, heave and pitch (issue 16)",
-        json_schema_extra=NOT_SWEPT)
+    name: str = Field(
+        "run",
+        description="the study's name (default output sweeps/<name>/; a YAML file's stem)",
+        json_schema_extra=NOT_SWEPT,
+    )
+    experiment: str = Field(
+        "fixed",
+        description="fixed: torso held (Fig. 4); vertical: on a vertical slide (Fig. 7); roll: heave and "
+        "roll (Figs. 9-10); pitch: heave and pitch; free: surge, heave and pitch (issue 16); or one "
+        "added with wr_jax.experiments.register",
+        json_schema_extra={**NOT_SWEPT, "enum": list(experiments.BUILTIN)},
+    )
     model: Literal["full", "reduced"] = Field(
-        "full", description="full: the 3-D robot under MJX or C MuJoCo; reduced: closed-form legs at ideal "
-        "crank speed (wr_jax.reduced), fixed or vertical experiments", json_schema_extra=NOT_SWEPT
+        "full",
+        description="full: the 3-D robot under MJX or C MuJoCo; reduced: closed-form legs at ideal "
+        "crank speed (wr_jax.backends.reduced), fixed or vertical experiments",
+        json_schema_extra=NOT_SWEPT,
     )
     backend: Literal["exact", "mjx-soft", "warp", "native"] = Field(
-        "exact", description="exact: MJX's dynamics of the joint tree projected onto the closed-form leg loops, "
-        "jit + vmap (wr_jax.exact, docs/exact.md); mjx-soft: MJX's whole step, the loops held by soft equality "
-        "constraints (any MJCF; a cross-check); warp: MuJoCo Warp's step of the soft-loop MJCF inside the same "
-        "JAX program (wr_jax.mjwarp; float32, needs pip install 'wr_jax[warp]'); native: C MuJoCo on all cores "
-        "(mujoco.batch), soft loops",
-        json_schema_extra=NOT_SWEPT
+        "exact",
+        description="exact: MJX's dynamics of the joint tree projected onto the closed-form leg "
+        "loops, jit + vmap (wr_jax.backends.exact, docs/exact.md); mjx-soft: MJX's whole step, the "
+        "loops held by soft equality constraints (any MJCF; a cross-check); warp: MuJoCo Warp's step "
+        "of the soft-loop MJCF inside the same JAX program (wr_jax.backends.mjwarp; float32, needs "
+        "pip install 'wr_jax[warp]'); native: C MuJoCo on all cores (mujoco.batch), soft loops",
+        json_schema_extra=NOT_SWEPT,
     )
     robot: Robot = Robot()
     gait: Gait = Gait()
@@ -649,12 +856,16 @@ class Config(_Frozen):
     roll: Roll = Roll()
     pitch: Pitch = Pitch()
     # axis -> list of values or {start, stop, num}; parsed and checked value by value in grid.axes
-    sweep: dict[str, Any] = Field(default_factory=dict, description="axis -> list of values or {start, stop, num}")
+    sweep: dict[str, Any] = Field(
+        default_factory=dict, description="axis -> list of values or {start, stop, num}"
+    )
     sampling: Sampling = Field(Sampling(), json_schema_extra=NOT_SWEPT)
     derivatives: list[str] = Field(
-        default_factory=list, description="design parameters (keys or short names) whose derivatives the sweep "
+        default_factory=list,
+        description="design parameters (keys or short names) whose derivatives the sweep "
         "adds as d_<statistic>_d_<parameter> (forward-mode AD; the fixed and vertical experiments of the full model)",
-        json_schema_extra=NOT_SWEPT)
+        json_schema_extra=NOT_SWEPT,
+    )
     optimize: Optimize = Field(Optimize(), json_schema_extra=NOT_SWEPT)
     uncertainty: Uncertainty = Field(Uncertainty(), json_schema_extra=NOT_SWEPT)
 
@@ -673,18 +884,38 @@ class Config(_Frozen):
             raise ValueError(f"derivatives: {v} names a parameter twice")
         return keys
 
+    @field_validator("experiment")
+    @classmethod
+    def _known_experiment(cls, v: str) -> str:
+        allowed = experiments.names()
+        if v not in allowed:
+            raise ValueError(f"{v!r} is not an experiment; allowed are {', '.join(allowed)}")
+        return v
+
     @model_validator(mode="after")
     def _derivatives_possible(self):
-        if self.derivatives and (self.experiment not in ("fixed", "vertical") or self.model != "full"
-                                 or self.backend in ("native", "warp") or self.sim.water_kernel != "xla"):
-            raise ValueError(f"derivatives need experiment fixed or vertical, model full and a differentiable "
-                             f"backend (exact or mjx-soft) with sim.water_kernel xla "
-                             f"(this config: {self.experiment}, {self.model}, {self.backend}, {self.sim.water_kernel})")
+        if not self.derivatives:
+            return self
+        # only here are the experiments' modules (and JAX) imported: the ones with derivatives
+        offered = [n for n in experiments.names() if experiments.get(n).derivatives]
+        if (
+            self.experiment not in offered
+            or self.model != "full"
+            or self.backend in ("native", "warp")
+            or self.sim.water_kernel != "xla"
+        ):
+            raise ValueError(
+                f"derivatives need experiment {' or '.join(offered)}, model full and a differentiable "
+                f"backend (exact or mjx-soft) with sim.water_kernel xla "
+                f"(this config: {self.experiment}, {self.model}, {self.backend}, {self.sim.water_kernel})"
+            )
         if self.experiment == "vertical" and "run.frequency" in self.derivatives:
             # docs/design.md: over a free body's long run the pads' entry and exit times drift with the
             # frequency, which the time-stepped derivative does not follow (AD and differences disagree).
-            raise ValueError("derivatives: run.frequency of the vertical experiment's steady height is not offered "
-                             "(the pad events' drift over the run; docs/design.md): sweep frequency instead")
+            raise ValueError(
+                "derivatives: run.frequency of the vertical experiment's steady height is not offered "
+                "(the pad events' drift over the run; docs/design.md): sweep frequency instead"
+            )
         return self
 
     @model_validator(mode="after")
@@ -696,8 +927,10 @@ class Config(_Frozen):
     @model_validator(mode="after")
     def _warp_float32(self):
         if self.backend == "warp" and self.sim.precision != "float32":
-            raise ValueError(f"backend warp computes in float32 (Warp's kernels): sim.precision = "
-                             f"{self.sim.precision!r} needs backend exact or mjx-soft")
+            raise ValueError(
+                f"backend warp computes in float32 (Warp's kernels): sim.precision = "
+                f"{self.sim.precision!r} needs backend exact or mjx-soft"
+            )
         return self
 
     @model_validator(mode="after")
@@ -751,7 +984,11 @@ def _fields_at(path) -> list[str]:
     model: Any = Config
     for p in path:
         info = model.model_fields.get(str(p))
-        if info is None or not isinstance(info.annotation, type) or not issubclass(info.annotation, BaseModel):
+        if (
+            info is None
+            or not isinstance(info.annotation, type)
+            or not issubclass(info.annotation, BaseModel)
+        ):
             return []
         model = info.annotation
     return list(model.model_fields)
@@ -784,20 +1021,57 @@ def key_values(items: list[str], flag: str) -> list[tuple[str, str]]:
     return out
 
 
+def with_command_line(cfg: Config, sets: list[str], sweeps: list[str] = ()) -> Config:
+    """``cfg`` with --set overrides and --sweep / --set sweep.AXIS axes applied (each checked)."""
+    axes = dict(cfg.sweep)
+    swept = {resolve_axis(a): a for a in axes}
+    overrides = {}
+    for key, value in key_values(sets, "--set"):
+        if key.startswith("sweep."):
+            axes[key.removeprefix("sweep.")] = _cli_yaml(value, f"--set {key}")
+            continue
+        full = resolve_axis(key, where="--set ")
+        if full in swept:
+            raise ConfigError(
+                f"--set {key}: the config sweeps it (sweep.{swept[full]}); replace the axis with --sweep "
+                f"{swept[full]}={value} or --set sweep.{swept[full]}=[...], or drop it from the sweep"
+            )
+        overrides[key] = _cli_yaml(value, f"--set {key}")
+    for key, value in key_values(sweeps, "--sweep"):
+        full = resolve_axis(key, where="--sweep ")
+        for old in [a for a in axes if resolve_axis(a) == full]:
+            del axes[old]  # the same axis under another name (alias or dotted key) is replaced
+        parsed = _cli_yaml(value, f"--sweep {key}")
+        axes[key] = (
+            parsed
+            if isinstance(parsed, (list, dict))
+            else [_cli_yaml(v, f"--sweep {key}") for v in value.split(",")]
+        )
+    cfg = with_overrides(cfg, overrides)
+    return from_dict({**cfg.model_dump(mode="json"), "sweep": axes})
+
+
+def _cli_yaml(text: str, where: str):
+    """A command-line value read as YAML (``[7, 9]``, ``{start: 5, ...}``, ``0.05``); malformed: a ConfigError."""
+    try:
+        return read_yaml(text)
+    except yaml.YAMLError as err:
+        problem = getattr(err, "problem", None) or type(err).__name__
+        raise ConfigError(
+            f"{where}: {text!r} is not a valid YAML value ({problem}); e.g. a number, "
+            "a list [7, 9] or a range '{start: 5, stop: 13, num: 9}'"
+        ) from None
+
+
 def set_values(items: list[str], flag: str = "--set") -> dict[str, Any]:
-    """``--set KEY=VALUE`` items as overrides, each value read as YAML (``0.02``, ``[7, 9]``, ``null``)."""
-    out = {}
-    for key, raw in key_values(items, flag):
-        try:
-            out[key] = read_yaml(raw)
-        except yaml.YAMLError:
-            raise ConfigError(f"{flag} {key}={raw!r}: the value is not valid YAML") from None
-    return out
+    """Command-line ``KEY=VALUE`` items as a mapping, each value read as YAML (``0.02``, ``[7, 9]``, ``null``)."""
+    return {key: _cli_yaml(raw, f"{flag} {key}") for key, raw in key_values(items, flag)}
 
 
-def load_with(path_or_name: str | Path, sets: list[str]) -> Config:
-    """A config file (or shipped name) with the command line's ``--set KEY=VALUE`` overrides applied."""
-    return with_overrides(load(path_or_name), set_values(sets))
+def load_with(path_or_name: str | Path, sets: list[str], sweeps: list[str] = ()) -> Config:
+    """A config file (or shipped name) with the command line's ``--set KEY=VALUE`` overrides and
+    ``--sweep AXIS=V1,V2`` axes applied (``with_command_line``)."""
+    return with_command_line(load(path_or_name), sets, sweeps)
 
 
 # The shipped configs: package data (``wr_jax/configs``, in a checkout a link to the top-level
@@ -829,13 +1103,17 @@ def load(path_or_mapping: str | Path | dict | Config) -> Config:
         return from_dict(path_or_mapping)
     path = shipped(path_or_mapping)
     if path.is_dir():
-        raise ConfigError(f"config file {str(path)!r} is a directory; give a YAML file (e.g. configs/lift.yaml)")
+        raise ConfigError(
+            f"config file {str(path)!r} is a directory; give a YAML file (e.g. configs/lift.yaml)"
+        )
     if not path.is_file():
         raise ConfigError(f"config file {str(path)!r} does not exist")
     try:
         data = read_yaml(path.read_text(encoding="utf-8"))
     except (UnicodeDecodeError, OSError) as err:
-        raise ConfigError(f"{path}: cannot be read as a UTF-8 text file ({type(err).__name__})") from None
+        raise ConfigError(
+            f"{path}: cannot be read as a UTF-8 text file ({type(err).__name__})"
+        ) from None
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -852,8 +1130,10 @@ def resolve_axis(axis: str, where: str = "sweep.") -> str:
     key = AXIS_ALIASES.get(axis, axis)
     parts = key.split(".")
     if parts[0] == "sweep":
-        raise ConfigError(f"{where}{axis}: 'sweep' holds the axes, not a setting; on the command line "
-                          "replace an axis with --sweep AXIS=V1,V2 or --set sweep.AXIS=VALUES")
+        raise ConfigError(
+            f"{where}{axis}: 'sweep' holds the axes, not a setting; on the command line "
+            "replace an axis with --sweep AXIS=V1,V2 or --set sweep.AXIS=VALUES"
+        )
     model: Any = Config
     for i, p in enumerate(parts):
         fields = model.model_fields
@@ -915,4 +1195,3 @@ def with_overrides(cfg: Config, overrides: dict[str, Any], keep_sweep: bool = Tr
         return Config.model_validate(data)
     except ValidationError as err:
         raise ConfigError(_format_error(err, data)) from None
-

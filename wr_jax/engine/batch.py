@@ -14,10 +14,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import compile_cache
-from ._mjx import mjx
-from .params import Static
-from .rollout import batch_advance, batch_start
+from wr_jax.backends._mjx import mjx
+from wr_jax.backends.rollout import batch_advance, batch_start
+from wr_jax.engine import compile_cache
+from wr_jax.physics.params import Static
 
 _COMPILED: dict = {}  # (key, optimize) -> Future of a ChunkProgram (threads may compile side by side)
 _LOCK = threading.Lock()
@@ -39,10 +39,12 @@ def cast(tree, dtype):
     Concrete leaves are cast by numpy on the host (an eager ``astype`` on a device array
     compiles a small program per shape); tracers by ``astype``.
     """
+
     def one(x):
         if not jnp.issubdtype(x.dtype, jnp.floating):
             return x
         return x.astype(dtype) if isinstance(x, jax.core.Tracer) else np.asarray(x, dtype)
+
     return jax.tree.map(one, tree)
 
 
@@ -68,7 +70,9 @@ def select_model(stacked: mjx.Model, varying: tuple[bool, ...], slot) -> mjx.Mod
     """The model of one slot of a stacked model (``slot`` may be traced; an array of slots gives
     the varying leaves a leading axis of one model per slot)."""
     leaves, treedef = jax.tree_util.tree_flatten(stacked)
-    return jax.tree_util.tree_unflatten(treedef, [x[slot] if v else x for x, v in zip(leaves, varying, strict=True)])
+    return jax.tree_util.tree_unflatten(
+        treedef, [x[slot] if v else x for x, v in zip(leaves, varying, strict=True)]
+    )
 
 
 def model_axes(stacked: mjx.Model, varying: tuple[bool, ...]):
@@ -80,8 +84,10 @@ def model_axes(stacked: mjx.Model, varying: tuple[bool, ...]):
 def _shardings():
     """(replicated, batch-sharded) placements over a 1-D mesh of all local devices."""
     mesh = jax.sharding.Mesh(np.array(jax.local_devices()), ("batch",))
-    return (jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec()),
-            jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("batch")))
+    return (
+        jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec()),
+        jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("batch")),
+    )
 
 
 def _start(static: Static, varying: tuple[bool, ...]):
@@ -90,7 +96,9 @@ def _start(static: Static, varying: tuple[bool, ...]):
     Jitted so that it is traced once per program: for the carry's shapes (``jax.eval_shape``)
     and again inside the batch program, where JAX's trace cache returns the same jaxpr.
     """
-    return jax.jit(lambda m, p, s: batch_start(select_model(m, varying, s), model_axes(m, varying), p, static))
+    return jax.jit(
+        lambda m, p, s: batch_start(select_model(m, varying, s), model_axes(m, varying), p, static)
+    )
 
 
 def _segment(static: Static, varying: tuple[bool, ...], start):
@@ -99,6 +107,7 @@ def _segment(static: Static, varying: tuple[bool, ...], start):
     ``first``: start from t = 0 with ``start`` (the carry passed in is ignored); ``until``: the
     step count at which this call stops (see ``rollout.batch_advance``).
     """
+
     def segment(m, p, slots, carry, first, until):
         carry = jax.lax.cond(first, lambda: start(m, p, slots), lambda: carry)
         models = select_model(m, varying, slots)  # the varying leaves gathered: one model per point
@@ -113,7 +122,11 @@ def place(stacked, params, slots):
     if jax.local_device_count() == 1:
         return jax.device_put((stacked, params, slots), jax.local_devices()[0])
     whole, batch = _shardings()
-    return jax.device_put(stacked, whole), jax.device_put(params, batch), jax.device_put(slots, batch)
+    return (
+        jax.device_put(stacked, whole),
+        jax.device_put(params, batch),
+        jax.device_put(slots, batch),
+    )
 
 
 def compiled(static: Static, varying, *args, optimize: str = "run", before_compile=None):
@@ -149,8 +162,14 @@ def _key(static: Static, varying, args) -> tuple:
     """Everything that shapes a batch program."""
     shapes = tuple((x.shape, str(x.dtype)) for x in jax.tree_util.tree_leaves(args))
     # The matmul precision is read at trace time (engine.precision's context): part of the key.
-    return (static, varying, jax.tree_util.tree_structure(args), shapes, jax.local_device_count(),
-            jax.config.jax_default_matmul_precision)
+    return (
+        static,
+        varying,
+        jax.tree_util.tree_structure(args),
+        shapes,
+        jax.local_device_count(),
+        jax.config.jax_default_matmul_precision,
+    )
 
 
 def _name(static: Static, key: tuple) -> str | None:
@@ -180,7 +199,9 @@ class ChunkProgram:
 
     SEGMENT_S = 1.0
     FIRST_SEGMENT = 64  # steps
-    traced = False  # traced and compiled cold by this process (not read back from the compile cache)
+    traced = (
+        False  # traced and compiled cold by this process (not read back from the compile cache)
+    )
 
     def __init__(self, executable, carry_avals, carry_sharding=None):
         self.executable = executable
@@ -199,7 +220,9 @@ class ChunkProgram:
         while True:
             until += steps
             t = time.perf_counter()
-            carry, results, going = self.executable(*leaves, *carry, np.bool_(first), np.int32(until))
+            carry, results, going = self.executable(
+                *leaves, *carry, np.bool_(first), np.int32(until)
+            )
             going, first = int(going), False
             if on_segment is not None:
                 on_segment(until, going)
@@ -234,13 +257,18 @@ def _build(static: Static, varying, args, key, optimize: str) -> ChunkProgram:
         # The carry's shapes from the start traced as the program traces it (per device where the
         # batch is split), so that JAX's trace cache gives the program this jaxpr, not a second trace.
         split = jax.sharding.PartitionSpec("batch")
-        carry_of = start if shard is None else _on_each_device(start, (jax.sharding.PartitionSpec(), split, split),
-                                                               split)
+        carry_of = (
+            start
+            if shard is None
+            else _on_each_device(start, (jax.sharding.PartitionSpec(), split, split), split)
+        )
         carry_leaves, carry_tree = jax.tree_util.tree_flatten(jax.eval_shape(carry_of, *args))
 
         def flat(*xs):
             carry = jax.tree_util.tree_unflatten(carry_tree, xs[n_args:-2])
-            carry, results, going = segment(*jax.tree_util.tree_unflatten(tree, xs[:n_args]), carry, *xs[-2:])
+            carry, results, going = segment(
+                *jax.tree_util.tree_unflatten(tree, xs[:n_args]), carry, *xs[-2:]
+            )
             return jax.tree_util.tree_leaves(carry), results, going
 
         spec = (*leaves, *carry_leaves, np.bool_(True), np.int32(0))
@@ -251,8 +279,11 @@ def _build(static: Static, varying, args, key, optimize: str) -> ChunkProgram:
 
     if static.backend == "warp":
         program, spec = jitted()
-        out = ChunkProgram(compile_lowered(program.lower(*spec), optimize), spec[n_args:-2],
-                           None if shard is None else shard[1][0])
+        out = ChunkProgram(
+            compile_lowered(program.lower(*spec), optimize),
+            spec[n_args:-2],
+            None if shard is None else shard[1][0],
+        )
         out.traced = True
         return out
 
@@ -263,7 +294,9 @@ def _build(static: Static, varying, args, key, optimize: str) -> ChunkProgram:
     traced = not compile_cache.has_program(name)
     exported = compile_cache.exported_program(name, export)
     carry_avals = exported.in_avals[n_args:-2]
-    program = _program(exported, (*leaves, *carry_avals, np.bool_(True), np.int32(0)), carry_avals, shard, optimize)
+    program = _program(
+        exported, (*leaves, *carry_avals, np.bool_(True), np.int32(0)), carry_avals, shard, optimize
+    )
     program.traced = traced  # a cold compile: the rates keep its time apart from warm ones
     return program
 
@@ -277,6 +310,7 @@ def _per_device(flat, ins, outs):
     before 2026-12-16) every step's ``any(going)`` was an all-reduce over the devices, and a
     device whose points were done still stepped them until the other's were.
     """
+
     def local(*xs):
         carry, results, going = flat(*xs)
         return carry, results, jax.lax.psum(going, "batch")
@@ -288,7 +322,9 @@ def _on_each_device(fn, in_specs, out_specs):
     """``fn`` run by each local device on its share (``shard_map`` over the batch mesh)."""
     # check_vma=False: MJX's make_data starts the carry from constants, which JAX's check would
     # have marked as varying over the devices one leaf at a time.
-    return jax.shard_map(fn, mesh=_shardings()[0].mesh, in_specs=in_specs, out_specs=out_specs, check_vma=False)
+    return jax.shard_map(
+        fn, mesh=_shardings()[0].mesh, in_specs=in_specs, out_specs=out_specs, check_vma=False
+    )
 
 
 def _io_shardings(n_model: int, n_args: int):
@@ -297,14 +333,20 @@ def _io_shardings(n_model: int, n_args: int):
     if jax.local_device_count() == 1:
         return None
     whole, batch = _shardings()
-    return (lambda n_carry: (whole,) * n_model + (batch,) * (n_args - n_model + n_carry) + (whole, whole),
-            (batch, batch, whole))
+    return (
+        lambda n_carry: (
+            (whole,) * n_model + (batch,) * (n_args - n_model + n_carry) + (whole, whole)
+        ),
+        (batch, batch, whole),
+    )
 
 
 def _program(exported, spec, carry_avals, shard, optimize: str) -> ChunkProgram:
     """XLA's compile of an exported batch program for arguments ``spec``."""
     if shard is None:
-        return ChunkProgram(compile_lowered(jax.jit(exported.call).lower(*spec), optimize), carry_avals)
+        return ChunkProgram(
+            compile_lowered(jax.jit(exported.call).lower(*spec), optimize), carry_avals
+        )
     call = jax.jit(exported.call, in_shardings=shard[0](len(carry_avals)), out_shardings=shard[1])
     return ChunkProgram(compile_lowered(call.lower(*spec), optimize), carry_avals, shard[1][0])
 

@@ -13,9 +13,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import rates
-from ._mjx import mjx
-from .config import Config
+from wr_jax.backends._mjx import mjx
+from wr_jax.config import Config
+from wr_jax.engine import rates
 
 DEFAULT_CHUNK = {"cpu": 256, "gpu": 32768, "tpu": 8192}
 # A simulation's working memory as a multiple of its mjx.Data: the compiled lift-map batch
@@ -54,8 +54,13 @@ def sim_bytes(model: mjx.Model, dtype, data: mjx.Data | None = None) -> int:
     """Estimated working memory of one simulation (DATA_FACTOR x its mjx.Data: MJX's own, or ``data``)."""
     data = mjx.make_data(model, device=jax.local_devices()[0]) if data is None else data
     itemsize = np.dtype(dtype).itemsize
-    return int(DATA_FACTOR * sum(x.size * (itemsize if jnp.issubdtype(x.dtype, jnp.floating) else x.itemsize)
-                                 for x in jax.tree_util.tree_leaves(data)))
+    return int(
+        DATA_FACTOR
+        * sum(
+            x.size * (itemsize if jnp.issubdtype(x.dtype, jnp.floating) else x.itemsize)
+            for x in jax.tree_util.tree_leaves(data)
+        )
+    )
 
 
 def chunk_len(cfg: Config, n_points: int, per_sim: int, steps_per_point: float = 0.0) -> int:
@@ -70,7 +75,10 @@ def chunk_len(cfg: Config, n_points: int, per_sim: int, steps_per_point: float =
     n_dev = jax.local_device_count()
     if cfg.sim.chunk_size != "auto":
         return math.ceil(chunk_size(cfg) / n_dev) * n_dev
-    cap = max(n_dev, min(chunk_size(cfg), memory_budget(cfg) // max(per_sim, 1), time_cap(cfg, steps_per_point)))
+    cap = max(
+        n_dev,
+        min(chunk_size(cfg), memory_budget(cfg) // max(per_sim, 1), time_cap(cfg, steps_per_point)),
+    )
     size = math.ceil(n_points / math.ceil(n_points / cap))
     return math.ceil(size / n_dev) * n_dev
 

@@ -28,6 +28,8 @@ import mujoco
 import numpy as np
 from jax.experimental.compilation_cache import compilation_cache
 
+from wr_jax.engine.store import code_hash
+
 ENV = "WR_JAX_CACHE_DIR"
 # A size limit turns on JAX's LRU eviction and, with it, its file lock (the filelock package):
 # processes of one sweep that compile the same program then never read a half-written entry.
@@ -54,7 +56,10 @@ def configure(setting: str = "auto") -> Path | None:
         try:
             where.mkdir(parents=True, exist_ok=True)
         except OSError as err:  # a read-only home must not stop a run: compile without the cache
-            print(f"wr_jax: compilation cache off: cannot create {str(where)!r} ({err.strerror})", file=sys.stderr)
+            print(
+                f"wr_jax: compilation cache off: cannot create {str(where)!r} ({err.strerror})",
+                file=sys.stderr,
+            )
             where = None
     if _ACTIVE.get("dir", "unset") == where:
         return where
@@ -67,16 +72,6 @@ def configure(setting: str = "auto") -> Path | None:
     jax.config.update("jax_compilation_cache_max_size", MAX_BYTES)
     _ACTIVE["dir"] = where
     return where
-
-
-def _source_digest() -> str:
-    """sha256 of this package's modules: a program exported by other code is never read back."""
-    if "source" not in _ACTIVE:
-        h = hashlib.sha256()
-        for f in sorted(Path(__file__).parent.rglob("*.py")):
-            h.update(f.relative_to(Path(__file__).parent).as_posix().encode() + f.read_bytes())
-        _ACTIVE["source"] = h.hexdigest()
-    return _ACTIVE["source"]
 
 
 def _canonical(x) -> str:
@@ -103,8 +98,18 @@ def program_key(*parts) -> str | None:
     """A file name for a program shaped by ``parts`` on this machine and code (None: no stable
     name, so the program is traced each time)."""
     dev = jax.local_devices()[0]
-    ident = _canonical((parts, jax.__version__, jaxlib.__version__, mujoco.__version__, dev.platform, dev.device_kind,
-                        jax.config.jax_enable_x64, _source_digest()))
+    ident = _canonical(
+        (
+            parts,
+            jax.__version__,
+            jaxlib.__version__,
+            mujoco.__version__,
+            dev.platform,
+            dev.device_kind,
+            jax.config.jax_enable_x64,
+            code_hash(),
+        )
+    )
     if " at 0x" in ident:  # an object known only by its address: no name is the same tomorrow
         return None
     return hashlib.sha256(ident.encode()).hexdigest()[:40]
@@ -129,7 +134,10 @@ def load_program(key: str | None):
     try:
         return jax.export.deserialize(bytearray(path.read_bytes()))
     except Exception as err:  # a truncated or foreign file: trace anew (and overwrite it)
-        print(f"wr_jax: ignoring unreadable cached program {str(path)!r} ({type(err).__name__})", file=sys.stderr)
+        print(
+            f"wr_jax: ignoring unreadable cached program {str(path)!r} ({type(err).__name__})",
+            file=sys.stderr,
+        )
         return None
 
 
@@ -147,10 +155,15 @@ def save_program(key: str | None, exported) -> None:
     path = _program_file(key)
     if path is None:
         return
-    tmp = path.with_suffix(f".{os.getpid()}.{threading.get_ident()}.tmp")  # threads compile side by side
+    tmp = path.with_suffix(
+        f".{os.getpid()}.{threading.get_ident()}.tmp"
+    )  # threads compile side by side
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp.write_bytes(exported.serialize())
         os.replace(tmp, path)
-    except (OSError, ImportError):  # unwritable, or no flatbuffers (serialization's): trace next time
+    except (
+        OSError,
+        ImportError,
+    ):  # unwritable, or no flatbuffers (serialization's): trace next time
         tmp.unlink(missing_ok=True)

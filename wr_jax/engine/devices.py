@@ -27,7 +27,11 @@ def wanted(raw: str | None = None) -> int | None:
     """The device count ``WR_JAX_CPU_DEVICES`` asks for (None: not a valid setting)."""
     raw = (os.environ.get(ENV, "") if raw is None else raw).strip().lower() or "auto"
     if raw == "auto":
-        return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+        return (
+            len(os.sched_getaffinity(0))
+            if hasattr(os, "sched_getaffinity")
+            else (os.cpu_count() or 1)
+        )
     return int(raw) if raw.isdigit() and int(raw) >= 1 else None
 
 
@@ -43,6 +47,8 @@ def apply() -> None:
 def check() -> None:
     """Raise ``ConfigError`` for a ``WR_JAX_CPU_DEVICES`` that is neither auto nor a whole number >= 1."""
     if wanted() is None:
-        from .config import ConfigError
+        from wr_jax.config import ConfigError
 
-        raise ConfigError(f"environment {ENV}={os.environ.get(ENV)!r}: expected auto or a whole number >= 1")
+        raise ConfigError(
+            f"environment {ENV}={os.environ.get(ENV)!r}: expected auto or a whole number >= 1"
+        )

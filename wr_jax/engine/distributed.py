@@ -2,7 +2,7 @@
 
 Every process runs the same command; ``jax.distributed.initialize`` connects them through the
 coordinator (process 0's ``host:port``).  The engine then gives each process every P-th
-chunk, and the chunks meet in the shared output directory (``wr_jax.store``).
+chunk, and the chunks meet in the shared output directory (``wr_jax.engine.store``).
 
 Where the three numbers come from, first found wins:
 
@@ -20,15 +20,25 @@ from __future__ import annotations
 import argparse
 import os
 
-from .config import ConfigError
+from wr_jax.config import ConfigError
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     g = ap.add_argument_group("many hosts (jax.distributed)")
-    g.add_argument("--coordinator", metavar="HOST:PORT", help="process 0's address (or JAX_COORDINATOR_ADDRESS)")
-    g.add_argument("--num-processes", type=int, metavar="P", help="processes in the run (or JAX_NUM_PROCESSES)")
-    g.add_argument("--process-id", type=int, metavar="I", help="this process, 0..P-1 (or JAX_PROCESS_ID)")
-    g.add_argument("--cluster", action="store_true", help="let JAX detect the rest from SLURM, Open MPI, ...")
+    g.add_argument(
+        "--coordinator",
+        metavar="HOST:PORT",
+        help="process 0's address (or JAX_COORDINATOR_ADDRESS)",
+    )
+    g.add_argument(
+        "--num-processes", type=int, metavar="P", help="processes in the run (or JAX_NUM_PROCESSES)"
+    )
+    g.add_argument(
+        "--process-id", type=int, metavar="I", help="this process, 0..P-1 (or JAX_PROCESS_ID)"
+    )
+    g.add_argument(
+        "--cluster", action="store_true", help="let JAX detect the rest from SLURM, Open MPI, ..."
+    )
 
 
 def _env_int(name: str) -> int | None:
@@ -52,8 +62,10 @@ def settings(args: argparse.Namespace) -> dict | None:
             return None
         missing = [k for k, v in given.items() if v is None]
         if missing:
-            raise ConfigError(f"{', '.join(missing)}: required for a run over several processes "
-                              f"(or pass --cluster to detect them from SLURM / Open MPI)")
+            raise ConfigError(
+                f"{', '.join(missing)}: required for a run over several processes "
+                f"(or pass --cluster to detect them from SLURM / Open MPI)"
+            )
     if num is not None and num < 1:
         raise ConfigError(f"--num-processes {num}: must be at least 1")
     if pid is not None and num is not None and not 0 <= pid < num:
@@ -61,7 +73,9 @@ def settings(args: argparse.Namespace) -> dict | None:
     if coordinator is not None:
         host, _, port = coordinator.rpartition(":")
         if not host or not port.isdigit() or not 0 < int(port) < 65536:
-            raise ConfigError(f"--coordinator {coordinator!r}: expected HOST:PORT, e.g. node0:12355")
+            raise ConfigError(
+                f"--coordinator {coordinator!r}: expected HOST:PORT, e.g. node0:12355"
+            )
     return {"coordinator_address": coordinator, "num_processes": num, "process_id": pid}
 
 

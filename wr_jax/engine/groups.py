@@ -15,13 +15,14 @@ from dataclasses import dataclass, field
 import jax
 import numpy as np
 
-from . import config as config_mod
-from . import experiments, mjwarp
-from .chunking import chunk_len, sim_bytes
-from .config import Config
-from .grid import Design
-from .model import compile_model
-from .params import RunParams, Static, is_traced_per_point, run_params, static_of
+from wr_jax import config as config_mod
+from wr_jax import experiments
+from wr_jax.backends import mjwarp
+from wr_jax.config import Config
+from wr_jax.config.grid import Design
+from wr_jax.engine.chunking import chunk_len, sim_bytes
+from wr_jax.physics.model import compile_model
+from wr_jax.physics.params import RunParams, Static, is_traced_per_point, run_params, static_of
 
 # Each distinct model config is compiled by C MuJoCo and stacked; more than this is a mistake
 # (e.g. sampling a continuous model setting): sample such an axis from a list of values.
@@ -35,14 +36,18 @@ class Group:
 
     cfg: Config  # of the group's first slot (static settings are shared)
     static: Static
-    per_point: dict = field(default_factory=dict)  # design column -> its values, as the config reads them
+    per_point: dict = field(
+        default_factory=dict
+    )  # design column -> its values, as the config reads them
     cfgs: list = field(default_factory=list)  # config of each model slot
     models: list = field(default_factory=list)  # MJX model of each slot
     mj_models: list = field(default_factory=list)  # the same, compiled by C MuJoCo
     points: np.ndarray = None  # design point indices
     slots: np.ndarray = None  # model slot of each point
     n_steps: np.ndarray = None  # steps each point needs
-    slot_values: dict = field(default_factory=dict)  # experiment.model_values per slot, name -> (n_slots,)
+    slot_values: dict = field(
+        default_factory=dict
+    )  # experiment.model_values per slot, name -> (n_slots,)
     size: int = 0  # chunk length
     optimize: str = "run"  # what XLA optimises the group's program for (``optimization``)
 
@@ -58,8 +63,11 @@ class Group:
 def make_groups(cfg: Config, design: Design, dtype) -> list[Group]:
     """Split the design into compiled groups, each with its model slots and chunk plan."""
     ax, idx = design.axes, design.index
-    per_point = {i: _as_read(cfg, a.key, design.arrays[i]) for i, a in enumerate(ax)
-                 if is_traced_per_point(cfg, a.key, design.arrays[i])}
+    per_point = {
+        i: _as_read(cfg, a.key, design.arrays[i])
+        for i, a in enumerate(ax)
+        if is_traced_per_point(cfg, a.key, design.arrays[i])
+    }
     model_cols = [i for i in range(len(ax)) if i not in per_point]
     if model_cols:  # one model config per distinct combination that occurs (grid or samples)
         combos, inverse = np.unique(idx[:, model_cols], axis=0, return_inverse=True)
@@ -77,13 +85,20 @@ def make_groups(cfg: Config, design: Design, dtype) -> list[Group]:
     parts: dict = {}
     device = jax.local_devices()[0]
     for combo, pts in zip(combos, members, strict=True):
-        c = config_mod.with_overrides(cfg, {ax[i].key: ax[i].values[j] for i, j in zip(model_cols, combo, strict=True)},
-                                      keep_sweep=False)
+        c = config_mod.with_overrides(
+            cfg,
+            {ax[i].key: ax[i].values[j] for i, j in zip(model_cols, combo, strict=True)},
+            keep_sweep=False,
+        )
         mj, lay = compile_model(c)
         m = mjwarp.device_model(mj, lay, c.backend, device)
         st = static_of(c, lay)
         # Native C MuJoCo steps a chunk in lock step: one time step per group there.
-        key = (st, jax.tree_util.tree_structure(m), c.sim.timestep if c.backend == "native" else None)
+        key = (
+            st,
+            jax.tree_util.tree_structure(m),
+            c.sim.timestep if c.backend == "native" else None,
+        )
         if key not in groups:
             groups[key], parts[key] = Group(c, st, per_point), ([], [])
         g = groups[key]
@@ -95,13 +110,21 @@ def make_groups(cfg: Config, design: Design, dtype) -> list[Group]:
     for key, g in groups.items():
         g.points, g.slots = np.concatenate(parts[key][0]), np.concatenate(parts[key][1])
         exp = experiments.get(g.cfg.experiment)
-        if hasattr(exp, "model_values"):
+        if exp.model_values is not None:
             per_slot = [exp.model_values(mj) for mj in g.mj_models]
             g.slot_values = {k: np.array([v[k] for v in per_slot]) for k in per_slot[0]}
         dts = np.array([c.sim.timestep for c in g.cfgs])
-        n_steps = np.concatenate([
-            np.ceil(exp.horizon(group_params(g, design, pos)) / dts[g.slots[pos]] - 1e-6).astype(np.int64)
-            for pos in (np.arange(b, min(b + _BLOCK, len(g.points))) for b in range(0, len(g.points), _BLOCK))])
+        n_steps = np.concatenate(
+            [
+                np.ceil(
+                    exp.horizon(group_params(g, design, pos)) / dts[g.slots[pos]] - 1e-6
+                ).astype(np.int64)
+                for pos in (
+                    np.arange(b, min(b + _BLOCK, len(g.points)))
+                    for b in range(0, len(g.points), _BLOCK)
+                )
+            ]
+        )
         order = np.argsort(-n_steps, kind="stable")  # similar horizons share a chunk
         g.points, g.slots, g.n_steps = g.points[order], g.slots[order], n_steps[order]
         g.size = chunk_len(g.cfg, len(g.points), model_bytes(g, dtype), float(g.n_steps.mean()))
@@ -143,7 +166,10 @@ def _as_read(cfg: Config, key: str, values: np.ndarray) -> np.ndarray:
     """
     if values.dtype.kind in "iufb":
         return values
-    read = {v: config_mod.get(config_mod.with_overrides(cfg, {key: v}, keep_sweep=False), key) for v in set(values)}
+    read = {
+        v: config_mod.get(config_mod.with_overrides(cfg, {key: v}, keep_sweep=False), key)
+        for v in set(values)
+    }
     return np.array([read[v] for v in values])
 
 
@@ -158,6 +184,8 @@ def group_params(g: Group, design: Design, pos: np.ndarray) -> RunParams:
         p = run_params(g.cfgs[s], columns, len(here))
         if out is None:
             out = jax.tree.map(lambda x: np.empty((len(pos), *x.shape[1:]), x.dtype), p)
-        for dst, src in zip(jax.tree_util.tree_leaves(out), jax.tree_util.tree_leaves(p), strict=True):
+        for dst, src in zip(
+            jax.tree_util.tree_leaves(out), jax.tree_util.tree_leaves(p), strict=True
+        ):
             dst[here] = src
     return out

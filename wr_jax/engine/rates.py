@@ -25,7 +25,9 @@ def path() -> Path | None:
     env = os.environ.get(ENV, "").strip()
     if env:
         return None if env == "off" else Path(env).expanduser()
-    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "wr_jax" / "rates.json"
+    return (
+        Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "wr_jax" / "rates.json"
+    )
 
 
 def machine(platform: str, device_kind: str, backend: str = "exact") -> str:
@@ -46,8 +48,16 @@ def _load(p: Path) -> dict:
         return {}
 
 
-def record(platform: str, device_kind: str, chunk_size: int, env_steps_per_s: float, compile_s: float | None,
-           run_s: float, backend: str = "exact", cold: bool = False) -> None:
+def record(
+    platform: str,
+    device_kind: str,
+    chunk_size: int,
+    env_steps_per_s: float,
+    compile_s: float | None,
+    run_s: float,
+    backend: str = "exact",
+    cold: bool = False,
+) -> None:
     """Keep this run's rate (and its compile time, when it compiled) for the machine and chunk size.
 
     ``cold``: the compile traced its program (none in the compile cache); its time is kept apart
@@ -57,7 +67,10 @@ def record(platform: str, device_kind: str, chunk_size: int, env_steps_per_s: fl
         return
     data = _load(p)
     entry = data.setdefault(machine(platform, device_kind, backend), {})
-    entry[str(_bucket(chunk_size))] = {"env_steps_per_s": env_steps_per_s, "date": time.strftime("%Y-%m-%d")}
+    entry[str(_bucket(chunk_size))] = {
+        "env_steps_per_s": env_steps_per_s,
+        "date": time.strftime("%Y-%m-%d"),
+    }
     if compile_s:
         entry["cold_compile_s" if cold else "compile_s"] = compile_s
     try:
@@ -69,22 +82,30 @@ def record(platform: str, device_kind: str, chunk_size: int, env_steps_per_s: fl
         pass
 
 
-def lookup(platform: str, device_kind: str, chunk_size: int, backend: str = "exact") -> tuple[float, float, str]:
+def lookup(
+    platform: str, device_kind: str, chunk_size: int, backend: str = "exact"
+) -> tuple[float, float, str]:
     """(env-steps/s, compile s, where they come from) for a run of ``chunk_size`` on this machine."""
     p = path()
     entry = _load(p).get(machine(platform, device_kind, backend), {}) if p is not None else {}
     sizes = sorted(int(k) for k in entry if k.isdigit())
     if not sizes:
-        return (DEFAULT["env_steps_per_s"], DEFAULT["compile_s"],
-                f"no run measured on this machine yet: the defaults {DEFAULT['env_steps_per_s']:,.0f} env-steps/s "
-                f"and {DEFAULT['compile_s']:.0f} s a compile")
+        return (
+            DEFAULT["env_steps_per_s"],
+            DEFAULT["compile_s"],
+            f"no run measured on this machine yet: the defaults {DEFAULT['env_steps_per_s']:,.0f} env-steps/s "
+            f"and {DEFAULT['compile_s']:.0f} s a compile",
+        )
     want = _bucket(chunk_size)
     near = max((s for s in sizes if s <= want), default=sizes[0])
     rate = entry[str(near)]
     compile_s = entry.get("compile_s", DEFAULT["compile_s"])
-    return (rate["env_steps_per_s"], compile_s,
-            f"measured here at chunk {near} on {rate['date']}: {rate['env_steps_per_s']:,.0f} env-steps/s, "
-            f"{compile_s:.1f} s a compile")
+    return (
+        rate["env_steps_per_s"],
+        compile_s,
+        f"measured here at chunk {near} on {rate['date']}: {rate['env_steps_per_s']:,.0f} env-steps/s, "
+        f"{compile_s:.1f} s a compile",
+    )
 
 
 def cold_compile(platform: str, device_kind: str, backend: str = "exact") -> tuple[float, str]:
@@ -93,5 +114,7 @@ def cold_compile(platform: str, device_kind: str, backend: str = "exact") -> tup
     p = path()
     entry = _load(p).get(machine(platform, device_kind, backend), {}) if p is not None else {}
     if "cold_compile_s" in entry:
-        return entry["cold_compile_s"], f"{entry['cold_compile_s']:.1f} s, the last cold compile measured here"
+        return entry[
+            "cold_compile_s"
+        ], f"{entry['cold_compile_s']:.1f} s, the last cold compile measured here"
     return DEFAULT["compile_s"], f"{DEFAULT['compile_s']:.0f} s, no cold compile measured here yet"

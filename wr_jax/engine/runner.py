@@ -16,16 +16,17 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 from jax.experimental import multihost_utils
 from tqdm import tqdm
 
-from . import batch, compile_cache, cpu_devices, native, rates
-from . import config as config_mod
-from .config import Config
-from .grid import Axis, Design, as_design, point_bytes
-from .groups import Group, group_params, make_groups, model_bytes
+from wr_jax import config as config_mod
+from wr_jax.backends import native
+from wr_jax.config import Config
+from wr_jax.config.grid import Axis, Design, as_design, point_bytes
+from wr_jax.engine import batch, compile_cache, devices, rates
+from wr_jax.engine.groups import Group, group_params, make_groups, model_bytes
+from wr_jax.engine.precision import dtype_of, precision
 
 
 @dataclass
@@ -39,7 +40,7 @@ class RunInfo:
     chunk_size: int = 0
     bytes_per_sim: float = 0.0  # XLA's memory analysis of the compiled batch, per simulation
     processes: int = 1
-    devices: int = 1  # local devices each chunk is split over (wr_jax.cpu_devices on a CPU)
+    devices: int = 1  # local devices each chunk is split over (wr_jax.engine.devices on a CPU)
     platform: str = ""
     device_kind: str = ""
     compiles: int = 0  # programs compiled in this call (0 when all came from the cache)
@@ -48,18 +49,6 @@ class RunInfo:
     @property
     def env_steps_per_s(self) -> float:
         return self.env_steps / self.run_s if self.run_s > 0 else float("nan")
-
-
-def dtype_of(cfg: Config):
-    return jnp.float64 if cfg.sim.precision == "float64" else jnp.float32
-
-
-@contextlib.contextmanager
-def precision(cfg: Config):
-    """A context in which JAX traces and computes at the config's precision: float64 needs x64 on (only
-    there), and float32 matrix products at ``sim.matmul_precision`` (a GPU's default is TF32)."""
-    with jax.enable_x64(cfg.sim.precision == "float64"), jax.default_matmul_precision(cfg.sim.matmul_precision):
-        yield
 
 
 # --dry-run's estimate of derivatives (docs/design.md, 2-core CPU): a tangent costs about two
@@ -85,16 +74,24 @@ def plan(cfg: Config, design: Design | list[Axis]) -> dict:
         cold = [g for g in groups if g.cfg.backend != "native" and not _is_cached(g, part, dtype)]
     steps = int(round(scale * sum(int(g.n_steps.sum()) for g in groups)))
     chunks = sum(math.ceil(len(g.points) * scale / g.size) for g in groups)
-    rate, compile_s, source = rates.lookup(jax.default_backend(), jax.local_devices()[0].device_kind,
-                                           max(g.size for g in groups), cfg.backend)
-    cold_s, cold_source = rates.cold_compile(jax.default_backend(), jax.local_devices()[0].device_kind, cfg.backend)
+    rate, compile_s, source = rates.lookup(
+        jax.default_backend(),
+        jax.local_devices()[0].device_kind,
+        max(g.size for g in groups),
+        cfg.backend,
+    )
+    cold_s, cold_source = rates.cold_compile(
+        jax.default_backend(), jax.local_devices()[0].device_kind, cfg.backend
+    )
     estimate = len(cold) * cold_s + (len(groups) - len(cold)) * compile_s + steps / rate
     if cold:
         source += f"; {len(cold)} program(s) not in the compile cache: a cold compile each ({cold_source})"
     if cfg.derivatives:
         estimate += DERIVATIVE_COMPILE_S + TANGENT_COST * len(cfg.derivatives) * steps / rate
-        source += (f"; derivatives: {TANGENT_COST:g} runs a tangent + {DERIVATIVE_COMPILE_S:.0f} s compile, "
-                   "a rule of thumb")
+        source += (
+            f"; derivatives: {TANGENT_COST:g} runs a tangent + {DERIVATIVE_COMPILE_S:.0f} s compile, "
+            "a rule of thumb"
+        )
     if scale != 1.0:
         source += f"; counts from {PLAN_SAMPLE:,} sampled points"
     return {
@@ -117,11 +114,12 @@ def chunk_plan(groups: list[Group]) -> list[list[int]]:
     return [[len(g.points), g.size] for g in groups]
 
 
-def run(cfg: Config, design: Design | list[Axis], quiet: bool = False,
-        store=None, gather: bool = True) -> tuple[dict[str, np.ndarray], RunInfo]:
+def run(
+    cfg: Config, design: Design | list[Axis], quiet: bool = False, store=None, gather: bool = True
+) -> tuple[dict[str, np.ndarray], RunInfo]:
     """Simulate every point of ``design``; return flat per-point results (design order) and timings.
 
-    With a :class:`wr_jax.store.ChunkStore`, every finished chunk is saved before the next
+    With a :class:`wr_jax.engine.store.ChunkStore`, every finished chunk is saved before the next
     starts and chunks it already holds are read back instead of simulated.  Under
     ``jax.distributed`` each process simulates every P-th chunk; all then read the others'
     chunks from the shared store, so each returns the whole result.  ``gather=False`` (with a
@@ -129,26 +127,46 @@ def run(cfg: Config, design: Design | list[Axis], quiet: bool = False,
     (``results.write_streamed``).
     """
     compile_cache.configure(cfg.sim.compile_cache)
-    cpu_devices.check()
+    devices.check()
     with precision(cfg):
         flat, info = _run(cfg, as_design(design), quiet, store, gather or store is None)
     if jax.process_index() == 0 and info.env_steps:
-        rates.record(info.platform, info.device_kind, info.chunk_size, info.env_steps_per_s,
-                     info.compile_s if info.compiles else None, info.run_s, cfg.backend, cold=info.cold_compiles > 0)
+        rates.record(
+            info.platform,
+            info.device_kind,
+            info.chunk_size,
+            info.env_steps_per_s,
+            info.compile_s if info.compiles else None,
+            info.run_s,
+            cfg.backend,
+            cold=info.cold_compiles > 0,
+        )
     return flat, info
 
 
-def _run(cfg: Config, design: Design, quiet: bool, store, gather: bool) -> tuple[dict[str, np.ndarray], RunInfo]:
+def _run(
+    cfg: Config, design: Design, quiet: bool, store, gather: bool
+) -> tuple[dict[str, np.ndarray], RunInfo]:
     dtype = dtype_of(cfg)
     n, pid, nproc = design.n_points, jax.process_index(), jax.process_count()
     if nproc > 1 and store is None:
         raise config_mod.ConfigError(
-            f"a run over {nproc} processes needs an output directory all of them share (--out / out=)")
-    info = RunInfo(n_points=n, processes=nproc, devices=jax.local_device_count(), platform=jax.default_backend(),
-                   device_kind=jax.local_devices()[0].device_kind)
+            f"a run over {nproc} processes needs an output directory all of them share (--out / out=)"
+        )
+    info = RunInfo(
+        n_points=n,
+        processes=nproc,
+        devices=jax.local_device_count(),
+        platform=jax.default_backend(),
+        device_kind=jax.local_devices()[0].device_kind,
+    )
     groups = make_groups(cfg, design, dtype)
     old = store.previous_plan() if store is not None else None
-    if old is not None and cfg.sim.chunk_size == "auto" and [p for p, _ in old] == [len(g.points) for g in groups]:
+    if (
+        old is not None
+        and cfg.sim.chunk_size == "auto"
+        and [p for p, _ in old] == [len(g.points) for g in groups]
+    ):
         for g, (_, size) in zip(groups, old, strict=True):
             g.size = size
     info.chunk_size = max(g.size for g in groups)
@@ -159,10 +177,19 @@ def _run(cfg: Config, design: Design, quiet: bool, store, gather: bool) -> tuple
     results: dict[str, np.ndarray] = {}
     # A progress bar on a terminal; plain log lines otherwise (CI logs, pipes); nothing if quiet.
     who = f"process {pid}/{nproc}: " if nproc > 1 else ""
-    bar = tqdm(total=len(mine), unit="chunk", file=sys.stderr, disable=quiet or not sys.stderr.isatty(),
-               ncols=100, desc=who.rstrip(": ") or None)
+    bar = tqdm(
+        total=len(mine),
+        unit="chunk",
+        file=sys.stderr,
+        disable=quiet or not sys.stderr.isatty(),
+        ncols=100,
+        desc=who.rstrip(": ") or None,
+    )
     if store is not None and len(mine) < len(tasks[pid::nproc]) and not quiet:
-        bar.write(f"{who}resuming: {len(tasks[pid::nproc]) - len(mine)} chunk(s) already done", file=sys.stderr)
+        bar.write(
+            f"{who}resuming: {len(tasks[pid::nproc]) - len(mine)} chunk(s) already done",
+            file=sys.stderr,
+        )
     progress = _Progress(bar, who, len(mine), quiet)
     with contextlib.closing(bar):
         busy = sorted({gi for gi, _ in mine})
@@ -171,15 +198,29 @@ def _run(cfg: Config, design: Design, quiet: bool, store, gather: bool) -> tuple
         if programs:
             info.compile_s += time.perf_counter() - t
             info.compiles += sum(fresh for _, _, fresh in programs.values())
-            info.cold_compiles += sum(fresh and program.traced for _, program, fresh in programs.values())
+            info.cold_compiles += sum(
+                fresh and program.traced for _, program, fresh in programs.values()
+            )
         for gi, (_, program, _) in programs.items():
             mem = program.memory_analysis()
             if mem is not None:
-                used = mem.temp_size_in_bytes + mem.argument_size_in_bytes + mem.output_size_in_bytes
+                used = (
+                    mem.temp_size_in_bytes + mem.argument_size_in_bytes + mem.output_size_in_bytes
+                )
                 info.bytes_per_sim = max(info.bytes_per_sim, used / groups[gi].size)
         for gi in busy:
-            _run_group(gi, groups[gi], design, [c for gj, c in mine if gj == gi], dtype, info,
-                       results if gather else None, store, progress, *programs.get(gi, (None, None, False))[:2])
+            _run_group(
+                gi,
+                groups[gi],
+                design,
+                [c for gj, c in mine if gj == gi],
+                dtype,
+                info,
+                results if gather else None,
+                store,
+                progress,
+                *programs.get(gi, (None, None, False))[:2],
+            )
     if nproc > 1:
         multihost_utils.sync_global_devices("wr_jax: every chunk is stored")
     simulated = set(mine)
@@ -202,11 +243,15 @@ class _Progress:
     def compiling(self, size: int, optimize: str = "run") -> None:
         if not self.quiet:  # the first minute of a cold start, so it is never silent
             how = " (optimised for compile time)" if optimize == "compile" else ""
-            self.bar.write(f"{self.who}compiling a batch of {size} simulations{how} ...", file=sys.stderr)
+            self.bar.write(
+                f"{self.who}compiling a batch of {size} simulations{how} ...", file=sys.stderr
+            )
 
     def compiled(self, size: int, seconds: float) -> None:
         if not self.quiet:
-            self.bar.write(f"{self.who}compiled a batch of {size} in {seconds:.1f} s", file=sys.stderr)
+            self.bar.write(
+                f"{self.who}compiled a batch of {size} in {seconds:.1f} s", file=sys.stderr
+            )
 
     def within(self, chunk: int, total_steps: int, runs: int):
         """The callback of one chunk's segments: its steps so far on the bar (or a log line every
@@ -232,8 +277,12 @@ class _Progress:
         self.bar.set_postfix_str(f"{info.env_steps / info.run_s:,.0f} env-steps/s")
         if self.bar.disable and not self.quiet:
             eta = info.run_s / info.chunks * (self.total - info.chunks)
-            print(f"{self.who}chunk {info.chunks}/{self.total}: {runs} runs in {elapsed:.1f} s, "
-                  f"{steps / elapsed:,.0f} env-steps/s, ETA {eta:.0f} s", file=sys.stderr, flush=True)
+            print(
+                f"{self.who}chunk {info.chunks}/{self.total}: {runs} runs in {elapsed:.1f} s, "
+                f"{steps / elapsed:,.0f} env-steps/s, ETA {eta:.0f} s",
+                file=sys.stderr,
+                flush=True,
+            )
 
 
 def _rows(g: Group, c: int) -> tuple[np.ndarray, np.ndarray]:
@@ -257,11 +306,20 @@ def compile_threads(n_programs: int) -> int:
     CPU) and its tracing, in Python, holds the interpreter: a second thread traces the next
     program while the first compiles.
     """
-    return max(1, min(n_programs, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
-                      else os.cpu_count() or 1))
+    return max(
+        1,
+        min(
+            n_programs,
+            len(os.sched_getaffinity(0))
+            if hasattr(os, "sched_getaffinity")
+            else os.cpu_count() or 1,
+        ),
+    )
 
 
-def _compile_groups(groups: list[Group], which: list[int], design: Design, dtype, progress: _Progress) -> dict:
+def _compile_groups(
+    groups: list[Group], which: list[int], design: Design, dtype, progress: _Progress
+) -> dict:
     """{group: (stacked models, program, freshly compiled?)} of the JAX groups among ``which``,
     compiled in ``compile_threads`` threads (each under its group's precision: JAX's config
     contexts are per thread)."""
@@ -287,7 +345,7 @@ def compile_programs(cfg: Config, design: Design | list[Axis]) -> int:
     simulating; returns how many were compiled afresh.  A later ``run`` in this process finds
     them compiled: a caller with several studies compiles them side by side first (the report)."""
     compile_cache.configure(cfg.sim.compile_cache)
-    cpu_devices.check()
+    devices.check()
     design = as_design(design)
     with precision(cfg):
         dtype = dtype_of(cfg)
@@ -303,8 +361,13 @@ def _compile_group(g: Group, design: Design, dtype, progress: _Progress):
     t = time.perf_counter()
     varying, args = _program_args(g, design, dtype)
     stacked = args[0]
-    program, fresh = batch.compiled(g.static, varying, *args, optimize=g.optimize,
-                                    before_compile=lambda: progress.compiling(g.size, g.optimize))
+    program, fresh = batch.compiled(
+        g.static,
+        varying,
+        *args,
+        optimize=g.optimize,
+        before_compile=lambda: progress.compiling(g.size, g.optimize),
+    )
     if fresh:
         progress.compiled(g.size, time.perf_counter() - t)
     return stacked, program, fresh
@@ -321,21 +384,43 @@ def _is_cached(g: Group, design: Design, dtype) -> bool:
     return batch.is_cached(g.static, varying, *args)
 
 
-def _run_group(gi: int, g: Group, design: Design, todo: list[int], dtype, info: RunInfo, results: dict | None,
-               store, progress: _Progress, stacked, program) -> None:
+def _run_group(
+    gi: int,
+    g: Group,
+    design: Design,
+    todo: list[int],
+    dtype,
+    info: RunInfo,
+    results: dict | None,
+    store,
+    progress: _Progress,
+    stacked,
+    program,
+) -> None:
     """Simulate chunks ``todo`` of one group with its stacked models and compiled ``program``
     (both None on native), storing and scattering each (into ``results``, unless None) as it finishes."""
     for c in todo:
         pos, rows = _rows(g, c)
         t = time.perf_counter()
         if program is None:
-            out = native.run_chunk([g.mj_models[i] for i in g.slots[rows]], group_params(g, design, rows),
-                                   g.static, int(g.n_steps[pos].max()), dtype)
+            out = native.run_chunk(
+                [g.mj_models[i] for i in g.slots[rows]],
+                group_params(g, design, rows),
+                g.static,
+                int(g.n_steps[pos].max()),
+                dtype,
+            )
         else:
             args = _device_args(g, design, rows, dtype, stacked)
             t = time.perf_counter()
-            out = jax.block_until_ready(program(*args, on_segment=progress.within(
-                info.chunks + 1, int(g.n_steps[pos].max()), len(pos))))
+            out = jax.block_until_ready(
+                program(
+                    *args,
+                    on_segment=progress.within(
+                        info.chunks + 1, int(g.n_steps[pos].max()), len(pos)
+                    ),
+                )
+            )
         elapsed = time.perf_counter() - t
         out = {k: np.asarray(v)[: len(pos)] for k, v in out.items()}
         out.update({k: v[g.slots[pos]] for k, v in g.slot_values.items()})

@@ -40,7 +40,7 @@ import jax
 import numpy as np
 from jax.experimental import multihost_utils
 
-from .config import Config, ConfigError
+from wr_jax.config import Config, ConfigError
 
 FORMAT = 1
 LOCK, OWNER = ".wr_jax.lock", ".wr_jax.owner"
@@ -59,8 +59,11 @@ def _flat(tree, prefix: str = "") -> dict:
 def differences(old: dict, new: dict) -> list[str]:
     """'key: old -> new' for every setting that differs between two config dumps."""
     a, b = _flat(old), _flat(new)
-    return [f"{k}: {a.get(k, '<unset>')!r} -> {b.get(k, '<unset>')!r}"
-            for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
+    return [
+        f"{k}: {a.get(k, '<unset>')!r} -> {b.get(k, '<unset>')!r}"
+        for k in sorted(set(a) | set(b))
+        if a.get(k) != b.get(k)
+    ]
 
 
 def recorded_config(cfg: Config) -> dict:
@@ -81,7 +84,7 @@ def package_version() -> str:
 @cache
 def code_hash() -> str:
     """First 16 hex digits of the sha256 of the package's source files (paths and contents)."""
-    root = Path(__file__).parent
+    root = Path(__file__).resolve().parents[1]  # wr_jax/, every layer
     h = hashlib.sha256()
     for p in sorted(root.rglob("*.py")):
         h.update(p.relative_to(root).as_posix().encode() + b"\0" + p.read_bytes())
@@ -127,31 +130,41 @@ class ChunkStore:
             if not self.resume:
                 raise ConfigError(
                     f"--out {str(self.out)!r} holds an unfinished run ({len(found)} chunk(s) done); pass --resume "
-                    f"to continue it, or delete {str(self.dir)!r} to start again")
+                    f"to continue it, or delete {str(self.dir)!r} to start again"
+                )
             code = (old.get("wr_jax_version"), old.get("code_hash"))
             if code != (package_version(), code_hash()):
                 raise ConfigError(
                     f"--resume: the chunks in {str(self.out)!r} were computed by other code (wr_jax {code[0]}, source "
                     f"{code[1]}) than this (wr_jax {package_version()}, source {code_hash()}); their results may "
-                    f"differ: delete {str(self.dir)!r} to start again, or resume with that code")
+                    f"differ: delete {str(self.dir)!r} to start again, or resume with that code"
+                )
             diff = differences(old["config"], self.config)
             if diff:
                 more = f" and {len(diff) - 5} more" if len(diff) > 5 else ""
                 raise ConfigError(
                     f"--resume: {str(self.out)!r} holds a run of a different config ({'; '.join(diff[:5])}{more}); "
-                    f"use another --out, or delete {str(self.dir)!r} to start again")
+                    f"use another --out, or delete {str(self.dir)!r} to start again"
+                )
             if old["chunk_plan"] != plan:
                 raise ConfigError(
                     f"--resume: {str(self.out)!r} was chunked as {old['chunk_plan']} ([points, chunk length] per "
                     f"compiled group), this machine would chunk it as {plan}; set sim.chunk_size to "
-                    f"{old['chunk_plan'][0][1]} (and the same device count) to resume it")
+                    f"{old['chunk_plan'][0][1]} (and the same device count) to resume it"
+                )
             self.done = found
         _sync("wr_jax: store checked")  # every process has looked before the manifest is written
         if jax.process_index() == 0 and not self.manifest.exists():
             self.dir.mkdir(parents=True, exist_ok=True)
-            manifest = {"format": FORMAT, "config": self.config, "chunk_plan": plan, "chunks": n_chunks,
-                        "processes": jax.process_count(), "wr_jax_version": package_version(),
-                        "code_hash": code_hash()}
+            manifest = {
+                "format": FORMAT,
+                "config": self.config,
+                "chunk_plan": plan,
+                "chunks": n_chunks,
+                "processes": jax.process_count(),
+                "wr_jax_version": package_version(),
+                "code_hash": code_hash(),
+            }
             _atomic(self.manifest, lambda f: f.write(json.dumps(manifest, indent=1).encode()))
         _sync("wr_jax: store open")
         self.dir.mkdir(parents=True, exist_ok=True)
@@ -160,7 +173,8 @@ class ChunkStore:
             raise ConfigError(
                 f"process {jax.process_index()} chunks the sweep as {plan}, the run's manifest as {ours} "
                 "([points, chunk length] per compiled group); every host needs the same platform and local "
-                "device count, or set sim.chunk_size explicitly")
+                "device count, or set sim.chunk_size explicitly"
+            )
 
     def _found(self) -> set[tuple[int, int]]:
         return {(int(m[1]), int(m[2])) for p in self.dir.iterdir() if (m := _NAME.match(p.name))}
@@ -173,7 +187,10 @@ class ChunkStore:
         return (group, chunk) in self.done
 
     def save(self, group: int, chunk: int, points: np.ndarray, out: dict[str, np.ndarray]) -> None:
-        _atomic(self.dir / f"{group:03d}-{chunk:06d}.npz", lambda f: np.savez(f, __points__=points, **out))
+        _atomic(
+            self.dir / f"{group:03d}-{chunk:06d}.npz",
+            lambda f: np.savez(f, __points__=points, **out),
+        )
 
     def load(self, group: int, chunk: int) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         with np.load(self.dir / f"{group:03d}-{chunk:06d}.npz") as z:
@@ -193,7 +210,9 @@ def make_folder(out: str | Path) -> Path:
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as err:
-        raise ConfigError(f"--out {str(out)!r}: cannot create the output directory ({err.strerror})") from None
+        raise ConfigError(
+            f"--out {str(out)!r}: cannot create the output directory ({err.strerror})"
+        ) from None
     return out
 
 
@@ -210,12 +229,20 @@ def folder_lock(out: str | Path):
     try:
         lock.acquire()
     except filelock.Timeout:
-        raise ConfigError(f"--out {str(out)!r} is in use by {_owner(out)}; wait for that run to end, or choose "
-                          "another --out") from None
+        raise ConfigError(
+            f"--out {str(out)!r} is in use by {_owner(out)}; wait for that run to end, or choose "
+            "another --out"
+        ) from None
     except OSError as err:
-        raise ConfigError(f"--out {str(out)!r}: cannot lock the output directory ({err.strerror})") from None
+        raise ConfigError(
+            f"--out {str(out)!r}: cannot lock the output directory ({err.strerror})"
+        ) from None
     try:
-        owner = {"pid": os.getpid(), "host": socket.gethostname(), "since": datetime.now(UTC).isoformat("T", "seconds")}
+        owner = {
+            "pid": os.getpid(),
+            "host": socket.gethostname(),
+            "since": datetime.now(UTC).isoformat("T", "seconds"),
+        }
         _atomic(out / OWNER, lambda f: f.write(json.dumps(owner).encode()))
         yield out
     except BaseException:

@@ -8,17 +8,19 @@ import jax
 import mujoco
 import numpy as np
 
-from . import compile_cache, experiments, mjwarp
-from . import config as config_mod
-from .batch import cast, compile_lowered
-from .config import Config
-from .engine import dtype_of, precision
-from .groups import optimization
-from .model import Layout, compile_model
-from .params import run_params, static_of
-from .rollout import track
-from .signals import StepOut
-from .water import Cavity
+from wr_jax import config as config_mod
+from wr_jax import experiments
+from wr_jax.backends import mjwarp
+from wr_jax.backends.rollout import track
+from wr_jax.config import Config
+from wr_jax.engine import compile_cache
+from wr_jax.engine.batch import cast, compile_lowered
+from wr_jax.engine.groups import optimization
+from wr_jax.engine.precision import dtype_of, precision
+from wr_jax.physics.model import Layout, compile_model
+from wr_jax.physics.params import run_params, static_of
+from wr_jax.physics.signals import StepOut
+from wr_jax.physics.water import Cavity
 
 _TRACK: dict = {}
 
@@ -78,7 +80,9 @@ def _program(c: Config, n_frames: int, every: int):
 
 
 # track's output, (qpos, qvel, StepOut), as a tree of leaves: the exported program returns leaves.
-_OUT = jax.tree_util.tree_structure((0, 0, StepOut(*range(len(StepOut._fields) - 1), Cavity(0, 0, 0, 0))))
+_OUT = jax.tree_util.tree_structure(
+    (0, 0, StepOut(*range(len(StepOut._fields) - 1), Cavity(0, 0, 0, 0)))
+)
 
 
 def _compile_track(static, leaves, tree, key, optimize: str):
@@ -89,15 +93,21 @@ def _compile_track(static, leaves, tree, key, optimize: str):
     n_frames, every = key[3], key[4]
 
     def flat(*xs):
-        return jax.tree_util.tree_leaves(track(*jax.tree_util.tree_unflatten(tree, xs), static, n_frames, every))
+        return jax.tree_util.tree_leaves(
+            track(*jax.tree_util.tree_unflatten(tree, xs), static, n_frames, every)
+        )
 
     if static.backend == "warp":
         program = compile_lowered(jax.jit(flat).lower(*leaves), optimize)
     else:
         name = compile_cache.program_key("track", static.layout._key(), static[1:], key[1:])
-        exported = compile_cache.exported_program(name, lambda: jax.export.export(jax.jit(flat))(*leaves))
+        exported = compile_cache.exported_program(
+            name, lambda: jax.export.export(jax.jit(flat))(*leaves)
+        )
         program = compile_lowered(jax.jit(exported.call).lower(*leaves), optimize)
-    return lambda m, p: jax.tree_util.tree_unflatten(_OUT, program(*jax.tree_util.tree_leaves((m, p))))
+    return lambda m, p: jax.tree_util.tree_unflatten(
+        _OUT, program(*jax.tree_util.tree_leaves((m, p)))
+    )
 
 
 def compile_record(c: Config, n_frames: int, every: int = 1) -> int:
@@ -114,13 +124,24 @@ def record(c: Config, n_frames: int, every: int = 1) -> Track:
         qpos, qvel, out = jax.device_get(program(m, p))
     surface = -c.run.height if lay.torso_z_dof < 0 else 0.0  # the fixed torso sits at the origin
     time = np.arange(n_frames) * every * c.sim.timestep
-    return Track(c, mj, lay, time, np.asarray(qpos, np.float64), np.asarray(qvel, np.float64),
-                 jax.tree.map(np.asarray, out), surface)
+    return Track(
+        c,
+        mj,
+        lay,
+        time,
+        np.asarray(qpos, np.float64),
+        np.asarray(qvel, np.float64),
+        jax.tree.map(np.asarray, out),
+        surface,
+    )
 
 
 def runs_of(cfg: Config, cases: list[dict]) -> tuple[list[Config], int]:
     """The points of ``trajectories``' cases, and the steps each runs (the longest horizon's)."""
-    runs = [point_config(cfg, case, f"{cfg.experiment}.trajectories[{i}]") for i, case in enumerate(cases)]
+    runs = [
+        point_config(cfg, case, f"{cfg.experiment}.trajectories[{i}]")
+        for i, case in enumerate(cases)
+    ]
     return runs, int(np.ceil(max(horizon(c) for c in runs) / cfg.sim.timestep))
 
 

@@ -1,34 +1,104 @@
-"""The experiments: what a simulation measures, reduced inside the loop (no trajectories).
+"""The experiments: what a simulation measures, and everything else the package asks about it.
 
-Each experiment is a module with the same small protocol (names at module level):
+An experiment is one ``Experiment`` object, declared in its own module and registered here.
+It holds the statistics protocol, run inside the loop (no trajectories):
 
-- ``VARIABLES``: result name -> (units, description), in dataset order;
-- ``OUTCOMES``: outcome code -> name, or ``None`` when the experiment has no outcome classes;
+- ``variables``: result name -> (units, description), in dataset order;
+- ``outcomes``: outcome code -> name, or ``None`` when the experiment has no outcome classes;
 - ``init(dtype) -> Stats``: the running statistics at t = 0 (a NamedTuple of arrays);
 - ``update(stats, out, t, dt, params, state_ok) -> Stats``: fold the step [t, t + dt), ``out``
-  being the step's ``signals.StepOut``;
+  being the step's ``physics.signals.StepOut``;
 - ``done(stats, t, params)``: whether the run may stop (the loop also stops when non-finite);
 - ``horizon(params)``: the longest simulated time (s) a run needs (numpy in, numpy out);
 - ``finalize(stats, params) -> dict``: the results, with ``valid`` and ``reason`` from
   :mod:`.common` (the same validity rule everywhere);
-- optionally ``model_values(mj) -> dict``: numbers of each point's compiled MuJoCo model
-  recorded beside its results (the roll experiment's assembled roll inertia).
+- ``model_values(mj) -> dict`` (optional): numbers of each point's compiled MuJoCo model
+  recorded beside its results (the roll experiment's assembled roll inertia);
 
-The torso joints an experiment frees are written in ``model.TORSO_JOINTS`` (the MJCF room).
+and what the layers above read from it: the torso joints it frees (``joints``, for the MJCF),
+the config section of its free-body settings (``settings``), its figures (by the name of the
+``output.plots`` function that draws each), the explorer's default views, its films'
+slow-motion factor, the statistics it differentiates (and how from a run's results) and its
+end-of-run summary.  Adding an experiment is its module and one line in ``BUILTIN``
+(``register`` does the same at run time: tests/test_experiments.py adds one that way).  The
+config checks of an experiment stay in the schema (config/schema.py): a check declared here
+would import JAX to validate a YAML file.
 """
 
 from __future__ import annotations
 
-from types import ModuleType
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from importlib import import_module
+from typing import Any
 
-from . import common, fixed, pitch, roll, vertical
+# (name, MJCF type, axis) of a torso joint.  A hinge about +y turns the nose down for a positive
+# angle: pitch (nose up) is minus the coordinate.
+TORSO_Z = ("torso_z", "slide", "0 0 1")
+TORSO_X = ("torso_x", "slide", "1 0 0")
+TORSO_ROLL = ("torso_roll", "hinge", "1 0 0")
+TORSO_PITCH = ("torso_pitch", "hinge", "0 1 0")
 
-# ``free`` is ``pitch`` with the surge slide as well (model.TORSO_JOINTS): the same statistics.
-EXPERIMENTS: dict[str, ModuleType] = {"fixed": fixed, "vertical": vertical, "roll": roll, "pitch": pitch,
-                                      "free": pitch}
-REASONS = common.REASONS
+
+@dataclass(frozen=True)
+class Figure:
+    """A figure of a dataset: its file name, the ``wr_jax.output.plots`` function that draws it,
+    and the dims or variables the dataset must have for it (``derivatives``: any derivative)."""
+
+    file: str
+    plot: str
+    needs: frozenset[str] = frozenset()
 
 
-def get(name: str) -> ModuleType:
-    """The experiment module of ``name`` (config ``experiment:``)."""
-    return EXPERIMENTS[name]
+@dataclass(frozen=True)
+class Experiment:
+    name: str
+    variables: dict[str, tuple[str, str]]
+    outcomes: dict[int, str] | None
+    init: Callable
+    update: Callable
+    done: Callable
+    horizon: Callable
+    finalize: Callable
+    model_values: Callable | None = None
+    joints: tuple[tuple[str, str, str], ...] = ()  # the torso's joints; () welds it (fixed base)
+    settings: str | None = None  # config section of its free body ("vertical", "roll", "pitch")
+    figures: tuple[Figure, ...] = ()
+    trajectory_figure: Figure | None = None  # drawn from the settings' ``trajectories`` runs
+    views: tuple[str, str, str, str, str] | None = None  # explorer: curve var, x; map var, x, y
+    slow: float = 4.0  # films play this many times slower than simulated time
+    derivatives: dict[str, tuple[str, str]] = field(
+        default_factory=dict
+    )  # statistic -> units, desc
+    derivative_values: Callable | None = None  # a run's results -> those statistics (traced)
+    summary: Callable[[Any], list[str]] | None = None  # Dataset -> the end-of-run summary lines
+
+
+# The shipped experiments: name -> (module of this package, its Experiment).  Their modules are
+# imported on first use (they import JAX), so the config schema can name them without JAX.
+BUILTIN = {
+    "fixed": ("fixed", "FIXED"),
+    "vertical": ("vertical", "VERTICAL"),
+    "roll": ("roll", "ROLL"),
+    "pitch": ("pitch", "PITCH"),
+    "free": ("pitch", "FREE"),
+}
+REGISTRY: dict[str, Experiment] = {}  # the ones in use, and those added by ``register``
+
+
+def register(experiment: Experiment) -> None:
+    """Add (or replace) an experiment: from now on ``experiment: <name>`` runs it."""
+    REGISTRY[experiment.name] = experiment
+
+
+def get(name: str) -> Experiment:
+    """The experiment of ``name`` (config ``experiment:``)."""
+    if name not in REGISTRY:
+        module, attr = BUILTIN[name]
+        REGISTRY[name] = getattr(import_module(f"wr_jax.experiments.{module}"), attr)
+    return REGISTRY[name]
+
+
+def names() -> list[str]:
+    """Every experiment a config may name: the shipped ones, then those registered."""
+    return [*BUILTIN, *(n for n in REGISTRY if n not in BUILTIN)]

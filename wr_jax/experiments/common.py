@@ -25,23 +25,40 @@ import numpy as np
 
 # Reason codes of an invalid run, in order of precedence.
 OK, NONFINITE, LOOP_GAP, TRACKING = 0, 1, 2, 3
-REASONS = {OK: "ok", NONFINITE: "non-finite state", LOOP_GAP: "loop gap over limit", TRACKING: "crank tracking lost"}
+REASONS = {
+    OK: "ok",
+    NONFINITE: "non-finite state",
+    LOOP_GAP: "loop gap over limit",
+    TRACKING: "crank tracking lost",
+}
 
 VARIABLES = {
-    "tracking_error_rms": ("1", "RMS crank-speed error relative to the commanded speed (worse motor)"),
+    "tracking_error_rms": (
+        "1",
+        "RMS crank-speed error relative to the commanded speed (worse motor)",
+    ),
     "loop_gap_max": ("m", "largest loop-closure gap over the whole run"),
     "valid": ("1", "run finished finite, loops closed and cranks tracked within limits"),
     "reason": ("1", "0 ok, 1 non-finite state, 2 loop gap over limit, 3 crank tracking lost"),
 }
 
 HULL_VARIABLES = {
-    "hull_clearance_min": ("m", "lowest height of the hull's underside (its lowest corner) above the surface over "
-                           "the run; negative: the hull was in the water"),
+    "hull_clearance_min": (
+        "m",
+        "lowest height of the hull's underside (its lowest corner) above the surface over "
+        "the run; negative: the hull was in the water",
+    ),
     "hull_wet_time": ("s", "time the hull's underside was in the water"),
-    "hull_last_wet": ("s", "end of the last step with the hull's underside in the water (NaN: never)"),
+    "hull_last_wet": (
+        "s",
+        "end of the last step with the hull's underside in the water (NaN: never)",
+    ),
     "hull_force_max": ("N", "largest upward water force on the hull (buoyancy and drag)"),
-    "hull_volume_max": ("m^3", "largest immersed hull volume; the run sank where it reached the robot's "
-                        "displacement m / rho"),
+    "hull_volume_max": (
+        "m^3",
+        "largest immersed hull volume; the run sank where it reached the robot's "
+        "displacement m / rho",
+    ),
 }
 
 
@@ -76,14 +93,23 @@ def hull_init(dtype) -> HullStats:
 def hull_update(h: HullStats, out, t, dt) -> HullStats:
     """Fold the step [t, t + dt)."""
     wet = hull_wet(out)
-    return HullStats(jnp.minimum(h.clearance_min, out.hull_clearance), h.wet_time + dt * wet,
-                     jnp.where(wet, t + dt, h.last_wet), jnp.maximum(h.force_max, out.hull_force[2]),
-                     jnp.maximum(h.volume_max, out.hull_volume))
+    return HullStats(
+        jnp.minimum(h.clearance_min, out.hull_clearance),
+        h.wet_time + dt * wet,
+        jnp.where(wet, t + dt, h.last_wet),
+        jnp.maximum(h.force_max, out.hull_force[2]),
+        jnp.maximum(h.volume_max, out.hull_volume),
+    )
 
 
 def hull_values(h: HullStats) -> dict[str, jax.Array]:
-    return {"hull_clearance_min": h.clearance_min, "hull_wet_time": h.wet_time, "hull_last_wet": h.last_wet,
-            "hull_force_max": h.force_max, "hull_volume_max": h.volume_max}
+    return {
+        "hull_clearance_min": h.clearance_min,
+        "hull_wet_time": h.wet_time,
+        "hull_last_wet": h.last_wet,
+        "hull_force_max": h.force_max,
+        "hull_volume_max": h.volume_max,
+    }
 
 
 class Health(NamedTuple):
@@ -107,8 +133,12 @@ def health_init(dtype) -> Health:
 
 def health_update(h: Health, out, w, finite) -> Health:
     """Fold one step: tracking weighted by ``w`` (the step's share of the window), loop gap always."""
-    return Health(track_sq=h.track_sq + w * speed_error(out) ** 2, weight=h.weight + w,
-                  loop_gap_max=jnp.maximum(h.loop_gap_max, jnp.max(out.loop_gap)), finite=h.finite & finite)
+    return Health(
+        track_sq=h.track_sq + w * speed_error(out) ** 2,
+        weight=h.weight + w,
+        loop_gap_max=jnp.maximum(h.loop_gap_max, jnp.max(out.loop_gap)),
+        finite=h.finite & finite,
+    )
 
 
 def tracking_rms(h: Health):
@@ -119,9 +149,13 @@ def tracking_rms(h: Health):
 def reason(h: Health, params):
     """The validity rule: first failed test of non-finite, loop gap, tracking; OK otherwise."""
     return jnp.where(
-        ~h.finite, NONFINITE,
-        jnp.where(h.loop_gap_max > params.max_loop_gap, LOOP_GAP,
-                  jnp.where(tracking_rms(h) > params.max_tracking_error, TRACKING, OK)),
+        ~h.finite,
+        NONFINITE,
+        jnp.where(
+            h.loop_gap_max > params.max_loop_gap,
+            LOOP_GAP,
+            jnp.where(tracking_rms(h) > params.max_tracking_error, TRACKING, OK),
+        ),
     ).astype(jnp.int32)
 
 
@@ -129,15 +163,20 @@ def health_values(h: Health, params, dtype) -> dict[str, jax.Array]:
     """``valid``, ``reason`` and the diagnostics (NaN only when the state went non-finite)."""
     code = reason(h, params)
     nan = jnp.asarray(jnp.nan, dtype)
-    return {"tracking_error_rms": jnp.where(h.finite, tracking_rms(h), nan),
-            "loop_gap_max": jnp.where(h.finite, h.loop_gap_max, nan),
-            "valid": code == OK, "reason": code}
+    return {
+        "tracking_error_rms": jnp.where(h.finite, tracking_rms(h), nan),
+        "loop_gap_max": jnp.where(h.finite, h.loop_gap_max, nan),
+        "valid": code == OK,
+        "reason": code,
+    }
 
 
 def masked(values: dict[str, jax.Array], valid) -> dict[str, jax.Array]:
     """Physical results as NaN where the run is invalid (integers and flags are kept)."""
-    return {k: jnp.where(valid, v, jnp.nan) if jnp.issubdtype(v.dtype, jnp.floating) else v
-            for k, v in values.items()}
+    return {
+        k: jnp.where(valid, v, jnp.nan) if jnp.issubdtype(v.dtype, jnp.floating) else v
+        for k, v in values.items()
+    }
 
 
 def joint_inertia(mj: mujoco.MjModel, joint: str) -> float:

@@ -7,12 +7,15 @@ averaging window [t0, t1) of whole crank cycles, so means are over exactly
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
+import yaml
 
-from . import common
+from wr_jax.experiments import Experiment, Figure, common, text
 
 OUTCOMES = None
 
@@ -65,12 +68,24 @@ class FixedStats(NamedTuple):
 def init(dtype) -> FixedStats:
     z = jnp.zeros((), dtype)
     return FixedStats(
-        lift=z, thrust=z, leg_lift=jnp.zeros(4, dtype), lift_max=jnp.full((), -jnp.inf, dtype),
-        lift_min=jnp.full((), jnp.inf, dtype), track_max=z, power=jnp.zeros(2, dtype), roll_moment=z,
-        roll_moment_max=z, roll_moment_abs=z, pitch_moment=z, pitch_moment_max=jnp.full((), -jnp.inf, dtype),
-        pitch_moment_min=jnp.full((), jnp.inf, dtype), side_max=jnp.full(2, -jnp.inf, dtype),
-        side_min=jnp.full(2, jnp.inf, dtype), leg_max=jnp.full(4, -jnp.inf, dtype),
-        leg_min=jnp.full(4, jnp.inf, dtype), health=common.health_init(dtype),
+        lift=z,
+        thrust=z,
+        leg_lift=jnp.zeros(4, dtype),
+        lift_max=jnp.full((), -jnp.inf, dtype),
+        lift_min=jnp.full((), jnp.inf, dtype),
+        track_max=z,
+        power=jnp.zeros(2, dtype),
+        roll_moment=z,
+        roll_moment_max=z,
+        roll_moment_abs=z,
+        pitch_moment=z,
+        pitch_moment_max=jnp.full((), -jnp.inf, dtype),
+        pitch_moment_min=jnp.full((), jnp.inf, dtype),
+        side_max=jnp.full(2, -jnp.inf, dtype),
+        side_min=jnp.full(2, jnp.inf, dtype),
+        leg_max=jnp.full(4, -jnp.inf, dtype),
+        leg_min=jnp.full(4, jnp.inf, dtype),
+        health=common.health_init(dtype),
     )
 
 
@@ -106,18 +121,24 @@ def update(stats: FixedStats, out, t, dt, params, state_ok) -> FixedStats:
         leg_lift=stats.leg_lift + w * leg_lift,
         lift_max=jnp.where(inside, jnp.maximum(stats.lift_max, lift), stats.lift_max),
         lift_min=jnp.where(inside, jnp.minimum(stats.lift_min, lift), stats.lift_min),
-        track_max=jnp.where(inside, jnp.maximum(stats.track_max, jnp.max(jnp.abs(rel))), stats.track_max),
+        track_max=jnp.where(
+            inside, jnp.maximum(stats.track_max, jnp.max(jnp.abs(rel))), stats.track_max
+        ),
         power=stats.power + w * out.torque * out.shaft_vel,
         roll_moment=stats.roll_moment + w * out.roll_moment,
         roll_moment_max=jnp.where(
-            inside, jnp.maximum(stats.roll_moment_max, jnp.abs(out.roll_moment)), stats.roll_moment_max
+            inside,
+            jnp.maximum(stats.roll_moment_max, jnp.abs(out.roll_moment)),
+            stats.roll_moment_max,
         ),
         roll_moment_abs=stats.roll_moment_abs + w * jnp.abs(out.roll_moment),
         pitch_moment=stats.pitch_moment + w * out.pitch_moment,
-        pitch_moment_max=jnp.where(inside, jnp.maximum(stats.pitch_moment_max, out.pitch_moment),
-                                   stats.pitch_moment_max),
-        pitch_moment_min=jnp.where(inside, jnp.minimum(stats.pitch_moment_min, out.pitch_moment),
-                                   stats.pitch_moment_min),
+        pitch_moment_max=jnp.where(
+            inside, jnp.maximum(stats.pitch_moment_max, out.pitch_moment), stats.pitch_moment_max
+        ),
+        pitch_moment_min=jnp.where(
+            inside, jnp.minimum(stats.pitch_moment_min, out.pitch_moment), stats.pitch_moment_min
+        ),
         side_max=jnp.where(inside, jnp.maximum(stats.side_max, side), stats.side_max),
         side_min=jnp.where(inside, jnp.minimum(stats.side_min, side), stats.side_min),
         leg_max=jnp.where(inside, jnp.maximum(stats.leg_max, leg_lift), stats.leg_max),
@@ -130,25 +151,151 @@ def finalize(stats: FixedStats, params) -> dict[str, jax.Array]:
     """Means and extrema of a finished run, with ``valid`` and ``reason``; NaN where invalid."""
     wsum = jnp.maximum(stats.health.weight, 1e-30)
     health = common.health_values(stats.health, params, stats.lift.dtype)
-    physics = common.masked({
-        "lift": stats.lift / wsum,
-        "thrust": stats.thrust / wsum,
-        "leg_lift": stats.leg_lift / wsum,
-        "lift_max": stats.lift_max,
-        "lift_min": stats.lift_min,
-        "motor_power": stats.power / wsum,
-        "roll_moment": stats.roll_moment / wsum,
-        "roll_moment_max": stats.roll_moment_max,
-        "roll_moment_abs_mean": stats.roll_moment_abs / wsum,
-        "pitch_moment": stats.pitch_moment / wsum,
-        "pitch_moment_max": stats.pitch_moment_max,
-        "pitch_moment_min": stats.pitch_moment_min,
-        "side_lift_max": stats.side_max,
-        "side_lift_min": stats.side_min,
-        "leg_lift_max": stats.leg_max,
-        "leg_lift_min": stats.leg_min,
-    }, health["valid"])
+    physics = common.masked(
+        {
+            "lift": stats.lift / wsum,
+            "thrust": stats.thrust / wsum,
+            "leg_lift": stats.leg_lift / wsum,
+            "lift_max": stats.lift_max,
+            "lift_min": stats.lift_min,
+            "motor_power": stats.power / wsum,
+            "roll_moment": stats.roll_moment / wsum,
+            "roll_moment_max": stats.roll_moment_max,
+            "roll_moment_abs_mean": stats.roll_moment_abs / wsum,
+            "pitch_moment": stats.pitch_moment / wsum,
+            "pitch_moment_max": stats.pitch_moment_max,
+            "pitch_moment_min": stats.pitch_moment_min,
+            "side_lift_max": stats.side_max,
+            "side_lift_min": stats.side_min,
+            "leg_lift_max": stats.leg_max,
+            "leg_lift_min": stats.leg_min,
+        },
+        health["valid"],
+    )
     nan = jnp.asarray(jnp.nan, stats.lift.dtype)
     tracking_max = jnp.where(stats.health.finite, stats.track_max, nan)
-    return {**physics, "tracking_error_rms": health["tracking_error_rms"], "tracking_error_max": tracking_max,
-            "loop_gap_max": health["loop_gap_max"], "valid": health["valid"], "reason": health["reason"]}
+    return {
+        **physics,
+        "tracking_error_rms": health["tracking_error_rms"],
+        "tracking_error_max": tracking_max,
+        "loop_gap_max": health["loop_gap_max"],
+        "valid": health["valid"],
+        "reason": health["reason"],
+    }
+
+
+def derivative_values(out: dict) -> dict:
+    """The statistics the sensitivity study differentiates, from a run's results."""
+    power = jnp.sum(out["motor_power"])
+    return {
+        "lift": out["lift"],
+        "thrust": out["thrust"],
+        "power": power,
+        "lift_per_watt": out["lift"] / power,
+    }
+
+
+def first_crossing(f, best, weight: float) -> float:
+    """Lowest ``f`` (linear between samples) at which ``best`` reaches ``weight``; f[0] if it starts
+    above, NaN if never."""
+    for i in range(len(f)):
+        if best[i] >= weight:
+            if i == 0:
+                return float(f[0])
+            return float(
+                f[i - 1] + (weight - best[i - 1]) * (f[i] - f[i - 1]) / (best[i] - best[i - 1])
+            )
+    return math.nan
+
+
+def best_lift_frequency(rigid, weight: float) -> float:
+    """Lowest frequency (Hz, linear between swept ones) at which the best height carries the weight."""
+    return first_crossing(rigid["frequency"].values, rigid.max("height").values, weight)
+
+
+def weight_text(ds) -> str:
+    """The weight the lift is compared with, and the masses behind it (from the run's config)."""
+    w = ds["weight"] if "weight" in ds else None
+    if w is not None and w.ndim:  # a swept mass or gravity: each point's own weight
+        at = ", ".join(f"{d} = {text.label(w[d].values[0])}" for d in w.dims if d != "sample")
+        return (
+            f"each point's own, {float(w.min()):.4g}-{float(w.max()):.4g} N over the swept "
+            f"{', '.join(str(w[d].attrs.get('key', d)) for d in w.dims)}, (robot.mass + "
+            "robot.tail.mass) x water.gravity"
+            + (f" (the lines above: at {at}, {text.weight_at_first(ds):.4g} N)" if at else "")
+        )
+    cfg = yaml.safe_load(ds.attrs.get("config", "")) or {}
+    robot, g = cfg.get("robot", {}), cfg.get("water", {}).get("gravity")
+    if "mass" not in robot or g is None:
+        return f"{text.weight_at_first(ds):.4g} N"
+    tail = robot.get("tail", {}).get("mass", 0.0)
+    return (
+        f"{text.weight_at_first(ds):.4g} N = (robot.mass {robot['mass'] * 1e3:.4g} g + "
+        f"robot.tail.mass {tail * 1e3:.4g} g) x water.gravity {g:g} m/s^2"
+    )
+
+
+def summary(ds) -> list[str]:
+    """Per footpad: the best height at each frequency and the lowest frequency that carries the
+    weight (a map over frequency and height), or the lift's range; then the weight."""
+    lines = []
+    for at in text.footpads(ds):
+        name = at.get("footpad") or "lift"
+        if {"frequency", "height"} <= set(ds.dims):
+            lift = text.first(ds["lift"].sel(at), {"frequency", "height"})
+            best = lift.idxmax("height")
+            f_min = best_lift_frequency(lift, text.weight_at_first(ds))
+            carries = (
+                "never carries the weight"
+                if f_min != f_min
+                else "carries the weight at every swept frequency"
+                if f_min <= float(lift["frequency"].min())
+                else f"carries the weight from {f_min:.2f} Hz"
+            )
+            lines.append(
+                f"{name}: best height "
+                + text.series(best["frequency"].values, best.values * 1e3, "mm")
+                + f"; {carries}"
+            )
+        else:  # a single point, or axes without the lift map's two
+            lift = ds["lift"].sel(at).values
+            span = (
+                f"{np.nanmin(lift):.4g}-{np.nanmax(lift):.4g} N over {lift.size} runs"
+                if lift.size > 1
+                else f"{lift.ravel()[0]:.4g} N"
+            )
+            lines.append(
+                f"{name}: " + (f"lift {span}" if np.isfinite(lift).any() else "no valid run")
+            )
+    return [*lines, f"weight compared with: {weight_text(ds)}"]
+
+
+FIXED = Experiment(
+    name="fixed",
+    variables=VARIABLES,
+    outcomes=OUTCOMES,
+    init=init,
+    update=update,
+    done=done,
+    horizon=horizon,
+    finalize=finalize,
+    figures=(
+        Figure("lift_map.png", "lift_map", frozenset({"height"})),
+        Figure("lift_samples.png", "lift_samples", frozenset({"sample"})),
+        Figure(
+            "sensitivity_map.png",
+            "sensitivity_map",
+            frozenset({"frequency", "height", "derivatives"}),
+        ),
+    ),
+    views=("lift", "height", "lift", "height", "frequency"),
+    slow=10.0,  # crank cycles last ~0.1 s
+    derivatives={
+        "lift": ("N", "mean total lift"),
+        "thrust": ("N", "mean total thrust"),
+        "power": ("W", "mean mechanical power of both motors"),
+        "lift_per_watt": ("N/W", "lift / power"),
+    },
+    derivative_values=derivative_values,
+    summary=summary,
+)

@@ -11,30 +11,47 @@ Outcome: 0 steady, 1 nose down, 2 nose up, 3 sank, 4 diverged.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 import mujoco
+import numpy as np
 
-from . import common
+from wr_jax.experiments import TORSO_PITCH, TORSO_X, TORSO_Z, Experiment, Figure, common, text
 
 STEADY, NOSE_DOWN, NOSE_UP, SANK, DIVERGED = 0, 1, 2, 3, 4
-OUTCOMES = {STEADY: "steady", NOSE_DOWN: "nose down", NOSE_UP: "nose up", SANK: "sank", DIVERGED: "diverged"}
+OUTCOMES = {
+    STEADY: "steady",
+    NOSE_DOWN: "nose down",
+    NOSE_UP: "nose up",
+    SANK: "sank",
+    DIVERGED: "diverged",
+}
 
 VARIABLES = {
     "outcome": ("1", "0 steady, 1 pitched over nose down, 2 nose up, 3 sank, 4 diverged"),
-    "pitch_inertia_assembled": ("kg m^2", "the whole robot's pitch inertia about the pitch axis at the reference pose "
-                                "(C MuJoCo's mass matrix): torso, legs and tail"),
+    "pitch_inertia_assembled": (
+        "kg m^2",
+        "the whole robot's pitch inertia about the pitch axis at the reference pose "
+        "(C MuJoCo's mass matrix): torso, legs and tail",
+    ),
     "pitched_over": ("1", "|pitch| passed pitch.limit_angle"),
     "pitch_mean": ("rad", "mean pitch (nose up) after the transient"),
     "pitch_amplitude": ("rad", "half peak-to-peak pitch after the transient"),
     "pitch_max": ("rad", "largest |pitch| over the run"),
     "height_mean": ("m", "mean COM height after the transient"),
-    "forward_speed": ("m/s", "mean forward speed after the transient (free; 0 when the torso cannot surge)"),
+    "forward_speed": (
+        "m/s",
+        "mean forward speed after the transient (free; 0 when the torso cannot surge)",
+    ),
     "forward_speed_max": ("m/s", "largest forward speed over the run, failed runs included (free)"),
     "failure_time": ("s", "time the run pitched over or sank (NaN if it did neither)"),
-    "tracking_error_rms": ("1", "RMS crank-speed error relative to the command (worse motor), whole run"),
+    "tracking_error_rms": (
+        "1",
+        "RMS crank-speed error relative to the command (worse motor), whole run",
+    ),
     "loop_gap_max": common.VARIABLES["loop_gap_max"],
     "sim_time": ("s", "simulated time when the run ended"),
     **common.HULL_VARIABLES,
@@ -67,10 +84,22 @@ def model_values(mj: mujoco.MjModel) -> dict[str, float]:
 
 def init(dtype) -> PitchStats:
     z = jnp.zeros((), dtype)
-    return PitchStats(n=z, pitch_sum=z, pitch_hi=jnp.full((), -jnp.inf, dtype), pitch_lo=jnp.full((), jnp.inf, dtype),
-                      pitch_max=z, height_sum=z, speed_sum=z, speed_max=z, over=jnp.int32(0), sank=jnp.array(False),
-                      failure_time=jnp.full((), jnp.nan, dtype), t_end=z, health=common.health_init(dtype),
-                      hull=common.hull_init(dtype))
+    return PitchStats(
+        n=z,
+        pitch_sum=z,
+        pitch_hi=jnp.full((), -jnp.inf, dtype),
+        pitch_lo=jnp.full((), jnp.inf, dtype),
+        pitch_max=z,
+        height_sum=z,
+        speed_sum=z,
+        speed_max=z,
+        over=jnp.int32(0),
+        sank=jnp.array(False),
+        failure_time=jnp.full((), jnp.nan, dtype),
+        t_end=z,
+        health=common.health_init(dtype),
+        hull=common.hull_init(dtype),
+    )
 
 
 def horizon(params):
@@ -84,7 +113,9 @@ def done(acc: PitchStats, t, params):
 def update(acc: PitchStats, out, t, dt, params, state_ok) -> PitchStats:
     pitch = out.pitch_angle
     after = t >= params.transient
-    over = jnp.where(pitch < -params.pitch_limit, 1, jnp.where(pitch > params.pitch_limit, 2, 0)).astype(jnp.int32)
+    over = jnp.where(
+        pitch < -params.pitch_limit, 1, jnp.where(pitch > params.pitch_limit, 2, 0)
+    ).astype(jnp.int32)
     sank = common.sank(out, params)
     failed = (over > 0) | sank
     first = failed & (acc.over == 0) & ~acc.sank
@@ -109,22 +140,120 @@ def update(acc: PitchStats, out, t, dt, params, state_ok) -> PitchStats:
 
 def finalize(acc: PitchStats, params) -> dict[str, jax.Array]:
     """Outcome and pitch statistics (NaN where the run is invalid, or for the steady-only ones, not steady)."""
-    outcome = jnp.where(~acc.health.finite, DIVERGED,
-                        jnp.where(acc.over == 1, NOSE_DOWN, jnp.where(acc.over == 2, NOSE_UP,
-                                  jnp.where(acc.sank, SANK, STEADY)))).astype(jnp.int32)
+    outcome = jnp.where(
+        ~acc.health.finite,
+        DIVERGED,
+        jnp.where(
+            acc.over == 1,
+            NOSE_DOWN,
+            jnp.where(acc.over == 2, NOSE_UP, jnp.where(acc.sank, SANK, STEADY)),
+        ),
+    ).astype(jnp.int32)
     nan = jnp.asarray(jnp.nan, acc.pitch_sum.dtype)
     steady = outcome == STEADY
     n = jnp.maximum(acc.n, 1.0)
     health = common.health_values(acc.health, params, acc.pitch_sum.dtype)
-    physics = common.masked({
-        "pitch_mean": jnp.where(steady, acc.pitch_sum / n, nan),
-        "pitch_amplitude": jnp.where(steady, 0.5 * (acc.pitch_hi - acc.pitch_lo), nan),
-        "pitch_max": acc.pitch_max,
-        "height_mean": jnp.where(steady, acc.height_sum / n, nan),
-        "forward_speed": jnp.where(steady, acc.speed_sum / n, nan),
-        "forward_speed_max": acc.speed_max,
-    }, health["valid"])
-    return {"outcome": outcome, "pitched_over": acc.over > 0, **physics, "failure_time": acc.failure_time,
-            "tracking_error_rms": health["tracking_error_rms"], "loop_gap_max": health["loop_gap_max"],
-            "sim_time": acc.t_end, **common.hull_values(acc.hull), "valid": health["valid"],
-            "reason": health["reason"]}
+    physics = common.masked(
+        {
+            "pitch_mean": jnp.where(steady, acc.pitch_sum / n, nan),
+            "pitch_amplitude": jnp.where(steady, 0.5 * (acc.pitch_hi - acc.pitch_lo), nan),
+            "pitch_max": acc.pitch_max,
+            "height_mean": jnp.where(steady, acc.height_sum / n, nan),
+            "forward_speed": jnp.where(steady, acc.speed_sum / n, nan),
+            "forward_speed_max": acc.speed_max,
+        },
+        health["valid"],
+    )
+    return {
+        "outcome": outcome,
+        "pitched_over": acc.over > 0,
+        **physics,
+        "failure_time": acc.failure_time,
+        "tracking_error_rms": health["tracking_error_rms"],
+        "loop_gap_max": health["loop_gap_max"],
+        "sim_time": acc.t_end,
+        **common.hull_values(acc.hull),
+        "valid": health["valid"],
+        "reason": health["reason"],
+    }
+
+
+def summary(ds) -> list[str]:
+    """How many runs ended each way and when they failed (by each axis other than the frequency),
+    the steady runs' pitch and height, and (free running) the forward speeds."""
+    codes = ds["outcome"].values.ravel()
+    fail = ds["failure_time"].values.ravel()
+    counts = ", ".join(
+        f"{(codes == k).sum()} {name}" for k, name in OUTCOMES.items() if (codes == k).any()
+    )
+    lines = [
+        f"pitch: {counts}"
+        + (
+            f"; time to failure {np.nanmin(fail):.3f}-{np.nanmax(fail):.3f} s"
+            if np.isfinite(fail).any()
+            else ""
+        )
+    ]
+    for dim in [d for d in ds["outcome"].dims if d != "frequency"]:
+        ranges = []
+        for v in ds[dim].values:
+            f = ds["failure_time"].sel({dim: v}).values
+            span = f"{np.nanmin(f):.3f}-{np.nanmax(f):.3f} s" if np.isfinite(f).any() else "-"
+            ranges.append(f"{text.label(v)}: {span}")
+        lines.append(f"  time to failure by {dim}: " + ", ".join(ranges))
+    steady = ds["outcome"].values == STEADY
+    if steady.any():
+        pm, hm = np.degrees(ds["pitch_mean"].values[steady]), ds["height_mean"].values[steady] * 1e3
+        amp = np.degrees(ds["pitch_amplitude"].values[steady])
+        lines.append(
+            f"  steady runs (below the limit to the end): pitch mean {np.nanmin(pm):.1f}-"
+            f"{np.nanmax(pm):.1f} deg nose up, amplitude up to {np.nanmax(amp):.1f} deg, COM height "
+            f"{np.nanmin(hm):.0f}-{np.nanmax(hm):.0f} mm"
+        )
+    return lines
+
+
+def free_summary(ds) -> list[str]:
+    lines = summary(ds)
+    if np.isfinite(ds["forward_speed"].values).any():
+        lines.append(
+            f"forward speed of steady runs up to {np.nanmax(ds['forward_speed'].values):.2f} m/s"
+        )
+    if np.isfinite(ds["forward_speed_max"].values).any():
+        v = ds["forward_speed_max"].values
+        lines.append(
+            f"largest forward speed reached, every run: {np.nanmin(v):.2f}-{np.nanmax(v):.2f} m/s"
+        )
+    return lines
+
+
+PITCH = Experiment(
+    name="pitch",
+    variables=VARIABLES,
+    outcomes=OUTCOMES,
+    init=init,
+    update=update,
+    done=done,
+    horizon=horizon,
+    finalize=finalize,
+    model_values=model_values,
+    joints=(TORSO_Z, TORSO_PITCH),
+    settings="pitch",
+    figures=(Figure("pitch_map.png", "pitch_map", frozenset({"frequency", "pitch_x"})),),
+    trajectory_figure=Figure("pitch_vs_time.png", "pitch_trajectories"),
+    views=("failure_time", "frequency", "outcome", "frequency", "com"),
+    slow=4.0,
+    summary=summary,
+)
+# Free running is pitch with the surge slide as well: the same statistics and settings.
+FREE = replace(
+    PITCH,
+    name="free",
+    joints=(TORSO_X, TORSO_Z, TORSO_PITCH),
+    figures=(
+        *PITCH.figures,
+        Figure("forward_speed.png", "forward_speed", frozenset({"frequency"})),
+    ),
+    views=("forward_speed", "frequency", "outcome", "frequency", "com"),
+    summary=free_summary,
+)

@@ -16,25 +16,34 @@ import jax
 import jax.numpy as jnp
 import mujoco
 
-from . import common
+from wr_jax.experiments import TORSO_ROLL, TORSO_Z, Experiment, Figure, common
 
 STABLE, CAPSIZED, SANK, DIVERGED = 0, 1, 2, 3
 OUTCOMES = {STABLE: "stable", CAPSIZED: "capsized", SANK: "sank", DIVERGED: "diverged"}
 
 VARIABLES = {
     "outcome": ("1", "0 stable, 1 capsized, 2 sank, 3 diverged"),
-    "roll_inertia_assembled": ("kg m^2", "the whole robot's roll inertia about the roll axis at the reference pose "
-                               "(C MuJoCo's mass matrix): torso plus legs"),
+    "roll_inertia_assembled": (
+        "kg m^2",
+        "the whole robot's roll inertia about the roll axis at the reference pose "
+        "(C MuJoCo's mass matrix): torso plus legs",
+    ),
     "capsized": ("1", "|roll| passed roll.capsize_angle"),
     "roll_amplitude": ("rad", "half peak-to-peak roll after the transient"),
     "roll_mean": ("rad", "mean roll after the transient"),
     "roll_max": ("rad", "largest |roll| over the run"),
     "height_mean": ("m", "mean COM height after the transient"),
     "max_height": ("m", "highest COM height over the run"),
-    "air_time": ("s", "time with the COM above the water's reach (no pad can touch the water: nothing opposes "
-                 "the roll)"),
+    "air_time": (
+        "s",
+        "time with the COM above the water's reach (no pad can touch the water: nothing opposes "
+        "the roll)",
+    ),
     "capsize_time": ("s", "time |roll| first passed the capsize angle"),
-    "tracking_error_rms": ("1", "RMS crank-speed error relative to the command (worse motor), whole run"),
+    "tracking_error_rms": (
+        "1",
+        "RMS crank-speed error relative to the command (worse motor), whole run",
+    ),
     "loop_gap_max": common.VARIABLES["loop_gap_max"],
     "sim_time": ("s", "simulated time when the run ended"),
     **common.HULL_VARIABLES,
@@ -68,10 +77,22 @@ def model_values(mj: mujoco.MjModel) -> dict[str, float]:
 def init(dtype) -> RollStats:
     z = jnp.zeros((), dtype)
     f = jnp.array(False)
-    return RollStats(n=z, roll_sum=z, roll_hi=jnp.full((), -jnp.inf, dtype), roll_lo=jnp.full((), jnp.inf, dtype),
-                     roll_max=z, height_sum=z, max_height=jnp.full((), -jnp.inf, dtype), air_time=z, capsized=f,
-                     capsize_time=jnp.full((), jnp.nan, dtype), sank=f,
-                     t_end=z, health=common.health_init(dtype), hull=common.hull_init(dtype))
+    return RollStats(
+        n=z,
+        roll_sum=z,
+        roll_hi=jnp.full((), -jnp.inf, dtype),
+        roll_lo=jnp.full((), jnp.inf, dtype),
+        roll_max=z,
+        height_sum=z,
+        max_height=jnp.full((), -jnp.inf, dtype),
+        air_time=z,
+        capsized=f,
+        capsize_time=jnp.full((), jnp.nan, dtype),
+        sank=f,
+        t_end=z,
+        health=common.health_init(dtype),
+        hull=common.hull_init(dtype),
+    )
 
 
 def horizon(params):
@@ -107,21 +128,70 @@ def update(acc: RollStats, out, t, dt, params, state_ok) -> RollStats:
 
 def finalize(acc: RollStats, params) -> dict[str, jax.Array]:
     """Outcome and roll statistics (NaN where the run is invalid, or for the stable-only ones, not stable)."""
-    outcome = jnp.where(~acc.health.finite, DIVERGED,
-                        jnp.where(acc.capsized, CAPSIZED, jnp.where(acc.sank, SANK, STABLE))).astype(jnp.int32)
+    outcome = jnp.where(
+        ~acc.health.finite,
+        DIVERGED,
+        jnp.where(acc.capsized, CAPSIZED, jnp.where(acc.sank, SANK, STABLE)),
+    ).astype(jnp.int32)
     nan = jnp.asarray(jnp.nan, acc.roll_sum.dtype)
     stable = outcome == STABLE
     n = jnp.maximum(acc.n, 1.0)
     health = common.health_values(acc.health, params, acc.roll_sum.dtype)
-    physics = common.masked({
-        "roll_amplitude": jnp.where(stable, 0.5 * (acc.roll_hi - acc.roll_lo), nan),
-        "roll_mean": jnp.where(stable, acc.roll_sum / n, nan),
-        "roll_max": acc.roll_max,
-        "height_mean": jnp.where(stable, acc.height_sum / n, nan),
-        "max_height": acc.max_height,
-        "air_time": acc.air_time,
-    }, health["valid"])
-    return {"outcome": outcome, "capsized": acc.capsized, **physics, "capsize_time": acc.capsize_time,
-            "tracking_error_rms": health["tracking_error_rms"], "loop_gap_max": health["loop_gap_max"],
-            "sim_time": acc.t_end, **common.hull_values(acc.hull), "valid": health["valid"],
-            "reason": health["reason"]}
+    physics = common.masked(
+        {
+            "roll_amplitude": jnp.where(stable, 0.5 * (acc.roll_hi - acc.roll_lo), nan),
+            "roll_mean": jnp.where(stable, acc.roll_sum / n, nan),
+            "roll_max": acc.roll_max,
+            "height_mean": jnp.where(stable, acc.height_sum / n, nan),
+            "max_height": acc.max_height,
+            "air_time": acc.air_time,
+        },
+        health["valid"],
+    )
+    return {
+        "outcome": outcome,
+        "capsized": acc.capsized,
+        **physics,
+        "capsize_time": acc.capsize_time,
+        "tracking_error_rms": health["tracking_error_rms"],
+        "loop_gap_max": health["loop_gap_max"],
+        "sim_time": acc.t_end,
+        **common.hull_values(acc.hull),
+        "valid": health["valid"],
+        "reason": health["reason"],
+    }
+
+
+def summary(ds) -> list[str]:
+    """The pendulum's minimum roll inertia at each frequency (when the boundary was computed)."""
+    if "min_inertia" not in ds:
+        return []
+    values = zip(ds["frequency"].values, ds["min_inertia"].values, strict=True)
+    return [
+        "pendulum minimum roll inertia: "
+        + ", ".join(f"{f:g} Hz {v:.2e}" for f, v in values)
+        + " kg m^2"
+    ]
+
+
+ROLL = Experiment(
+    name="roll",
+    variables=VARIABLES,
+    outcomes=OUTCOMES,
+    init=init,
+    update=update,
+    done=done,
+    horizon=horizon,
+    finalize=finalize,
+    model_values=model_values,
+    joints=(TORSO_Z, TORSO_ROLL),
+    settings="roll",
+    figures=(
+        Figure("pendulum.png", "pendulum", frozenset({"f_max"})),
+        Figure("roll_map.png", "roll_map", frozenset({"frequency", "inertia"})),
+    ),
+    trajectory_figure=Figure("roll_vs_time.png", "roll_trajectories"),
+    views=("roll_amplitude", "frequency", "roll_amplitude", "frequency", "inertia"),
+    slow=2.0,
+    summary=summary,
+)

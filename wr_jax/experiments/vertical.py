@@ -29,23 +29,38 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from . import common
+from wr_jax.experiments import TORSO_Z, Experiment, Figure, common, text
 
 SETTLED, SANK, FLEW, DIVERGED, UNSETTLED, SPLASHED = 0, 1, 2, 3, 4, 5
-OUTCOMES = {SETTLED: "settled", SANK: "sank", FLEW: "flew", DIVERGED: "diverged", UNSETTLED: "unsettled",
-            SPLASHED: "splashed"}
+OUTCOMES = {
+    SETTLED: "settled",
+    SANK: "sank",
+    FLEW: "flew",
+    DIVERGED: "diverged",
+    UNSETTLED: "unsettled",
+    SPLASHED: "splashed",
+}
 
 VARIABLES = {
-    "outcome": ("1", "0 settled (hull dry), 1 sank, 2 flew, 3 diverged, 4 unsettled, 5 splashed (flew, then sank)"),
+    "outcome": (
+        "1",
+        "0 settled (hull dry), 1 sank, 2 flew, 3 diverged, 4 unsettled, 5 splashed (flew, then sank)",
+    ),
     "steady_height": ("m", "cycle-mean COM height once settled"),
     "oscillation": ("m", "half the peak-to-peak COM height within the last cycle"),
     "settle_time": ("s", "start of the first cycle of the settled run"),
     "min_height": ("m", "lowest COM height reached"),
     "max_height": ("m", "highest COM height reached"),
     "final_height": ("m", "cycle-mean COM height of the last whole cycle"),
-    "end_height": ("m", "mean COM height over the last sim.average_cycles crank cycles before vertical.max_time "
-                   "(NaN for a run that ended earlier: settled, sank); the derivatives' steady height"),
-    "tracking_error_rms": ("1", "RMS crank-speed error relative to the command (worse motor), whole run"),
+    "end_height": (
+        "m",
+        "mean COM height over the last sim.average_cycles crank cycles before vertical.max_time "
+        "(NaN for a run that ended earlier: settled, sank); the derivatives' steady height",
+    ),
+    "tracking_error_rms": (
+        "1",
+        "RMS crank-speed error relative to the command (worse motor), whole run",
+    ),
     "loop_gap_max": common.VARIABLES["loop_gap_max"],
     "sim_time": ("s", "simulated time when the run ended"),
     **common.HULL_VARIABLES,
@@ -73,7 +88,9 @@ class VerticalStats(NamedTuple):
     sank: jax.Array
     t_end: jax.Array
     health: common.Health  # tracking and loop gap over the whole run
-    end_sum: jax.Array  # step-weighted height over the window before max_time (fractional steps at its edges)
+    end_sum: (
+        jax.Array
+    )  # step-weighted height over the window before max_time (fractional steps at its edges)
     end_w: jax.Array
     hull: common.HullStats
 
@@ -83,12 +100,27 @@ def init(dtype) -> VerticalStats:
     nan = jnp.full((), jnp.nan, dtype)
     f = jnp.array(False)
     return VerticalStats(
-        cycle=jnp.int32(0), cycle_sum=z, cycle_n=z, cycle_max=jnp.full((), -jnp.inf, dtype),
-        cycle_min=jnp.full((), jnp.inf, dtype), cycle_wet=f, last_wet=f, last_mean=nan, last_amp=nan,
+        cycle=jnp.int32(0),
+        cycle_sum=z,
+        cycle_n=z,
+        cycle_max=jnp.full((), -jnp.inf, dtype),
+        cycle_min=jnp.full((), jnp.inf, dtype),
+        cycle_wet=f,
+        last_wet=f,
+        last_mean=nan,
+        last_amp=nan,
         stable=jnp.int32(0),
-        settled=f, settle_time=nan, min_height=jnp.full((), jnp.inf, dtype),
-        max_height=jnp.full((), -jnp.inf, dtype), flew=f, sank=f, t_end=z, health=common.health_init(dtype),
-        end_sum=z, end_w=z, hull=common.hull_init(dtype),
+        settled=f,
+        settle_time=nan,
+        min_height=jnp.full((), jnp.inf, dtype),
+        max_height=jnp.full((), -jnp.inf, dtype),
+        flew=f,
+        sank=f,
+        t_end=z,
+        health=common.health_init(dtype),
+        end_sum=z,
+        end_w=z,
+        hull=common.hull_init(dtype),
     )
 
 
@@ -101,7 +133,9 @@ def done(acc: VerticalStats, t, params):
     return acc.settled | acc.sank | (t >= params.max_time)
 
 
-def observe(acc: VerticalStats, height, t, frequency, tolerance, n_stable, reach, sank, wet) -> VerticalStats:
+def observe(
+    acc: VerticalStats, height, t, frequency, tolerance, n_stable, reach, sank, wet
+) -> VerticalStats:
     """Fold one sample of the COM height at time t into the detector (pure; testable alone).
 
     ``sank``: the sink rule holds at this sample; ``wet``: the hull's underside is in the water.
@@ -140,24 +174,47 @@ def observe(acc: VerticalStats, height, t, frequency, tolerance, n_stable, reach
 
 def update(acc: VerticalStats, out, t, dt, params, state_ok) -> VerticalStats:
     """Fold the step [t, t + dt) (a ``signals.StepOut``) into the statistics."""
-    acc = observe(acc, out.height, t, params.frequency, params.settle_tolerance,
-                  params.settle_cycles.astype(jnp.int32), params.reach, common.sank(out, params),
-                  common.hull_wet(out))
+    acc = observe(
+        acc,
+        out.height,
+        t,
+        params.frequency,
+        params.settle_tolerance,
+        params.settle_cycles.astype(jnp.int32),
+        params.reach,
+        common.sank(out, params),
+        common.hull_wet(out),
+    )
     finite = state_ok & jnp.isfinite(out.pad_force).all() & jnp.isfinite(out.height)
     # The last average_cycles before max_time, the step's overlap with it as its weight: smooth in the
     # frequency and the horizon (as the fixed base's window), so a derivative follows the window's edges.
     t1 = params.max_time
-    w = jnp.clip(jnp.minimum(t + dt, t1) - jnp.maximum(t, t1 - params.average_cycles / params.frequency), 0.0, dt) / dt
-    return acc._replace(t_end=t + dt, health=common.health_update(acc.health, out, 1.0, finite),
-                        end_sum=acc.end_sum + w * out.height, end_w=acc.end_w + w,
-                        hull=common.hull_update(acc.hull, out, t, dt))
+    w = (
+        jnp.clip(
+            jnp.minimum(t + dt, t1) - jnp.maximum(t, t1 - params.average_cycles / params.frequency),
+            0.0,
+            dt,
+        )
+        / dt
+    )
+    return acc._replace(
+        t_end=t + dt,
+        health=common.health_update(acc.health, out, 1.0, finite),
+        end_sum=acc.end_sum + w * out.height,
+        end_w=acc.end_w + w,
+        hull=common.hull_update(acc.hull, out, t, dt),
+    )
 
 
 def classify(acc: VerticalStats):
     return jnp.where(
-        ~acc.health.finite, DIVERGED,
-        jnp.where(acc.sank, jnp.where(acc.flew, SPLASHED, SANK),
-                  jnp.where(acc.settled, SETTLED, jnp.where(acc.flew, FLEW, UNSETTLED))),
+        ~acc.health.finite,
+        DIVERGED,
+        jnp.where(
+            acc.sank,
+            jnp.where(acc.flew, SPLASHED, SANK),
+            jnp.where(acc.settled, SETTLED, jnp.where(acc.flew, FLEW, UNSETTLED)),
+        ),
     ).astype(jnp.int32)
 
 
@@ -167,17 +224,83 @@ def finalize(acc: VerticalStats, params) -> dict[str, jax.Array]:
     nan = jnp.asarray(jnp.nan, acc.cycle_sum.dtype)
     settled = outcome == SETTLED
     health = common.health_values(acc.health, params, acc.cycle_sum.dtype)
-    physics = common.masked({
-        "steady_height": jnp.where(settled, acc.last_mean, nan),
-        "oscillation": jnp.where(settled, acc.last_amp, nan),
-        "settle_time": jnp.where(settled, acc.settle_time, nan),
-        "min_height": acc.min_height,
-        "max_height": acc.max_height,
-        "final_height": acc.last_mean,
-        # Complete only if the run reached max_time (the window's weights then sum to its length / dt).
-        "end_height": jnp.where(acc.t_end >= params.max_time, acc.end_sum / jnp.maximum(acc.end_w, 1e-30), nan),
-    }, health["valid"])
-    return {"outcome": outcome, **physics, "tracking_error_rms": health["tracking_error_rms"],
-            "loop_gap_max": health["loop_gap_max"], "sim_time": acc.t_end, **common.hull_values(acc.hull),
-            "valid": health["valid"],
-            "reason": health["reason"]}
+    physics = common.masked(
+        {
+            "steady_height": jnp.where(settled, acc.last_mean, nan),
+            "oscillation": jnp.where(settled, acc.last_amp, nan),
+            "settle_time": jnp.where(settled, acc.settle_time, nan),
+            "min_height": acc.min_height,
+            "max_height": acc.max_height,
+            "final_height": acc.last_mean,
+            # Complete only if the run reached max_time (the window's weights then sum to its length / dt).
+            "end_height": jnp.where(
+                acc.t_end >= params.max_time, acc.end_sum / jnp.maximum(acc.end_w, 1e-30), nan
+            ),
+        },
+        health["valid"],
+    )
+    return {
+        "outcome": outcome,
+        **physics,
+        "tracking_error_rms": health["tracking_error_rms"],
+        "loop_gap_max": health["loop_gap_max"],
+        "sim_time": acc.t_end,
+        **common.hull_values(acc.hull),
+        "valid": health["valid"],
+        "reason": health["reason"],
+    }
+
+
+def derivative_values(out: dict) -> dict:
+    """The steady height the sensitivity study differentiates; NaN where the body sank (no steady
+    height to move)."""
+    return {"steady_height": jnp.where(out["outcome"] == SANK, jnp.nan, out["end_height"])}
+
+
+def summary(ds) -> list[str]:
+    """Per footpad: the steady height at each frequency, from rest and the highest start."""
+    if "frequency" not in ds.dims:
+        return []
+    lines = []
+    for at in text.footpads(ds):
+        sh = ds["steady_height"].sel(at)
+        sh = sh.sel(velocity=0.0) if "velocity" in sh.dims and 0.0 in sh["velocity"] else sh
+        sh = sh.isel(height=-1) if "height" in sh.dims else sh
+        sh = text.first(sh, {"frequency"})
+        lines.append(
+            f"{at.get('footpad') or 'steady'}: steady height (from rest, highest start) "
+            + text.series(sh["frequency"].values, sh.values * 1e3, "mm")
+        )
+    return lines
+
+
+VERTICAL = Experiment(
+    name="vertical",
+    variables=VARIABLES,
+    outcomes=OUTCOMES,
+    init=init,
+    update=update,
+    done=done,
+    horizon=horizon,
+    finalize=finalize,
+    joints=(TORSO_Z,),
+    settings="vertical",
+    figures=(
+        Figure("steady_height.png", "steady_height", frozenset({"frequency"})),
+        Figure("basin_map.png", "basin_map", frozenset({"frequency", "height"})),
+    ),
+    trajectory_figure=Figure("height_vs_time.png", "height_trajectories"),
+    views=("steady_height", "frequency", "outcome", "frequency", "height"),
+    slow=2.0,
+    # The free body runs to vertical.max_time without the settle stop (a stop at a detected cycle
+    # is a jump in time that a derivative cannot follow); the mean height over its last cycles.
+    derivatives={
+        "steady_height": (
+            "m",
+            "steady COM height (its mean over the last sim.average_cycles crank cycles before "
+            "vertical.max_time: end_height)",
+        )
+    },
+    derivative_values=derivative_values,
+    summary=summary,
+)

@@ -13,34 +13,25 @@ per label, as ``wr-jax export`` does) over the point axes, with units and CF fla
 
 from __future__ import annotations
 
-import argparse
 import html
 import json
 import math
 import os
-import sys
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 import yaml
 
-from .config import SHIPPED
-from .film import slug
-
-# Default views per experiment: (curve variable, curve x axis, map variable, map x, map y).
-DEFAULTS = {
-    "fixed": ("lift", "height", "lift", "height", "frequency"),
-    "vertical": ("steady_height", "frequency", "outcome", "frequency", "height"),
-    "roll": ("roll_amplitude", "frequency", "roll_amplitude", "frequency", "inertia"),
-    "pitch": ("failure_time", "frequency", "outcome", "frequency", "com"),
-    "free": ("forward_speed", "frequency", "outcome", "frequency", "com"),
-}
+from wr_jax import experiments
+from wr_jax.config import SHIPPED, grid
 
 
 def _values(a) -> list:
     a = np.asarray(a)
-    if a.dtype == np.float32:  # the shortest text that reads back as the same float32 (a smaller page)
+    if (
+        a.dtype == np.float32
+    ):  # the shortest text that reads back as the same float32 (a smaller page)
         return [float(str(v)) if math.isfinite(v) else None for v in a.ravel()]
     if a.dtype.kind == "f":
         return [None if not math.isfinite(v) else float(v) for v in a.ravel().tolist()]
@@ -53,16 +44,23 @@ def _values(a) -> list:
 
 def _axis(ds: xr.Dataset, name: str) -> dict:
     c = ds[name]
-    return {"name": name, "units": c.attrs.get("units", ""), "numeric": c.dtype.kind in "fiu",
-            "values": _values(c.values)}
+    return {
+        "name": name,
+        "units": c.attrs.get("units", ""),
+        "numeric": c.dtype.kind in "fiu",
+        "values": _values(c.values),
+    }
 
 
 def payload(ds: xr.Dataset, films_dir: Path | None = None) -> dict:
     """The dataset as the page's JSON: axes, per-point variables, the weight, the pendulum boundary, films."""
     point_dims = list(ds["valid"].dims)
     sampled = point_dims == ["sample"]
-    axes = ([_axis(ds, c) for c in ds.coords if ds[c].dims == ("sample",) and c != "sample"] if sampled
-            else [_axis(ds, d) for d in point_dims])
+    axes = (
+        [_axis(ds, c) for c in ds.coords if ds[c].dims == ("sample",) and c != "sample"]
+        if sampled
+        else [_axis(ds, d) for d in point_dims]
+    )
     variables = []
     for name, da in ds.data_vars.items():
         if not set(point_dims) <= set(da.dims) or da.dtype.kind not in "fiub":
@@ -70,45 +68,82 @@ def payload(ds: xr.Dataset, films_dir: Path | None = None) -> dict:
         extra = [d for d in da.dims if d not in point_dims]
         if len(extra) > 1:
             continue
-        parts = [(name, da)] if not extra else [(f"{name}[{lab}]", da.sel({extra[0]: lab}))
-                                               for lab in da[extra[0]].values]
+        parts = (
+            [(name, da)]
+            if not extra
+            else [(f"{name}[{lab}]", da.sel({extra[0]: lab})) for lab in da[extra[0]].values]
+        )
         for label, part in parts:
-            entry = {"name": label, "units": da.attrs.get("units", ""), "long_name": da.attrs.get("long_name", ""),
-                     "data": _values(part.transpose(*point_dims).values)}
+            entry = {
+                "name": label,
+                "units": da.attrs.get("units", ""),
+                "long_name": da.attrs.get("long_name", ""),
+                "data": _values(part.transpose(*point_dims).values),
+            }
             if "flag_values" in da.attrs:
-                meanings = [m.replace("_", " ") for m in str(da.attrs["flag_meanings"]).split()]  # CF: space-separated
-                entry["flags"] = dict(zip((int(v) for v in np.atleast_1d(da.attrs["flag_values"])), meanings,
-                                          strict=True))
+                meanings = [
+                    m.replace("_", " ") for m in str(da.attrs["flag_meanings"]).split()
+                ]  # CF: space-separated
+                entry["flags"] = dict(
+                    zip(
+                        (int(v) for v in np.atleast_1d(da.attrs["flag_values"])),
+                        meanings,
+                        strict=True,
+                    )
+                )
             variables.append(entry)
     cfg = yaml.safe_load(ds.attrs.get("config", "")) or {}
     name = cfg.get("name") or ds.attrs.get("name") or "sweep"
-    out = {"title": ds.attrs.get("title", f"wr_jax {name}"), "experiment": ds.attrs["experiment"], "name": name,
-           "sampled": sampled, "point_dims": point_dims, "axes": axes, "vars": variables,
-           "defaults": _defaults(ds.attrs["experiment"], variables, axes),
-           "weight": float(ds["weight"]) if "weight" in ds and ds["weight"].ndim == 0 else None, "films": {}}
+    out = {
+        "title": ds.attrs.get("title", f"wr_jax {name}"),
+        "experiment": ds.attrs["experiment"],
+        "name": name,
+        "sampled": sampled,
+        "point_dims": point_dims,
+        "axes": axes,
+        "vars": variables,
+        "defaults": _defaults(ds.attrs["experiment"], variables, axes),
+        "weight": float(ds["weight"]) if "weight" in ds and ds["weight"].ndim == 0 else None,
+        "films": {},
+    }
     if "min_inertia" in ds and ds["min_inertia"].dims == ("frequency",):
-        out["boundary"] = {"x": _values(ds["frequency"].values), "y": _values(ds["min_inertia"].values),
-                           "name": "pendulum minimum inertia (eq. 15)"}
+        out["boundary"] = {
+            "x": _values(ds["frequency"].values),
+            "y": _values(ds["min_inertia"].values),
+            "name": "pendulum minimum inertia (eq. 15)",
+        }
     out["config_ref"] = name if (SHIPPED / f"{name}.yaml").is_file() else "CONFIG.yaml"
     if films_dir is not None and films_dir.is_dir():
-        found = {p.stem: f"{films_dir.name}/{p.name}" for suffix in ("gif", "mp4")
-                 for p in sorted(films_dir.glob(f"*.{suffix}"))}  # an MP4 wins over a GIF of the same point
-        out["films"] = {i: found[slug(c)] for i, c in enumerate(_points(axes, sampled)) if slug(c) in found}
+        found = {
+            p.stem: f"{films_dir.name}/{p.name}"
+            for suffix in ("gif", "mp4")
+            for p in sorted(films_dir.glob(f"*.{suffix}"))
+        }  # an MP4 wins over a GIF of the same point
+        out["films"] = {
+            i: found[grid.slug(c)]
+            for i, c in enumerate(_points(axes, sampled))
+            if grid.slug(c) in found
+        }
     return out
 
 
 def _defaults(experiment: str, variables: list[dict], axes: list[dict]) -> tuple:
     """The experiment's default views; for another, its first variable over its first and last axes."""
-    if experiment in DEFAULTS:
-        return DEFAULTS[experiment]
-    x, y = (axes[0]["name"], axes[-1]["name"]) if axes else (None, None)  # a single point has no axis
+    views = experiments.get(experiment).views
+    if views:
+        return views
+    x, y = (
+        (axes[0]["name"], axes[-1]["name"]) if axes else (None, None)
+    )  # a single point has no axis
     return variables[0]["name"], x, variables[0]["name"], x, y
 
 
 def _points(axes: list[dict], sampled: bool):
     """Each point's {axis: value}, in the order of the flat index the page uses (C order for grids)."""
     if sampled:
-        yield from ({a["name"]: a["values"][i] for a in axes} for i in range(len(axes[0]["values"])))
+        yield from (
+            {a["name"]: a["values"][i] for a in axes} for i in range(len(axes[0]["values"]))
+        )
         return
     for index in np.ndindex(*(len(a["values"]) for a in axes)):
         yield {a["name"]: a["values"][k] for a, k in zip(axes, index, strict=True)}
@@ -150,11 +185,13 @@ def fits(ds: xr.Dataset) -> bool:
 
 def write(ds: xr.Dataset, out: Path, films_dir: Path | None = None) -> Path:
     """Write the explorer of ``ds`` to ``out`` (atomically: a finished file or none)."""
-    from .config import ConfigError
+    from wr_jax.config import ConfigError
 
     if not fits(ds):
-        raise ConfigError(f"explorer: {int(ds['valid'].size):,} points are more than a page holds ({MAX_POINTS:,}); "
-                          "explore a part of the dataset (a coarser sweep, or ds.isel(...) and wr_jax.explore.write)")
+        raise ConfigError(
+            f"explorer: {int(ds['valid'].size):,} points are more than a page holds ({MAX_POINTS:,}); "
+            "explore a part of the dataset (a coarser sweep, or ds.isel(...) and wr_jax.output.explore.write)"
+        )
     out = Path(out)
     partial = out.with_name(f".{out.name}.partial")
     try:
@@ -168,7 +205,7 @@ def write(ds: xr.Dataset, out: Path, films_dir: Path | None = None) -> Path:
 def read(path: str | Path, lazy: bool = False) -> xr.Dataset:
     """A wr_jax results file (``lazy``: opened, its variables read on use), or ``ConfigError`` saying
     why it is not one."""
-    from .config import ConfigError
+    from wr_jax.config import ConfigError
 
     p = Path(path)
     if not p.is_file():
@@ -178,35 +215,7 @@ def read(path: str | Path, lazy: bool = False) -> xr.Dataset:
     except (OSError, ValueError) as err:
         raise ConfigError(f"{path}: not a netCDF dataset ({type(err).__name__})") from None
     if "experiment" not in ds.attrs or "valid" not in ds:
-        raise ConfigError(f"{path}: not a wr_jax dataset (no 'experiment' attribute or 'valid' variable)")
+        raise ConfigError(
+            f"{path}: not a wr_jax dataset (no 'experiment' attribute or 'valid' variable)"
+        )
     return ds
-
-
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="wr-jax explore", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("results", help="a results.nc written by a sweep")
-    ap.add_argument("--out", help="HTML file (default: explorer.html beside the dataset)")
-    args = ap.parse_args(argv)
-    from .config import ConfigError
-
-    try:
-        ds = read(args.results)
-    except ConfigError as err:
-        print(f"wr-jax explore: error: {err}", file=sys.stderr)
-        return 2
-    where = Path(args.results).parent
-    try:
-        out = write(ds, Path(args.out) if args.out else where / "explorer.html", where / "films")
-    except ConfigError as err:
-        print(f"wr-jax explore: error: {err}", file=sys.stderr)
-        return 2
-    from plotly.offline import get_plotlyjs
-
-    print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB, of which plotly.js {len(get_plotlyjs()) / 1e6:.1f} MB); "
-          "open it in a browser")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

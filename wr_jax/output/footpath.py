@@ -18,9 +18,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .model import LEGS  # noqa: E402
-from .scene import PAD_RGBA, STATE_NAMES, pad_states  # noqa: E402
-from .traces import Track  # noqa: E402
+from wr_jax.engine.traces import Track
+from wr_jax.output.scene import PAD_RGBA, STATE_NAMES, pad_states
+from wr_jax.physics.model import LEGS
 
 
 def leg_crank_angle(track: Track) -> np.ndarray:
@@ -32,10 +32,14 @@ def leg_crank_angle(track: Track) -> np.ndarray:
 def _last_cycle(track: Track) -> np.ndarray:
     period = 1.0 / track.cfg.run.frequency
     end = track.time[track.n_finite - 1]
-    return np.flatnonzero((track.time > end - period) & (np.arange(len(track.time)) < track.n_finite))
+    return np.flatnonzero(
+        (track.time > end - period) & (np.arange(len(track.time)) < track.n_finite)
+    )
 
 
-def foot_path_figure(track: Track, path: str | Path, n_phases: int = 8, newton_length: float = 0.01) -> Path:
+def foot_path_figure(
+    track: Track, path: str | Path, n_phases: int = 8, newton_length: float = 0.01
+) -> Path:
     """Pad paths, edge-on pads and force arrows (``newton_length`` m per N) over the last cycle."""
     idx = _last_cycle(track)
     picks = idx[np.linspace(0, len(idx) - 1, n_phases, endpoint=False).astype(int)]
@@ -51,15 +55,23 @@ def foot_path_figure(track: Track, path: str | Path, n_phases: int = 8, newton_l
             d.qpos[:] = track.qpos[i]
             mujoco.mj_kinematics(mj, d)
             rot = d.site_xmat[lay.pad_site[k]].reshape(3, 3)
-            state = pad_states(out.pad_force[i, k][None], rot[:, 2][None], out.pad_vel[i, k][None])[0]
+            state = pad_states(out.pad_force[i, k][None], rot[:, 2][None], out.pad_vel[i, k][None])[
+                0
+            ]
             colour = PAD_RGBA[state][:3]
             edge = np.array([pos[i] - radius * rot[:, 1], pos[i] + radius * rot[:, 1]]) * 1e3
             ax.plot(edge[:, 0], edge[:, 2], color=colour, lw=3.0, solid_capstyle="butt")
             f = out.pad_force[i, k]
             if np.linalg.norm(f) > 0:
-                ax.annotate("", xy=((pos[i, 0] + newton_length * f[0]) * 1e3, (pos[i, 2] + newton_length * f[2]) * 1e3),
-                            xytext=(pos[i, 0] * 1e3, pos[i, 2] * 1e3),
-                            arrowprops=dict(arrowstyle="->", color="k", lw=1.0))
+                ax.annotate(
+                    "",
+                    xy=(
+                        (pos[i, 0] + newton_length * f[0]) * 1e3,
+                        (pos[i, 2] + newton_length * f[2]) * 1e3,
+                    ),
+                    xytext=(pos[i, 0] * 1e3, pos[i, 2] * 1e3),
+                    arrowprops=dict(arrowstyle="->", color="k", lw=1.0),
+                )
         ax.set_title(LEGS[k].replace("_", " "))
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(alpha=0.3)
@@ -67,8 +79,12 @@ def foot_path_figure(track: Track, path: str | Path, n_phases: int = 8, newton_l
         ax.set_xlabel("x, torso frame (mm, forward +)")
     for ax in axes[:, 0]:
         ax.set_ylabel("height above the water line (mm)")
-    handles = [plt.Line2D([], [], color=PAD_RGBA[s][:3], lw=3, label=STATE_NAMES[s]) for s in STATE_NAMES]
-    handles.append(plt.Line2D([], [], color="k", lw=1, label=f"water force ({newton_length * 1e3:g} mm per N)"))
+    handles = [
+        plt.Line2D([], [], color=PAD_RGBA[s][:3], lw=3, label=STATE_NAMES[s]) for s in STATE_NAMES
+    ]
+    handles.append(
+        plt.Line2D([], [], color="k", lw=1, label=f"water force ({newton_length * 1e3:g} mm per N)")
+    )
     fig.legend(handles=handles, loc="lower center", ncol=4, frameon=False)
     fig.suptitle(f"foot path over the last crank cycle: {_title(track)}")
     fig.tight_layout(rect=(0, 0.05, 1, 0.96))
@@ -108,5 +124,7 @@ def force_phase_figure(track: Track, path: str | Path) -> Path:
 
 def _title(track: Track) -> str:
     c = track.cfg
-    return (f"{c.run.frequency:g} Hz, {'start ' if c.experiment != 'fixed' else ''}{c.run.height * 1e3:.0f} mm, "
-            f"{c.run.footpad} pad, front-rear phase {c.gait.front_rear_phase:g} deg")
+    return (
+        f"{c.run.frequency:g} Hz, {'start ' if c.experiment != 'fixed' else ''}{c.run.height * 1e3:.0f} mm, "
+        f"{c.run.footpad} pad, front-rear phase {c.gait.front_rear_phase:g} deg"
+    )

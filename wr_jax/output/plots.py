@@ -10,10 +10,11 @@ import matplotlib.patches
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import xarray as xr  # noqa: E402
+import xarray as xr
 
-from .experiments.vertical import OUTCOMES  # noqa: E402
-from .results import weight_at_first  # noqa: E402
+from wr_jax.experiments.text import weight_at_first
+from wr_jax.experiments.vertical import OUTCOMES
+from wr_jax.output.derivatives import derivative_names, elasticity
 
 
 def _first_of_other_axes(da: xr.DataArray, keep: set[str]) -> tuple[xr.DataArray, str]:
@@ -33,14 +34,23 @@ def lift_map(ds: xr.Dataset, path: Path | None = None):
     if len(freqs) > MAX_CURVES:
         return _lift_as_map(ds, lift, pads, note, path)
     weight = weight_at_first(ds)  # at the first of the other axes, as the curves are
-    fig, axes = plt.subplots(1, len(pads), figsize=(5.2 * len(pads), 4.2), sharey=True, squeeze=False)
+    fig, axes = plt.subplots(
+        1, len(pads), figsize=(5.2 * len(pads), 4.2), sharey=True, squeeze=False
+    )
     colors = plt.cm.viridis(np.linspace(0, 0.95, len(freqs)))
     h_mm = lift["height"].values * 1e3
     for ax, pad in zip(axes[0], pads, strict=True):
         panel = lift.sel(footpad=pad) if pad is not None else lift
         for color, f in zip(colors, freqs, strict=True):
             curve = panel.sel(frequency=f) if f is not None else panel
-            ax.plot(h_mm, curve.values, "o-", ms=3, color=color, label=f"{f:g} Hz" if f is not None else None)
+            ax.plot(
+                h_mm,
+                curve.values,
+                "o-",
+                ms=3,
+                color=color,
+                label=f"{f:g} Hz" if f is not None else None,
+            )
         ax.axhline(weight, color="k", ls="--", lw=1, label=f"weight {weight:.3f} N")
         ax.set_xlabel("COM height above the water (mm)")
         ax.set_title(f"{pad} footpad" if pad is not None else "lift")
@@ -60,13 +70,17 @@ MAX_CURVES = 10
 def _lift_as_map(ds: xr.Dataset, lift: xr.DataArray, pads: list, note: str, path: Path | None):
     """A dense lift study as a map over (COM height, frequency) per footpad, with a colour bar, the
     weight's contour (dashed) and the best height at each frequency (white)."""
-    fig, axes = plt.subplots(1, len(pads), figsize=(5.6 * len(pads), 4.4), sharey=True, squeeze=False)
+    fig, axes = plt.subplots(
+        1, len(pads), figsize=(5.6 * len(pads), 4.4), sharey=True, squeeze=False
+    )
     finite = lift.values[np.isfinite(lift.values)]
     norm = plt.Normalize(finite.min(), finite.max()) if finite.size else None
     h_mm, f = lift["height"].values * 1e3, lift["frequency"].values
     weight = weight_at_first(ds)
     for ax, pad in zip(axes[0], pads, strict=True):
-        panel = (lift.sel(footpad=pad) if pad is not None else lift).transpose("frequency", "height")
+        panel = (lift.sel(footpad=pad) if pad is not None else lift).transpose(
+            "frequency", "height"
+        )
         mesh = ax.pcolormesh(h_mm, f, panel.values, shading="nearest", cmap="viridis", norm=norm)
         v = panel.values
         if np.isfinite(v).any() and np.nanmin(v) < weight < np.nanmax(v):
@@ -77,7 +91,9 @@ def _lift_as_map(ds: xr.Dataset, lift: xr.DataArray, pads: list, note: str, path
         ax.set_xlabel("COM height above the water (mm)")
         ax.set_title(f"{pad} footpad" if pad is not None else "lift")
     axes[0][0].set_ylabel("crank frequency (Hz)")
-    axes[0][-1].legend(fontsize=8, loc="upper right", title=f"dashed: weight {weight:.3f} N", title_fontsize=8)
+    axes[0][-1].legend(
+        fontsize=8, loc="upper right", title=f"dashed: weight {weight:.3f} N", title_fontsize=8
+    )
     fig.colorbar(mesh, ax=axes[0].tolist(), label="mean lift, four legs (N)")
     if note:
         fig.suptitle(note, fontsize=9)
@@ -93,7 +109,9 @@ def lift_samples(ds: xr.Dataset, path: Path | None = None):
     if "sample" not in ds.dims:
         raise ValueError("lift_samples needs a sampled dataset (a 'sample' dim)")
     pads = list(dict.fromkeys(ds["footpad"].values)) if "footpad" in ds.coords else [None]
-    fig, axes = plt.subplots(1, len(pads), figsize=(5.2 * len(pads), 4.2), sharey=True, squeeze=False)
+    fig, axes = plt.subplots(
+        1, len(pads), figsize=(5.2 * len(pads), 4.2), sharey=True, squeeze=False
+    )
     lift = ds["lift"].values
     norm = plt.Normalize(np.nanmin(lift), np.nanmax(lift)) if np.isfinite(lift).any() else None
     for ax, pad in zip(axes[0], pads, strict=True):
@@ -111,9 +129,15 @@ def lift_samples(ds: xr.Dataset, path: Path | None = None):
             sc = None
             ax.scatter(x[ok], y[ok], s=9)
             ax.set_ylabel("mean lift, four legs (N)")
-        ax.scatter(x[bad], y[bad], marker="x", color="0.6", s=12, label="invalid" if bad.any() else None)
-        ax.set_xlabel("COM height above the water (mm)" if "height" in ds.coords else "crank frequency (Hz)")
-        ax.set_title(f"{pad} footpad" if pad is not None else f"{ds.attrs.get('sampling', '')} samples")
+        ax.scatter(
+            x[bad], y[bad], marker="x", color="0.6", s=12, label="invalid" if bad.any() else None
+        )
+        ax.set_xlabel(
+            "COM height above the water (mm)" if "height" in ds.coords else "crank frequency (Hz)"
+        )
+        ax.set_title(
+            f"{pad} footpad" if pad is not None else f"{ds.attrs.get('sampling', '')} samples"
+        )
         ax.grid(alpha=0.3)
     if sc is not None:
         fig.colorbar(sc, ax=axes[0].tolist(), label="mean lift, four legs (N)")
@@ -142,11 +166,20 @@ def steady_height(ds: xr.Dataset, path: Path | None = None, min_initial: float =
         f = s["frequency"].values
         line = ax.plot(f, mean.values, marker + "-", label=f"{pad} footpad" if pad else None)
         if "height" in s.dims:
-            ax.fill_between(f, s.min("height").values, s.max("height").values, alpha=0.2, color=line[0].get_color())
+            ax.fill_between(
+                f,
+                s.min("height").values,
+                s.max("height").values,
+                alpha=0.2,
+                color=line[0].get_color(),
+            )
     ax.set_xlabel("running frequency (Hz)")
     ax.set_ylabel("steady-state COM height (mm)")
-    ax.set_title(f"steady state from initial heights >= {min_initial * 1e3:.0f} mm" + (f"\n{note}" if note else ""),
-                 fontsize=9)
+    ax.set_title(
+        f"steady state from initial heights >= {min_initial * 1e3:.0f} mm"
+        + (f"\n{note}" if note else ""),
+        fontsize=9,
+    )
     ax.grid(alpha=0.3)
     if ax.get_legend_handles_labels()[0]:  # one unnamed footpad: nothing to tell apart
         ax.legend()
@@ -158,14 +191,22 @@ def basin_map(ds: xr.Dataset, path: Path | None = None):
     """Outcome class over (initial height x frequency), a panel per footpad (and initial velocity)."""
     from matplotlib.colors import BoundaryNorm, ListedColormap
 
-
     out = ds["outcome"]
     out, note = _first_of_other_axes(out, {"frequency", "height", "footpad", "velocity"})
     pads = list(out["footpad"].values) if "footpad" in out.dims else [None]
     vels = list(out["velocity"].values) if "velocity" in out.dims else [None]
-    colors = ["#2a9d8f", "#264653", "#e9c46a", "#e76f51", "#aaaaaa", "#8e3b46"]  # OUTCOMES in code order
+    colors = [
+        "#2a9d8f",
+        "#264653",
+        "#e9c46a",
+        "#e76f51",
+        "#aaaaaa",
+        "#8e3b46",
+    ]  # OUTCOMES in code order
     cmap, norm = ListedColormap(colors), BoundaryNorm(np.arange(-0.5, len(OUTCOMES)), len(OUTCOMES))
-    fig, axes = plt.subplots(len(vels), len(pads), figsize=(4.6 * len(pads), 3.8 * len(vels)), squeeze=False)
+    fig, axes = plt.subplots(
+        len(vels), len(pads), figsize=(4.6 * len(pads), 3.8 * len(vels)), squeeze=False
+    )
     for i, v in enumerate(vels):
         for j, pad in enumerate(pads):
             sel = {k: val for k, val in (("footpad", pad), ("velocity", v)) if val is not None}
@@ -176,8 +217,13 @@ def basin_map(ds: xr.Dataset, path: Path | None = None):
             ax.set_xlabel("running frequency (Hz)")
             ax.set_ylabel("initial COM height (mm)")
             title = f"{pad} footpad" if pad is not None else ""
-            ax.set_title(title + (f", initial velocity {v:g} m/s" if v is not None else ""), fontsize=9)
-    handles = [matplotlib.patches.Patch(color=c, label=n) for c, n in zip(colors, OUTCOMES.values(), strict=True)]
+            ax.set_title(
+                title + (f", initial velocity {v:g} m/s" if v is not None else ""), fontsize=9
+            )
+    handles = [
+        matplotlib.patches.Patch(color=c, label=n)
+        for c, n in zip(colors, OUTCOMES.values(), strict=True)
+    ]
     fig.legend(handles=handles, loc="lower center", ncol=len(OUTCOMES), fontsize=8)
     if note:
         fig.suptitle(note, fontsize=9)
@@ -214,13 +260,26 @@ def pendulum(ds: xr.Dataset, path: Path | None = None):
     for color, f in zip(colors, freqs, strict=True):
         curve = ds["pendulum_frequency"].sel(frequency=f).values
         i_min = float(ds["min_inertia"].sel(frequency=f))
-        ax.loglog(inertia, curve, color=color, label=f"{f:g} Hz: f_max {float(ds['f_max'].sel(frequency=f)):.2f} N")
+        ax.loglog(
+            inertia,
+            curve,
+            color=color,
+            label=f"{f:g} Hz: f_max {float(ds['f_max'].sel(frequency=f)):.2f} N",
+        )
         ax.axhline(f, color=color, ls="--", lw=0.8)
         ax.plot([i_min], [f], "o", color=color)
     ax.axvline(3.99e-5, color="k", ls=":", lw=1)
     ax.axvline(1.2e-3, color="gray", ls=":", lw=1)
     ax.text(3.99e-5, ax.get_ylim()[0] * 1.1, " prototype", fontsize=8, rotation=90, va="bottom")
-    ax.text(1.2e-3, ax.get_ylim()[0] * 1.1, " paper's bound", fontsize=8, rotation=90, va="bottom", color="gray")
+    ax.text(
+        1.2e-3,
+        ax.get_ylim()[0] * 1.1,
+        " paper's bound",
+        fontsize=8,
+        rotation=90,
+        va="bottom",
+        color="gray",
+    )
     ax.set_xlabel("roll moment of inertia (kg m$^2$)")
     ax.set_ylabel("pendulum roll frequency (Hz)")
     ax.set_title("roll stable where the curve is below its running frequency (dashed)", fontsize=9)
@@ -242,7 +301,9 @@ def roll_map(ds: xr.Dataset, path: Path | None = None):
         a = (amp.sel(gait=g) if g is not None else amp).transpose("frequency", inertia_dim)
         c = (cap.sel(gait=g) if g is not None else cap).transpose("frequency", inertia_dim)
         x, y = a[inertia_dim].values, a["frequency"].values
-        mesh = ax.pcolormesh(_edges(np.log10(x)), _edges(y), np.degrees(a.values), cmap="magma_r", vmin=0, vmax=vmax)
+        mesh = ax.pcolormesh(
+            _edges(np.log10(x)), _edges(y), np.degrees(a.values), cmap="magma_r", vmin=0, vmax=vmax
+        )
         yy, xx = np.nonzero(c.values)
         ax.plot(np.log10(x)[xx], y[yy], "x", color="tab:blue", ms=9, mew=2, label="capsized")
         ax.set_xlabel("log10 roll inertia (kg m$^2$)")
@@ -264,7 +325,12 @@ def roll_trajectories(tr: xr.Dataset, path: Path | None = None):
 def _trajectories(tr: xr.Dataset, var: str, scale: float, ylabel: str, marks, path, ylim=None):
     fig, ax = plt.subplots(figsize=(6.5, 4))
     for c in range(tr.sizes["case"]):
-        ax.plot(tr["time"].values, tr[var].isel(case=c).values * scale, lw=1, label=str(tr["label"].values[c]))
+        ax.plot(
+            tr["time"].values,
+            tr[var].isel(case=c).values * scale,
+            lw=1,
+            label=str(tr["label"].values[c]),
+        )
     for m in marks:
         ax.axhline(m, color="gray", ls=":", lw=1)
     ax.set_xlabel("time (s)")
@@ -280,7 +346,9 @@ def _trajectories(tr: xr.Dataset, var: str, scale: float, ylabel: str, marks, pa
 def pitch_trajectories(tr: xr.Dataset, path: Path | None = None):
     """Pitch angle (nose up) vs time of the chosen runs; the +-45 deg limit dotted, the view clipped at +-90 deg
     (a run that pitched over goes on tumbling: the recording does not stop at the limit)."""
-    return _trajectories(tr, "pitch", 180 / np.pi, "pitch angle, nose up (deg)", (-45, 45), path, ylim=(-90, 90))
+    return _trajectories(
+        tr, "pitch", 180 / np.pi, "pitch angle, nose up (deg)", (-45, 45), path, ylim=(-90, 90)
+    )
 
 
 def _fmt(v) -> str:
@@ -304,29 +372,60 @@ def pitch_map(ds: xr.Dataset, path: Path | None = None):
     keep = {xaxis, "frequency"}
     panels = [d for d in ds["outcome"].dims if d not in keep and ds.sizes[d] <= 4]
     out, note = _first_of_other_axes(ds["outcome"], keep | set(panels))
-    fail = ds["failure_time"].sel({d: out[d].values for d in out.dims if d in ds["failure_time"].dims})
-    labels = [dict(zip(panels, v, strict=True)) for v in np.ndindex(*[ds.sizes[d] for d in panels])] or [{}]
+    fail = ds["failure_time"].sel(
+        {d: out[d].values for d in out.dims if d in ds["failure_time"].dims}
+    )
+    labels = [
+        dict(zip(panels, v, strict=True)) for v in np.ndindex(*[ds.sizes[d] for d in panels])
+    ] or [{}]
     units = ds[xaxis].attrs.get("units", "")
     scale = 1e3 if units == "m" else 1.0  # lengths in mm
-    xlabel = ("COM ahead of the rear crank axis" if xaxis in ("com", "robot.l_com") else xaxis.removeprefix("robot."))
+    xlabel = (
+        "COM ahead of the rear crank axis"
+        if xaxis in ("com", "robot.l_com")
+        else xaxis.removeprefix("robot.")
+    )
     xlabel += f" ({'mm' if units == 'm' else units})" if units else ""
-    fig, axes = plt.subplots(1, len(labels), figsize=(4.6 * len(labels), 4), squeeze=False, sharey=True)
+    fig, axes = plt.subplots(
+        1, len(labels), figsize=(4.6 * len(labels), 4), squeeze=False, sharey=True
+    )
     t_max = float(np.nanmax(fail.values)) if np.isfinite(fail.values).any() else 1.0
     for ax, idx in zip(axes[0], labels, strict=True):
         o = out.isel(idx).transpose("frequency", xaxis)
         f = fail.isel(idx).transpose("frequency", xaxis)
         x, y = o[xaxis].values * scale, o["frequency"].values
-        mesh = ax.pcolormesh(_edges(x), _edges(y), np.where(o.values == 0, np.nan, f.values), cmap="viridis",
-                             vmin=0, vmax=t_max)
-        for code, mark, colour in ((0, "o", "tab:green"), (1, "v", "tab:red"), (2, "^", "tab:orange"),
-                                   (3, "s", "tab:blue")):
+        mesh = ax.pcolormesh(
+            _edges(x),
+            _edges(y),
+            np.where(o.values == 0, np.nan, f.values),
+            cmap="viridis",
+            vmin=0,
+            vmax=t_max,
+        )
+        for code, mark, colour in (
+            (0, "o", "tab:green"),
+            (1, "v", "tab:red"),
+            (2, "^", "tab:orange"),
+            (3, "s", "tab:blue"),
+        ):
             yy, xx = np.nonzero(o.values == code)
             if len(yy):
-                ax.plot(x[xx], y[yy], mark, color=colour, ms=7, ls="",
-                        label={0: "steady", 1: "nose down", 2: "nose up", 3: "sank"}[code])
+                ax.plot(
+                    x[xx],
+                    y[yy],
+                    mark,
+                    color=colour,
+                    ms=7,
+                    ls="",
+                    label={0: "steady", 1: "nose down", 2: "nose up", 3: "sank"}[code],
+                )
         ax.set_xlabel(xlabel)
-        ax.set_title(", ".join(f"{d.removeprefix('robot.')} {_fmt(ds[d].values[i])}" for d, i in idx.items()),
-                     fontsize=8)
+        ax.set_title(
+            ", ".join(
+                f"{d.removeprefix('robot.')} {_fmt(ds[d].values[i])}" for d, i in idx.items()
+            ),
+            fontsize=8,
+        )
     axes[0][0].set_ylabel("running frequency (Hz)")
     fig.colorbar(mesh, ax=axes[0].tolist(), label="time to failure (s)")
     seen = {h.get_label(): h for ax in axes[0] for h in ax.get_legend_handles_labels()[0]}
@@ -344,7 +443,7 @@ def forward_speed(ds: xr.Dataset, path: Path | None = None):
     fail, _ = _first_of_other_axes(ds["failure_time"], keep | set(series))
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
     f = speed["frequency"].values
-    for v in (ds[series[0]].values if series else [None]):
+    for v in ds[series[0]].values if series else [None]:
         at = {series[0]: v} if series else {}
         label = f"{series[0].split('.')[-1]} {v:g}" if series else None
         a.plot(f, speed.sel(at).values, "o-", label=label)
@@ -362,22 +461,6 @@ def forward_speed(ds: xr.Dataset, path: Path | None = None):
     return _save(fig, path)
 
 
-def derivative_names(ds: xr.Dataset, statistic: str = "lift") -> list[str]:
-    """The dataset's derivative variables of ``statistic`` (``wr_jax.sensitivity``)."""
-    return [n for n, v in ds.data_vars.items() if v.attrs.get("statistic") == statistic]
-
-
-def elasticity(ds: xr.Dataset, name: str) -> tuple[xr.DataArray, bool]:
-    """(theta / y) dy/dtheta of the derivative variable ``name``, or (1 / y) dy/dtheta where theta is 0
-    (then True: a relative change per unit of the parameter)."""
-    d = ds[name]
-    key = d.attrs["parameter"]
-    theta = {"run.frequency": "frequency", "run.height": "height"}.get(key)
-    theta = d[theta] if theta in d.coords else d.attrs.get("parameter_value", 0.0)
-    per_unit = bool(np.all(np.asarray(theta) == 0))
-    return (1.0 if per_unit else theta) * d / ds[d.attrs["statistic"]], per_unit
-
-
 def sensitivity_map(ds: xr.Dataset, path: Path | None = None, statistic: str = "lift"):
     """Elasticities (theta / y) dy/dtheta of ``statistic`` over (frequency, height), a panel per parameter.
 
@@ -392,14 +475,20 @@ def sensitivity_map(ds: xr.Dataset, path: Path | None = None, statistic: str = "
     y, note = _first_of_other_axes(ds[statistic], {"frequency", "height"})
     cols = min(3, len(names))
     rows = -(-len(names) // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(4.3 * cols, 3.5 * rows), squeeze=False, sharex=True, sharey=True)
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(4.3 * cols, 3.5 * rows), squeeze=False, sharex=True, sharey=True
+    )
     f, h = y["frequency"].values, y["height"].values * 1e3
     lift, _ = _first_of_other_axes(ds["lift"], {"frequency", "height"})
     for ax, name in zip(axes.flat, names, strict=False):
         d, _ = _first_of_other_axes(ds[name], {"frequency", "height"})
         key = d.attrs["parameter"]
         full, per_unit = elasticity(ds, name)
-        e = _first_of_other_axes(full, {"frequency", "height"})[0].transpose("height", "frequency").values
+        e = (
+            _first_of_other_axes(full, {"frequency", "height"})[0]
+            .transpose("height", "frequency")
+            .values
+        )
         lim = np.nanmax(np.abs(e)) if np.isfinite(e).any() else 1.0
         mesh = ax.pcolormesh(_edges(f), _edges(h), e, cmap="RdBu_r", vmin=-lim, vmax=lim)
         fig.colorbar(mesh, ax=ax, shrink=0.85)
@@ -408,15 +497,22 @@ def sensitivity_map(ds: xr.Dataset, path: Path | None = None, statistic: str = "
         if np.nanmin(carry) < weight < np.nanmax(carry) and len(f) > 1 and len(h) > 1:
             ax.contour(f, h, carry, levels=[weight], colors="k", linestyles="--", linewidths=1)
         unit = d.attrs["units"].rsplit("/", 1)[-1]
-        ax.set_title(f"relative change of {statistic} per {unit} of {key}" if per_unit
-                     else f"{statistic} elasticity to {key}", fontsize=9)
-    for ax in axes.flat[len(names):]:
+        ax.set_title(
+            f"relative change of {statistic} per {unit} of {key}"
+            if per_unit
+            else f"{statistic} elasticity to {key}",
+            fontsize=9,
+        )
+    for ax in axes.flat[len(names) :]:
         ax.set_visible(False)
     for ax in axes[-1]:
         ax.set_xlabel("frequency (Hz)")
     for ax in axes[:, 0]:
         ax.set_ylabel("COM height (mm)")
-    fig.suptitle(f"(theta / {statistic}) d {statistic} / d theta" + (f"; {note}" if note else ""), fontsize=10)
+    fig.suptitle(
+        f"(theta / {statistic}) d {statistic} / d theta" + (f"; {note}" if note else ""),
+        fontsize=10,
+    )
     fig.tight_layout()
     return _save(fig, path)
 
@@ -441,7 +537,12 @@ def before_after(designs: dict, min_lift: float | None, path: Path | None = None
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
     for (label, d), color in zip(designs.items(), ("0.5", "C3"), strict=False):
         foot = d["foot"] * 1e3
-        left.plot(-foot[:, 0], foot[:, 1], color=color, label=f"{label} (pad r = {d['radius'] * 1e3:.1f} mm)")
+        left.plot(
+            -foot[:, 0],
+            foot[:, 1],
+            color=color,
+            label=f"{label} (pad r = {d['radius'] * 1e3:.1f} mm)",
+        )
         low = np.argmin(foot[:, 1])
         r = d["radius"] * 1e3
         left.plot([-foot[low, 0] - r, -foot[low, 0] + r], [foot[low, 1]] * 2, color=color, lw=3)
@@ -464,7 +565,11 @@ def before_after(designs: dict, min_lift: float | None, path: Path | None = None
 
 def _map_layout(da: xr.DataArray) -> tuple[str, str | None, list]:
     """(x dim, curve dim or None, footpads or [None]) of a map: height on x unless it has one value."""
-    x = "height" if "height" in da.dims and (da.sizes["height"] > 1 or "frequency" not in da.dims) else "frequency"
+    x = (
+        "height"
+        if "height" in da.dims and (da.sizes["height"] > 1 or "frequency" not in da.dims)
+        else "frequency"
+    )
     curve = next((d for d in ("frequency", "height") if d in da.dims and d != x), None)
     pads = list(da["footpad"].values) if "footpad" in da.dims else [None]
     return x, curve, pads
@@ -485,23 +590,43 @@ def uncertainty_band(ds: xr.Dataset, path: Path | None = None):
     high, _ = _first_of_other_axes(ds[f"{stat}_high"], keep)
     x, curve, pads = _map_layout(nominal)
     values = list(nominal[curve].values) if curve else [None]
-    fig, axes = plt.subplots(1, len(pads), figsize=(5.2 * len(pads), 4.2), sharey=True, squeeze=False)
+    fig, axes = plt.subplots(
+        1, len(pads), figsize=(5.2 * len(pads), 4.2), sharey=True, squeeze=False
+    )
     colors = plt.cm.viridis(np.linspace(0, 0.95, len(values)))
     xs, xlabel = _x_values(nominal, x)
     for ax, pad in zip(axes[0], pads, strict=True):
         for color, v in zip(colors, values, strict=True):
-            sel = {k: w for k, w in (("footpad", pad), (curve, v)) if k is not None and w is not None}
-            ax.fill_between(xs, low.sel(sel).values, high.sel(sel).values, color=color, alpha=0.25, lw=0)
-            label = (f"{v:g} Hz" if curve == "frequency" else f"{v * 1e3:g} mm") if v is not None else "nominal"
+            sel = {
+                k: w for k, w in (("footpad", pad), (curve, v)) if k is not None and w is not None
+            }
+            ax.fill_between(
+                xs, low.sel(sel).values, high.sel(sel).values, color=color, alpha=0.25, lw=0
+            )
+            label = (
+                (f"{v:g} Hz" if curve == "frequency" else f"{v * 1e3:g} mm")
+                if v is not None
+                else "nominal"
+            )
             ax.plot(xs, nominal.sel(sel).values, "o-", ms=3, color=color, label=label)
         if stat.startswith("lift"):
-            ax.axhline(weight_at_first(ds), color="k", ls="--", lw=1, label=f"weight {weight_at_first(ds):.3f} N")
+            ax.axhline(
+                weight_at_first(ds),
+                color="k",
+                ls="--",
+                lw=1,
+                label=f"weight {weight_at_first(ds):.3f} N",
+            )
         ax.set_xlabel(xlabel)
         ax.set_title(f"{pad} footpad" if pad is not None else stat)
         ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel(f"{stat} ({ds[stat].attrs['units']}): nominal, {ds.attrs['uncertainty_band']:.0%} band")
+    axes[0][0].set_ylabel(
+        f"{stat} ({ds[stat].attrs['units']}): nominal, {ds.attrs['uncertainty_band']:.0%} band"
+    )
     axes[0][-1].legend(fontsize=8, ncol=2)
-    fig.suptitle(f"drawn: {', '.join(ds['parameter'].values)}" + (f"; {note}" if note else ""), fontsize=9)
+    fig.suptitle(
+        f"drawn: {', '.join(ds['parameter'].values)}" + (f"; {note}" if note else ""), fontsize=9
+    )
     fig.tight_layout()
     return _save(fig, path)
 
@@ -517,7 +642,9 @@ def sobol_indices(ds: xr.Dataset, path: Path | None = None):
         mid = st[curve].values[len(st[curve]) // 2]
         st, s1, conf = (a.sel({curve: mid}) for a in (st, s1, conf))
         note = ", ".join(filter(None, [note, f"{curve} = {mid:g}"]))
-    fig, axes = plt.subplots(1, len(pads), figsize=(5.2 * len(pads), 4.2), sharey=True, squeeze=False)
+    fig, axes = plt.subplots(
+        1, len(pads), figsize=(5.2 * len(pads), 4.2), sharey=True, squeeze=False
+    )
     xs, xlabel = _x_values(st, x)
     for ax, pad in zip(axes[0], pads, strict=True):
         sel = {"footpad": pad} if pad is not None else {}
@@ -532,7 +659,9 @@ def sobol_indices(ds: xr.Dataset, path: Path | None = None):
         ax.set_ylim(-0.05, 1.05)
         ax.set_title(f"{pad} footpad" if pad is not None else "Sobol indices")
         ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel(f"Sobol index of {ds.attrs['uncertainty_statistic']} (dashed: first order)")
+    axes[0][0].set_ylabel(
+        f"Sobol index of {ds.attrs['uncertainty_statistic']} (dashed: first order)"
+    )
     axes[0][-1].legend(fontsize=7)
     if note:
         fig.suptitle(note, fontsize=9)

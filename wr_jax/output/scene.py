@@ -19,11 +19,15 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from .traces import Track
+from wr_jax.engine.traces import Track
 
 STATES = ("air", "push", "pull")
 STATE_NAMES = {"air": "in air", "push": "pushing", "pull": "pulling out"}
-PAD_RGBA = {"air": (0.75, 0.75, 0.75, 1.0), "push": (0.90, 0.20, 0.15, 1.0), "pull": (0.10, 0.80, 0.25, 1.0)}
+PAD_RGBA = {
+    "air": (0.75, 0.75, 0.75, 1.0),
+    "push": (0.90, 0.20, 0.15, 1.0),
+    "pull": (0.10, 0.80, 0.25, 1.0),
+}
 WATER_RGBA = (0.20, 0.45, 0.80, 0.35)
 ARROW_RGBA = (0.05, 0.05, 0.05, 1.0)  # dark: it stays legible under the water's tint
 ARROW_WIDTH = 0.002  # m
@@ -40,7 +44,9 @@ class RenderError(RuntimeError):
 def pad_geoms(mj: mujoco.MjModel, track: Track) -> np.ndarray:
     """(4,) id of each pad's disc (the cylinder geom of the pad's coupler body)."""
     disc = mj.geom_type == mujoco.mjtGeom.mjGEOM_CYLINDER
-    return np.array([np.flatnonzero(disc & (mj.geom_bodyid == body))[0] for body in track.layout.pad_body])
+    return np.array(
+        [np.flatnonzero(disc & (mj.geom_bodyid == body))[0] for body in track.layout.pad_body]
+    )
 
 
 def pad_states(force: np.ndarray, normal: np.ndarray, velocity: np.ndarray) -> list[str]:
@@ -63,14 +69,17 @@ class Scene:
     pads: np.ndarray
     arrow_scale: float
     states: list[str] | None = None
-    arrows: list[tuple[np.ndarray, np.ndarray]] | None = None  # (from, to) of each drawn force arrow
+    arrows: list[tuple[np.ndarray, np.ndarray]] | None = (
+        None  # (from, to) of each drawn force arrow
+    )
 
 
 def _context_error(err: Exception) -> RenderError:
     return RenderError(
         f"cannot make an OpenGL context for rendering ({type(err).__name__}: {err}); MuJoCo reads MUJOCO_GL "
         "when first imported: set MUJOCO_GL=egl before Python starts (or import wr_jax before mujoco) and "
-        "install Mesa's EGL (Debian: apt install libegl1 libgl1), or use MUJOCO_GL=osmesa with libosmesa6")
+        "install Mesa's EGL (Debian: apt install libegl1 libgl1), or use MUJOCO_GL=osmesa with libosmesa6"
+    )
 
 
 def check_gl() -> None:
@@ -88,7 +97,9 @@ def open_scene(track: Track, width: int, height: int, arrow_scale: float = 0.03)
     mj = track.model
     mj.vis.global_.offwidth = max(mj.vis.global_.offwidth, width)
     mj.vis.global_.offheight = max(mj.vis.global_.offheight, height)
-    mj.vis.headlight.ambient[:] = 0.45  # the model's one overhead light leaves the legs' sides black
+    mj.vis.headlight.ambient[:] = (
+        0.45  # the model's one overhead light leaves the legs' sides black
+    )
     mj.vis.headlight.diffuse[:] = 0.55
     try:
         renderer = mujoco.Renderer(mj, height=height, width=width)
@@ -140,12 +151,24 @@ def pose(scene: Scene, i: int, cam: mujoco.MjvCamera, decorate: bool = True) -> 
     frame = np.column_stack([gaze, [-gaze[1], gaze[0], 0.0], [0.0, 0.0, 1.0]]).ravel()
     look = np.asarray(cam.lookat)
     near = 0.7 * cam.distance
-    back = _add(s, mujoco.mjtGeom.mjGEOM_BOX, size=(span, 4 * span, 4 * span), rgba=SKY_RGBA,
-                pos=look + (cam.distance + 2 * span) * gaze, mat=frame)
+    back = _add(
+        s,
+        mujoco.mjtGeom.mjGEOM_BOX,
+        size=(span, 4 * span, 4 * span),
+        rgba=SKY_RGBA,
+        pos=look + (cam.distance + 2 * span) * gaze,
+        mat=frame,
+    )
     back.emission = 1.0  # unlit: a uniform sky for the translucent water to blend with
     water = look - near * gaze + 0.5 * (near + span) * gaze
-    sea = _add(s, mujoco.mjtGeom.mjGEOM_BOX, size=(0.5 * (near + span), span, span), rgba=WATER_RGBA,
-               pos=(water[0], water[1], t.surface_z - span), mat=frame)
+    sea = _add(
+        s,
+        mujoco.mjtGeom.mjGEOM_BOX,
+        size=(0.5 * (near + span), span, span),
+        rgba=WATER_RGBA,
+        pos=(water[0], water[1], t.surface_z - span),
+        mat=frame,
+    )
     sea.emission, sea.specular = 0.6, 0.0  # nearly unlit: the spotlight's cone would band its faces
     start = d.site_xpos[t.layout.pad_site]
     for k in range(4):
@@ -164,8 +187,9 @@ def _add(s: mujoco.MjvScene, kind, size, rgba, pos, mat=None) -> mujoco.MjvGeom:
         raise RenderError(f"the scene holds at most {s.maxgeom} geoms")
     g = s.geoms[s.ngeom]
     mat = np.eye(3).ravel() if mat is None else np.asarray(mat, float)
-    mujoco.mjv_initGeom(g, kind, np.asarray(size, float), np.asarray(pos, float), mat,
-                        np.asarray(rgba, np.float32))
+    mujoco.mjv_initGeom(
+        g, kind, np.asarray(size, float), np.asarray(pos, float), mat, np.asarray(rgba, np.float32)
+    )
     g.category = mujoco.mjtCatBit.mjCAT_DECOR
     s.ngeom += 1
     return g

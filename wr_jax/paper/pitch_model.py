@@ -1,4 +1,4 @@
-"""A reduced model of pitch (issue 16), in the spirit of §VI's roll pendulum: ``python -m wr_jax.pitch_model``.
+"""A reduced model of pitch (issue 16), in the spirit of §VI's roll pendulum: ``python -m wr_jax pitch-model``.
 
 The torso pitches about its own COM (the 3-D ``pitch`` experiment's hinge) under the cycle-mean
 moment it feels when welded level — measured by fixed-base runs:
@@ -25,16 +25,14 @@ rate's effect on the water forces (damping), and the change of the moment over a
 
 from __future__ import annotations
 
-import argparse
 import math
-import sys
 
 import mujoco
 import numpy as np
 
-from . import config as config_mod
-from .experiments import pitch as pitch_exp
-from .model import compile_model
+from wr_jax import config as config_mod
+from wr_jax.experiments import pitch as pitch_exp
+from wr_jax.physics.model import compile_model
 
 
 def failure(m0: float, k: float, inertia: float, limit: float) -> tuple[str, float]:
@@ -67,14 +65,22 @@ def gravity_moment(mj: mujoco.MjModel, gravity: float) -> float:
 
 def moments(cfg: config_mod.Config, points: list[dict], delta_deg: float = 5.0):
     """Per point: (M0, k, I) from fixed-base runs welded at -delta, 0, +delta (and the pitch model's inertia)."""
-    from .search import grid_search
+    from wr_jax.studies.search import grid_search
 
     base = config_mod.with_overrides(cfg, {}, keep_sweep=False).model_dump(mode="json")
     out = []
     keys = sorted({k for p in points for k in p})
-    fixed = config_mod.from_dict({**base, "experiment": "fixed", "name": f"{cfg.name}_fixed",
-                                  "sweep": {"pitch": [-delta_deg, 0.0, delta_deg],
-                                            **{k: sorted({p[k] for p in points}) for k in keys}}})
+    fixed = config_mod.from_dict(
+        {
+            **base,
+            "experiment": "fixed",
+            "name": f"{cfg.name}_fixed",
+            "sweep": {
+                "pitch": [-delta_deg, 0.0, delta_deg],
+                **{k: sorted({p[k] for p in points}) for k in keys},
+            },
+        }
+    )
     ds = grid_search(fixed, quiet=True, explorer=False)
     delta = math.radians(delta_deg)
     for p in points:
@@ -83,62 +89,57 @@ def moments(cfg: config_mod.Config, points: list[dict], delta_deg: float = 5.0):
         c = config_mod.with_overrides(cfg, p, keep_sweep=False)
         m = []
         for theta in (-delta_deg, 0.0, delta_deg):
-            mj, _ = compile_model(config_mod.with_overrides(fixed, {**p, "pitch": theta}, keep_sweep=False))
+            mj, _ = compile_model(
+                config_mod.with_overrides(fixed, {**p, "pitch": theta}, keep_sweep=False)
+            )
             point = at.sel(pitch=theta)
             motor = float(point["motor_power"].sum("motor")) / (2 * math.pi * f)
             m.append(float(point["pitch_moment"]) + motor + gravity_moment(mj, c.water.gravity))
         inertia = pitch_exp.model_values(compile_model(c)[0])["pitch_inertia_assembled"]
-        out.append({"M0": m[1], "k": (m[2] - m[0]) / (2 * delta), "inertia": inertia,
-                    "water": float(at.sel(pitch=0.0)["pitch_moment"]),
-                    "motor": float(at.sel(pitch=0.0)["motor_power"].sum("motor")) / (2 * math.pi * f)})
+        out.append(
+            {
+                "M0": m[1],
+                "k": (m[2] - m[0]) / (2 * delta),
+                "inertia": inertia,
+                "water": float(at.sel(pitch=0.0)["pitch_moment"]),
+                "motor": float(at.sel(pitch=0.0)["motor_power"].sum("motor")) / (2 * math.pi * f),
+            }
+        )
     return out
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="wr_jax.pitch_model", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("config", nargs="?", default="configs/pitch.yaml", help="a pitch config (default: pitch.yaml)")
-    ap.add_argument("--frequency", default="7,9,12", help="frequencies to compare (Hz)")
-    ap.add_argument("--com", default="0.09,0.129,0.21", help="COM positions to compare (m)")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="override a setting, e.g. --set robot.tail.length=0 (the Table I robot)")
-    args = ap.parse_args(argv)
-    try:
-        cfg = config_mod.load_with(args.config, args.set)
-        if cfg.experiment != "pitch":
-            raise config_mod.ConfigError(f"experiment: {cfg.experiment!r}; the reduced pitch model compares with "
-                                         "experiment: pitch (e.g. configs/pitch.yaml)")
-        freqs = [float(v) for v in args.frequency.split(",")]
-        coms = [float(v) for v in args.com.split(",")]
-    except (config_mod.ConfigError, ValueError) as err:
-        print(f"wr_jax.pitch_model: error: {err}", file=sys.stderr)
-        return 2
-    from .search import grid_search
+def compare(cfg: config_mod.Config, frequencies: list[float], coms: list[float]) -> list[dict]:
+    """The reduced model's verdict beside the 3-D simulation's at every (frequency, COM) point:
+    one dict a point with its moments (``moments``), the reduced outcome and time, and the
+    simulated outcome, failure time and mean pitch."""
+    from wr_jax.studies.search import grid_search
 
-    points = [{"frequency": f, "com": c} for f in freqs for c in coms]
+    if cfg.experiment != "pitch":
+        raise config_mod.ConfigError(
+            f"experiment: {cfg.experiment!r}; the reduced pitch model compares with "
+            "experiment: pitch (e.g. configs/pitch.yaml)"
+        )
+    points = [{"frequency": f, "com": c} for f in frequencies for c in coms]
     base = config_mod.with_overrides(cfg, {}, keep_sweep=False).model_dump(mode="json")
-    sim = grid_search(config_mod.from_dict({**base, "sweep": {"frequency": freqs, "com": coms}}), quiet=True,
-                      explorer=False)
+    sim = grid_search(
+        config_mod.from_dict({**base, "sweep": {"frequency": frequencies, "com": coms}}),
+        quiet=True,
+        explorer=False,
+    )
     limit = math.radians(cfg.pitch.limit_angle)
-    print("| f (Hz) | COM (mm) | water (N m) | motors (N m) | M0 (N m) | k (N m/rad) | reduced | 3-D |")
-    print("|---|---|---|---|---|---|---|---|")
-    agree = 0
+    rows = []
     for p, m in zip(points, moments(cfg, points), strict=True):
         outcome, t = failure(m["M0"], m["k"], m["inertia"], limit)
         s = sim.sel(p)
-        code = int(s["outcome"])
-        mean = math.degrees(float(s["pitch_mean"]))
-        simulated = pitch_exp.OUTCOMES[code] + (f" at {float(s['failure_time']):.3f} s" if code in (1, 2) else
-                                                f", mean {mean:.1f} deg" if code == 0 else "")
-        agree += outcome == pitch_exp.OUTCOMES[code]
-        reduced = (f" at {t:.3f} s" if t == t else f", theta* {math.degrees(-m['M0'] / m['k']):.1f} deg"
-                   if m["k"] < 0 else "")
-        print(f"| {p['frequency']:g} | {p['com'] * 1e3:.0f} | {m['water']:+.4f} | {m['motor']:+.4f} | {m['M0']:+.4f} "
-              f"| {m['k']:+.3f} | {outcome}{reduced} | {simulated} |")
-    print(f"outcome agrees at {agree} of {len(points)} points (limit {cfg.pitch.limit_angle:g} deg, from rest and "
-          f"level at {cfg.run.height * 1e3:.0f} mm)")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+        rows.append(
+            {
+                **p,
+                **m,
+                "reduced": outcome,
+                "reduced_time": t,
+                "simulated": pitch_exp.OUTCOMES[int(s["outcome"])],
+                "simulated_time": float(s["failure_time"]),
+                "pitch_mean": float(s["pitch_mean"]),
+            }
+        )
+    return rows

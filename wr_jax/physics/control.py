@@ -24,8 +24,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .kinematics import LinkLengths, leg_joint_angles
-from .model import Layout
+from wr_jax.physics.kinematics import LinkLengths, leg_joint_angles
+from wr_jax.physics.model import Layout
 
 
 def joint_coordinates(shaft, layout: Layout, links: LinkLengths):
@@ -33,7 +33,9 @@ def joint_coordinates(shaft, layout: Layout, links: LinkLengths):
     phi_ref = jnp.asarray(layout.leg_phi_ref, shaft.dtype)
     # The four legs at once (the leg functions broadcast over leading axes): one traced copy of
     # the four-bar, not four, in every step's feedforward and its two derivatives.
-    angles = leg_joint_angles(phi_ref + shaft[np.asarray(layout.leg_motor, np.int32)], phi_ref, links)  # (4, 3)
+    angles = leg_joint_angles(
+        phi_ref + shaft[np.asarray(layout.leg_motor, np.int32)], phi_ref, links
+    )  # (4, 3)
     # Placed by a gather with constant indices (no scatter: a batched scatter is slow on GPUs).
     # Two legs share each crank dof; it takes the value of the later leg, as a loop would write.
     source = np.full(layout.nv, 12)  # index into the flattened angles; 12 = the appended zero
@@ -68,9 +70,9 @@ def motor_torque(mass_matrix, bias, q_water, shaft, shaft_vel, t, params, basis,
       q_water: (n,) generalized water force of this step.
       shaft, shaft_vel: (2,) measured shaft angles (rad) and speeds (rad/s).
       t: time (s).
-      params: the run's :class:`~wr_jax.params.RunParams`.
+      params: the run's :class:`~wr_jax.physics.params.RunParams`.
       basis: (G, dG/dt omega) of the coordinates: :func:`kinematic_basis` for MuJoCo's joints; a
-        selection and zeros where the shaft angles are coordinates themselves (``wr_jax.exact``).
+        selection and zeros where the shaft angles are coordinates themselves (``wr_jax.backends.exact``).
       feedforward: if False, only the inertia-scaled feedback G^T M G a_cmd is applied.
     """
     phi_d, omega_d = reference(t, params.frequency, params.phase0, params.direction)

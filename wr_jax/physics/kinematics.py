@@ -96,7 +96,9 @@ def to_torso(p_uz, x_o, h_com):
     """Mechanism-plane points (..., 2) as torso-frame (x, 0, z) of a leg whose crank axis is at x_O."""
     xp = _xp(p_uz, x_o, h_com)
     p_uz = xp.asarray(p_uz)
-    return xp.stack([x_o - p_uz[..., 0], xp.zeros_like(p_uz[..., 0]), -h_com + p_uz[..., 1]], axis=-1)
+    return xp.stack(
+        [x_o - p_uz[..., 0], xp.zeros_like(p_uz[..., 0]), -h_com + p_uz[..., 1]], axis=-1
+    )
 
 
 def leg_joint_angles(phi, phi_ref, links: LinkLengths):

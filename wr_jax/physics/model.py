@@ -21,21 +21,19 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from .config import Config, ConfigError
-from .kinematics import LinkLengths, leg_pose, pad_axes_torso
+from wr_jax import experiments
+from wr_jax.config import Config, ConfigError
+from wr_jax.physics.kinematics import LinkLengths, leg_pose, pad_axes_torso
 
-TORSO_JOINTS = {
-    "fixed": "",
-    "vertical": '\n      <joint name="torso_z" type="slide" axis="0 0 1"/>',
-    "roll": '\n      <joint name="torso_z" type="slide" axis="0 0 1"/>'
-            '\n      <joint name="torso_roll" type="hinge" axis="1 0 0"/>',
-    # A hinge about +y turns the nose down for a positive angle: pitch (nose up) is minus the coordinate.
-    "pitch": '\n      <joint name="torso_z" type="slide" axis="0 0 1"/>'
-             '\n      <joint name="torso_pitch" type="hinge" axis="0 1 0"/>',
-    "free": '\n      <joint name="torso_x" type="slide" axis="1 0 0"/>'
-            '\n      <joint name="torso_z" type="slide" axis="0 0 1"/>'
-            '\n      <joint name="torso_pitch" type="hinge" axis="0 1 0"/>',
-}
+
+def torso_joints(experiment: str) -> str:
+    """The MJCF joints of the torso that ``experiment`` frees (none: the fixed base, welded)."""
+    return "".join(
+        f'\n      <joint name="{name}" type="{kind}" axis="{axis}"/>'
+        for name, kind, axis in experiments.get(experiment).joints
+    )
+
+
 LEGS = ("front_left", "front_right", "rear_left", "rear_right")
 MOTORS = ("front", "rear")
 LEG_MOTOR = np.array([0, 0, 1, 1])  # the shaft (motor) that drives each leg
@@ -55,7 +53,9 @@ def leg_reference_angles(left_right_phase) -> np.ndarray:
 
 def shaft_phases(initial_crank_angle, front_rear_phase) -> np.ndarray:
     """Shaft angles (..., 2) in rad at t = 0: front at the initial angle, rear ``front_rear_phase`` ahead (deg)."""
-    initial, fr = np.broadcast_arrays(np.asarray(initial_crank_angle, float), np.asarray(front_rear_phase, float))
+    initial, fr = np.broadcast_arrays(
+        np.asarray(initial_crank_angle, float), np.asarray(front_rear_phase, float)
+    )
     return np.radians(np.stack([initial, initial + fr], axis=-1))
 
 
@@ -148,26 +148,42 @@ def build_mjcf(cfg: Config, torso_inertia=None) -> str:
     torso = torso_inertia if torso_inertia is not None else (i.roll, i.pitch, i.effective_yaw)
     # The fixed base may be welded pitched (the reduced pitch model's moment slope); free bodies start level
     # in the MJCF and take run.pitch as their initial coordinate.
-    weld = f' euler="0 {-np.radians(cfg.run.pitch):.9g} 0"' if cfg.experiment == "fixed" and cfg.run.pitch else ""
+    weld = (
+        f' euler="0 {-np.radians(cfg.run.pitch):.9g} 0"'
+        if not experiments.get(cfg.experiment).joints and cfg.run.pitch
+        else ""
+    )
     hull = r.hull  # drawn for every experiment; the water meets it in the free-body ones
     t = r.tail
-    plate = "" if t.plate_radius == 0 else f"""
+    plate = (
+        ""
+        if t.plate_radius == 0
+        else f"""
         <geom type="cylinder" size="{t.plate_radius:.9g} 0.0005" pos="{-t.length:.9g} 0 {-t.drop:.9g}" mass="0"
               rgba="0.2 0.5 0.9 0.6"/>
         <site name="tail_plate" pos="{-t.length:.9g} 0 {-t.drop:.9g}" xyaxes="1 0 0 0 -1 0"/>"""
+    )
     # A sprung tail: a pitch hinge at the root, its spring preloaded so that in still air the tail
     # balances at the rigid pose (qpos 0): the tip's weight pulls with -m g L about the hinge, so
     # the spring's rest angle is m g L / k.  Stiffness then changes the compliance, not the pose.
-    hinge = "" if t.stiffness is None else f"""
+    hinge = (
+        ""
+        if t.stiffness is None
+        else f"""
         <joint name="tail_hinge" type="hinge" axis="0 1 0" stiffness="{t.stiffness:.9g}" damping="{t.damping:.9g}"
                springref="{t.mass * w.gravity * t.length / t.stiffness:.9g}" armature="0"/>"""
-    tail = "" if t.length == 0 else f"""
+    )
+    tail = (
+        ""
+        if t.length == 0
+        else f"""
       <body name="tail" pos="{-r.length / 2:.9g} 0 0">{hinge}
         <geom type="capsule" size="0.0015" fromto="0 0 0 {-t.length:.9g} 0 {-t.drop:.9g}" mass="0"
               rgba="0.3 0.3 0.3 1"/>
         <geom type="sphere" size="{t.radius:.9g}" pos="{-t.length:.9g} 0 {-t.drop:.9g}" mass="{t.mass:.9g}"
               rgba="0.3 0.3 0.3 1"/>{plate}
       </body>"""
+    )
     return f"""<mujoco model="water_runner">
   <compiler angle="radian" inertiafromgeom="true"/>
   <option timestep="{s.timestep:.9g}" gravity="0 0 {-w.gravity:.9g}" integrator="{integrator}"
@@ -180,7 +196,7 @@ def build_mjcf(cfg: Config, torso_inertia=None) -> str:
   </default>
   <worldbody>
     <light pos="0 0 1"/>
-    <body name="torso" pos="0 0 0"{weld}>{TORSO_JOINTS[cfg.experiment]}
+    <body name="torso" pos="0 0 0"{weld}>{torso_joints(cfg.experiment)}
       <inertial pos="0 0 0" mass="{r.torso_mass:.9g}" diaginertia="{_vec(*torso)}"/>
       <geom name="hull" type="box" size="{r.length / 2:.9g} {r.width / 2:.9g} {hull.height / 2:.9g}"
             pos="0 0 {hull.height / 2 - hull.depth:.9g}" mass="0" rgba="0.8 0.4 0.2 0.8"/>
@@ -211,19 +227,27 @@ class Layout:
     pad_body: np.ndarray  # (4,) coupler body of each pad
     pad_dof_mask: np.ndarray  # (4, nv) dofs that move each pad
     loop_bodies: np.ndarray  # (4, 2) coupler, rocker body of each loop closure
-    loop_eq: np.ndarray  # (4,) equality of each loop closure (its anchors: the model's eq_data[:, :6])
+    loop_eq: (
+        np.ndarray
+    )  # (4,) equality of each loop closure (its anchors: the model's eq_data[:, :6])
     torso_z_dof: int  # dof of the torso's vertical slide, -1 when the torso is fixed
     torso_roll_dof: int  # dof of the torso's roll hinge, -1 when it cannot roll
-    torso_pitch_dof: int = -1  # dof of the torso's pitch hinge (nose down +), -1 when it cannot pitch
+    torso_pitch_dof: int = (
+        -1
+    )  # dof of the torso's pitch hinge (nose down +), -1 when it cannot pitch
     torso_x_dof: int = -1  # dof of the torso's forward slide, -1 when it cannot surge
     nv: int = 0
     tail_site: int = -1  # site of the tail's drag plate (stroke face down), -1 when there is none
     tail_dof_mask: np.ndarray | None = None  # (nv,) dofs that move the plate
-    torso_dof_mask: np.ndarray | None = None  # (nv,) the torso's own dofs (None when it is held: no hull acts)
+    torso_dof_mask: np.ndarray | None = (
+        None  # (nv,) the torso's own dofs (None when it is held: no hull acts)
+    )
 
     def _key(self):
-        return tuple(v.tobytes() + str(v.shape).encode() if isinstance(v, np.ndarray) else v
-                     for v in self.__dict__.values())
+        return tuple(
+            v.tobytes() + str(v.shape).encode() if isinstance(v, np.ndarray) else v
+            for v in self.__dict__.values()
+        )
 
     def __hash__(self):  # by content, so equal layouts share compiled programs
         return hash(self._key())
@@ -244,8 +268,14 @@ def layout(mj: mujoco.MjModel, cfg: Config) -> Layout:
     crank_dof = np.array([mj.jnt_dofadr[jid(f"{m}_crank")] for m in MOTORS])
     leg_motor = LEG_MOTOR
     leg_dofs = np.array(
-        [[crank_dof[leg_motor[k]], mj.jnt_dofadr[jid(f"{n}_coupler")], mj.jnt_dofadr[jid(f"{n}_rocker")]]
-         for k, n in enumerate(LEGS)]
+        [
+            [
+                crank_dof[leg_motor[k]],
+                mj.jnt_dofadr[jid(f"{n}_coupler")],
+                mj.jnt_dofadr[jid(f"{n}_rocker")],
+            ]
+            for k, n in enumerate(LEGS)
+        ]
     )
     pad_site = np.array([mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_SITE, f"{n}_pad") for n in LEGS])
     pad_body = mj.site_bodyid[pad_site].copy()
@@ -257,7 +287,9 @@ def layout(mj: mujoco.MjModel, cfg: Config) -> Layout:
                     mask[k, dof] = True
             b = mj.body_parentid[b]
     loop_bodies = np.array([[bid(f"{n}_coupler"), bid(f"{n}_rocker")] for n in LEGS])
-    loop_eq = np.array([mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_EQUALITY, f"{n}_loop") for n in LEGS])
+    loop_eq = np.array(
+        [mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_EQUALITY, f"{n}_loop") for n in LEGS]
+    )
     plate = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_SITE, "tail_plate")
     return Layout(
         crank_dof=crank_dof,
@@ -275,7 +307,9 @@ def layout(mj: mujoco.MjModel, cfg: Config) -> Layout:
         torso_x_dof=int(mj.jnt_dofadr[jid("torso_x")]) if jid("torso_x") >= 0 else -1,
         nv=mj.nv,
         tail_site=plate,
-        tail_dof_mask=None if plate < 0 else np.isin(mj.dof_bodyid, _ancestors(mj, mj.site_bodyid[plate])),
+        tail_dof_mask=None
+        if plate < 0
+        else np.isin(mj.dof_bodyid, _ancestors(mj, mj.site_bodyid[plate])),
         torso_dof_mask=None if jid("torso_z") < 0 else mj.dof_bodyid == bid("torso"),
     )
 
@@ -312,7 +346,9 @@ def legs_inertia(mj: mujoco.MjModel) -> np.ndarray:
             continue
         rot = frame.T @ d.ximat[b].reshape(3, 3)
         p = frame.T @ (d.xipos[b] - origin)
-        total += rot @ np.diag(mj.body_inertia[b]) @ rot.T + mj.body_mass[b] * (p @ p * np.eye(3) - np.outer(p, p))
+        total += rot @ np.diag(mj.body_inertia[b]) @ rot.T + mj.body_mass[b] * (
+            p @ p * np.eye(3) - np.outer(p, p)
+        )
     return np.diag(total).copy()
 
 
@@ -325,7 +361,8 @@ def torso_inertia(cfg: Config, legs: np.ndarray) -> np.ndarray:
         if t <= 0:
             raise ConfigError(
                 f"robot.inertia.{name} = {w:.4g} kg m^2 is the whole robot's, but the legs alone have {leg:.4g} about "
-                f"the torso's axis: allowed are values above {leg:.4g} (or lighter legs, robot.link_mass)")
+                f"the torso's axis: allowed are values above {leg:.4g} (or lighter legs, robot.link_mass)"
+            )
     return torso
 
 
@@ -341,7 +378,8 @@ def compile_model(cfg: Config) -> tuple[mujoco.MjModel, Layout]:
         mj = mujoco.MjModel.from_xml_string(build_mjcf(cfg, torso))
     except ValueError as err:  # e.g. the torso's remainder breaks the triangle inequality
         raise ConfigError(
-            f"robot.inertia: the torso's share {torso.tolist()} kg m^2 is not a rigid body's: {err}") from None
+            f"robot.inertia: the torso's share {torso.tolist()} kg m^2 is not a rigid body's: {err}"
+        ) from None
     return mj, layout(mj, cfg)
 
 

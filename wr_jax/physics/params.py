@@ -18,9 +18,10 @@ from typing import Any, NamedTuple
 import jax
 import numpy as np
 
-from .config import Config, get, with_overrides
-from .kinematics import LinkLengths
-from .model import Layout, build_mjcf, reach, shaft_phases
+from wr_jax import experiments
+from wr_jax.config import Config, get, with_overrides
+from wr_jax.physics.kinematics import LinkLengths
+from wr_jax.physics.model import Layout, build_mjcf, reach, shaft_phases
 
 
 def _from(*sources: str, convert=None, doc: str = ""):
@@ -43,16 +44,17 @@ def _phase0(cfg, initial, front_rear):
 def _is(value):
     def convert(cfg, names):
         return (np.asarray(names) == value).astype(float)
+
     return convert
 
 
 def _by_experiment(cfg, vertical, roll, pitch):
     """The free body's setting of the running experiment (vertical, roll, or pitch for pitch and free)."""
-    return {"roll": roll, "pitch": pitch, "free": pitch}.get(cfg.experiment, vertical)
+    return {"roll": roll, "pitch": pitch}.get(experiments.get(cfg.experiment).settings, vertical)
 
 
 def _transient(cfg, roll, pitch):
-    return pitch if cfg.experiment in ("pitch", "free") else roll
+    return pitch if experiments.get(cfg.experiment).settings == "pitch" else roll
 
 
 def _links(cfg, l1, l2, l3, l4, l5):
@@ -73,45 +75,75 @@ class RunParams:
     """What one simulation of a batch may vary without recompiling (SI units, rad)."""
 
     frequency: Any = _from("run.frequency", doc="Hz")
-    height: Any = _from("run.height", doc="COM above the free surface (initial, if the body moves), m")
+    height: Any = _from(
+        "run.height", doc="COM above the free surface (initial, if the body moves), m"
+    )
     velocity: Any = _from("run.velocity", doc="initial vertical COM velocity, m/s")
     roll0: Any = _from("run.roll", convert=_radians, doc="initial roll angle, rad")
     pitch0: Any = _from("run.pitch", convert=_radians, doc="initial pitch angle, nose up, rad")
     speed: Any = _from("run.speed", doc="initial forward speed, m/s (free)")
-    pullout_ratio: Any = _from("run.footpad", convert=_ratio, doc="pad radius ratio while pulling out")
-    hydrostatic_stroke: Any = _from("water.hydrostatic", convert=_is("stroke"), doc="1: 2 g d only while pushing")
-    compliant_band: Any = _from("water.compliant_shape", convert=_is("band"), doc="1: folded pad is the band")
-    cavity_lifetime: Any = _from("water.cavity", convert=_is("lifetime"), doc="1: the air cavity seals")
+    pullout_ratio: Any = _from(
+        "run.footpad", convert=_ratio, doc="pad radius ratio while pulling out"
+    )
+    hydrostatic_stroke: Any = _from(
+        "water.hydrostatic", convert=_is("stroke"), doc="1: 2 g d only while pushing"
+    )
+    compliant_band: Any = _from(
+        "water.compliant_shape", convert=_is("band"), doc="1: folded pad is the band"
+    )
+    cavity_lifetime: Any = _from(
+        "water.cavity", convert=_is("lifetime"), doc="1: the air cavity seals"
+    )
     seal_coefficient: Any = _from("water.seal_coefficient", doc="the seal time over sqrt(r / g)")
     radius: Any = _from("water.radius", doc="m")
     tail_radius: Any = _from("robot.tail.plate_radius", doc="m, the tail's drag plate (0: none)")
     drag_coefficient: Any = _from("water.drag_coefficient")
     density: Any = _from("water.density", doc="kg/m^3")
     gravity: Any = _from("water.gravity", doc="m/s^2")
-    phase0: Any = _from("gait.initial_crank_angle", "gait.front_rear_phase", convert=_phase0,
-                        doc="(2,) shaft angles at t = 0, rad")
+    phase0: Any = _from(
+        "gait.initial_crank_angle",
+        "gait.front_rear_phase",
+        convert=_phase0,
+        doc="(2,) shaft angles at t = 0, rad",
+    )
     direction: Any = _from("gait.crank_direction", doc="+1 / -1")
     natural_frequency: Any = _from("control.natural_frequency", doc="rad/s")
     warmup_cycles: Any = _from("sim.warmup_cycles")
     average_cycles: Any = _from("sim.average_cycles")
     max_loop_gap: Any = _from("limits.max_loop_gap", doc="m")
     max_tracking_error: Any = _from("limits.max_tracking_error")
-    max_time: Any = _from("vertical.max_time", "roll.max_time", "pitch.max_time", convert=_by_experiment,
-                          doc="s, free body: longest run")
-    transient: Any = _from("roll.transient", "pitch.transient", convert=_transient,
-                           doc="s, roll, pitch, free: time before statistics")
+    max_time: Any = _from(
+        "vertical.max_time",
+        "roll.max_time",
+        "pitch.max_time",
+        convert=_by_experiment,
+        doc="s, free body: longest run",
+    )
+    transient: Any = _from(
+        "roll.transient",
+        "pitch.transient",
+        convert=_transient,
+        doc="s, roll, pitch, free: time before statistics",
+    )
     capsize_angle: Any = _from("roll.capsize_angle", convert=_radians, doc="rad")
-    pitch_limit: Any = _from("pitch.limit_angle", convert=_radians, doc="rad, |pitch| past which it pitched over")
+    pitch_limit: Any = _from(
+        "pitch.limit_angle", convert=_radians, doc="rad, |pitch| past which it pitched over"
+    )
     settle_tolerance: Any = _from("vertical.settle_tolerance", doc="m")
     settle_cycles: Any = _from("vertical.settle_cycles")
-    mass: Any = _from("robot.mass", "robot.tail.mass", convert=_sum, doc="kg, the whole robot (the sink rule)")
+    mass: Any = _from(
+        "robot.mass", "robot.tail.mass", convert=_sum, doc="kg, the whole robot (the sink rule)"
+    )
     body_length: Any = _from("robot.length", doc="m, the hull's length")
     body_width: Any = _from("robot.width", doc="m, the hull's width")
     hull_depth: Any = _from("robot.hull.depth", doc="m, the hull's underside below the COM")
     hull_height: Any = _from("robot.hull.height", doc="m, the hull box's height")
     hull_drag: Any = _from("robot.hull.drag_coefficient", doc="the underside's C_D")
-    links: Any = _from(*(f"robot.links.l{i}" for i in range(1, 6)), convert=_links,
-                       doc="(5,) l1..l5 of the four-bar and the coupler's extension, m (the MJCF too)")
+    links: Any = _from(
+        *(f"robot.links.l{i}" for i in range(1, 6)),
+        convert=_links,
+        doc="(5,) l1..l5 of the four-bar and the coupler's extension, m (the MJCF too)",
+    )
     # From the model's geometry (link lengths, h_com, pad radius): a model axis, one value per model.
     reach: Any = _from(convert=_reach, doc="m, COM height above which no pad reaches the water")
 
@@ -140,20 +172,35 @@ class Static(NamedTuple):
     integrator: str
     exact_loops: bool = True
     experiment: str = "fixed"
-    backend: str = "exact"  # config ``backend``: whose state and step the loop runs (rollout._backend)
+    backend: str = (
+        "exact"  # config ``backend``: whose state and step the loop runs (rollout._backend)
+    )
     hull_cells: tuple[int, int] = (16, 4)  # robot.hull.cells
     unroll: int = 1  # sim.unroll: steps per iteration of the batch loop (rollout.batch_advance)
-    water_kernel: str = "xla"  # sim.water_kernel: how the pads' wrench is computed (signals.signals)
+    water_kernel: str = (
+        "xla"  # sim.water_kernel: how the pads' wrench is computed (signals.signals)
+    )
 
 
 def static_of(cfg: Config, layout: Layout) -> Static:
     """The static settings of ``cfg`` for a model compiled with ``layout``."""
-    return Static(layout, cfg.water.n_strips, cfg.control.feedforward, cfg.sim.integrator,
-                  cfg.sim.exact_loops, cfg.experiment, cfg.backend, tuple(cfg.robot.hull.cells), cfg.sim.unroll,
-                  cfg.sim.water_kernel)
+    return Static(
+        layout,
+        cfg.water.n_strips,
+        cfg.control.feedforward,
+        cfg.sim.integrator,
+        cfg.sim.exact_loops,
+        cfg.experiment,
+        cfg.backend,
+        tuple(cfg.robot.hull.cells),
+        cfg.sim.unroll,
+        cfg.sim.water_kernel,
+    )
 
 
-def run_params(cfg: Config, columns: dict[str, np.ndarray] | None = None, n: int | None = None) -> RunParams:
+def run_params(
+    cfg: Config, columns: dict[str, np.ndarray] | None = None, n: int | None = None
+) -> RunParams:
     """RunParams (numpy, float64) of ``n`` points sharing ``cfg``, traced keys set from ``columns``.
 
     ``columns`` maps config keys (``"run.frequency"``) to per-point values; every other source
@@ -164,17 +211,21 @@ def run_params(cfg: Config, columns: dict[str, np.ndarray] | None = None, n: int
         n = len(next(iter(columns.values()))) if columns else 1
     unknown = {k for k in columns if not _is_source(k)}
     if unknown:
-        raise ValueError(f"not traced per point: {sorted(unknown)} (traced keys: {sorted(SOURCES)})")
+        raise ValueError(
+            f"not traced per point: {sorted(unknown)} (traced keys: {sorted(SOURCES)})"
+        )
     values = {}
     for f in fields(RunParams):
         srcs, convert = f.metadata["sources"], f.metadata["convert"]
         cols = [np.asarray(columns[k]) if k in columns else np.full(n, get(cfg, k)) for k in srcs]
         v = np.asarray(convert(cfg, *cols) if convert else cols[0], float)
-        values[f.name] = np.broadcast_to(v, (n, *v.shape[1:])).copy() if v.ndim else np.full(n, float(v))
+        values[f.name] = (
+            np.broadcast_to(v, (n, *v.shape[1:])).copy() if v.ndim else np.full(n, float(v))
+        )
     footpad = np.asarray(columns.get("run.footpad", np.full(n, cfg.run.footpad)))
     for key, ratio in columns.items():
         if key.startswith(FOOTPAD_RATIO):
-            here = footpad == key[len(FOOTPAD_RATIO):]
+            here = footpad == key[len(FOOTPAD_RATIO) :]
             values["pullout_ratio"][here] = np.asarray(ratio, float)[here]
     return RunParams(**values)
 
@@ -190,4 +241,3 @@ def is_traced_per_point(cfg: Config, key: str, values) -> bool:
     base = build_mjcf(cfg)
     probes = {repr(v): v for v in (values[0], values[-1])}.values()
     return all(build_mjcf(with_overrides(cfg, {key: v}, keep_sweep=False)) == base for v in probes)
-

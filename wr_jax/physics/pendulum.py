@@ -44,19 +44,25 @@ def _potential_drop(theta, delta, a, inertia, axis_width, l0, theta_max):
     eps = k - 2.0  # the (k - 2) term vanishes in the limit k = 2 (theta_max = 45 deg)
     small = jnp.abs(eps) < 1e-6
     safe = jnp.where(small, 1.0, eps)
-    third = jnp.where(small, 0.0, jnp.sin(eps * s / 2.0) * jnp.sin(eps * delta / 2.0) / (2.0 * safe))
-    integral = (jnp.sin(k * s / 2.0) * jnp.sin(k * delta / 2.0) / k
-                + jnp.sin((k + 2.0) * s / 2.0) * jnp.sin((k + 2.0) * delta / 2.0) / (2.0 * (k + 2.0))
-                + third)
+    third = jnp.where(
+        small, 0.0, jnp.sin(eps * s / 2.0) * jnp.sin(eps * delta / 2.0) / (2.0 * safe)
+    )
+    integral = (
+        jnp.sin(k * s / 2.0) * jnp.sin(k * delta / 2.0) / k
+        + jnp.sin((k + 2.0) * s / 2.0) * jnp.sin((k + 2.0) * delta / 2.0) / (2.0 * (k + 2.0))
+        + third
+    )
     return first + a * l0 * axis_width / (2.0 * inertia) * integral
 
 
 def acceleration(theta, inertia, f_max, axis_width, l0=0.04672, theta_max=THETA_MAX):
     """Right-hand side of eq. 15 (rad/s^2)."""
     a = _spring_constant(f_max, axis_width, l0, theta_max)
-    return (-a * axis_width**2 * jnp.sin(2.0 * theta) / (8.0 * inertia)
-            - a * l0 * axis_width * jnp.sin(jnp.pi * theta / (2.0 * theta_max)) * jnp.cos(theta) ** 2
-            / (2.0 * inertia))
+    return -a * axis_width**2 * jnp.sin(2.0 * theta) / (
+        8.0 * inertia
+    ) - a * l0 * axis_width * jnp.sin(jnp.pi * theta / (2.0 * theta_max)) * jnp.cos(theta) ** 2 / (
+        2.0 * inertia
+    )
 
 
 @jax.jit
@@ -67,7 +73,9 @@ def _frequency(inertia, f_max, axis_width, l0, theta_max):
     phi = (jnp.asarray(_NODES, jnp.result_type(float)) + 1.0) * (jnp.pi / 4.0)
     w = jnp.asarray(_WEIGHTS, phi.dtype) * (jnp.pi / 4.0)
     theta = theta_max * jnp.sin(phi)
-    delta = 2.0 * theta_max * jnp.sin(jnp.pi / 4.0 - phi / 2.0) ** 2  # theta_max (1 - sin phi), exactly
+    delta = (
+        2.0 * theta_max * jnp.sin(jnp.pi / 4.0 - phi / 2.0) ** 2
+    )  # theta_max (1 - sin phi), exactly
     drop = _potential_drop(theta, delta, a, inertia, axis_width, l0, theta_max)
     integrand = theta_max * jnp.cos(phi) / jnp.sqrt(2.0 * drop)
     return 1.0 / (4.0 * jnp.sum(w * integrand))
@@ -86,8 +94,12 @@ def pendulum_frequency(inertia, f_max, axis_width, l0=0.04672, theta_max=THETA_M
     Broadcasts over array inputs (and vmaps); accurate to ~1e-10 relative (64-point
     Gauss-Legendre after a substitution that makes the integrand smooth).
     """
-    args = jnp.broadcast_arrays(*(jnp.asarray(x, jnp.result_type(float)) for x in
-                                  (inertia, f_max, axis_width, l0, theta_max)))
+    args = jnp.broadcast_arrays(
+        *(
+            jnp.asarray(x, jnp.result_type(float))
+            for x in (inertia, f_max, axis_width, l0, theta_max)
+        )
+    )
     flat = [x.reshape(-1) for x in args]
     return jax.vmap(_frequency)(*flat).reshape(args[0].shape)
 

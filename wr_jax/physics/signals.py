@@ -13,10 +13,17 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from . import control
-from .params import RunParams, Static
-from .water import Cavity, cavity_init, cavity_step, foot_wrench, hull_wrench, seal_time
-from .water_kernel import foot_wrench_pallas
+from wr_jax.physics import control
+from wr_jax.physics.params import RunParams, Static
+from wr_jax.physics.water import (
+    Cavity,
+    cavity_init,
+    cavity_step,
+    foot_wrench,
+    hull_wrench,
+    seal_time,
+)
+from wr_jax.physics.water_kernel import foot_wrench_pallas
 
 
 class StepOut(NamedTuple):
@@ -36,10 +43,16 @@ class StepOut(NamedTuple):
     pitch_angle: jax.Array  # torso pitch, nose up, rad (0 when the torso cannot pitch)
     pitch_moment: jax.Array  # water moment about the COM's pitch (y) axis, nose up, N m
     surge_velocity: jax.Array  # torso forward velocity, m/s (0 when it cannot surge)
-    tail_force: jax.Array  # (3,) water force on the tail's plate, N (0 without one; not in pad_force)
-    hull_force: jax.Array  # (3,) water force on the hull, N (0 when the torso is held; not in pad_force)
+    tail_force: (
+        jax.Array
+    )  # (3,) water force on the tail's plate, N (0 without one; not in pad_force)
+    hull_force: (
+        jax.Array
+    )  # (3,) water force on the hull, N (0 when the torso is held; not in pad_force)
     hull_volume: jax.Array  # the hull's immersed volume, m^3
-    hull_clearance: jax.Array  # the underside's lowest corner above the surface, m (NaN when the torso is held)
+    hull_clearance: (
+        jax.Array
+    )  # the underside's lowest corner above the surface, m (NaN when the torso is held)
     cavity: Cavity  # the pads' air cavities after this step: the next step's memory (water.cavity)
 
 
@@ -52,12 +65,16 @@ def initial_state(params: RunParams, static: Static, dtype) -> tuple[jax.Array, 
     g, _ = control.kinematic_basis(phase0, omega, static.layout, links)
     qvel = g @ omega
     z = static.layout.torso_z_dof
-    if z >= 0:  # free body: the slide's coordinate is the COM height (all joints 1-dof: qpos ~ dofs)
+    if (
+        z >= 0
+    ):  # free body: the slide's coordinate is the COM height (all joints 1-dof: qpos ~ dofs)
         q = q.at[z].set(params.height)
         qvel = qvel.at[z].set(params.velocity)
     if static.layout.torso_roll_dof >= 0:
         q = q.at[static.layout.torso_roll_dof].set(params.roll0)
-    if static.layout.torso_pitch_dof >= 0:  # the hinge turns the nose down for a positive coordinate
+    if (
+        static.layout.torso_pitch_dof >= 0
+    ):  # the hinge turns the nose down for a positive coordinate
         q = q.at[static.layout.torso_pitch_dof].set(-params.pitch0)
     if static.layout.torso_x_dof >= 0:
         qvel = qvel.at[static.layout.torso_x_dof].set(params.speed)
@@ -86,13 +103,23 @@ class Kinematics(NamedTuple):
     tail_rot: jax.Array | None = None  # (3, 3) Jacobians (n, 3) below
     tail_jacp: jax.Array | None = None
     tail_jacr: jax.Array | None = None
-    torso_rot: jax.Array | None = None  # (3, 3) the torso's axes, when it is free (the hull acts); its
+    torso_rot: jax.Array | None = (
+        None  # (3, 3) the torso's axes, when it is free (the hull acts); its
+    )
     torso_jacp: jax.Array | None = None  # (n, 3) Jacobians at the COM (the torso frame's origin)
     torso_jacr: jax.Array | None = None
 
 
-def signals(kin: Kinematics, mass_matrix, bias, basis, t, params: RunParams,
-            static: Static, cavity: Cavity | None = None) -> tuple[jax.Array, jax.Array, StepOut]:
+def signals(
+    kin: Kinematics,
+    mass_matrix,
+    bias,
+    basis,
+    t,
+    params: RunParams,
+    static: Static,
+    cavity: Cavity | None = None,
+) -> tuple[jax.Array, jax.Array, StepOut]:
     """Motor torques (2,), generalized water force (n,) and the step's signals: every backend's.
 
     ``mass_matrix`` (n, n), ``bias`` (n,: Coriolis, centrifugal, gravity) and ``basis`` (the
@@ -108,52 +135,121 @@ def signals(kin: Kinematics, mass_matrix, bias, basis, t, params: RunParams,
     shift = params.height if static.layout.torso_z_dof < 0 else 0.0
     surface = jnp.array([0.0, 0.0, 1.0], pos.dtype) * shift
 
-    def water(p, r, v, w, radius, pullout_ratio, hydrostatic_on=1.0):  # the pads' and the tail plate's wrench
-        return foot_wrench(p, r, v, w, radius=radius, drag_coefficient=params.drag_coefficient,
-                           density=params.density, gravity=params.gravity, pullout_radius_ratio=pullout_ratio,
-                           n_strips=static.n_strips, hydrostatic_stroke=params.hydrostatic_stroke,
-                           compliant_band=params.compliant_band, hydrostatic_on=hydrostatic_on)
+    def water(
+        p, r, v, w, radius, pullout_ratio, hydrostatic_on=1.0
+    ):  # the pads' and the tail plate's wrench
+        return foot_wrench(
+            p,
+            r,
+            v,
+            w,
+            radius=radius,
+            drag_coefficient=params.drag_coefficient,
+            density=params.density,
+            gravity=params.gravity,
+            pullout_radius_ratio=pullout_ratio,
+            n_strips=static.n_strips,
+            hydrostatic_stroke=params.hydrostatic_stroke,
+            compliant_band=params.compliant_band,
+            hydrostatic_on=hydrostatic_on,
+        )
 
     # The air cavities (water.cavity: lifetime): a sealed one puts water over the face (no hydrostatic
     # term); a pad back inside its own open cavity meets air (no force).  Tracked under either reading.
     cavity = cavity_init(pos.shape[0], pos.dtype) if cavity is None else cavity
-    cavity, sealed, in_air = cavity_step(cavity, pos + surface, t, seal_time(params.radius, params.gravity,
-                                                                         params.seal_coefficient), params.radius)
+    cavity, sealed, in_air = cavity_step(
+        cavity,
+        pos + surface,
+        t,
+        seal_time(params.radius, params.gravity, params.seal_coefficient),
+        params.radius,
+    )
     on = 1.0 - params.cavity_lifetime * sealed
-    if static.water_kernel == "pallas":  # one kernel over every pad of the batch (its vmap folds the worlds)
+    if (
+        static.water_kernel == "pallas"
+    ):  # one kernel over every pad of the batch (its vmap folds the worlds)
         force, torque = foot_wrench_pallas(
-            pos + surface, kin.pad_rot, lin_vel, ang_vel, n_strips=static.n_strips, radius=params.radius,
-            drag_coefficient=params.drag_coefficient, density=params.density, gravity=params.gravity,
-            pullout_radius_ratio=params.pullout_ratio, hydrostatic_stroke=params.hydrostatic_stroke,
-            compliant_band=params.compliant_band, hydrostatic_on=on)
+            pos + surface,
+            kin.pad_rot,
+            lin_vel,
+            ang_vel,
+            n_strips=static.n_strips,
+            radius=params.radius,
+            drag_coefficient=params.drag_coefficient,
+            density=params.density,
+            gravity=params.gravity,
+            pullout_radius_ratio=params.pullout_ratio,
+            hydrostatic_stroke=params.hydrostatic_stroke,
+            compliant_band=params.compliant_band,
+            hydrostatic_on=on,
+        )
     else:
-        wrench = jax.vmap(lambda p, r, v, w, h: water(p, r, v, w, params.radius, params.pullout_ratio, h))
+        wrench = jax.vmap(
+            lambda p, r, v, w, h: water(p, r, v, w, params.radius, params.pullout_ratio, h)
+        )
         force, torque = wrench(pos + surface, kin.pad_rot, lin_vel, ang_vel, on)
     wet = (1.0 - params.cavity_lifetime * in_air)[:, None]
     force, torque = force * wet, torque * wet
     q_water = jnp.einsum("kvi,ki->v", jacp, force) + jnp.einsum("kvi,ki->v", jacr, torque)
     tail_force = jnp.zeros(3, pos.dtype)
     extra_moment = jnp.zeros(3, pos.dtype)
-    if kin.tail_pos is not None:  # the tail's plate: a rigid pad (pull-out ratio 1) of its own radius
-        tail_force, tail_torque = water(kin.tail_pos + surface, kin.tail_rot, kin.tail_jacp.T @ kin.qvel,
-                                        kin.tail_jacr.T @ kin.qvel, params.tail_radius, 1.0)
+    if (
+        kin.tail_pos is not None
+    ):  # the tail's plate: a rigid pad (pull-out ratio 1) of its own radius
+        tail_force, tail_torque = water(
+            kin.tail_pos + surface,
+            kin.tail_rot,
+            kin.tail_jacp.T @ kin.qvel,
+            kin.tail_jacr.T @ kin.qvel,
+            params.tail_radius,
+            1.0,
+        )
         q_water = q_water + kin.tail_jacp @ tail_force + kin.tail_jacr @ tail_torque
         extra_moment = jnp.cross(kin.tail_pos - kin.com, tail_force) + tail_torque
     hull = (jnp.zeros(3, pos.dtype), jnp.zeros((), pos.dtype), jnp.full((), jnp.nan, pos.dtype))
-    if kin.torso_rot is not None:  # a free torso: its hull meets the water (a held one's goes into the mount)
-        h = hull_wrench(kin.com, kin.torso_rot, kin.torso_jacp.T @ kin.qvel, kin.torso_jacr.T @ kin.qvel,
-                        length=params.body_length, width=params.body_width, depth=params.hull_depth,
-                        height=params.hull_height, drag_coefficient=params.hull_drag, density=params.density,
-                        gravity=params.gravity, cells=static.hull_cells)
+    if (
+        kin.torso_rot is not None
+    ):  # a free torso: its hull meets the water (a held one's goes into the mount)
+        h = hull_wrench(
+            kin.com,
+            kin.torso_rot,
+            kin.torso_jacp.T @ kin.qvel,
+            kin.torso_jacr.T @ kin.qvel,
+            length=params.body_length,
+            width=params.body_width,
+            depth=params.hull_depth,
+            height=params.hull_height,
+            drag_coefficient=params.hull_drag,
+            density=params.density,
+            gravity=params.gravity,
+            cells=static.hull_cells,
+        )
         q_water = q_water + kin.torso_jacp @ h.force + kin.torso_jacr @ h.torque
         extra_moment = extra_moment + h.torque
         hull = (h.force, h.volume, h.clearance)
 
-    tau = control.motor_torque(mass_matrix, bias, q_water, kin.shaft, kin.shaft_vel, t, params, basis,
-                               static.feedforward)
+    tau = control.motor_torque(
+        mass_matrix, bias, q_water, kin.shaft, kin.shaft_vel, t, params, basis, static.feedforward
+    )
     _, omega_ref = control.reference(t, params.frequency, params.phase0, params.direction)
     moment = jnp.sum(jnp.cross(pos - kin.com, force) + torque, axis=0) + extra_moment
-    out = StepOut(force, pos + surface, lin_vel, tau, kin.shaft, kin.shaft_vel, omega_ref, kin.loop_gap,
-                  moment[0], kin.com[2] + shift, kin.roll_angle, kin.pitch_angle, -moment[1], kin.surge_velocity,
-                  tail_force, *hull, cavity)
+    out = StepOut(
+        force,
+        pos + surface,
+        lin_vel,
+        tau,
+        kin.shaft,
+        kin.shaft_vel,
+        omega_ref,
+        kin.loop_gap,
+        moment[0],
+        kin.com[2] + shift,
+        kin.roll_angle,
+        kin.pitch_angle,
+        -moment[1],
+        kin.surge_velocity,
+        tail_force,
+        *hull,
+        cavity,
+    )
     return tau, q_water, out

@@ -62,7 +62,7 @@ def _half_area(y, r, xp=jnp):
 def _half_moment(y, r, xp=jnp):
     """Integral of t sqrt(r^2 - t^2) dt from -r to y (y clipped to [-r, r])."""
     y = xp.clip(y, -r, r)
-    return -xp.maximum((r - y) * (r + y), 0.0) ** 1.5 / 3.0
+    return -(xp.maximum((r - y) * (r + y), 0.0) ** 1.5) / 3.0
 
 
 def wet_interval(z, slope, r, xp=jnp):
@@ -122,16 +122,57 @@ def foot_wrench(
       inputs; the result has the inputs' floating dtype (float64 in, float64 out when x64 is
       on).  Inputs of the wrong shape raise ValueError.
     """
-    return _broadcast(jnp, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, gravity,
-                      pullout_radius_ratio, n_strips, hydrostatic_stroke, compliant_band, hydrostatic_on)
+    return _broadcast(
+        jnp,
+        pos,
+        rot,
+        lin_vel,
+        ang_vel,
+        radius,
+        drag_coefficient,
+        density,
+        gravity,
+        pullout_radius_ratio,
+        n_strips,
+        hydrostatic_stroke,
+        compliant_band,
+        hydrostatic_on,
+    )
 
 
-def foot_wrench_numpy(pos, rot, lin_vel, ang_vel, *, radius=0.02, drag_coefficient=0.703, density=1000.0,
-                      gravity=9.81, pullout_radius_ratio=1.0, n_strips: int = 16, hydrostatic_stroke=0.0,
-                      compliant_band=0.0, hydrostatic_on=1.0):
+def foot_wrench_numpy(
+    pos,
+    rot,
+    lin_vel,
+    ang_vel,
+    *,
+    radius=0.02,
+    drag_coefficient=0.703,
+    density=1000.0,
+    gravity=9.81,
+    pullout_radius_ratio=1.0,
+    n_strips: int = 16,
+    hydrostatic_stroke=0.0,
+    compliant_band=0.0,
+    hydrostatic_on=1.0,
+):
     """``foot_wrench`` evaluated with numpy (float64), the same code: for per-step Python loops."""
-    return _broadcast(np, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, gravity,
-                      pullout_radius_ratio, n_strips, hydrostatic_stroke, compliant_band, hydrostatic_on)
+    return _broadcast(
+        np,
+        pos,
+        rot,
+        lin_vel,
+        ang_vel,
+        radius,
+        drag_coefficient,
+        density,
+        gravity,
+        pullout_radius_ratio,
+        n_strips,
+        hydrostatic_stroke,
+        compliant_band,
+        hydrostatic_on,
+    )
 
 
 _TRAILING = {"pos": (3,), "rot": (3, 3), "lin_vel": (3,), "ang_vel": (3,)}
@@ -139,16 +180,20 @@ _TRAILING = {"pos": (3,), "rot": (3, 3), "lin_vel": (3,), "ang_vel": (3,)}
 
 def _broadcast(xp, pos, rot, lin_vel, ang_vel, *params):
     """Check the inputs' shapes and map the one-pad integral over their broadcast leading dims."""
-    arrays = dict(zip(_TRAILING, (xp.asarray(x) for x in (pos, rot, lin_vel, ang_vel)), strict=True))
+    arrays = dict(
+        zip(_TRAILING, (xp.asarray(x) for x in (pos, rot, lin_vel, ang_vel)), strict=True)
+    )
     for name, tail in _TRAILING.items():
         shape = arrays[name].shape
-        if shape[len(shape) - len(tail):] != tail or len(shape) < len(tail):
+        if shape[len(shape) - len(tail) :] != tail or len(shape) < len(tail):
             dims = ", ".join(["..."] + [str(t) for t in tail])
             raise ValueError(f"foot_wrench: {name} must have shape ({dims}), got {shape}")
     *scalars, n_strips, stroke, band, hydro_on = params
     scalars = [xp.asarray(v) for v in (*scalars, stroke, band, hydro_on)]
-    lead = np.broadcast_shapes(*(arrays[k].shape[: arrays[k].ndim - len(t)] for k, t in _TRAILING.items()),
-                               *(v.shape for v in scalars))
+    lead = np.broadcast_shapes(
+        *(arrays[k].shape[: arrays[k].ndim - len(t)] for k, t in _TRAILING.items()),
+        *(v.shape for v in scalars),
+    )
     if not lead:
         return _wrench(xp, *arrays.values(), *scalars[:5], n_strips, *scalars[5:])
     flat = [xp.broadcast_to(arrays[k], lead + t).reshape((-1, *t)) for k, t in _TRAILING.items()]
@@ -165,8 +210,22 @@ def _broadcast(xp, pos, rot, lin_vel, ang_vel, *params):
     return force.reshape(lead + (3,)), torque.reshape(lead + (3,))
 
 
-def _wrench(xp, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, gravity, pullout_radius_ratio,
-            n_strips, hydrostatic_stroke=0.0, compliant_band=0.0, hydrostatic_on=1.0):
+def _wrench(
+    xp,
+    pos,
+    rot,
+    lin_vel,
+    ang_vel,
+    radius,
+    drag_coefficient,
+    density,
+    gravity,
+    pullout_radius_ratio,
+    n_strips,
+    hydrostatic_stroke=0.0,
+    compliant_band=0.0,
+    hydrostatic_on=1.0,
+):
     """The strip integral, written once for any numpy-like array namespace ``xp``."""
     pos, rot, lin_vel, ang_vel = (xp.asarray(x) for x in (pos, rot, lin_vel, ang_vel))
     dtype = xp.result_type(pos, rot, lin_vel, ang_vel, float)
@@ -210,7 +269,9 @@ def _wrench(xp, pos, rot, lin_vel, ang_vel, radius, drag_coefficient, density, g
     r_eff = xp.where(pushing | band, r, q_r)
     lim = xp.where(pushing | ~band, 2.0 * r, q_r)  # band: the piece clipped to [-q r, q r]
     a_eff, b_eff = xp.clip(a, -lim, lim), xp.clip(b, -lim, lim)
-    area = _half_area(b_eff, r_eff, xp) - _half_area(a_eff, r_eff, xp)  # integral of w dy over the wet piece
+    area = _half_area(b_eff, r_eff, xp) - _half_area(
+        a_eff, r_eff, xp
+    )  # integral of w dy over the wet piece
     moment = _half_moment(b_eff, r_eff, xp) - _half_moment(a_eff, r_eff, xp)  # integral of y w dy
     # v_n keeps its sign on a piece, so the band's clipped piece is judged at its own midpoint.
     y_mid = 0.5 * (a_eff + b_eff)
@@ -233,11 +294,27 @@ class HullWrench(NamedTuple):
     force: jax.Array  # (3,) N
     torque: jax.Array  # (3,) N m, about the hull's centre (the torso frame's origin, the COM)
     volume: jax.Array  # immersed volume (m^3)
-    clearance: jax.Array  # height of the underside's lowest corner above the surface (m; < 0: in the water)
+    clearance: (
+        jax.Array
+    )  # height of the underside's lowest corner above the surface (m; < 0: in the water)
 
 
-def hull_wrench(centre, rot, lin_vel, ang_vel, *, length, width, depth, height, drag_coefficient, density,
-                gravity, cells=(16, 4), xp=jnp) -> HullWrench:
+def hull_wrench(
+    centre,
+    rot,
+    lin_vel,
+    ang_vel,
+    *,
+    length,
+    width,
+    depth,
+    height,
+    drag_coefficient,
+    density,
+    gravity,
+    cells=(16, 4),
+    xp=jnp,
+) -> HullWrench:
     """Buoyancy and drag of the water on a box hull (docs/model.md, "The body and the water").
 
     The hull is a box of ``length`` x ``width`` (along the torso's x and y axes, centred on
@@ -263,7 +340,9 @@ def hull_wrench(centre, rot, lin_vel, ang_vel, *, length, width, depth, height, 
     x = (xp.arange(nx, dtype=dtype) + 0.5) / nx - 0.5
     y = (xp.arange(ny, dtype=dtype) + 0.5) / ny - 0.5
     gx, gy = xp.meshgrid(x * length, y * width, indexing="ij")
-    local = xp.stack([gx.ravel(), gy.ravel(), xp.full(nx * ny, -depth, dtype)], axis=-1)  # (c, 3) torso frame
+    local = xp.stack(
+        [gx.ravel(), gy.ravel(), xp.full(nx * ny, -depth, dtype)], axis=-1
+    )  # (c, 3) torso frame
     arm = local @ rot.T  # (c, 3) world offsets from the centre
     p = centre + arm
     v = lin_vel + xp.cross(ang_vel, arm)
@@ -272,13 +351,19 @@ def hull_wrench(centre, rot, lin_vel, ang_vel, *, length, width, depth, height, 
     column = xp.clip(-p[:, 2], 0.0, height)
     wet = column > 0.0
     v_n = v @ n
-    drag = -0.5 * drag_coefficient * density * area * xp.where(wet, v_n * xp.abs(v_n), 0.0)  # along n
+    drag = (
+        -0.5 * drag_coefficient * density * area * xp.where(wet, v_n * xp.abs(v_n), 0.0)
+    )  # along n
     lift = density * gravity * area * xp.abs(n[2]) * column  # upward
     f = drag[:, None] * n + lift[:, None] * xp.asarray([0.0, 0.0, 1.0], dtype)
     corners = xp.asarray([[sx * 0.5, sy * 0.5, 0.0] for sx in (-1, 1) for sy in (-1, 1)], dtype)
-    corners = corners * xp.asarray([length, width, 0.0], dtype) + xp.asarray([0.0, 0.0, -depth], dtype)
+    corners = corners * xp.asarray([length, width, 0.0], dtype) + xp.asarray(
+        [0.0, 0.0, -depth], dtype
+    )
     lowest = xp.min((centre + corners @ rot.T)[:, 2])
-    return HullWrench(f.sum(0), xp.cross(arm, f).sum(0), (area * xp.abs(n[2]) * column).sum(), lowest)
+    return HullWrench(
+        f.sum(0), xp.cross(arm, f).sum(0), (area * xp.abs(n[2]) * column).sum(), lowest
+    )
 
 
 class Cavity(NamedTuple):
@@ -296,7 +381,12 @@ class Cavity(NamedTuple):
 
 
 def cavity_init(k: int, dtype) -> Cavity:
-    return Cavity(jnp.full(k, -jnp.inf, dtype), jnp.zeros((k, 2), dtype), jnp.zeros(k, bool), jnp.zeros(k, bool))
+    return Cavity(
+        jnp.full(k, -jnp.inf, dtype),
+        jnp.zeros((k, 2), dtype),
+        jnp.zeros(k, bool),
+        jnp.zeros(k, bool),
+    )
 
 
 def seal_time(radius, gravity, coefficient):

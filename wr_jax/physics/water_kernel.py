@@ -19,12 +19,20 @@ import jax.numpy as jnp
 import numpy as np
 from jax.experimental import pallas as pl
 
-from .water import _half_area, _half_moment, wet_interval
+from wr_jax.physics.water import _half_area, _half_moment, wet_interval
 
 # Rows of the kernel's input, one lane per pad: pos 3, rot 9 (row-major), lin_vel 3, ang_vel 3,
 # then the per-pad parameters.  Padded to a power of two (GPU blocks are).
-PARAMS = ("radius", "drag_coefficient", "density", "gravity", "pullout_radius_ratio", "hydrostatic_stroke",
-          "compliant_band", "hydrostatic_on")
+PARAMS = (
+    "radius",
+    "drag_coefficient",
+    "density",
+    "gravity",
+    "pullout_radius_ratio",
+    "hydrostatic_stroke",
+    "compliant_band",
+    "hydrostatic_on",
+)
 FEATURES, OUTPUTS = 32, 8  # 26 used (18 + 8), 6 used (force, torque)
 BLOCK = 128  # lanes per program
 
@@ -46,8 +54,11 @@ def lane_wrench(x: list, n_strips: int) -> list:
     h_norm = jnp.sqrt(n[1] * n[1] + n[0] * n[0])  # |n x z|, with n x z = (n_y, -n_x, 0)
     horizontal = h_norm < 1e-9
     safe = jnp.where(horizontal, 1.0, h_norm)
-    e_h = (jnp.where(horizontal, rot[0], n[1] / safe), jnp.where(horizontal, rot[3], -n[0] / safe),
-           jnp.where(horizontal, rot[6], 0.0))
+    e_h = (
+        jnp.where(horizontal, rot[0], n[1] / safe),
+        jnp.where(horizontal, rot[3], -n[0] / safe),
+        jnp.where(horizontal, rot[6], 0.0),
+    )
     e_v = _cross(n, e_h)
     slope = e_v[2]
 
@@ -74,7 +85,9 @@ def lane_wrench(x: list, n_strips: int) -> list:
             r_eff = jnp.where(pushing | band, r, q_r)
             lim = jnp.where(pushing | ~band, 2.0 * r, q_r)
             a_eff, b_eff = jnp.clip(lo_s, -lim, lim), jnp.clip(hi_s, -lim, lim)
-            area = _half_area(b_eff, r_eff) - _half_area(a_eff, r_eff)  # water's own elementwise pieces
+            area = _half_area(b_eff, r_eff) - _half_area(
+                a_eff, r_eff
+            )  # water's own elementwise pieces
             moment = _half_moment(b_eff, r_eff) - _half_moment(a_eff, r_eff)
             y_mid = 0.5 * (a_eff + b_eff)
             v_n = vn0 + y_mid * dvn
@@ -84,8 +97,14 @@ def lane_wrench(x: list, n_strips: int) -> list:
             pressure = jnp.where(wet, pressure, 0.0)
             total_p = total_p + pressure * area
             total_m = total_m + pressure * moment
-    return [-n[0] * total_p, -n[1] * total_p, -n[2] * total_p, -e_h[0] * total_m, -e_h[1] * total_m,
-            -e_h[2] * total_m]
+    return [
+        -n[0] * total_p,
+        -n[1] * total_p,
+        -n[2] * total_p,
+        -e_h[0] * total_m,
+        -e_h[1] * total_m,
+        -e_h[2] * total_m,
+    ]
 
 
 def _kernel(x_ref, o_ref, *, n_strips: int):
@@ -101,7 +120,15 @@ def _lanes(x, n_strips: int, interpret: bool):
     n = x.shape[1]
     lanes = -(-max(n, 1) // BLOCK) * BLOCK
     # Padding lanes: a dry pad well above the water (radius 1, no force), so nothing divides by 0.
-    padded = jnp.zeros((FEATURES, lanes), x.dtype).at[2].set(10.0).at[18].set(1.0).at[: x.shape[0], :n].set(x)
+    padded = (
+        jnp.zeros((FEATURES, lanes), x.dtype)
+        .at[2]
+        .set(10.0)
+        .at[18]
+        .set(1.0)
+        .at[: x.shape[0], :n]
+        .set(x)
+    )
     out = pl.pallas_call(
         functools.partial(_kernel, n_strips=n_strips),
         out_shape=jax.ShapeDtypeStruct((OUTPUTS, lanes), x.dtype),
@@ -118,6 +145,7 @@ def _rows(n_strips: int, interpret: bool):
     """``_lanes`` whose vmap folds the batch into the lanes: the engine's step is vmapped over worlds
     of 4 pads each, and one kernel over all of them fills the blocks (vmap's own rule for a Pallas
     call would give every world a program of its own, 4 lanes of 128 used)."""
+
     @jax.custom_batching.custom_vmap
     def rows(x):
         return _lanes(x, n_strips, interpret)
@@ -133,7 +161,9 @@ def _rows(n_strips: int, interpret: bool):
     return rows
 
 
-def foot_wrench_pallas(pos, rot, lin_vel, ang_vel, *, n_strips: int = 16, interpret: bool | None = None, **params):
+def foot_wrench_pallas(
+    pos, rot, lin_vel, ang_vel, *, n_strips: int = 16, interpret: bool | None = None, **params
+):
     """``water.foot_wrench`` of a batch of pads (``pos`` (..., 3), ``rot`` (..., 3, 3), ...; the
     ``PARAMS`` as keywords, scalars or arrays of the leading shape) by the Pallas kernel.
 
@@ -148,8 +178,10 @@ def foot_wrench_pallas(pos, rot, lin_vel, ang_vel, *, n_strips: int = 16, interp
     lead = pos.shape[:-1]
     dtype = jnp.result_type(pos, rot, lin_vel, ang_vel, float)
     n = int(np.prod(lead, dtype=int))
-    rows = [jnp.broadcast_to(jnp.asarray(a, dtype), lead + tail).reshape(n, -1)
-            for a, tail in ((pos, (3,)), (rot, (3, 3)), (lin_vel, (3,)), (ang_vel, (3,)))]
+    rows = [
+        jnp.broadcast_to(jnp.asarray(a, dtype), lead + tail).reshape(n, -1)
+        for a, tail in ((pos, (3,)), (rot, (3, 3)), (lin_vel, (3,)), (ang_vel, (3,)))
+    ]
     rows += [jnp.broadcast_to(jnp.asarray(params[k], dtype), lead).reshape(n, 1) for k in PARAMS]
     x = jnp.concatenate(rows, axis=1).T  # (26, n): lanes last
     out = _rows(n_strips, bool(interpret))(x).T

@@ -1,6 +1,6 @@
 """Convergence of sweep results along a refinement axis (time step, strip count).
 
-``python -m wr_jax.convergence RESULTS.nc AXIS [--var lift] [--footpad rigid]`` prints, for
+``python -m wr_jax convergence RESULTS.nc AXIS [--var lift] [--footpad rigid]`` prints, for
 each level of AXIS, the largest pointwise relative difference from the finest level,
 max over points of |x - x_finest| / |x_finest|, and the observed order of convergence between
 successive levels.  Lift is far from zero at every point of the shipped studies, so the
@@ -9,7 +9,6 @@ pointwise error is meaningful; ``--footpad`` restricts it to one pad (the report
 
 from __future__ import annotations
 
-import argparse
 import math
 
 import numpy as np
@@ -38,26 +37,3 @@ def study(ds: xr.Dataset, axis: str, var: str = "lift", where: dict | None = Non
         prev = da.sel({axis: levels[-2]}).values
         rows[-1]["change_from_previous"] = float(np.nanmax(np.abs(prev - finest) / np.abs(finest)))
     return rows
-
-
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="wr_jax.convergence", description=__doc__)
-    ap.add_argument("results")
-    ap.add_argument("axis")
-    ap.add_argument("--var", default="lift")
-    ap.add_argument("--footpad", help="only this footpad's points")
-    args = ap.parse_args(argv)
-    where = {"footpad": args.footpad} if args.footpad else None
-    rows = study(xr.open_dataset(args.results, engine="h5netcdf"), args.axis, args.var, where)
-    print(f"| {args.axis} | max over points of |{args.var} - finest| / |finest| | observed order |")
-    print("|---|---|---|")
-    for r in rows:
-        order = "" if math.isnan(r["order"]) else f"{r['order']:.2f}"
-        print(f"| {r['level']:g} | {r['error']:.2e} | {order} |")
-    if "change_from_previous" in rows[-1]:
-        print(f"finest two levels differ by {rows[-1]['change_from_previous']:.2e} (relative, largest over points)")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -5,7 +5,7 @@ weight (``optimize.min_lift``) are fixed-base statistics at the config's run poi
 (frequency, COM height, footpad); the design parameters are those in ``optimize.bounds``.
 The objective may be the running frequency itself (a parameter then): with the frequency and
 the height free, the lowest frequency at which the lift reaches the weight at some height.
-Each evaluation is one run of the compiled jvp program (``wr_jax.sensitivity``): the values
+Each evaluation is one run of the compiled jvp program (``wr_jax.studies.sensitivity``): the values
 and their exact derivatives with respect to every parameter, so SLSQP (scipy.optimize) gets
 the objective's and the constraint's gradients for the price of about one run per parameter.
 Parameters are scaled to [0, 1] within their bounds.  Several starts (the config's own design,
@@ -20,9 +20,7 @@ and the lift vs frequency of the starting and the optimised design).
 
 from __future__ import annotations
 
-import argparse
 import csv
-import sys
 import threading
 import time
 from dataclasses import dataclass, field
@@ -31,8 +29,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from . import config as config_mod
-from .config import DESIGN_PARAMETERS, Config, ConfigError
+from wr_jax import config as config_mod
+from wr_jax.config import DESIGN_PARAMETERS, Config, ConfigError
 
 
 @dataclass
@@ -52,7 +50,9 @@ class Outcome:
     best: Evaluation | None = None
     min_lift: float | None = None
     wall_s: float = 0.0
-    engine_lift: float | None = None  # the optimum's lift from the sweep engine (write's comparison)
+    engine_lift: float | None = (
+        None  # the optimum's lift from the sweep engine (write's comparison)
+    )
 
     @property
     def evaluations(self) -> int:
@@ -65,7 +65,7 @@ def _min_lift(cfg: Config) -> float | None:
 
 
 def _point(cfg: Config, keys, theta) -> Config:
-    from .sensitivity import at
+    from wr_jax.studies.sensitivity import at
 
     c = config_mod.with_overrides(cfg, {}, keep_sweep=False)
     for key, v in zip(keys, theta, strict=True):
@@ -75,8 +75,8 @@ def _point(cfg: Config, keys, theta) -> Config:
 
 def evaluate(cfg: Config, keys: list[str], theta, start: int = 0) -> Evaluation:
     """Values and gradients of the fixed-base statistics at design ``theta`` (one jvp run)."""
-    from .grid import design
-    from .sensitivity import derivatives
+    from wr_jax.config.grid import design
+    from wr_jax.studies.sensitivity import derivatives
 
     c = _point(cfg, keys, theta)
     values, derivs = derivatives(c, design(c), keys)
@@ -85,11 +85,13 @@ def evaluate(cfg: Config, keys: list[str], theta, start: int = 0) -> Evaluation:
 
 def starts(cfg: Config, keys: list[str]) -> np.ndarray:
     """(starts, n) starting designs: the config's own (clipped to the bounds), then uniform draws."""
-    from .sensitivity import value_of
+    from wr_jax.output.derivatives import value_of
 
     lo, hi = (np.array([cfg.optimize.bounds[k][i] for k in keys]) for i in (0, 1))
     own = np.clip([value_of(cfg, k) for k in keys], lo, hi)
-    draws = np.random.default_rng(cfg.optimize.seed).uniform(lo, hi, (cfg.optimize.starts - 1, len(keys)))
+    draws = np.random.default_rng(cfg.optimize.seed).uniform(
+        lo, hi, (cfg.optimize.starts - 1, len(keys))
+    )
     return np.vstack([own, draws])
 
 
@@ -97,29 +99,40 @@ def check(cfg: Config) -> None:
     """ConfigError unless ``cfg`` can be optimised: fixed base, some bounds, every corner a valid robot."""
     keys = list(cfg.optimize.bounds)
     if not keys:
-        raise ConfigError("optimize.bounds: no design parameter to optimise (e.g. bounds: {radius: [0.015, 0.025]})")
+        raise ConfigError(
+            "optimize.bounds: no design parameter to optimise (e.g. bounds: {radius: [0.015, 0.025]})"
+        )
     if cfg.experiment != "fixed":
-        raise ConfigError(f"experiment: {cfg.experiment!r}; optimize uses the fixed-base statistics (fixed)")
-    for corner in np.array(np.meshgrid(*(cfg.optimize.bounds[k] for k in keys))).reshape(len(keys), -1).T:
+        raise ConfigError(
+            f"experiment: {cfg.experiment!r}; optimize uses the fixed-base statistics (fixed)"
+        )
+    for corner in (
+        np.array(np.meshgrid(*(cfg.optimize.bounds[k] for k in keys))).reshape(len(keys), -1).T
+    ):
         try:  # e.g. a crank too long for the four-bar to turn (Grashof), at any corner of the box
             _point(cfg, keys, corner)
         except ConfigError as err:
             where = ", ".join(f"{k} = {v:g}" for k, v in zip(keys, corner, strict=True))
-            raise ConfigError(f"optimize.bounds: the design at {where} is not a valid robot: {err}") from None
+            raise ConfigError(
+                f"optimize.bounds: the design at {where} is not a valid robot: {err}"
+            ) from None
 
 
-def evaluate_batch(cfg: Config, keys: list[str], thetas, starts_of: list[int], size: int) -> list[Evaluation]:
+def evaluate_batch(
+    cfg: Config, keys: list[str], thetas, starts_of: list[int], size: int
+) -> list[Evaluation]:
     """``evaluate`` at several designs in compiled calls of ``size`` designs each (padded with the
     first: the program keeps one shape, so it compiles once)."""
-    from .sensitivity import MAX_LANES, derivatives_at
+    from wr_jax.studies.sensitivity import MAX_LANES, derivatives_at
 
     size = max(1, min(size, MAX_LANES // (1 + len(keys))))
     out = []
     for b in range(0, len(thetas), size):
-        chunk = [_point(cfg, keys, th) for th in thetas[b:b + size]]
-        results = derivatives_at(chunk + [chunk[0]] * (size - len(chunk)), keys)[:len(chunk)]
-        for c, th, s, (values, derivs) in zip(chunk, thetas[b:b + size], starts_of[b:b + size], results,
-                                             strict=True):
+        chunk = [_point(cfg, keys, th) for th in thetas[b : b + size]]
+        results = derivatives_at(chunk + [chunk[0]] * (size - len(chunk)), keys)[: len(chunk)]
+        for c, th, s, (values, derivs) in zip(
+            chunk, thetas[b : b + size], starts_of[b : b + size], results, strict=True
+        ):
             out.append(_evaluation(c, keys, th, s, values, derivs))
     return out
 
@@ -153,10 +166,22 @@ def _descend(cfg: Config, keys, lo, hi, theta0, ev, min_lift) -> Evaluation:
 
     cons = []
     if min_lift is not None:
-        cons = [{"type": "ineq", "fun": lambda u: at(u).values["lift"] - min_lift,
-                 "jac": lambda u: at(u).gradient["lift"] * (hi - lo)}]
-    res = minimize(fun, (theta0 - lo) / (hi - lo), jac=True, method="SLSQP", bounds=[(0.0, 1.0)] * len(keys),
-                   constraints=cons, options={"maxiter": opt.max_iterations, "ftol": 1e-9})
+        cons = [
+            {
+                "type": "ineq",
+                "fun": lambda u: at(u).values["lift"] - min_lift,
+                "jac": lambda u: at(u).gradient["lift"] * (hi - lo),
+            }
+        ]
+    res = minimize(
+        fun,
+        (theta0 - lo) / (hi - lo),
+        jac=True,
+        method="SLSQP",
+        bounds=[(0.0, 1.0)] * len(keys),
+        constraints=cons,
+        options={"maxiter": opt.max_iterations, "ftol": 1e-9},
+    )
     return at(np.clip(res.x, 0.0, 1.0))
 
 
@@ -201,7 +226,9 @@ def _lockstep(cfg: Config, keys, lo, hi, thetas, record, min_lift) -> list[Evalu
             batch = sorted(asked.items())
             asked.clear()
         try:
-            got = evaluate_batch(cfg, keys, [lo + u * (hi - lo) for _, u in batch], [s for s, _ in batch], n)
+            got = evaluate_batch(
+                cfg, keys, [lo + u * (hi - lo) for _, u in batch], [s for s, _ in batch], n
+            )
             got = [record(e) for e in got]
         except BaseException as err:  # noqa: BLE001 - handed to every waiting start
             got = [err] * len(batch)
@@ -239,10 +266,21 @@ def run(cfg: Config, progress=None) -> Outcome:
         out.ends = _lockstep(cfg, keys, lo, hi, thetas, record, out.min_lift)
     else:
         for s, theta0 in enumerate(thetas):
-            out.ends.append(_descend(cfg, keys, lo, hi, theta0,
-                                     lambda u, s=s: record(evaluate(cfg, keys, lo + u * (hi - lo), s)), out.min_lift))
+            out.ends.append(
+                _descend(
+                    cfg,
+                    keys,
+                    lo,
+                    hi,
+                    theta0,
+                    lambda u, s=s: record(evaluate(cfg, keys, lo + u * (hi - lo), s)),
+                    out.min_lift,
+                )
+            )
     out.wall_s = time.perf_counter() - t0
-    feasible = [e for e in out.ends if out.min_lift is None or e.values["lift"] >= out.min_lift * (1 - 1e-6)]
+    feasible = [
+        e for e in out.ends if out.min_lift is None or e.values["lift"] >= out.min_lift * (1 - 1e-6)
+    ]
     pool = feasible or out.ends
     out.best = max(pool, key=lambda e: -sign * e.values[opt.objective])
     return out
@@ -250,7 +288,7 @@ def run(cfg: Config, progress=None) -> Outcome:
 
 def write(out: Outcome, folder: Path) -> list[Path]:
     """design.yaml, history.csv, history.png, before_after.png in ``folder``."""
-    from . import plots
+    from wr_jax.output import plots
 
     folder.mkdir(parents=True, exist_ok=True)
     best = _point(out.cfg, out.keys, out.best.theta)
@@ -259,17 +297,22 @@ def write(out: Outcome, folder: Path) -> list[Path]:
     data["name"] = f"{out.cfg.name}_optimised"
     data.pop("optimize")
     design = folder / "design.yaml"
-    design.write_text(f"# wr-jax optimize {out.cfg.name}: {out.cfg.optimize.goal} {out.cfg.optimize.objective}\n"
-                      + yaml.safe_dump(data, sort_keys=False))
+    design.write_text(
+        f"# wr-jax optimize {out.cfg.name}: {out.cfg.optimize.goal} {out.cfg.optimize.objective}\n"
+        + yaml.safe_dump(data, sort_keys=False)
+    )
     with open(folder / "history.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         stats = list(out.history[0].values)
         w.writerow(["evaluation", "start", *out.keys, *stats])
         for i, e in enumerate(out.history):
-            w.writerow([i, e.start, *(f"{v:.9g}" for v in e.theta), *(f"{e.values[k]:.9g}" for k in stats)])
+            w.writerow(
+                [i, e.start, *(f"{v:.9g}" for v in e.theta), *(f"{e.values[k]:.9g}" for k in stats)]
+            )
     objective = out.cfg.optimize.objective
-    plots.optimize_history([(e.start, e.values[objective]) for e in out.history], objective,
-                           folder / "history.png")
+    plots.optimize_history(
+        [(e.start, e.values[objective]) for e in out.history], objective, folder / "history.png"
+    )
     compare = _compare(out.cfg, best)
     at_best = np.argmin(abs(compare["optimised"]["frequency"] - best.run.frequency))
     out.engine_lift = float(compare["optimised"]["lift"][at_best])
@@ -279,71 +322,50 @@ def write(out: Outcome, folder: Path) -> list[Path]:
 
 def _compare(start: Config, best: Config, n_freq: int = 7) -> dict:
     """Foot path and lift vs frequency (at the run height) of the starting and the optimised design."""
-    from .engine import run as run_engine
-    from .grid import design
-    from .kinematics import leg_pose
-    from .model import links_of
+    from wr_jax.config.grid import design
+    from wr_jax.engine.runner import run as run_engine
+    from wr_jax.physics.kinematics import leg_pose
+    from wr_jax.physics.model import links_of
 
     f0 = start.run.frequency
     # Around the start's frequency, and the optimum's own (the engine's check of it).
-    freqs = sorted({*np.linspace(0.7 * f0, 1.3 * f0, n_freq).round(3).tolist(), round(best.run.frequency, 6)})
+    freqs = sorted(
+        {*np.linspace(0.7 * f0, 1.3 * f0, n_freq).round(3).tolist(), round(best.run.frequency, 6)}
+    )
     out = {}
     for label, c in (("start", start), ("optimised", best)):
         foot = np.asarray(leg_pose(np.linspace(0, 2 * np.pi, 181), links_of(c)).foot)
-        swept = config_mod.with_overrides(c, {}, keep_sweep=False).model_copy(update={"sweep": {"frequency": freqs}})
+        swept = config_mod.with_overrides(c, {}, keep_sweep=False).model_copy(
+            update={"sweep": {"frequency": freqs}}
+        )
         flat, _ = run_engine(swept, design(swept), quiet=True)
-        out[label] = {"foot": foot, "radius": c.water.radius, "frequency": np.array(freqs), "lift": flat["lift"]}
+        out[label] = {
+            "foot": foot,
+            "radius": c.water.radius,
+            "frequency": np.array(freqs),
+            "lift": flat["lift"],
+        }
     return out
 
 
 def summary(out: Outcome) -> str:
     opt = out.cfg.optimize
     first, best = out.history[0], out.best
-    units = {"lift": "N", "thrust": "N", "power": "W", "lift_per_watt": "N/W", "frequency": "Hz"}[opt.objective]
-    lines = [f"{opt.goal} {opt.objective}: {first.values[opt.objective]:.5g} -> {best.values[opt.objective]:.5g} "
-             f"{units} ({out.evaluations} evaluations, {len(out.ends)} starts, {out.wall_s:.1f} s)"]
+    units = {"lift": "N", "thrust": "N", "power": "W", "lift_per_watt": "N/W", "frequency": "Hz"}[
+        opt.objective
+    ]
+    lines = [
+        f"{opt.goal} {opt.objective}: {first.values[opt.objective]:.5g} -> {best.values[opt.objective]:.5g} "
+        f"{units} ({out.evaluations} evaluations, {len(out.ends)} starts, {out.wall_s:.1f} s)"
+    ]
     for j, key in enumerate(out.keys):
-        lines.append(f"  {key} = {first.theta[j]:.5g} -> {best.theta[j]:.5g} {DESIGN_PARAMETERS[key][1]}  "
-                     f"(bounds {opt.bounds[key][0]:g} .. {opt.bounds[key][1]:g})")
-    lines.append(f"  lift {first.values['lift']:.4f} -> {best.values['lift']:.4f} N"
-                 + (f" (constraint >= {out.min_lift:.4f} N)" if out.min_lift is not None else "")
-                 + f", power {first.values['power']:.3f} -> {best.values['power']:.3f} W")
+        lines.append(
+            f"  {key} = {first.theta[j]:.5g} -> {best.theta[j]:.5g} {DESIGN_PARAMETERS[key][1]}  "
+            f"(bounds {opt.bounds[key][0]:g} .. {opt.bounds[key][1]:g})"
+        )
+    lines.append(
+        f"  lift {first.values['lift']:.4f} -> {best.values['lift']:.4f} N"
+        + (f" (constraint >= {out.min_lift:.4f} N)" if out.min_lift is not None else "")
+        + f", power {first.values['power']:.3f} -> {best.values['power']:.3f} W"
+    )
     return "\n".join(lines)
-
-
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="wr-jax optimize", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("config", nargs="?", default="design", help="a config with an optimize section (default: "
-                    "the shipped design.yaml)")
-    ap.add_argument("--out", help="output folder (default: sweeps/<name>/optimize)")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a setting")
-    ap.add_argument("--quiet", action="store_true", help="no progress lines")
-    args = ap.parse_args(argv)
-    try:
-        cfg = config_mod.load_with(args.config, args.set)
-        check(cfg)
-    except ConfigError as err:
-        print(f"wr-jax optimize: error: {err}", file=sys.stderr)
-        return 2
-
-    def progress(e: Evaluation, out: Outcome):
-        print(f"start {e.start} evaluation {out.evaluations}: {cfg.optimize.objective} "
-              f"{e.values[cfg.optimize.objective]:.5g}, lift {e.values['lift']:.4f} N", file=sys.stderr, flush=True)
-
-    try:
-        out = run(cfg, None if args.quiet else progress)
-    except ConfigError as err:
-        print(f"wr-jax optimize: error: {err}", file=sys.stderr)
-        return 2
-    folder = Path(args.out) if args.out else Path("sweeps") / cfg.name / "optimize"
-    written = write(out, folder)
-    print(summary(out))
-    print(f"  the sweep engine's own run of the optimised design at {out.best.values['frequency']:.5g} Hz "
-          f"(float32): lift {out.engine_lift:.4f} N")
-    print(f"wrote {folder}/: " + ", ".join(p.name for p in written))
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -13,46 +13,29 @@ import jax
 import xarray as xr
 import yaml
 
-from . import (
-    compile_cache,
-    engine,
-    explore,
-    grid,
-    mjwarp,
-    plots,
-    reduced,
-    results,
-    roll_boundary,
-    sensitivity,
-    store,
-    traces,
-)
-from . import config as config_mod
-
-# Figures each experiment draws, with the variables or axes they need.
-FIGURES = {
-    "fixed": [("lift_map.png", plots.lift_map, {"height"}), ("lift_samples.png", plots.lift_samples, {"sample"}),
-              ("sensitivity_map.png", plots.sensitivity_map, {"frequency", "height", "derivatives"})],
-    "vertical": [
-        ("steady_height.png", plots.steady_height, {"frequency"}),
-        ("basin_map.png", plots.basin_map, {"frequency", "height"}),
-    ],
-    "roll": [
-        ("pendulum.png", plots.pendulum, {"f_max"}),
-        ("roll_map.png", plots.roll_map, {"frequency", "inertia"}),
-    ],
-    "pitch": [("pitch_map.png", plots.pitch_map, {"frequency", "pitch_x"})],
-    "free": [("pitch_map.png", plots.pitch_map, {"frequency", "pitch_x"}),
-             ("forward_speed.png", plots.forward_speed, {"frequency"})],
-}
-TRAJECTORY_FIGURES = {"vertical": ("height_vs_time.png", plots.height_trajectories),
-                      "roll": ("roll_vs_time.png", plots.roll_trajectories),
-                      "pitch": ("pitch_vs_time.png", plots.pitch_trajectories),
-                      "free": ("pitch_vs_time.png", plots.pitch_trajectories)}
+from wr_jax import config as config_mod
+from wr_jax import experiments
+from wr_jax.backends import mjwarp, reduced
+from wr_jax.config import grid
+from wr_jax.engine import compile_cache, runner, store, traces
+from wr_jax.output import derivatives, explore, plots, results
+from wr_jax.studies import roll_boundary, sensitivity
 
 
-def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | None = None,
-                resume: bool = False, progress: bool | None = None, explorer: bool = True) -> xr.Dataset:
+def figures(experiment: str) -> list[tuple[str, object, frozenset]]:
+    """(file, drawing function, what the dataset needs) of each figure the experiment declares."""
+    return [(f.file, getattr(plots, f.plot), f.needs) for f in experiments.get(experiment).figures]
+
+
+def grid_search(
+    config_or_path,
+    *,
+    out: str | Path | None = None,
+    quiet: bool | None = None,
+    resume: bool = False,
+    progress: bool | None = None,
+    explorer: bool = True,
+) -> xr.Dataset:
     """Run the sweep of a config (YAML path, mapping or Config) and return its Dataset.
 
     The points are the full grid of the ``sweep`` axes (a dim per axis), or, with
@@ -63,10 +46,10 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | 
     With ``out``, every finished chunk is kept under ``out/chunks/`` until the sweep is done
     (``resume=True`` continues a killed run there); then the experiment's figures are written,
     configured trajectories to ``out/trajectories.nc`` and a figure, (``explorer=True``) the
-    interactive page ``out/explorer.html`` (``wr_jax.explore``) and, last, ``out/results.nc``.
+    interactive page ``out/explorer.html`` (``wr_jax.output.explore``) and, last, ``out/results.nc``.
     Nothing but chunks is written unless the whole sweep finished, and a failure while writing
     leaves the chunks and no ``results.nc``: the run resumes.  Under
-    ``jax.distributed`` (see ``wr_jax.distributed``) every process runs its share of the chunks
+    ``jax.distributed`` (see ``wr_jax.engine.distributed``) every process runs its share of the chunks
     and returns the whole Dataset; process 0 writes the files.
 
     One run at a time writes an ``out`` (``store.folder_lock``).  ``resume=True`` on a folder
@@ -79,7 +62,9 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | 
     if quiet is None:  # progress=None: shown on a terminal or in a notebook, not in scripts' logs
         quiet = not (progress if progress is not None else _interactive())
     cfg = config_mod.load(config_or_path)
-    compile_cache.configure(cfg.sim.compile_cache)  # before any compile, the reduced model's included
+    compile_cache.configure(
+        cfg.sim.compile_cache
+    )  # before any compile, the reduced model's included
     design = grid.design(cfg)  # refused first if its points would not fit the host's memory
     if cfg.backend == "warp" and cfg.model == "full":
         mjwarp.require()  # before anything is written
@@ -88,46 +73,70 @@ def grid_search(config_or_path, *, out: str | Path | None = None, quiet: bool | 
     with store.folder_lock(out) as out:
         if resume and (out / "results.nc").exists():
             ds = finished(cfg, out)
-            shutil.rmtree(out / "chunks", ignore_errors=True)  # left by a run stopped while it cleaned up
+            shutil.rmtree(
+                out / "chunks", ignore_errors=True
+            )  # left by a run stopped while it cleaned up
             return ds
         stream = streams(cfg, design, out)
         ds = _simulate(cfg, design, out, quiet, resume, stream)
         if jax.process_index() == 0:
             _write(cfg, ds, out, explorer, stream)
         if cfg.model == "full":
-            store.ChunkStore(out, cfg).finish()  # only once every file is written: a failure leaves them
+            store.ChunkStore(
+                out, cfg
+            ).finish()  # only once every file is written: a failure leaves them
     return ds
 
 
-def _simulate(cfg: config_mod.Config, design: grid.Design, out: Path | None, quiet: bool, resume: bool,
-              stream: bool) -> xr.Dataset:
+def _simulate(
+    cfg: config_mod.Config,
+    design: grid.Design,
+    out: Path | None,
+    quiet: bool,
+    resume: bool,
+    stream: bool,
+) -> xr.Dataset:
     """The sweep's Dataset; with ``out``, every finished chunk kept under ``out/chunks``; ``stream``:
     written from them into ``out/STREAMED`` and opened lazily."""
     if cfg.model == "reduced":
         t = time.perf_counter()
         flat = reduced.run_grid(cfg, design)
-        info = engine.RunInfo(n_points=design.n_points, run_s=time.perf_counter() - t, platform="reduced")
+        info = runner.RunInfo(
+            n_points=design.n_points, run_s=time.perf_counter() - t, platform="reduced"
+        )
     else:
         chunks = store.ChunkStore(out, cfg, resume) if out is not None else None
         # A roll sweep's fixed-base run and any trajectories are programs beside the sweep's own:
         # compiled side by side first (not when resuming: the sweep's may not be needed).
-        tracks = bool(_trajectory_cases(cfg)) and out is not None and jax.process_index() == 0  # run by _write
+        tracks = (
+            bool(_trajectory_cases(cfg)) and out is not None and jax.process_index() == 0
+        )  # run by _write
         several = cfg.experiment == "roll" or tracks
         fresh, ahead_s = compile_ahead([cfg], quiet, tracks) if several and not resume else (0, 0.0)
-        flat, info = engine.run(cfg, design, quiet=quiet, store=chunks, gather=not stream)
+        flat, info = runner.run(cfg, design, quiet=quiet, store=chunks, gather=not stream)
         info.compile_s += ahead_s
         info.compiles += fresh
-        if stream:  # written from the chunks on disk, opened lazily: memory does not grow with the points
+        if (
+            stream
+        ):  # written from the chunks on disk, opened lazily: memory does not grow with the points
             return results.write_streamed(cfg, design, info, chunks, out / STREAMED)
-        if cfg.derivatives:  # after the values: a second program, values and tangents (not chunk-stored)
+        if (
+            cfg.derivatives
+        ):  # after the values: a second program, values and tangents (not chunk-stored)
             if not quiet:
-                print(f"derivatives of {design.n_points} points with respect to "
-                      f"{', '.join(cfg.derivatives)} (forward mode)...", file=sys.stderr, flush=True)
+                print(
+                    f"derivatives of {design.n_points} points with respect to "
+                    f"{', '.join(cfg.derivatives)} (forward mode)...",
+                    file=sys.stderr,
+                    flush=True,
+                )
             flat.update(sensitivity.flat(cfg, design))
     ds = results.to_dataset(cfg, design, flat, info)
     if cfg.experiment == "roll" and cfg.model == "full":
-        ds = ds.merge(roll_boundary.pendulum_dataset(cfg, _pendulum_frequencies(cfg, design)),
-                      combine_attrs="override")
+        ds = ds.merge(
+            roll_boundary.pendulum_dataset(cfg, _pendulum_frequencies(cfg, design)),
+            combine_attrs="override",
+        )
     return ds
 
 
@@ -142,22 +151,28 @@ def streams(cfg: config_mod.Config, design: grid.Design, out: Path | None) -> bo
     """Whether ``grid_search`` writes this sweep's dataset chunk by chunk (``STREAM_POINTS``): a
     full-model sweep into a folder, in one process, without the programs of derivatives or the roll
     study's pendulum merged into its dataset."""
-    return (out is not None and cfg.model == "full" and design.n_points > STREAM_POINTS and not cfg.derivatives
-            and cfg.experiment != "roll" and jax.process_count() == 1)
+    return (
+        out is not None
+        and cfg.model == "full"
+        and design.n_points > STREAM_POINTS
+        and not cfg.derivatives
+        and cfg.experiment != "roll"
+        and jax.process_count() == 1
+    )
 
 
 def _write(cfg: config_mod.Config, ds: xr.Dataset, out: Path, explorer: bool, stream: bool) -> None:
     """The figures, trajectories and explorer, then ``results.nc`` last: a folder holding it is finished."""
     cases = _trajectory_cases(cfg)
-    figures = dict((n, f) for n, f, _ in FIGURES[cfg.experiment])
-    for name in written_figures(ds):
-        figures[name](ds, out / name)
+    draw_figures(ds, out)
     if cases:
         tr = results.trajectory_dataset(cfg, traces.trajectories(cfg, cases))
         results.write(tr, out / "trajectories.nc")
-        name, draw = TRAJECTORY_FIGURES[cfg.experiment]
-        draw(tr, out / name)
-    if explorer and explore.fits(ds):  # a larger page would take gigabytes to build (explore.MAX_POINTS)
+        figure = experiments.get(cfg.experiment).trajectory_figure
+        getattr(plots, figure.plot)(tr, out / figure.file)
+    if explorer and explore.fits(
+        ds
+    ):  # a larger page would take gigabytes to build (explore.MAX_POINTS)
         explore.write(ds, out / "explorer.html", out / "films")
     if stream:  # written chunk by chunk already
         os.replace(out / STREAMED, out / "results.nc")
@@ -175,7 +190,8 @@ def finished(cfg: config_mod.Config, out: Path) -> xr.Dataset:
         more = f" and {len(diff) - 5} more" if len(diff) > 5 else ""
         raise config_mod.ConfigError(
             f"--resume: {str(out)!r} holds a finished run of a different config ({'; '.join(diff[:5])}{more}); "
-            "pass --force to overwrite it, or choose another --out")
+            "pass --force to overwrite it, or choose another --out"
+        )
     return ds
 
 
@@ -186,8 +202,8 @@ def _pendulum_frequencies(cfg: config_mod.Config, design: grid.Design) -> list[f
 
 
 def _trajectory_cases(cfg: config_mod.Config) -> list[dict]:
-    section = "pitch" if cfg.experiment == "free" else cfg.experiment  # free running shares pitch's settings
-    return getattr(cfg, section).trajectories if cfg.experiment in TRAJECTORY_FIGURES else []
+    exp = experiments.get(cfg.experiment)
+    return getattr(cfg, exp.settings).trajectories if exp.trajectory_figure else []
 
 
 def compile_jobs(cfg: config_mod.Config, trajectories: bool = True) -> list:
@@ -195,10 +211,10 @@ def compile_jobs(cfg: config_mod.Config, trajectories: bool = True) -> list:
     a roll sweep's fixed-base run (f_max) and (``trajectories``) its trajectory runs, which a
     search with an output directory records (not derivatives' programs)."""
     design = grid.design(cfg)
-    jobs = [lambda: engine.compile_programs(cfg, design)]
+    jobs = [lambda: runner.compile_programs(cfg, design)]
     if cfg.experiment == "roll":
         fixed = roll_boundary.fixed_base_config(cfg, _pendulum_frequencies(cfg, design))
-        jobs.append(lambda: engine.compile_programs(fixed, grid.axes(fixed)))
+        jobs.append(lambda: runner.compile_programs(fixed, grid.axes(fixed)))
     cases = _trajectory_cases(cfg) if trajectories else []
     if cases:
         runs, n_steps = traces.runs_of(cfg, cases)
@@ -206,9 +222,11 @@ def compile_jobs(cfg: config_mod.Config, trajectories: bool = True) -> list:
     return jobs
 
 
-def compile_ahead(cfgs: list[config_mod.Config], quiet: bool = True, trajectories: bool = True) -> tuple[int, float]:
+def compile_ahead(
+    cfgs: list[config_mod.Config], quiet: bool = True, trajectories: bool = True
+) -> tuple[int, float]:
     """Compile every program the grid searches of ``cfgs`` need, side by side in
-    ``engine.compile_threads`` threads (one traces, in Python, while XLA compiles another);
+    ``runner.compile_threads`` threads (one traces, in Python, while XLA compiles another);
     the searches then find them compiled in this process.  Returns (programs compiled now,
     wall seconds).
 
@@ -220,13 +238,21 @@ def compile_ahead(cfgs: list[config_mod.Config], quiet: bool = True, trajectorie
     t = time.perf_counter()
     if not jobs:
         return 0, 0.0
-    threads = engine.compile_threads(len(jobs))
+    threads = runner.compile_threads(len(jobs))
     if not quiet:
-        print(f"compiling the programs of {len(jobs)} runs, {threads} at a time ...", file=sys.stderr, flush=True)
+        print(
+            f"compiling the programs of {len(jobs)} runs, {threads} at a time ...",
+            file=sys.stderr,
+            flush=True,
+        )
     with ThreadPoolExecutor(threads, thread_name_prefix="wr_jax-compile") as pool:
         fresh = sum(pool.map(lambda job: job(), jobs))
     if not quiet and fresh:
-        print(f"compiled {fresh} programs in {time.perf_counter() - t:.1f} s", file=sys.stderr, flush=True)
+        print(
+            f"compiled {fresh} programs in {time.perf_counter() - t:.1f} s",
+            file=sys.stderr,
+            flush=True,
+        )
     return fresh, time.perf_counter() - t
 
 
@@ -237,6 +263,22 @@ def _interactive() -> bool:
 
 def written_figures(ds: xr.Dataset) -> list[str]:
     """Names of the figures ``grid_search`` draws for this dataset."""
-    have = set(ds.dims) | set(ds.data_vars) | ({"derivatives"} if plots.derivative_names(ds) else set())
-    have |= {"pitch_x"} if plots.pitch_x_axis(ds) else set()  # the pitch map's x: the COM offset or another axis
-    return [name for name, _, need in FIGURES[ds.attrs["experiment"]] if need <= have]
+    have = (
+        set(ds.dims)
+        | set(ds.data_vars)
+        | ({"derivatives"} if derivatives.derivative_names(ds) else set())
+    )
+    have |= (
+        {"pitch_x"} if plots.pitch_x_axis(ds) else set()
+    )  # the pitch map's x: the COM offset or another axis
+    return [name for name, _, need in figures(ds.attrs["experiment"]) if need <= have]
+
+
+def draw_figures(ds, out: Path) -> list[str]:
+    """Draw every figure that applies to ``ds`` (``written_figures``) into ``out``; their names."""
+    out.mkdir(parents=True, exist_ok=True)
+    draw = {name: f for name, f, _ in figures(ds.attrs["experiment"])}
+    names = written_figures(ds)
+    for name in names:
+        draw[name](ds, out / name)
+    return names

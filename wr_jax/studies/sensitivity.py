@@ -30,43 +30,33 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import config as config_mod
-from ._mjx import put_model
-from .batch import cast
-from .config import DESIGN_PARAMETERS, Config, ConfigError
-from .engine import dtype_of, precision
-from .experiments import vertical
-from .grid import Design
-from .groups import group_params, make_groups
-from .model import compile_model
-from .params import RunParams, run_params
-from .rollout import simulate
+from wr_jax import config as config_mod
+from wr_jax import experiments
+from wr_jax.backends._mjx import put_model
+from wr_jax.backends.rollout import simulate
+from wr_jax.config import Config, ConfigError
+from wr_jax.config.grid import Design
+from wr_jax.engine.batch import cast
+from wr_jax.engine.groups import group_params, make_groups
+from wr_jax.engine.precision import dtype_of, precision
+from wr_jax.output.derivatives import name_of, value_of
+from wr_jax.physics.model import compile_model
+from wr_jax.physics.params import RunParams, run_params
 
-# The statistics each experiment differentiates: name -> (units, description).
-STATISTICS = {
-    "fixed": {"lift": ("N", "mean total lift"), "thrust": ("N", "mean total thrust"),
-              "power": ("W", "mean mechanical power of both motors"),
-              "lift_per_watt": ("N/W", "lift / power")},
-    # The free body: run to vertical.max_time without the settle stop (a stop at a detected cycle
-    # is a jump in time that a derivative cannot follow); the mean height over its last cycles.
-    "vertical": {"steady_height": ("m", "steady COM height (its mean over the last sim.average_cycles crank "
-                                  "cycles before vertical.max_time: end_height)")},
-}
 NEVER_SETTLES = 2**30  # settle_cycles of the free body's derivative runs
-BUILDER_STEP = 1e-3  # relative step of the builder's central differences (the arrays are smooth in it)
-
-
-def value_of(cfg: Config, key: str) -> float:
-    if key == "pullout_ratio":
-        return float(cfg.water.footpads[cfg.run.footpad])
-    return float(config_mod.get(cfg, key))
+BUILDER_STEP = (
+    1e-3  # relative step of the builder's central differences (the arrays are smooth in it)
+)
 
 
 def at(cfg: Config, key: str, value: float) -> Config:
     """``cfg`` with the design parameter ``key`` set to ``value`` (validated)."""
     if key == "pullout_ratio":
-        return config_mod.with_overrides(cfg, {"water.footpads": {**cfg.water.footpads, cfg.run.footpad: value}},
-                                         keep_sweep=False)
+        return config_mod.with_overrides(
+            cfg,
+            {"water.footpads": {**cfg.water.footpads, cfg.run.footpad: value}},
+            keep_sweep=False,
+        )
     return config_mod.with_overrides(cfg, {key: value}, keep_sweep=False)
 
 
@@ -95,10 +85,7 @@ def _model64(c: Config, mj=None):
 
 def statistics(out: dict, experiment: str) -> dict:
     """The differentiated statistics from ``rollout.simulate``'s results (one run)."""
-    if experiment == "vertical":  # NaN where the body sank (no steady height to move)
-        return {"steady_height": jnp.where(out["outcome"] == vertical.SANK, jnp.nan, out["end_height"])}
-    power = jnp.sum(out["motor_power"])
-    return {"lift": out["lift"], "thrust": out["thrust"], "power": power, "lift_per_watt": out["lift"] / power}
+    return experiments.get(experiment).derivative_values(out)
 
 
 _PROGRAMS: dict = {}
@@ -108,21 +95,26 @@ def _programs(static, spec):
     """(values, values and tangents) of a batch of points, compiled once per static and model structure."""
     key = (static, spec)
     if key not in _PROGRAMS:
+
         def value(floats, rest, p):
             if static.experiment == "vertical":  # never "settled": every run goes to max_time
                 p = replace(p, settle_cycles=jnp.full_like(p.settle_cycles, NEVER_SETTLES))
             return statistics(simulate(_merge(floats, rest, spec), p, static), static.experiment)
 
-        def with_tangents(floats, rest, p, d_floats, d_p):  # one point; tangents with a leading parameter axis
+        def with_tangents(
+            floats, rest, p, d_floats, d_p
+        ):  # one point; tangents with a leading parameter axis
             def one(df, dp):
                 return jax.jvp(lambda fl, pp: value(fl, rest, pp), (floats, p), (df, dp))
 
             return jax.vmap(one, out_axes=(None, 0))(d_floats, d_p)
 
-        _PROGRAMS[key] = (jax.jit(jax.vmap(value, in_axes=(None, None, 0))),
-                          jax.jit(jax.vmap(with_tangents, in_axes=(None, None, 0, None, 0))),
-                          # one model per point: designs of different geometry in one call
-                          jax.jit(jax.vmap(with_tangents, in_axes=(0, None, 0, 0, 0))))
+        _PROGRAMS[key] = (
+            jax.jit(jax.vmap(value, in_axes=(None, None, 0))),
+            jax.jit(jax.vmap(with_tangents, in_axes=(None, None, 0, None, 0))),
+            # one model per point: designs of different geometry in one call
+            jax.jit(jax.vmap(with_tangents, in_axes=(0, None, 0, 0, 0))),
+        )
     return _PROGRAMS[key]
 
 
@@ -149,14 +141,18 @@ def _shifted(c: Config, columns: dict, key: str, rel: float, n: int):
         v = np.asarray(columns[key], float)
         h = abs(rel) * np.where(v != 0, np.abs(v), 1.0)
         return c, {**columns, key: v + np.sign(rel) * h}, h
-    if key == "pullout_ratio":  # a RunParams number only (moved by _params_at): the rigid pad's 1 is no edge
+    if (
+        key == "pullout_ratio"
+    ):  # a RunParams number only (moved by _params_at): the rigid pad's 1 is no edge
         return c, columns, np.full(n, abs(rel))
     v = value_of(c, key)
     h = abs(rel) * (abs(v) if v else 1.0)
     try:
         return at(c, key, v + np.sign(rel) * h), columns, np.full(n, h)
     except ConfigError as err:
-        raise ConfigError(f"derivatives: {key} = {v:g} is at the edge of what is allowed ({err})") from None
+        raise ConfigError(
+            f"derivatives: {key} = {v:g} is at the edge of what is allowed ({err})"
+        ) from None
 
 
 def _params_at(c: Config, columns: dict, key: str, n: int, base: RunParams, moved: float):
@@ -172,7 +168,9 @@ def _tangent(slot_cfg, columns, key, n, base: RunParams, rest):
         c, cols, h = _shifted(slot_cfg, columns, key, rel, n)
         floats, ints = _model64(c)
         if any(not np.array_equal(a, b) for a, b in zip(ints, rest, strict=True)):
-            raise ConfigError(f"derivatives: {key} changes the model's structure (an integer field)")
+            raise ConfigError(
+                f"derivatives: {key} changes the model's structure (an integer field)"
+            )
         moved = np.sign(rel) * h if key == "pullout_ratio" else 0.0
         runs.append((floats, _params_at(c, cols, key, n, base, moved)))
     (fp, pp), (fm, pm) = runs
@@ -180,7 +178,9 @@ def _tangent(slot_cfg, columns, key, n, base: RunParams, rest):
         d_floats = [np.zeros_like(a) for a in fp]
     else:
         d_floats = [(a - b) / (2 * h[0]) for a, b in zip(fp, fm, strict=True)]
-    d_params = jax.tree.map(lambda a, b: (a - b) / (2 * h.reshape((n,) + (1,) * (a.ndim - 1))), pp, pm)
+    d_params = jax.tree.map(
+        lambda a, b: (a - b) / (2 * h.reshape((n,) + (1,) * (a.ndim - 1))), pp, pm
+    )
     return d_floats, d_params
 
 
@@ -192,16 +192,40 @@ def slots(cfg: Config, design: Design, keys: list[str]) -> list[Slot]:
     for g in groups:
         for s, c in enumerate(g.cfgs):
             pos = np.nonzero(g.slots == s)[0]
-            columns = {design.axes[i].key: v[design.index[g.points[pos], i]] for i, v in g.per_point.items()}
+            columns = {
+                design.axes[i].key: v[design.index[g.points[pos], i]]
+                for i, v in g.per_point.items()
+            }
             n = len(pos)
             _, rest, spec = _floats(g.models[s])
             rest = [np.asarray(x) for x in rest]
             floats, _ = _model64(c, g.mj_models[s])  # the group compiled it already
             params = group_params(g, design, pos)
             tangents = [_tangent(c, columns, key, n, params, rest) for key in keys]
-            d_floats = [np.stack(col) for col in zip(*(t[0] for t in tangents), strict=True)] if keys else []
-            d_params = jax.tree.map(lambda *x: np.stack(x, axis=1), *(t[1] for t in tangents)) if keys else None
-            out.append(Slot(c, g.static, floats, rest, spec, g.points[pos], params, columns, d_floats, d_params))
+            d_floats = (
+                [np.stack(col) for col in zip(*(t[0] for t in tangents), strict=True)]
+                if keys
+                else []
+            )
+            d_params = (
+                jax.tree.map(lambda *x: np.stack(x, axis=1), *(t[1] for t in tangents))
+                if keys
+                else None
+            )
+            out.append(
+                Slot(
+                    c,
+                    g.static,
+                    floats,
+                    rest,
+                    spec,
+                    g.points[pos],
+                    params,
+                    columns,
+                    d_floats,
+                    d_params,
+                )
+            )
     return out
 
 
@@ -219,12 +243,14 @@ def _device(tree, dtype, pos=None):
 MAX_LANES = 64
 
 
-def derivatives(cfg: Config, design: Design, keys: list[str], chunk: int | None = None) -> tuple[dict, dict]:
+def derivatives(
+    cfg: Config, design: Design, keys: list[str], chunk: int | None = None
+) -> tuple[dict, dict]:
     """(values, derivatives) at every point of ``design``: ``values[stat]`` (n,) and
     ``derivatives[stat]`` (n, len(keys)), d stat / d parameter in the parameter's units."""
-    keys = [config_mod.design_key(k, 'derivatives') for k in keys]
+    keys = [config_mod.design_key(k, "derivatives") for k in keys]
     chunk = chunk or max(1, MAX_LANES // (1 + len(keys)))
-    names = list(STATISTICS[_experiment(cfg)])
+    names = list(experiments.get(_experiment(cfg)).derivatives)
     values = {k: np.full(design.n_points, np.nan) for k in names}
     derivs = {k: np.full((design.n_points, len(keys)), np.nan) for k in names}
     with precision(cfg):
@@ -233,8 +259,15 @@ def derivatives(cfg: Config, design: Design, keys: list[str], chunk: int | None 
             _, tangents, _ = _programs(slot.static, slot.spec)
             floats, d_floats = _device(slot.floats, dtype), _device(slot.d_floats, dtype)
             for pos in _chunks(len(slot.points), chunk):
-                primal, tangent = jax.device_get(tangents(floats, slot.rest, _device(slot.params, dtype, pos),
-                                                          d_floats, _device(slot.d_params, dtype, pos)))
+                primal, tangent = jax.device_get(
+                    tangents(
+                        floats,
+                        slot.rest,
+                        _device(slot.params, dtype, pos),
+                        d_floats,
+                        _device(slot.d_params, dtype, pos),
+                    )
+                )
                 for k in names:
                     values[k][slot.points[pos]] = primal[k]
                     derivs[k][slot.points[pos]] = tangent[k]
@@ -245,30 +278,41 @@ def derivatives_at(cfgs: list[Config], keys: list[str]) -> list[tuple[dict, dict
     """(values, derivatives) at the run point of each config, all in one compiled call (one model per
     point): designs that differ in their numbers only, as an optimiser's starts do.  Each result is
     shaped as ``derivatives``' for a one-point design."""
-    from .grid import design
+    from wr_jax.config.grid import design
 
-    keys = [config_mod.design_key(k, 'derivatives') for k in keys]
-    names = list(STATISTICS[_experiment(cfgs[0])])
+    keys = [config_mod.design_key(k, "derivatives") for k in keys]
+    names = list(experiments.get(_experiment(cfgs[0])).derivatives)
     with precision(cfgs[0]):
         dtype = dtype_of(cfgs[0])
         sl = [slots(c, design(c), keys)[0] for c in cfgs]
         first = sl[0]
         for s in sl[1:]:
-            if s.static != first.static or s.spec != first.spec or any(
-                    not np.array_equal(a, b) for a, b in zip(s.rest, first.rest, strict=True)):
-                raise ConfigError("derivatives: these designs differ in the model's structure; run them apart")
+            if (
+                s.static != first.static
+                or s.spec != first.spec
+                or any(not np.array_equal(a, b) for a, b in zip(s.rest, first.rest, strict=True))
+            ):
+                raise ConfigError(
+                    "derivatives: these designs differ in the model's structure; run them apart"
+                )
         _, _, program = _programs(first.static, first.spec)
 
         def stack(trees, join):
             return jax.tree.map(lambda *x: join(x), *trees)
 
-        primal, tangent = jax.device_get(program(
-            _device(stack([s.floats for s in sl], np.stack), dtype), first.rest,
-            _device(stack([s.params for s in sl], np.concatenate), dtype),
-            _device(stack([s.d_floats for s in sl], np.stack), dtype),
-            _device(stack([s.d_params for s in sl], np.concatenate), dtype)))
-    return [({k: primal[k][i:i + 1] for k in names}, {k: tangent[k][i:i + 1] for k in names})
-            for i in range(len(cfgs))]
+        primal, tangent = jax.device_get(
+            program(
+                _device(stack([s.floats for s in sl], np.stack), dtype),
+                first.rest,
+                _device(stack([s.params for s in sl], np.concatenate), dtype),
+                _device(stack([s.d_floats for s in sl], np.stack), dtype),
+                _device(stack([s.d_params for s in sl], np.concatenate), dtype),
+            )
+        )
+    return [
+        ({k: primal[k][i : i + 1] for k in names}, {k: tangent[k][i : i + 1] for k in names})
+        for i in range(len(cfgs))
+    ]
 
 
 def finite_differences(cfg: Config, design: Design, keys: list[str], rel_step: float) -> dict:
@@ -278,8 +322,8 @@ def finite_differences(cfg: Config, design: Design, keys: list[str], rel_step: f
     pipeline is rebuilt (the MJCF, MuJoCo's compiler, the RunParams); the runs go through the
     same compiled value program.
     """
-    keys = [config_mod.design_key(k, 'derivatives') for k in keys]
-    names = list(STATISTICS[_experiment(cfg)])
+    keys = [config_mod.design_key(k, "derivatives") for k in keys]
+    names = list(experiments.get(_experiment(cfg)).derivatives)
     out = {k: np.full((design.n_points, len(keys)), np.nan) for k in names}
     with precision(cfg):
         dtype = dtype_of(cfg)
@@ -292,72 +336,43 @@ def finite_differences(cfg: Config, design: Design, keys: list[str], rel_step: f
                     c, cols, h = _shifted(slot.cfg, slot.columns, key, rel, n)
                     floats, _ = _model64(c)
                     p = _params_at(c, cols, key, n, slot.params, np.sign(rel) * h)
-                    runs.append(jax.device_get(value(_device(floats, dtype), slot.rest, _device(p, dtype))))
+                    runs.append(
+                        jax.device_get(value(_device(floats, dtype), slot.rest, _device(p, dtype)))
+                    )
                 for k in names:
                     out[k][slot.points, j] = (runs[0][k] - runs[1][k]) / (2 * h)
-    return out
-
-
-def name_of(statistic: str, key: str) -> str:
-    """The dataset variable of d statistic / d parameter: ``d_lift_d_radius``."""
-    return f"d_{statistic}_d_{DESIGN_PARAMETERS[key][0]}"
-
-
-def variables(cfg: Config) -> dict[str, tuple[str, str, dict]]:
-    """The derivative variables a sweep of ``cfg`` adds: name -> (units, description, attributes)."""
-    out = {}
-    for stat, (units, desc) in STATISTICS.get(cfg.experiment, {}).items():
-        for key in cfg.derivatives:
-            short, p_units = DESIGN_PARAMETERS[key]
-            unit = units if p_units == "1" else f"{units if '/' not in units else f'({units})'}/{p_units}"
-            attrs = {"parameter": key, "statistic": stat}
-            if key not in ("run.frequency", "run.height"):  # the others' value at every point (not swept)
-                attrs["parameter_value"] = value_of(cfg, key)
-            out[name_of(stat, key)] = (unit, f"derivative of the {desc} with respect to {key} "
-                                             "(forward-mode AD through the rollout)", attrs)
     return out
 
 
 def flat(cfg: Config, design: Design) -> dict[str, np.ndarray]:
     """The sweep's derivative variables (``variables``) at every point, in design order."""
     _, derivs = derivatives(cfg, design, cfg.derivatives)
-    return {name_of(stat, key): d[:, j] for stat, d in derivs.items() for j, key in enumerate(cfg.derivatives)}
+    return {
+        name_of(stat, key): d[:, j]
+        for stat, d in derivs.items()
+        for j, key in enumerate(cfg.derivatives)
+    }
 
 
 def _experiment(cfg: Config) -> str:
-    if cfg.experiment not in STATISTICS:
-        raise ConfigError(f"derivatives: experiment {cfg.experiment!r} has none (allowed: {', '.join(STATISTICS)})")
+    if not experiments.get(cfg.experiment).derivatives:
+        allowed = ", ".join(e for e in experiments.names() if experiments.get(e).derivatives)
+        raise ConfigError(
+            f"derivatives: experiment {cfg.experiment!r} has none (allowed: {allowed})"
+        )
     return cfg.experiment
 
 
-def main(argv: list[str] | None = None) -> int:
-    """``python -m wr_jax.sensitivity [CONFIG] [--params ...]``: AD against central differences at one point."""
-    import argparse
-    import sys
+def check(cfg: Config, keys: list[str], steps: list[float]) -> dict:
+    """AD against central differences at the config's run point (float64): the values, the AD
+    derivatives, the central differences at each relative step, and the timings (s) of the
+    first AD run (with its compile), a second one, and one set of differences."""
     import time
 
+    from wr_jax.config.grid import design as make_design
 
-    ap = argparse.ArgumentParser(prog="wr_jax.sensitivity", description="Forward-mode derivatives of the "
-                                 "fixed-base statistics at the config's run point, against central differences "
-                                 "of the whole pipeline at several steps (float64).")
-    ap.add_argument("config", nargs="?", default="lift", help="a fixed-experiment config (default: lift)")
-    ap.add_argument("--params", default=",".join(s for s, _ in DESIGN_PARAMETERS.values()),
-                    help="design parameters, comma-separated (default: all)")
-    ap.add_argument("--steps", default="1e-3,1e-4,1e-5", help="relative steps of the central differences")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a setting")
-    args = ap.parse_args(argv)
-    try:
-        cfg = config_mod.load(args.config)
-        over = config_mod.set_values(args.set)
-        cfg = config_mod.with_overrides(cfg, {**over, "sim.precision": "float64"}, keep_sweep=False)
-        keys = [config_mod.design_key(k.strip(), "--params") for k in args.params.split(",")]
-        steps = [float(s) for s in args.steps.split(",")]
-        _experiment(cfg)
-    except (ConfigError, ValueError) as err:
-        print(f"wr_jax.sensitivity: error: {err}", file=sys.stderr)
-        return 2
-    from .grid import design as make_design
-
+    cfg = config_mod.with_overrides(cfg, {"sim.precision": "float64"}, keep_sweep=False)
+    _experiment(cfg)
     design = make_design(cfg)
     t = time.perf_counter()
     values, ad = derivatives(cfg, design, keys)
@@ -370,26 +385,12 @@ def main(argv: list[str] | None = None) -> int:
         t = time.perf_counter()
         fds[h] = finite_differences(cfg, design, keys, h)
         fd_s = time.perf_counter() - t
-    r = cfg.run
-    print(f"{cfg.experiment} at {r.frequency:g} Hz, {r.height * 1e3:g} mm, {r.footpad} pad, dt {cfg.sim.timestep:g} s, "
-          f"{cfg.water.n_strips} strips, float64: " + ", ".join(f"{k} {v[0]:.6g}" for k, v in values.items()))
-    print(f"AD (values + {len(keys)} tangents): {first_s:.1f} s with the compile, {again_s:.2f} s again; one set of "
-          f"central differences ({2 * len(keys)} runs, compiled) {fd_s:.2f} s")
-    head = " | ".join(f"FD {h:g} | rel. diff" for h in steps)
-    print(f"| statistic | parameter | AD | {head} |")
-    print("|---|---|---|" + "---|---|" * len(steps))
-    for stat in values:
-        for j, key in enumerate(keys):
-            a = ad[stat][0, j]
-            # A derivative that is 0 (the welded torso's mass): both below 1e-8 statistic / parameter.
-            theta = abs(value_of(cfg, key)) or 1.0
-            zero = 1e-8 * abs(values[stat][0]) / theta
-            cells = " | ".join(f"{fds[h][stat][0, j]:.6g} | " + ("both 0" if max(abs(a), abs(fds[h][stat][0, j])) < zero
-                                                                 else f"{abs(a - fds[h][stat][0, j]) / abs(a):.1e}")
-                               for h in steps)
-            print(f"| {stat} | {key} | {a:.6g} | {cells} |")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+    return {
+        "config": cfg,
+        "values": values,
+        "ad": ad,
+        "fd": fds,
+        "first_s": first_s,
+        "again_s": again_s,
+        "fd_s": fd_s,
+    }

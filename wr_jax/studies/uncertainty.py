@@ -19,9 +19,7 @@ map with every variable of a sweep, plus ``<statistic>_mean/_std/_low/_high``, `
 
 from __future__ import annotations
 
-import argparse
 import json
-import sys
 import time
 import warnings
 from dataclasses import dataclass
@@ -29,8 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import config as config_mod
-from .config import Config, ConfigError
+from wr_jax import config as config_mod
+from wr_jax.config import Config, ConfigError
 
 
 @dataclass(frozen=True)
@@ -55,23 +53,29 @@ class Parameter:
 
 def parameters(cfg: Config) -> list[Parameter]:
     """The checked uncertain parameters: each a setting the sweep may vary, valid at both ends."""
-    from .grid import checked_axes
+    from wr_jax.config.grid import checked_axes
 
     spec = cfg.uncertainty.parameters
     if not spec:
-        raise ConfigError("uncertainty.parameters: no parameter to draw (e.g. parameters: "
-                          "{water.drag_coefficient: {start: 0.56, stop: 0.84}})")
+        raise ConfigError(
+            "uncertainty.parameters: no parameter to draw (e.g. parameters: "
+            "{water.drag_coefficient: {start: 0.56, stop: 0.84}})"
+        )
     out = []
     swept = {config_mod.resolve_axis(name) for name in cfg.sweep}
     for axis, rng in checked_axes(cfg, sampled=True, spec_of=spec, where="uncertainty.parameters"):
         if axis.key in swept:
-            raise ConfigError(f"uncertainty.parameters.{axis.name}: {axis.key} is also a sweep axis; a quantity "
-                              "is either mapped (sweep) or uncertain (drawn), not both")
+            raise ConfigError(
+                f"uncertainty.parameters.{axis.name}: {axis.key} is also a sweep axis; a quantity "
+                "is either mapped (sweep) or uncertain (drawn), not both"
+            )
         if rng is not None:
             out.append(Parameter(axis.name, axis.key, rng.start, rng.stop))
         elif len(axis.values) < 2:
-            raise ConfigError(f"uncertainty.parameters.{axis.name}: {list(axis.values)} is one reading; give a "
-                              "range {start, stop} or at least two readings")
+            raise ConfigError(
+                f"uncertainty.parameters.{axis.name}: {list(axis.values)} is one reading; give a "
+                "range {start, stop} or at least two readings"
+            )
         else:
             out.append(Parameter(axis.name, axis.key, readings=tuple(axis.values)))
     return out
@@ -80,38 +84,54 @@ def parameters(cfg: Config) -> list[Parameter]:
 def check(cfg: Config) -> list[Parameter]:
     """ConfigError unless ``cfg`` can run: the fixed base on a grid, valid parameters."""
     if cfg.experiment != "fixed":
-        raise ConfigError(f"experiment: {cfg.experiment!r}; the uncertainty study analyses fixed-base statistics "
-                          "(experiment: fixed)")
+        raise ConfigError(
+            f"experiment: {cfg.experiment!r}; the uncertainty study analyses fixed-base statistics "
+            "(experiment: fixed)"
+        )
     if cfg.sampling.method != "grid":
-        raise ConfigError(f"sampling.method: {cfg.sampling.method!r}; the map of an uncertainty study is a grid "
-                          "(the parameters are drawn by uncertainty.samples)")
+        raise ConfigError(
+            f"sampling.method: {cfg.sampling.method!r}; the map of an uncertainty study is a grid "
+            "(the parameters are drawn by uncertainty.samples)"
+        )
     if cfg.derivatives:
-        raise ConfigError("derivatives: an uncertainty study does not take derivatives; run them as a sweep")
+        raise ConfigError(
+            "derivatives: an uncertainty study does not take derivatives; run them as a sweep"
+        )
     return parameters(cfg)
 
 
 def problem(params: list[Parameter]) -> dict:
     """SALib's problem: every parameter on [0, 1] (ranges and readings are mapped from there)."""
-    return {"num_vars": len(params), "names": [p.name for p in params], "bounds": [[0.0, 1.0]] * len(params)}
+    return {
+        "num_vars": len(params),
+        "names": [p.name for p in params],
+        "bounds": [[0.0, 1.0]] * len(params),
+    }
 
 
 def unit_sample(cfg: Config, params: list[Parameter]) -> np.ndarray:
     """(N (D + 2), D) Saltelli rows in [0, 1]: per base row, A, the D mixed rows AB_i, then B."""
     from SALib.sample import sobol as saltelli
 
-    return saltelli.sample(problem(params), cfg.uncertainty.samples, calc_second_order=False,
-                           seed=cfg.uncertainty.seed)
+    return saltelli.sample(
+        problem(params), cfg.uncertainty.samples, calc_second_order=False, seed=cfg.uncertainty.seed
+    )
 
 
 def design(cfg: Config, params: list[Parameter], u: np.ndarray):
     """(combined Design, map Design): the map's nominal points, then every map point x every row of ``u``."""
-    from .grid import Axis, Design
-    from .grid import design as map_design
+    from wr_jax.config.grid import Axis, Design
+    from wr_jax.config.grid import design as map_design
 
     grid = map_design(cfg)
     n_map, n_rows = grid.n_points, len(u)
-    ax, cols = list(grid.axes), [np.concatenate([grid.index[:, j], np.repeat(grid.index[:, j], n_rows)])
-                                 for j in range(len(grid.axes))]
+    ax, cols = (
+        list(grid.axes),
+        [
+            np.concatenate([grid.index[:, j], np.repeat(grid.index[:, j], n_rows)])
+            for j in range(len(grid.axes))
+        ],
+    )
     for j, p in enumerate(params):
         nominal = config_mod.get(cfg, p.key)
         if p.is_range:  # the drawn values, then the config's own value as the last entry
@@ -140,9 +160,9 @@ def indices(y: np.ndarray, params: list[Parameter], seed: int) -> dict[str, np.n
 
 def run(cfg: Config, quiet: bool = False):
     """The study as an xarray Dataset (see the module's docstring)."""
-    from . import results
-    from .engine import run as run_engine
-    from .experiments import fixed
+    from wr_jax.engine.runner import run as run_engine
+    from wr_jax.experiments import fixed
+    from wr_jax.output import results
 
     params = check(cfg)
     u = unit_sample(cfg, params)
@@ -155,8 +175,12 @@ def run(cfg: Config, quiet: bool = False):
     ds = results.to_dataset(cfg, grid, {k: v[:n_map] for k, v in flat.items()}, info)
     stat = cfg.uncertainty.statistic
     units, desc = fixed.VARIABLES[stat]
-    y = np.where(flat["valid"][n_map:], flat[stat][n_map:].astype(float), np.nan).reshape(n_map, n_rows)
-    draws = y.reshape(n_map, -1, d + 2)[:, :, [0, -1]].reshape(n_map, -1)  # the A and B rows: independent
+    y = np.where(flat["valid"][n_map:], flat[stat][n_map:].astype(float), np.nan).reshape(
+        n_map, n_rows
+    )
+    draws = y.reshape(n_map, -1, d + 2)[:, :, [0, -1]].reshape(
+        n_map, -1
+    )  # the A and B rows: independent
     lo_q, hi_q = (1 - cfg.uncertainty.band) / 2, (1 + cfg.uncertainty.band) / 2
     dims, shape = [a.name for a in grid.axes], [len(a.values) for a in grid.axes]
     idx = [indices(row, params, cfg.uncertainty.seed) for row in y]
@@ -164,30 +188,63 @@ def run(cfg: Config, quiet: bool = False):
         warnings.simplefilter("ignore", RuntimeWarning)
         summary_vars = {
             f"{stat}_mean": (np.nanmean(draws, axis=1), f"mean {stat} over the drawn parameters"),
-            f"{stat}_std": (np.nanstd(draws, axis=1), f"standard deviation of {stat} over the drawn parameters"),
+            f"{stat}_std": (
+                np.nanstd(draws, axis=1),
+                f"standard deviation of {stat} over the drawn parameters",
+            ),
             f"{stat}_low": (np.nanquantile(draws, lo_q, axis=1), f"{lo_q:.3g} quantile of {stat}"),
             f"{stat}_high": (np.nanquantile(draws, hi_q, axis=1), f"{hi_q:.3g} quantile of {stat}"),
         }
     for name, (v, long) in summary_vars.items():
         ds[name] = (dims, v.reshape(shape), {"units": units, "long_name": long})
-    ds[f"{stat}_samples"] = (dims + ["draw"], draws.reshape(*shape, -1),
-                             {"units": units, "long_name": f"{stat} of the 2N independent draws (Saltelli A, B rows)"})
-    for k, long in (("S1", "first-order Sobol index"), ("S1_conf", "S1's bootstrap 95% half-width"),
-                    ("ST", "total Sobol index"), ("ST_conf", "ST's bootstrap 95% half-width")):
-        ds[k] = (dims + ["parameter"], np.stack([i[k] for i in idx]).reshape(*shape, d),
-                 {"units": "1", "long_name": f"{long} of {stat}"})
-    ds["runs_invalid"] = (dims, np.isnan(y).sum(axis=1).reshape(shape),
-                          {"units": "1", "long_name": "drawn runs that did not finish valid (their point's "
-                                                      "indices are NaN)"})
-    ds = ds.assign_coords(parameter=("parameter", [p.name for p in params],
-                                     {"long_name": "uncertain parameter (dotted key in the attribute 'keys')"}))
-    ds.attrs.update({
-        "title": f"wr_jax uncertainty study '{cfg.name}'", "uncertainty_statistic": stat,
-        "uncertainty_samples": cfg.uncertainty.samples, "uncertainty_runs": int(len(flat["valid"])),
-        "uncertainty_band": cfg.uncertainty.band, "uncertainty_wall_s": wall,
-        "uncertainty_parameters": json.dumps({p.name: ({"start": p.low, "stop": p.high} if p.is_range
-                                                       else list(p.readings)) for p in params}),
-        "keys": json.dumps([p.key for p in params])})
+    ds[f"{stat}_samples"] = (
+        dims + ["draw"],
+        draws.reshape(*shape, -1),
+        {"units": units, "long_name": f"{stat} of the 2N independent draws (Saltelli A, B rows)"},
+    )
+    for k, long in (
+        ("S1", "first-order Sobol index"),
+        ("S1_conf", "S1's bootstrap 95% half-width"),
+        ("ST", "total Sobol index"),
+        ("ST_conf", "ST's bootstrap 95% half-width"),
+    ):
+        ds[k] = (
+            dims + ["parameter"],
+            np.stack([i[k] for i in idx]).reshape(*shape, d),
+            {"units": "1", "long_name": f"{long} of {stat}"},
+        )
+    ds["runs_invalid"] = (
+        dims,
+        np.isnan(y).sum(axis=1).reshape(shape),
+        {
+            "units": "1",
+            "long_name": "drawn runs that did not finish valid (their point's indices are NaN)",
+        },
+    )
+    ds = ds.assign_coords(
+        parameter=(
+            "parameter",
+            [p.name for p in params],
+            {"long_name": "uncertain parameter (dotted key in the attribute 'keys')"},
+        )
+    )
+    ds.attrs.update(
+        {
+            "title": f"wr_jax uncertainty study '{cfg.name}'",
+            "uncertainty_statistic": stat,
+            "uncertainty_samples": cfg.uncertainty.samples,
+            "uncertainty_runs": int(len(flat["valid"])),
+            "uncertainty_band": cfg.uncertainty.band,
+            "uncertainty_wall_s": wall,
+            "uncertainty_parameters": json.dumps(
+                {
+                    p.name: ({"start": p.low, "stop": p.high} if p.is_range else list(p.readings))
+                    for p in params
+                }
+            ),
+            "keys": json.dumps([p.key for p in params]),
+        }
+    )
     return ds
 
 
@@ -195,38 +252,58 @@ def summary(ds) -> str:
     """Per footpad: the band's width range, and the parameter with the largest total index."""
     stat = ds.attrs["uncertainty_statistic"]
     units = ds[stat].attrs["units"]
-    lines = [f"{ds.attrs['uncertainty_runs']} runs ({ds.attrs['uncertainty_samples']} base samples x "
-             f"{ds.sizes['parameter'] + 2} per point) in {ds.attrs['uncertainty_wall_s']:.1f} s; "
-             f"{int(ds['runs_invalid'].sum())} invalid"]
-    groups = [(f"{p} footpad", ds.sel(footpad=p)) for p in ds["footpad"].values] if "footpad" in ds.dims \
+    lines = [
+        f"{ds.attrs['uncertainty_runs']} runs ({ds.attrs['uncertainty_samples']} base samples x "
+        f"{ds.sizes['parameter'] + 2} per point) in {ds.attrs['uncertainty_wall_s']:.1f} s; "
+        f"{int(ds['runs_invalid'].sum())} invalid"
+    ]
+    groups = (
+        [(f"{p} footpad", ds.sel(footpad=p)) for p in ds["footpad"].values]
+        if "footpad" in ds.dims
         else [("all", ds)]
+    )
     for label, part in groups:
         width = (part[f"{stat}_high"] - part[f"{stat}_low"]).values
         st = part["ST"].mean([d for d in part["ST"].dims if d != "parameter"])
         order = np.argsort(-st.values)
         ranked = ", ".join(f"{ds['parameter'].values[i]} {st.values[i]:.2f}" for i in order)
-        lines.append(f"  {label}: {ds.attrs['uncertainty_band']:.0%} band of {stat} {np.nanmin(width):.4g} to "
-                     f"{np.nanmax(width):.4g} {units} wide; mean total index: {ranked}")
-        line = part.squeeze()  # a map over frequency alone (one height): a table, and where the weight is carried
+        lines.append(
+            f"  {label}: {ds.attrs['uncertainty_band']:.0%} band of {stat} {np.nanmin(width):.4g} to "
+            f"{np.nanmax(width):.4g} {units} wide; mean total index: {ranked}"
+        )
+        line = (
+            part.squeeze()
+        )  # a map over frequency alone (one height): a table, and where the weight is carried
         if line[stat].dims == ("frequency",):
             lines += _table(line, stat)
             if stat == "lift":
-                carried = {k: _first_carrying(line, k) for k in (stat, f"{stat}_low", f"{stat}_high")}
-                lines.append(f"    lowest map frequency carrying the weight: {carried[stat]} nominal, "
-                             f"{carried[stat + '_low']} at the band's low edge, {carried[stat + '_high']} at its high "
-                             "edge")
+                carried = {
+                    k: _first_carrying(line, k) for k in (stat, f"{stat}_low", f"{stat}_high")
+                }
+                lines.append(
+                    f"    lowest map frequency carrying the weight: {carried[stat]} nominal, "
+                    f"{carried[stat + '_low']} at the band's low edge, {carried[stat + '_high']} at its high "
+                    "edge"
+                )
     return "\n".join(lines)
 
 
 def _table(line, stat: str) -> list[str]:
     """Per frequency: nominal, band, and each parameter's total index +- its bootstrap half-width."""
     names = list(line["parameter"].values)
-    out = [f"    {'Hz':>5} {'nominal':>8} {'low':>8} {'high':>8}  " + "  ".join(f"ST {n}" for n in names)]
+    out = [
+        f"    {'Hz':>5} {'nominal':>8} {'low':>8} {'high':>8}  "
+        + "  ".join(f"ST {n}" for n in names)
+    ]
     for i, f in enumerate(line["frequency"].values):
-        st = "  ".join(f"{line['ST'].values[i, j]:.3f}+-{line['ST_conf'].values[i, j]:.3f}".rjust(len(n) + 3)
-                       for j, n in enumerate(names))
-        out.append(f"    {f:>5g} {line[stat].values[i]:8.4f} {line[stat + '_low'].values[i]:8.4f} "
-                   f"{line[stat + '_high'].values[i]:8.4f}  {st}")
+        st = "  ".join(
+            f"{line['ST'].values[i, j]:.3f}+-{line['ST_conf'].values[i, j]:.3f}".rjust(len(n) + 3)
+            for j, n in enumerate(names)
+        )
+        out.append(
+            f"    {f:>5g} {line[stat].values[i]:8.4f} {line[stat + '_low'].values[i]:8.4f} "
+            f"{line[stat + '_high'].values[i]:8.4f}  {st}"
+        )
     return out
 
 
@@ -236,43 +313,10 @@ def _first_carrying(part, name: str) -> str:
 
 
 def write(ds, folder: Path) -> list[Path]:
-    from . import plots, results
+    from wr_jax.output import plots, results
 
     folder.mkdir(parents=True, exist_ok=True)
     results.write(ds, folder / "uncertainty.nc")
     plots.uncertainty_band(ds, folder / "band.png")
     plots.sobol_indices(ds, folder / "sobol.png")
     return [folder / "uncertainty.nc", folder / "band.png", folder / "sobol.png"]
-
-
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="wr-jax uncertainty", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("config", nargs="?", default="uncertainty", help="a config with an uncertainty section "
-                    "(default: the shipped uncertainty.yaml)")
-    ap.add_argument("--out", help="output folder (default: sweeps/<name>/uncertainty)")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a setting")
-    ap.add_argument("--quiet", action="store_true", help="no progress lines")
-    args = ap.parse_args(argv)
-    try:
-        cfg = config_mod.load_with(args.config, args.set)
-        params = check(cfg)
-    except ConfigError as err:
-        print(f"wr-jax uncertainty: error: {err}", file=sys.stderr)
-        return 2
-    from .grid import design as map_design
-
-    n_map = map_design(cfg).n_points
-    rows = cfg.uncertainty.samples * (len(params) + 2)
-    print(f"{cfg.name}: {n_map} map points x {rows} drawn runs + {n_map} nominal = {n_map * (rows + 1):,} runs",
-          file=sys.stderr, flush=True)
-    ds = run(cfg, quiet=args.quiet)
-    folder = Path(args.out) if args.out else Path("sweeps") / cfg.name / "uncertainty"
-    written = write(ds, folder)
-    print(summary(ds))
-    print(f"wrote {folder}/: " + ", ".join(p.name for p in written))
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

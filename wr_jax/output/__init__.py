@@ -1,0 +1,1 @@
+"""What a run leaves: the labelled dataset, its figures, the interactive explorer and films."""
