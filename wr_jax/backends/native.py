@@ -147,8 +147,8 @@ def run_chunk(
     dt = float(mj.opt.timestep)
     steps = 0
     for k in range(n_steps):
-        state = State(
-            **{
+        state = State(  # numpy leaves: the jitted step takes them as arrays
+            **{  # type: ignore[arg-type]
                 f: np.asarray(fields[f], dtype).reshape(n, -1, 3, 3)
                 if f.endswith("xmat")
                 else np.asarray(fields[f], dtype)

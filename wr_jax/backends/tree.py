@@ -50,7 +50,7 @@ def kinematics(d: mjx.Data, layout: Layout, loop_gap) -> Kinematics:
     jacp, jacr = point_jacobians(d, pos, layout.pad_dof_mask)
     zero = jnp.zeros((), pos.dtype)
     tail = {}
-    if layout.tail_site >= 0:
+    if layout.tail_site >= 0 and layout.tail_dof_mask is not None:  # the mask comes with the site
         tp = d.site_xpos[layout.tail_site][None]
         tj, tr = point_jacobians(d, tp, layout.tail_dof_mask[None])
         tail = dict(

@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     written = optimize.write(out, folder)
     print(optimize.summary(out))
     print(
-        f"  the sweep engine's own run of the optimised design at {out.best.values['frequency']:.5g} Hz "
+        f"  the sweep engine's own run of the optimised design at {out.optimum.values['frequency']:.5g} Hz "
         f"(float32): lift {out.engine_lift:.4f} N"
     )
     print(f"wrote {folder}/: " + ", ".join(p.name for p in written))

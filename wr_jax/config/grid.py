@@ -97,10 +97,9 @@ def checked_axes(
                 f"{where}.{name}: {key} chooses how the sweep runs, not what it simulates; "
                 "it cannot be swept (run one config per value)"
             )
-        vals = _values(name, spec, sampled, where)
-        rng = vals if isinstance(vals, Range) else None
-        if rng is not None:
-            vals = [rng.start, rng.stop]
+        spec_vals = _values(name, spec, sampled, where)
+        rng = spec_vals if isinstance(spec_vals, Range) else None
+        vals = [rng.start, rng.stop] if rng is not None else list(spec_vals)
         for i, v in enumerate(vals):
             at = f"{where}.{name}.{('start', 'stop')[i]}" if rng else f"{where}.{name}[{i}]"
             if isinstance(v, float) and not math.isfinite(v):
@@ -231,7 +230,8 @@ def check_memory(cfg: Config, n_points: int, n_axes: int, sampled: bool = False)
 def planned_points(cfg: Config) -> int:
     """How many points ``cfg`` asks for, known before any is made (a grid from its axes, samples from
     ``sampling.samples``): the size guards answer before a design is drawn."""
-    return cfg.sampling.samples if cfg.sampling.method != "grid" else size(axes(cfg))
+    n = cfg.sampling.samples
+    return size(axes(cfg)) if cfg.sampling.method == "grid" or n is None else n
 
 
 def _size(n: int) -> str:
@@ -246,10 +246,12 @@ def design(cfg: Config) -> Design:
         check_memory(cfg, size(ax), len(ax))
         return Design(ax)
     pairs = checked_axes(cfg, sampled=True)
+    n = s.samples
+    assert n is not None  # the schema sets it for every sampled method
     if not pairs:
         raise ConfigError(f"sampling.method {s.method!r}: the sweep has no axes to sample")
-    check_memory(cfg, s.samples, len(pairs), sampled=True)  # before the samples are drawn
-    u = unit_samples(s.method, s.samples, len(pairs), s.seed)
+    check_memory(cfg, n, len(pairs), sampled=True)  # before the samples are drawn
+    u = unit_samples(s.method, n, len(pairs), s.seed)
     ax, cols = [], []
     for j, (a, rng) in enumerate(pairs):
         if rng is None:  # a list: each value an equal share of [0, 1)
@@ -261,7 +263,7 @@ def design(cfg: Config) -> Design:
                     f"sweep.{a.name}: {a.key} takes whole numbers; sample it from a list of values"
                 )
             vals = rng.start + u[:, j] * (rng.stop - rng.start)
-            cols.append(np.arange(s.samples))
+            cols.append(np.arange(n))
             ax.append(Axis(a.name, a.key, tuple(vals.tolist())))
     return Design(ax, np.stack(cols, axis=-1), sampled=True)
 

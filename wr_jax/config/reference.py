@@ -53,8 +53,12 @@ def rows(model: type[BaseModel] = Config, prefix: str = "") -> list[tuple[str, s
             out += rows(ann, key + ".")
             continue
         default = info.get_default(call_default_factory=True)
-        extra = info.json_schema_extra or {}
-        note = " (not sweepable)" if extra.get("sweepable") is False else ""
+        extra = info.json_schema_extra
+        note = (
+            " (not sweepable)"
+            if isinstance(extra, dict) and extra.get("sweepable") is False
+            else ""
+        )
         out.append(
             (
                 key,

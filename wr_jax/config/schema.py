@@ -12,6 +12,7 @@ from __future__ import annotations
 import difflib
 import math
 import re
+from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
 from typing import Any, Literal, get_origin
@@ -19,12 +20,13 @@ from typing import Any, Literal, get_origin
 import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic.json_schema import JsonDict
 
 from wr_jax import experiments
 
 Positive = Field(gt=0)
 # Settings that choose how a run executes, not what it simulates: never a sweep axis.
-NOT_SWEPT = {"sweepable": False}
+NOT_SWEPT: JsonDict = {"sweepable": False}
 
 
 class _Loader(yaml.SafeLoader):
@@ -1010,7 +1012,7 @@ def from_dict(data: dict, name: str | None = None) -> Config:
     return cfg
 
 
-def key_values(items: list[str], flag: str) -> list[tuple[str, str]]:
+def key_values(items: Sequence[str], flag: str) -> list[tuple[str, str]]:
     """Command-line ``KEY=VALUE`` items as (key, raw value) pairs; ConfigError naming ``flag`` if malformed."""
     out = []
     for item in items:
@@ -1021,7 +1023,7 @@ def key_values(items: list[str], flag: str) -> list[tuple[str, str]]:
     return out
 
 
-def with_command_line(cfg: Config, sets: list[str], sweeps: list[str] = ()) -> Config:
+def with_command_line(cfg: Config, sets: list[str], sweeps: Sequence[str] = ()) -> Config:
     """``cfg`` with --set overrides and --sweep / --set sweep.AXIS axes applied (each checked)."""
     axes = dict(cfg.sweep)
     swept = {resolve_axis(a): a for a in axes}
@@ -1068,7 +1070,7 @@ def set_values(items: list[str], flag: str = "--set") -> dict[str, Any]:
     return {key: _cli_yaml(raw, f"{flag} {key}") for key, raw in key_values(items, flag)}
 
 
-def load_with(path_or_name: str | Path, sets: list[str], sweeps: list[str] = ()) -> Config:
+def load_with(path_or_name: str | Path, sets: list[str], sweeps: Sequence[str] = ()) -> Config:
     """A config file (or shipped name) with the command line's ``--set KEY=VALUE`` overrides and
     ``--sweep AXIS=V1,V2`` axes applied (``with_command_line``)."""
     return with_command_line(load(path_or_name), sets, sweeps)
@@ -1161,7 +1163,8 @@ def is_sweepable(key: str) -> bool:
         if not (isinstance(model, type) and issubclass(model, BaseModel)):
             break  # an entry of a table (water.footpads.<name>)
         info = model.model_fields[p]
-        if (info.json_schema_extra or {}).get("sweepable") is False:
+        extra = info.json_schema_extra
+        if isinstance(extra, dict) and extra.get("sweepable") is False:
             return False
         model = info.annotation
     return True

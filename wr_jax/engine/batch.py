@@ -55,7 +55,7 @@ def stack_models(models: list[mjx.Model]):
     """
     leaves = [jax.tree_util.tree_flatten(m) for m in models]
     treedef = leaves[0][1]
-    if any(t != treedef for _, t in leaves[1:]):
+    if any(t != treedef for _, t in leaves[1:]):  # type: ignore[operator]  # PyTreeDef's stub
         raise ValueError("models differ in static structure; they must be compiled separately")
     out, varying = [], []
     for i, first in enumerate(leaves[0][0]):
@@ -140,10 +140,10 @@ def compiled(static: Static, varying, *args, optimize: str = "run", before_compi
     """
     key = _key(static, varying, args)
     with _LOCK:
-        entry = _COMPILED.get((key, optimize))
-        mine = entry is None
+        mine = (key, optimize) not in _COMPILED
         if mine:
-            entry = _COMPILED[key, optimize] = Future()
+            _COMPILED[key, optimize] = Future()
+        entry: Future = _COMPILED[key, optimize]
     if not mine:
         return entry.result(), False
     try:
@@ -168,7 +168,7 @@ def _key(static: Static, varying, args) -> tuple:
         jax.tree_util.tree_structure(args),
         shapes,
         jax.local_device_count(),
-        jax.config.jax_default_matmul_precision,
+        jax.config.jax_default_matmul_precision,  # type: ignore[attr-defined]  # a context flag
     )
 
 
@@ -354,7 +354,9 @@ def _program(exported, spec, carry_avals, shard, optimize: str) -> ChunkProgram:
 def compile_lowered(lowered, optimize: str = "run"):
     """XLA's compile of a lowered program: ``CPU_COMPILER_OPTIONS`` on a CPU, and
     ``COMPILE_FAST_OPTIONS`` for ``optimize="compile"``."""
-    options = dict(CPU_COMPILER_OPTIONS) if jax.local_devices()[0].platform == "cpu" else {}
+    options: dict[str, object] = (
+        dict(CPU_COMPILER_OPTIONS) if jax.local_devices()[0].platform == "cpu" else {}
+    )
     if optimize == "compile":
         options.update(COMPILE_FAST_OPTIONS)
     elif optimize != "run":

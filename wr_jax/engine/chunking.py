@@ -46,7 +46,7 @@ def memory_budget(cfg: Config) -> int:
     devices = jax.local_devices()
     limits = [(d.memory_stats() or {}).get("bytes_limit") for d in devices if d.platform != "cpu"]
     if limits and all(limits):
-        return sum(limits) // 2
+        return sum(int(b) for b in limits if b) // 2
     return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 4
 
 

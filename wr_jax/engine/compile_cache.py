@@ -106,7 +106,7 @@ def program_key(*parts) -> str | None:
             mujoco.__version__,
             dev.platform,
             dev.device_kind,
-            jax.config.jax_enable_x64,
+            jax.config.jax_enable_x64,  # type: ignore[attr-defined]  # a context flag
             code_hash(),
         )
     )

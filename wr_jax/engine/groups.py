@@ -42,9 +42,16 @@ class Group:
     cfgs: list = field(default_factory=list)  # config of each model slot
     models: list = field(default_factory=list)  # MJX model of each slot
     mj_models: list = field(default_factory=list)  # the same, compiled by C MuJoCo
-    points: np.ndarray = None  # design point indices
-    slots: np.ndarray = None  # model slot of each point
-    n_steps: np.ndarray = None  # steps each point needs
+    # filled once every point is assigned (make_groups)
+    points: np.ndarray = field(
+        default_factory=lambda: np.empty(0, np.int64)
+    )  # design point indices
+    slots: np.ndarray = field(
+        default_factory=lambda: np.empty(0, np.int64)
+    )  # model slot of each point
+    n_steps: np.ndarray = field(
+        default_factory=lambda: np.empty(0, np.int64)
+    )  # steps each point needs
     slot_values: dict = field(
         default_factory=dict
     )  # experiment.model_values per slot, name -> (n_slots,)
@@ -176,7 +183,7 @@ def _as_read(cfg: Config, key: str, values: np.ndarray) -> np.ndarray:
 def group_params(g: Group, design: Design, pos: np.ndarray) -> RunParams:
     """RunParams (numpy) of the points at positions ``pos`` of a group."""
     pts, slots = g.points[pos], g.slots[pos]
-    out = None
+    out: RunParams | None = None
     for s in np.unique(slots):
         here = np.nonzero(slots == s)[0]
         rows = design.rows(pts[here])
@@ -188,4 +195,6 @@ def group_params(g: Group, design: Design, pos: np.ndarray) -> RunParams:
             jax.tree_util.tree_leaves(out), jax.tree_util.tree_leaves(p), strict=True
         ):
             dst[here] = src
+    if out is None:
+        raise ValueError("group_params: no points")  # a chunk always has some
     return out

@@ -30,6 +30,7 @@ import re
 import shutil
 import socket
 import time
+from collections.abc import Iterator
 from datetime import UTC, datetime
 from functools import cache
 from importlib.metadata import PackageNotFoundError, version
@@ -189,7 +190,7 @@ class ChunkStore:
     def save(self, group: int, chunk: int, points: np.ndarray, out: dict[str, np.ndarray]) -> None:
         _atomic(
             self.dir / f"{group:03d}-{chunk:06d}.npz",
-            lambda f: np.savez(f, __points__=points, **out),
+            lambda f: np.savez(f, __points__=points, **out),  # type: ignore[arg-type]  # numpy's stub
         )
 
     def load(self, group: int, chunk: int) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -217,7 +218,7 @@ def make_folder(out: str | Path) -> Path:
 
 
 @contextlib.contextmanager
-def folder_lock(out: str | Path):
+def folder_lock(out: str | Path) -> Iterator[Path]:
     """The output folder for this run alone while the block runs (process 0 holds it for a
     distributed run); a folder another live run holds is a ``ConfigError`` naming that run."""
     created = not Path(out).exists()

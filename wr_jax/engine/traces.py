@@ -72,7 +72,8 @@ def _program(c: Config, n_frames: int, every: int):
     leaves, tree = jax.tree_util.tree_flatten((m, p))
     shapes = tuple((x.shape, str(x.dtype)) for x in leaves)
     # The matmul precision is read at trace time (engine.precision's context): part of the key.
-    key = (static, tree, shapes, n_frames, every, jax.config.jax_default_matmul_precision)
+    precision = jax.config.jax_default_matmul_precision  # type: ignore[attr-defined]  # context flag
+    key = (static, tree, shapes, n_frames, every, precision)
     fresh = (key, optimize) not in _TRACK
     if fresh:
         _TRACK[key, optimize] = _compile_track(static, leaves, tree, key, optimize)
@@ -80,8 +81,9 @@ def _program(c: Config, n_frames: int, every: int):
 
 
 # track's output, (qpos, qvel, StepOut), as a tree of leaves: the exported program returns leaves.
+_CAVITY = Cavity._make([0] * len(Cavity._fields))
 _OUT = jax.tree_util.tree_structure(
-    (0, 0, StepOut(*range(len(StepOut._fields) - 1), Cavity(0, 0, 0, 0)))
+    (0, 0, StepOut._make([0] * (len(StepOut._fields) - 1) + [_CAVITY]))
 )
 
 

@@ -41,7 +41,7 @@ def variables(cfg: Config) -> dict[str, tuple[str, str, dict]]:
                 if p_units == "1"
                 else f"{units if '/' not in units else f'({units})'}/{p_units}"
             )
-            attrs = {"parameter": key, "statistic": stat}
+            attrs: dict[str, object] = {"parameter": key, "statistic": stat}
             if key not in (
                 "run.frequency",
                 "run.height",
@@ -58,7 +58,7 @@ def variables(cfg: Config) -> dict[str, tuple[str, str, dict]]:
 
 def derivative_names(ds: xr.Dataset, statistic: str = "lift") -> list[str]:
     """The dataset's derivative variables of ``statistic`` (``wr_jax.studies.sensitivity``)."""
-    return [n for n, v in ds.data_vars.items() if v.attrs.get("statistic") == statistic]
+    return [str(n) for n, v in ds.data_vars.items() if v.attrs.get("statistic") == statistic]
 
 
 def elasticity(ds: xr.Dataset, name: str) -> tuple[xr.DataArray, bool]:
@@ -66,7 +66,7 @@ def elasticity(ds: xr.Dataset, name: str) -> tuple[xr.DataArray, bool]:
     (then True: a relative change per unit of the parameter)."""
     d = ds[name]
     key = d.attrs["parameter"]
-    theta = {"run.frequency": "frequency", "run.height": "height"}.get(key)
-    theta = d[theta] if theta in d.coords else d.attrs.get("parameter_value", 0.0)
+    dim = {"run.frequency": "frequency", "run.height": "height"}.get(key)
+    theta = d[dim] if dim in d.coords else d.attrs.get("parameter_value", 0.0)
     per_unit = bool(np.all(np.asarray(theta) == 0))
     return (1.0 if per_unit else theta) * d / ds[d.attrs["statistic"]], per_unit

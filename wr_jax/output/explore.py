@@ -57,9 +57,9 @@ def payload(ds: xr.Dataset, films_dir: Path | None = None) -> dict:
     point_dims = list(ds["valid"].dims)
     sampled = point_dims == ["sample"]
     axes = (
-        [_axis(ds, c) for c in ds.coords if ds[c].dims == ("sample",) and c != "sample"]
+        [_axis(ds, str(c)) for c in ds.coords if ds[c].dims == ("sample",) and c != "sample"]
         if sampled
-        else [_axis(ds, d) for d in point_dims]
+        else [_axis(ds, str(d)) for d in point_dims]
     )
     variables = []
     for name, da in ds.data_vars.items():

@@ -63,11 +63,12 @@ def _overlay(tile: np.ndarray, lines: list[str]) -> np.ndarray:
         return tile
     img = Image.fromarray(tile)
     draw = ImageDraw.Draw(img)
-    font = ImageFont.load_default(size=max(10, h // 22))
+    size = max(10, h // 22)
+    font = ImageFont.load_default(size=size)
     y = 4
     for line in lines:
         draw.text((6, y), line, fill=(20, 20, 20), font=font)
-        y += int(font.size * 1.25)
+        y += int(size * 1.25)
     return np.asarray(img)
 
 
@@ -160,7 +161,8 @@ def write(path: Path, film, fps: float) -> tuple[Path, int]:
                         writer.send(None)
                 writer.send(np.ascontiguousarray(frame))
                 n += 1
-            writer.close()
+            if writer is not None:  # None for a film without frames
+                writer.close()
         else:
             from PIL import Image
 
@@ -231,12 +233,12 @@ def render(
         if v is not None and not (v > 0 and math.isfinite(v)):
             raise config_mod.ConfigError(f"{name} {v}: allowed is a positive number")
     runs = [point_config(cfg, p, f"--at {grid.slug(p)}") for p in points]
-    dt = {c.sim.timestep for c in runs}
-    if len(dt) > 1:
+    steps = {c.sim.timestep for c in runs}
+    if len(steps) > 1:
         raise config_mod.ConfigError(
-            f"--at: the points' sim.timestep differ ({sorted(dt)}); a film needs one"
+            f"--at: the points' sim.timestep differ ({sorted(steps)}); a film needs one"
         )
-    dt = dt.pop()
+    dt = steps.pop()
     slow = experiments.get(cfg.experiment).slow if slow is None else slow
     duration = max(horizon(c) for c in runs) if duration is None else duration
     every, fps = frame_step(dt, fps, slow)

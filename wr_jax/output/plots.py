@@ -358,7 +358,7 @@ def _fmt(v) -> str:
 
 def pitch_x_axis(ds: xr.Dataset) -> str | None:
     """The pitch map's x axis: the COM offset where it is swept, else the first other numeric swept axis."""
-    dims = [d for d in ds["outcome"].dims if d != "frequency"] if "outcome" in ds else []
+    dims = [str(d) for d in ds["outcome"].dims if d != "frequency"] if "outcome" in ds else []
     for d in ("com", "robot.l_com", *dims):
         if d in dims and ds.sizes[d] > 1 and np.issubdtype(ds[d].dtype, np.number):
             return d
@@ -369,8 +369,10 @@ def pitch_map(ds: xr.Dataset, path: Path | None = None):
     """Outcome and time to failure over (x axis x frequency), a panel per other small setting; x is the COM
     offset where it is swept, else the first other numeric axis (a pad angle, a crank height)."""
     xaxis = pitch_x_axis(ds)
+    if xaxis is None:
+        raise ValueError("pitch_map needs a numeric swept axis besides the frequency")
     keep = {xaxis, "frequency"}
-    panels = [d for d in ds["outcome"].dims if d not in keep and ds.sizes[d] <= 4]
+    panels = [str(d) for d in ds["outcome"].dims if d not in keep and ds.sizes[d] <= 4]
     out, note = _first_of_other_axes(ds["outcome"], keep | set(panels))
     fail = ds["failure_time"].sel(
         {d: out[d].values for d in out.dims if d in ds["failure_time"].dims}
@@ -438,7 +440,9 @@ def pitch_map(ds: xr.Dataset, path: Path | None = None):
 def forward_speed(ds: xr.Dataset, path: Path | None = None):
     """Free running: the largest forward speed reached and the time to failure vs frequency, per other setting."""
     keep = {"frequency"}
-    series = [d for d in ds["forward_speed_max"].dims if d not in keep and ds.sizes[d] <= 4][:1]
+    series = [str(d) for d in ds["forward_speed_max"].dims if d not in keep and ds.sizes[d] <= 4][
+        :1
+    ]
     speed, note = _first_of_other_axes(ds["forward_speed_max"], keep | set(series))
     fail, _ = _first_of_other_axes(ds["failure_time"], keep | set(series))
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))

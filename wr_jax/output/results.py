@@ -75,7 +75,7 @@ def _coords(design: Design) -> tuple[list[str], list[int], dict]:
             [len(a.values) for a in ax],
             {a.name: (a.name, list(a.values), attrs[a.name]) for a in ax},
         )
-    coords = {"sample": ("sample", np.arange(design.n_points))}
+    coords: dict[str, tuple] = {"sample": ("sample", np.arange(design.n_points))}
     for i, a in enumerate(ax):
         coords[a.name] = ("sample", design.arrays[i][design.index[:, i]], attrs[a.name])
     return ["sample"], [design.n_points], coords

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from numpy.typing import ArrayLike
 
 from wr_jax.engine.traces import Track
 
@@ -49,13 +50,13 @@ def pad_geoms(mj: mujoco.MjModel, track: Track) -> np.ndarray:
     )
 
 
-def pad_states(force: np.ndarray, normal: np.ndarray, velocity: np.ndarray) -> list[str]:
+def pad_states(force: ArrayLike, normal: ArrayLike, velocity: ArrayLike) -> list[str]:
     """State of each pad: 'air' (no water force), 'push' (face moving into the water), 'pull'.
 
     The same sign rule as the water wrench: a wet part pushes while v_n = n . v >= 0.
     """
-    wet = np.linalg.norm(force, axis=-1) > 0
-    v_n = np.einsum("ki,ki->k", normal, velocity)
+    wet = np.linalg.norm(np.asarray(force), axis=-1) > 0
+    v_n = np.einsum("ki,ki->k", np.asarray(normal), np.asarray(velocity))
     return ["air" if not w else "push" if v >= 0 else "pull" for w, v in zip(wet, v_n, strict=True)]
 
 

@@ -12,6 +12,7 @@ from :func:`measures`, the verdicts from :func:`judge`.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -85,14 +86,16 @@ def compliant_gain(lift: xr.Dataset, hydrostatic: str, shape: str) -> xr.DataArr
     """Compliant / rigid - 1 over (frequency, height) for one reading."""
     sel = {"water.hydrostatic": hydrostatic, "water.compliant_shape": shape}
     return (
-        lift["lift"].sel(footpad="compliant", **sel) / lift["lift"].sel(footpad="rigid", **sel) - 1
+        lift["lift"].sel({"footpad": "compliant", **sel})
+        / lift["lift"].sel({"footpad": "rigid", **sel})
+        - 1
     )
 
 
 def heights_where(gain: xr.DataArray, target: float = 0.20, tol: float = 0.05) -> list[float]:
     """Heights (m) at which the gain is within target +- tol at every frequency of the paper's range."""
     band = gain.sel(frequency=slice(*PAPER_BAND))
-    ok = (np.abs(band - target) <= tol).all("frequency")
+    ok = (abs(band - target) <= tol).all("frequency")
     return [float(h) for h in band["height"].values[ok.values]]
 
 
@@ -148,7 +151,7 @@ def _row(claim, paper, ours, rule, verdict, cause="", reading=""):
 def lift_rows(lift: xr.Dataset, default: str, weight: float) -> tuple[list[dict], dict]:
     """Rows of the fixed-base claims for each hydrostatic reading (the default first) and their measures."""
     band = slice(*PAPER_BAND)
-    measures = {}
+    measures: dict[str, dict[str, Any]] = {}
     for hyd in map(str, lift["water.hydrostatic"].values):
         rigid = _rigid(lift, hyd)
         measures[hyd] = {
@@ -318,7 +321,8 @@ def window_measures(window: xr.Dataset, sel: dict, optimum: dict[float, float]) 
             "highest": float(own_top.max()),
         }
     ok = [per[f]["runs"] > 0 and per[f]["settled"] == per[f]["runs"] for f in freqs]
-    best, run = [], []
+    best: list[float] = []
+    run: list[float] = []
     for f, good in zip(freqs, ok, strict=True):
         run = run + [f] if good else []
         best = run if len(run) > len(best) else best
@@ -335,7 +339,7 @@ def _counts(p: dict) -> str:
 def _readings(window: xr.Dataset) -> list[dict]:
     """Every combination of the readings the window study sweeps (hydrostatic, cavity)."""
     dims = [d for d in ("water.hydrostatic", "water.cavity") if d in window.dims]
-    combos = [{}]
+    combos: list[dict[str, str]] = [{}]
     for d in dims:
         combos = [{**c, d: str(v)} for c in combos for v in window[d].values]
     return combos

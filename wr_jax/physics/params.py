@@ -192,7 +192,7 @@ def static_of(cfg: Config, layout: Layout) -> Static:
         cfg.sim.exact_loops,
         cfg.experiment,
         cfg.backend,
-        tuple(cfg.robot.hull.cells),
+        (cfg.robot.hull.cells[0], cfg.robot.hull.cells[1]),
         cfg.sim.unroll,
         cfg.sim.water_kernel,
     )

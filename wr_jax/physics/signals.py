@@ -193,9 +193,8 @@ def signals(
     q_water = jnp.einsum("kvi,ki->v", jacp, force) + jnp.einsum("kvi,ki->v", jacr, torque)
     tail_force = jnp.zeros(3, pos.dtype)
     extra_moment = jnp.zeros(3, pos.dtype)
-    if (
-        kin.tail_pos is not None
-    ):  # the tail's plate: a rigid pad (pull-out ratio 1) of its own radius
+    if kin.tail_pos is not None:  # the tail's plate: a rigid pad (pull-out ratio 1) of its radius
+        assert kin.tail_rot is not None and kin.tail_jacp is not None and kin.tail_jacr is not None
         tail_force, tail_torque = water(
             kin.tail_pos + surface,
             kin.tail_rot,
@@ -209,7 +208,8 @@ def signals(
     hull = (jnp.zeros(3, pos.dtype), jnp.zeros((), pos.dtype), jnp.full((), jnp.nan, pos.dtype))
     if (
         kin.torso_rot is not None
-    ):  # a free torso: its hull meets the water (a held one's goes into the mount)
+    ):  # a free torso: its hull meets the water (a held one's: the mount)
+        assert kin.torso_jacp is not None and kin.torso_jacr is not None
         h = hull_wrench(
             kin.com,
             kin.torso_rot,

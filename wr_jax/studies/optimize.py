@@ -58,6 +58,13 @@ class Outcome:
     def evaluations(self) -> int:
         return len(self.history)
 
+    @property
+    def optimum(self) -> Evaluation:
+        """The chosen end point (``best``, set by ``run``)."""
+        if self.best is None:
+            raise ValueError("the optimisation has not run")
+        return self.best
+
 
 def _min_lift(cfg: Config) -> float | None:
     m = cfg.optimize.min_lift
@@ -193,7 +200,8 @@ def _lockstep(cfg: Config, keys, lo, hi, thetas, record, min_lift) -> list[Evalu
     cond = threading.Condition()
     asked: dict = {}  # start -> the design it waits on
     answers: dict = {}  # start -> its Evaluation (or the exception to raise there)
-    alive, ends, failed = set(range(n)), [None] * n, []
+    alive, failed = set(range(n)), []
+    ends: list[Evaluation | None] = [None] * n
 
     def ev(s, u):
         with cond:
@@ -229,17 +237,17 @@ def _lockstep(cfg: Config, keys, lo, hi, thetas, record, min_lift) -> list[Evalu
             got = evaluate_batch(
                 cfg, keys, [lo + u * (hi - lo) for _, u in batch], [s for s, _ in batch], n
             )
-            got = [record(e) for e in got]
+            answer: list = [record(e) for e in got]
         except BaseException as err:  # noqa: BLE001 - handed to every waiting start
-            got = [err] * len(batch)
+            answer = [err] * len(batch)
         with cond:
-            answers.update({s: e for (s, _), e in zip(batch, got, strict=True)})
+            answers.update({s: e for (s, _), e in zip(batch, answer, strict=True)})
             cond.notify_all()
     for t in threads:
         t.join()
     if failed:
         raise failed[0]
-    return ends
+    return [e for e in ends if e is not None]  # every start ended (or one failed: raised above)
 
 
 def run(cfg: Config, progress=None) -> Outcome:
@@ -291,7 +299,7 @@ def write(out: Outcome, folder: Path) -> list[Path]:
     from wr_jax.output import plots
 
     folder.mkdir(parents=True, exist_ok=True)
-    best = _point(out.cfg, out.keys, out.best.theta)
+    best = _point(out.cfg, out.keys, out.optimum.theta)
     data = best.model_dump(mode="json")
     data["sweep"] = out.cfg.sweep
     data["name"] = f"{out.cfg.name}_optimised"
@@ -350,7 +358,7 @@ def _compare(start: Config, best: Config, n_freq: int = 7) -> dict:
 
 def summary(out: Outcome) -> str:
     opt = out.cfg.optimize
-    first, best = out.history[0], out.best
+    first, best = out.history[0], out.optimum
     units = {"lift": "N", "thrust": "N", "power": "W", "lift_per_watt": "N/W", "frequency": "Hz"}[
         opt.objective
     ]

@@ -6,6 +6,7 @@ import os
 import shutil
 import sys
 import time
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -22,7 +23,7 @@ from wr_jax.output import derivatives, explore, plots, results
 from wr_jax.studies import roll_boundary, sensitivity
 
 
-def figures(experiment: str) -> list[tuple[str, object, frozenset]]:
+def figures(experiment: str) -> list[tuple[str, Callable, frozenset]]:
     """(file, drawing function, what the dataset needs) of each figure the experiment declares."""
     return [(f.file, getattr(plots, f.plot), f.needs) for f in experiments.get(experiment).figures]
 
@@ -118,7 +119,8 @@ def _simulate(
         info.compiles += fresh
         if (
             stream
-        ):  # written from the chunks on disk, opened lazily: memory does not grow with the points
+        ):  # written from the chunks on disk, opened lazily: memory does not grow with points
+            assert out is not None  # streamed only into an output folder (streams)
             return results.write_streamed(cfg, design, info, chunks, out / STREAMED)
         if (
             cfg.derivatives
@@ -169,6 +171,7 @@ def _write(cfg: config_mod.Config, ds: xr.Dataset, out: Path, explorer: bool, st
         tr = results.trajectory_dataset(cfg, traces.trajectories(cfg, cases))
         results.write(tr, out / "trajectories.nc")
         figure = experiments.get(cfg.experiment).trajectory_figure
+        assert figure is not None  # cases come only with a trajectory figure
         getattr(plots, figure.plot)(tr, out / figure.file)
     if explorer and explore.fits(
         ds
@@ -203,7 +206,9 @@ def _pendulum_frequencies(cfg: config_mod.Config, design: grid.Design) -> list[f
 
 def _trajectory_cases(cfg: config_mod.Config) -> list[dict]:
     exp = experiments.get(cfg.experiment)
-    return getattr(cfg, exp.settings).trajectories if exp.trajectory_figure else []
+    if exp.trajectory_figure is None or exp.settings is None:
+        return []
+    return getattr(cfg, exp.settings).trajectories
 
 
 def compile_jobs(cfg: config_mod.Config, trajectories: bool = True) -> list:

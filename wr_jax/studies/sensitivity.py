@@ -85,7 +85,9 @@ def _model64(c: Config, mj=None):
 
 def statistics(out: dict, experiment: str) -> dict:
     """The differentiated statistics from ``rollout.simulate``'s results (one run)."""
-    return experiments.get(experiment).derivative_values(out)
+    values = experiments.get(experiment).derivative_values
+    assert values is not None  # _experiment checked that it has derivatives
+    return values(out)
 
 
 _PROGRAMS: dict = {}
@@ -138,9 +140,9 @@ def _shifted(c: Config, columns: dict, key: str, rel: float, n: int):
     """(config, columns, steps (n,)): the design parameter ``key`` moved by ``rel`` x its value
     (x 1 where it is 0), on the points' own values where ``key`` is a traced axis."""
     if key in columns:
-        v = np.asarray(columns[key], float)
-        h = abs(rel) * np.where(v != 0, np.abs(v), 1.0)
-        return c, {**columns, key: v + np.sign(rel) * h}, h
+        own = np.asarray(columns[key], float)
+        steps = abs(rel) * np.where(own != 0, np.abs(own), 1.0)
+        return c, {**columns, key: own + np.sign(rel) * steps}, steps
     if (
         key == "pullout_ratio"
     ):  # a RunParams number only (moved by _params_at): the rigid pad's 1 is no edge

@@ -46,6 +46,7 @@ class Parameter:
     def values(self, u: np.ndarray) -> np.ndarray:
         """The parameter's values at unit draws ``u`` (a reading: the k-th of K for u in [k/K, (k+1)/K))."""
         if self.is_range:
+            assert self.low is not None and self.high is not None  # a range has both ends
             return self.low + u * (self.high - self.low)
         k = np.minimum((u * len(self.readings)).astype(np.int64), len(self.readings) - 1)
         return np.asarray(self.readings, dtype=object)[k]
