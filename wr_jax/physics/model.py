@@ -80,81 +80,88 @@ def _vec(*v) -> str:
     return " ".join(f"{float(x):.9g}" for x in v)
 
 
-def build_mjcf(cfg: Config, torso_inertia=None) -> str:
-    """MJCF text of the robot for ``cfg.experiment``.
-
-    ``torso_inertia`` (roll, pitch, yaw; kg m^2) is the torso's own share; by default the
-    configured (whole-robot) values, which ``compile_model`` corrects for the legs.
-
-    ``fixed``: the torso is welded to the world (boundary condition I); ``vertical``: it slides
-    on a vertical prismatic joint whose coordinate is the COM height (boundary condition II);
-    ``roll``: it also rolls about the body's x axis through the COM.
-    """
-    r, s, w = cfg.robot, cfg.sim, cfg.water
-    links = links_of(cfg)
-    phi_ref = leg_reference_angles(cfg.gait.left_right_phase)
-    x_front, x_rear = _crank_axes_x(cfg)
-    half_w = r.leg_width / 2
-    lm = r.link_mass
-
-    def leg_bodies(leg: int, side_y: float):
-        pose = leg_pose(phi_ref[leg], links)
-        a, b, f = (np.asarray(p) for p in (pose.crank_pin, pose.rocker_pin, pose.foot))
-        mount = np.radians(r.pad_angles[LEG_MOTOR[leg]])
-        lateral, yaxis, n = np.asarray(pad_axes_torso(pose.coupler_angle, mount)).T
-        name = LEGS[leg]
-        coupler = f"""
+def _coupler(cfg: Config, leg: int, side_y: float, pose) -> str:
+    """The coupler body of ``leg``: its link, its pad (a thin disc) and the pad's site."""
+    a, b, f = (np.asarray(p) for p in (pose.crank_pin, pose.rocker_pin, pose.foot))
+    mount = np.radians(cfg.robot.pad_angles[LEG_MOTOR[leg]])
+    lateral, yaxis, n = np.asarray(pad_axes_torso(pose.coupler_angle, mount)).T
+    name, lm = LEGS[leg], cfg.robot.link_mass
+    return f"""
           <body name="{name}_coupler" pos="{-a[0]:.9g} {side_y:.9g} {a[1]:.9g}">
             <joint name="{name}_coupler" type="hinge" axis="0 1 0"/>
             <geom type="capsule" size="0.002" fromto="{_xz(f - a)} {_xz(b - a)}" mass="{lm.coupler:.9g}"/>
-            <geom type="cylinder" size="{w.radius:.9g} 0.0005" pos="{_xz(f - a)}"
+            <geom type="cylinder" size="{cfg.water.radius:.9g} 0.0005" pos="{_xz(f - a)}"
                   zaxis="{_vec(*n)}" mass="{lm.pad:.9g}" rgba="0.2 0.5 0.9 0.6"/>
             <site name="{name}_pad" pos="{_xz(f - a)}" xyaxes="{_vec(*lateral)} {_vec(*yaxis)}"/>
           </body>"""
-        return coupler, a, b
 
-    def mechanism(m: int, x_o: float) -> tuple[str, str, str]:
-        arms, rockers, loops = [], [], []
-        depth = r.crank_heights[m]
-        for side, side_y in ((0, half_w), (1, -half_w)):
-            leg = 2 * m + side
-            coupler, a, b = leg_bodies(leg, side_y)
-            arms.append(
-                f'<geom type="capsule" size="0.002" fromto="0 {side_y:.9g} 0 {-a[0]:.9g} {side_y:.9g} {a[1]:.9g}"'
-                f' mass="{lm.crank / 2:.9g}"/>' + coupler
-            )
-            c = np.array([links.l1, 0.0])
-            rockers.append(f"""
+
+def _mechanism(cfg: Config, m: int, x_o: float) -> tuple[str, str, str]:
+    """Motor ``m``'s double-sided four-bar: (its shaft body with both cranks and couplers, the two
+    rocker bodies, the two loop-closure constraints)."""
+    r, links = cfg.robot, links_of(cfg)
+    phi_ref = leg_reference_angles(cfg.gait.left_right_phase)
+    lm, depth = r.link_mass, r.crank_heights[m]
+    arms, rockers, loops = [], [], []
+    for side, side_y in ((0, r.leg_width / 2), (1, -r.leg_width / 2)):
+        leg = 2 * m + side
+        pose = leg_pose(phi_ref[leg], links)
+        a, b = np.asarray(pose.crank_pin), np.asarray(pose.rocker_pin)
+        arms.append(
+            f'<geom type="capsule" size="0.002" fromto="0 {side_y:.9g} 0 {-a[0]:.9g} {side_y:.9g} {a[1]:.9g}"'
+            f' mass="{lm.crank / 2:.9g}"/>' + _coupler(cfg, leg, side_y, pose)
+        )
+        c = np.array([links.l1, 0.0])
+        rockers.append(f"""
       <body name="{LEGS[leg]}_rocker" pos="{x_o - links.l1:.9g} {side_y:.9g} {-depth:.9g}">
         <joint name="{LEGS[leg]}_rocker" type="hinge" axis="0 1 0"/>
         <geom type="capsule" size="0.002" fromto="0 0 0 {_xz(b - c)}" mass="{lm.rocker:.9g}"/>
       </body>""")
-            loops.append(
-                f'<connect name="{LEGS[leg]}_loop" body1="{LEGS[leg]}_coupler" body2="{LEGS[leg]}_rocker"'
-                f' anchor="{_xz(b - a)}"/>'
-            )
-        shaft = f"""
+        loops.append(
+            f'<connect name="{LEGS[leg]}_loop" body1="{LEGS[leg]}_coupler" body2="{LEGS[leg]}_rocker"'
+            f' anchor="{_xz(b - a)}"/>'
+        )
+    shaft = f"""
       <body name="{MOTORS[m]}_shaft" pos="{x_o:.9g} 0 {-depth:.9g}">
         <joint name="{MOTORS[m]}_crank" type="hinge" axis="0 1 0" armature="{r.crank_armature:.9g}"/>
         {"".join(arms)}
       </body>"""
-        return shaft, "".join(rockers), "\n    ".join(loops)
+    return shaft, "".join(rockers), "\n    ".join(loops)
 
-    front = mechanism(0, x_front)
-    rear = mechanism(1, x_rear)
+
+def _options(cfg: Config) -> str:
+    """The compiler and the solver: time step, gravity, integrator, iterations; contacts off."""
+    s, w = cfg.sim, cfg.water
     integrator = {"euler": "Euler", "implicitfast": "implicitfast"}[s.integrator]
     solver = {"newton": "Newton", "cg": "CG"}[s.solver]
-    i = r.inertia
-    torso = torso_inertia if torso_inertia is not None else (i.roll, i.pitch, i.effective_yaw)
-    # The fixed base may be welded pitched (the reduced pitch model's moment slope); free bodies start level
-    # in the MJCF and take run.pitch as their initial coordinate.
-    weld = (
-        f' euler="0 {-np.radians(cfg.run.pitch):.9g} 0"'
-        if not experiments.get(cfg.experiment).joints and cfg.run.pitch
-        else ""
-    )
-    hull = r.hull  # drawn for every experiment; the water meets it in the free-body ones
-    t = r.tail
+    return f"""  <compiler angle="radian" inertiafromgeom="true"/>
+  <option timestep="{s.timestep:.9g}" gravity="0 0 {-w.gravity:.9g}" integrator="{integrator}"
+          solver="{solver}" iterations="{s.iterations}" ls_iterations="{s.ls_iterations}">
+    <flag contact="disable"/>
+  </option>
+  <default>
+    <geom contype="0" conaffinity="0" rgba="0.6 0.6 0.6 1"/>
+    <equality solref="{s.solref[0]:.9g} {s.solref[1]:.9g}" solimp="{_vec(*s.solimp)}"/>
+  </default>"""
+
+
+def _weld(cfg: Config) -> str:
+    """The fixed base may be welded pitched (the reduced pitch model's moment slope); free bodies
+    start level in the MJCF and take run.pitch as their initial coordinate."""
+    if experiments.get(cfg.experiment).joints or not cfg.run.pitch:
+        return ""
+    return f' euler="0 {-np.radians(cfg.run.pitch):.9g} 0"'
+
+
+def _tail(cfg: Config) -> str:
+    """The passive tail behind the torso: a rod, a tip mass, an optional drag plate and, when it
+    has a stiffness, a sprung hinge at its root.  The spring is preloaded so that in still air
+    the tail balances at the rigid pose (qpos 0): the tip's weight pulls with -m g L about the
+    hinge, so the spring's rest angle is m g L / k; stiffness then changes the compliance, not
+    the pose."""
+    r, t = cfg.robot, cfg.robot.tail
+    if t.length == 0:
+        return ""
     plate = (
         ""
         if t.plate_radius == 0
@@ -163,44 +170,45 @@ def build_mjcf(cfg: Config, torso_inertia=None) -> str:
               rgba="0.2 0.5 0.9 0.6"/>
         <site name="tail_plate" pos="{-t.length:.9g} 0 {-t.drop:.9g}" xyaxes="1 0 0 0 -1 0"/>"""
     )
-    # A sprung tail: a pitch hinge at the root, its spring preloaded so that in still air the tail
-    # balances at the rigid pose (qpos 0): the tip's weight pulls with -m g L about the hinge, so
-    # the spring's rest angle is m g L / k.  Stiffness then changes the compliance, not the pose.
     hinge = (
         ""
         if t.stiffness is None
         else f"""
         <joint name="tail_hinge" type="hinge" axis="0 1 0" stiffness="{t.stiffness:.9g}" damping="{t.damping:.9g}"
-               springref="{t.mass * w.gravity * t.length / t.stiffness:.9g}" armature="0"/>"""
+               springref="{t.mass * cfg.water.gravity * t.length / t.stiffness:.9g}" armature="0"/>"""
     )
-    tail = (
-        ""
-        if t.length == 0
-        else f"""
+    return f"""
       <body name="tail" pos="{-r.length / 2:.9g} 0 0">{hinge}
         <geom type="capsule" size="0.0015" fromto="0 0 0 {-t.length:.9g} 0 {-t.drop:.9g}" mass="0"
               rgba="0.3 0.3 0.3 1"/>
         <geom type="sphere" size="{t.radius:.9g}" pos="{-t.length:.9g} 0 {-t.drop:.9g}" mass="{t.mass:.9g}"
               rgba="0.3 0.3 0.3 1"/>{plate}
       </body>"""
-    )
+
+
+def build_mjcf(cfg: Config, torso_inertia=None) -> str:
+    """MJCF text of the robot for ``cfg.experiment``: the torso (welded, or on the joints its
+    experiment frees), its hull, the two four-bar mechanisms, the tail, the loop closures and
+    the two crank motors.
+
+    ``torso_inertia`` (roll, pitch, yaw; kg m^2) is the torso's own share; by default the
+    configured (whole-robot) values, which ``compile_model`` corrects for the legs.
+    """
+    r = cfg.robot
+    i = r.inertia
+    torso = torso_inertia if torso_inertia is not None else (i.roll, i.pitch, i.effective_yaw)
+    x_front, x_rear = _crank_axes_x(cfg)
+    front, rear = _mechanism(cfg, 0, x_front), _mechanism(cfg, 1, x_rear)
+    hull = r.hull  # drawn for every experiment; the water meets it in the free-body ones
     return f"""<mujoco model="water_runner">
-  <compiler angle="radian" inertiafromgeom="true"/>
-  <option timestep="{s.timestep:.9g}" gravity="0 0 {-w.gravity:.9g}" integrator="{integrator}"
-          solver="{solver}" iterations="{s.iterations}" ls_iterations="{s.ls_iterations}">
-    <flag contact="disable"/>
-  </option>
-  <default>
-    <geom contype="0" conaffinity="0" rgba="0.6 0.6 0.6 1"/>
-    <equality solref="{s.solref[0]:.9g} {s.solref[1]:.9g}" solimp="{_vec(*s.solimp)}"/>
-  </default>
+{_options(cfg)}
   <worldbody>
     <light pos="0 0 1"/>
-    <body name="torso" pos="0 0 0"{weld}>{torso_joints(cfg.experiment)}
+    <body name="torso" pos="0 0 0"{_weld(cfg)}>{torso_joints(cfg.experiment)}
       <inertial pos="0 0 0" mass="{r.torso_mass:.9g}" diaginertia="{_vec(*torso)}"/>
       <geom name="hull" type="box" size="{r.length / 2:.9g} {r.width / 2:.9g} {hull.height / 2:.9g}"
             pos="0 0 {hull.height / 2 - hull.depth:.9g}" mass="0" rgba="0.8 0.4 0.2 0.8"/>
-      {front[0]}{rear[0]}{front[1]}{rear[1]}{tail}
+      {front[0]}{rear[0]}{front[1]}{rear[1]}{_tail(cfg)}
     </body>
   </worldbody>
   <equality>
