@@ -14,6 +14,7 @@ import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from typing import Any
 
 import jax
 import numpy as np
@@ -208,19 +209,10 @@ def _run(
                     mem.temp_size_in_bytes + mem.argument_size_in_bytes + mem.output_size_in_bytes
                 )
                 info.bytes_per_sim = max(info.bytes_per_sim, used / groups[gi].size)
+        run = _Run(design, dtype, info, results if gather else None, store, progress)
         for gi in busy:
-            _run_group(
-                gi,
-                groups[gi],
-                design,
-                [c for gj, c in mine if gj == gi],
-                dtype,
-                info,
-                results if gather else None,
-                store,
-                progress,
-                *programs.get(gi, (None, None, False))[:2],
-            )
+            stacked, program = programs.get(gi, (None, None, False))[:2]
+            _run_group(run, gi, groups[gi], [c for gj, c in mine if gj == gi], stacked, program)
     if nproc > 1:
         multihost_utils.sync_global_devices("wr_jax: every chunk is stored")
     simulated = set(mine)
@@ -384,21 +376,22 @@ def _is_cached(g: Group, design: Design, dtype) -> bool:
     return batch.is_cached(g.static, varying, *args)
 
 
-def _run_group(
-    gi: int,
-    g: Group,
-    design: Design,
-    todo: list[int],
-    dtype,
-    info: RunInfo,
-    results: dict | None,
-    store,
-    progress: _Progress,
-    stacked,
-    program,
-) -> None:
-    """Simulate chunks ``todo`` of one group with its stacked models and compiled ``program``
-    (both None on native), storing and scattering each (into ``results``, unless None) as it finishes."""
+@dataclass
+class _Run:
+    """What every chunk of one engine run shares: its design and dtype, and where results go."""
+
+    design: Design
+    dtype: Any
+    info: RunInfo  # counts and timings, updated chunk by chunk
+    results: dict | None  # every point's results, gathered here (None: not gathered)
+    store: Any  # the ChunkStore each chunk is saved to before the next starts, or None
+    progress: _Progress
+
+
+def _run_group(run: _Run, gi: int, g: Group, todo: list[int], stacked, program) -> None:
+    """Simulate chunks ``todo`` of group ``gi`` with its stacked models and compiled ``program``
+    (both None on native), storing and scattering each as it finishes."""
+    design, dtype, info, progress = run.design, run.dtype, run.info, run.progress
     for c in todo:
         pos, rows = _rows(g, c)
         t = time.perf_counter()
@@ -424,14 +417,16 @@ def _run_group(
         elapsed = time.perf_counter() - t
         out = {k: np.asarray(v)[: len(pos)] for k, v in out.items()}
         out.update({k: v[g.slots[pos]] for k, v in g.slot_values.items()})
-        if store is not None:  # on disk before the next chunk starts: a kill loses at most this one
-            store.save(gi, c, g.points[pos], out)
+        if (
+            run.store is not None
+        ):  # on disk before the next chunk starts: a kill loses at most this one
+            run.store.save(gi, c, g.points[pos], out)
         info.run_s += elapsed
         steps_done = int(out["steps"].sum())
         info.env_steps += steps_done
         info.chunks += 1
-        if results is not None:
-            _scatter(results, design.n_points, g.points[pos], out)
+        if run.results is not None:
+            _scatter(run.results, design.n_points, g.points[pos], out)
         progress.chunk_done(info, len(pos), steps_done, elapsed)
 
 
