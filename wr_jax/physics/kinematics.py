@@ -14,7 +14,7 @@ operation there was a small program compiled on first use (~130 of them, ~5 s, i
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import NamedTuple, TypeAlias
 
 import jax
 import jax.numpy as jnp
@@ -26,14 +26,18 @@ def _xp(*args):
     return jnp if any(isinstance(x, jax.Array) for x in jax.tree_util.tree_leaves(args)) else np
 
 
+# A length or angle: a number, or an array of them (numpy, or traced by JAX).
+Number: TypeAlias = float | np.ndarray | jax.Array
+
+
 class LinkLengths(NamedTuple):
     """Link lengths (m) of one leg: ground l1, crank l2, coupler l3, rocker l4, extension l5."""
 
-    l1: float
-    l2: float
-    l3: float
-    l4: float
-    l5: float
+    l1: Number
+    l2: Number
+    l3: Number
+    l4: Number
+    l5: Number
 
 
 class LegPose(NamedTuple):

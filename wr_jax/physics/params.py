@@ -13,7 +13,7 @@ differing leaves are arrays); only what changes ``Static`` or the model's static
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
-from typing import Any, NamedTuple
+from typing import NamedTuple, TypeAlias
 
 import jax
 import numpy as np
@@ -69,83 +69,87 @@ def _reach(cfg):
     return reach(cfg)
 
 
+# A field's value: one number per point of a chunk, numpy on the host, a JAX array when traced.
+Value: TypeAlias = np.ndarray | jax.Array
+
+
 @jax.tree_util.register_dataclass
 @dataclass(frozen=True)
 class RunParams:
     """What one simulation of a batch may vary without recompiling (SI units, rad)."""
 
-    frequency: Any = _from("run.frequency", doc="Hz")
-    height: Any = _from(
+    frequency: Value = _from("run.frequency", doc="Hz")
+    height: Value = _from(
         "run.height", doc="COM above the free surface (initial, if the body moves), m"
     )
-    velocity: Any = _from("run.velocity", doc="initial vertical COM velocity, m/s")
-    roll0: Any = _from("run.roll", convert=_radians, doc="initial roll angle, rad")
-    pitch0: Any = _from("run.pitch", convert=_radians, doc="initial pitch angle, nose up, rad")
-    speed: Any = _from("run.speed", doc="initial forward speed, m/s (free)")
-    pullout_ratio: Any = _from(
+    velocity: Value = _from("run.velocity", doc="initial vertical COM velocity, m/s")
+    roll0: Value = _from("run.roll", convert=_radians, doc="initial roll angle, rad")
+    pitch0: Value = _from("run.pitch", convert=_radians, doc="initial pitch angle, nose up, rad")
+    speed: Value = _from("run.speed", doc="initial forward speed, m/s (free)")
+    pullout_ratio: Value = _from(
         "run.footpad", convert=_ratio, doc="pad radius ratio while pulling out"
     )
-    hydrostatic_stroke: Any = _from(
+    hydrostatic_stroke: Value = _from(
         "water.hydrostatic", convert=_is("stroke"), doc="1: 2 g d only while pushing"
     )
-    compliant_band: Any = _from(
+    compliant_band: Value = _from(
         "water.compliant_shape", convert=_is("band"), doc="1: folded pad is the band"
     )
-    cavity_lifetime: Any = _from(
+    cavity_lifetime: Value = _from(
         "water.cavity", convert=_is("lifetime"), doc="1: the air cavity seals"
     )
-    seal_coefficient: Any = _from("water.seal_coefficient", doc="the seal time over sqrt(r / g)")
-    radius: Any = _from("water.radius", doc="m")
-    tail_radius: Any = _from("robot.tail.plate_radius", doc="m, the tail's drag plate (0: none)")
-    drag_coefficient: Any = _from("water.drag_coefficient")
-    density: Any = _from("water.density", doc="kg/m^3")
-    gravity: Any = _from("water.gravity", doc="m/s^2")
-    phase0: Any = _from(
+    seal_coefficient: Value = _from("water.seal_coefficient", doc="the seal time over sqrt(r / g)")
+    radius: Value = _from("water.radius", doc="m")
+    tail_radius: Value = _from("robot.tail.plate_radius", doc="m, the tail's drag plate (0: none)")
+    drag_coefficient: Value = _from("water.drag_coefficient")
+    density: Value = _from("water.density", doc="kg/m^3")
+    gravity: Value = _from("water.gravity", doc="m/s^2")
+    phase0: Value = _from(
         "gait.initial_crank_angle",
         "gait.front_rear_phase",
         convert=_phase0,
         doc="(2,) shaft angles at t = 0, rad",
     )
-    direction: Any = _from("gait.crank_direction", doc="+1 / -1")
-    natural_frequency: Any = _from("control.natural_frequency", doc="rad/s")
-    warmup_cycles: Any = _from("sim.warmup_cycles")
-    average_cycles: Any = _from("sim.average_cycles")
-    max_loop_gap: Any = _from("limits.max_loop_gap", doc="m")
-    max_tracking_error: Any = _from("limits.max_tracking_error")
-    max_time: Any = _from(
+    direction: Value = _from("gait.crank_direction", doc="+1 / -1")
+    natural_frequency: Value = _from("control.natural_frequency", doc="rad/s")
+    warmup_cycles: Value = _from("sim.warmup_cycles")
+    average_cycles: Value = _from("sim.average_cycles")
+    max_loop_gap: Value = _from("limits.max_loop_gap", doc="m")
+    max_tracking_error: Value = _from("limits.max_tracking_error")
+    max_time: Value = _from(
         "vertical.max_time",
         "roll.max_time",
         "pitch.max_time",
         convert=_by_experiment,
         doc="s, free body: longest run",
     )
-    transient: Any = _from(
+    transient: Value = _from(
         "roll.transient",
         "pitch.transient",
         convert=_transient,
         doc="s, roll, pitch, free: time before statistics",
     )
-    capsize_angle: Any = _from("roll.capsize_angle", convert=_radians, doc="rad")
-    pitch_limit: Any = _from(
+    capsize_angle: Value = _from("roll.capsize_angle", convert=_radians, doc="rad")
+    pitch_limit: Value = _from(
         "pitch.limit_angle", convert=_radians, doc="rad, |pitch| past which it pitched over"
     )
-    settle_tolerance: Any = _from("vertical.settle_tolerance", doc="m")
-    settle_cycles: Any = _from("vertical.settle_cycles")
-    mass: Any = _from(
+    settle_tolerance: Value = _from("vertical.settle_tolerance", doc="m")
+    settle_cycles: Value = _from("vertical.settle_cycles")
+    mass: Value = _from(
         "robot.mass", "robot.tail.mass", convert=_sum, doc="kg, the whole robot (the sink rule)"
     )
-    body_length: Any = _from("robot.length", doc="m, the hull's length")
-    body_width: Any = _from("robot.width", doc="m, the hull's width")
-    hull_depth: Any = _from("robot.hull.depth", doc="m, the hull's underside below the COM")
-    hull_height: Any = _from("robot.hull.height", doc="m, the hull box's height")
-    hull_drag: Any = _from("robot.hull.drag_coefficient", doc="the underside's C_D")
-    links: Any = _from(
+    body_length: Value = _from("robot.length", doc="m, the hull's length")
+    body_width: Value = _from("robot.width", doc="m, the hull's width")
+    hull_depth: Value = _from("robot.hull.depth", doc="m, the hull's underside below the COM")
+    hull_height: Value = _from("robot.hull.height", doc="m, the hull box's height")
+    hull_drag: Value = _from("robot.hull.drag_coefficient", doc="the underside's C_D")
+    links: Value = _from(
         *(f"robot.links.l{i}" for i in range(1, 6)),
         convert=_links,
         doc="(5,) l1..l5 of the four-bar and the coupler's extension, m (the MJCF too)",
     )
     # From the model's geometry (link lengths, h_com, pad radius): a model axis, one value per model.
-    reach: Any = _from(convert=_reach, doc="m, COM height above which no pad reaches the water")
+    reach: Value = _from(convert=_reach, doc="m, COM height above which no pad reaches the water")
 
     @property
     def link_lengths(self) -> LinkLengths:
