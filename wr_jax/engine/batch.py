@@ -1,4 +1,4 @@
-"""The batch room: stacked models, the batch program (= vmap(simulate), run in segments), sharding, compiling.
+"""Batch programs: stacked models, the program (= vmap(simulate), run in segments), sharding, compiling.
 
 Nothing here knows about configs or designs: a batch is a stacked MJX model, per-point
 ``RunParams`` and each point's model slot.
