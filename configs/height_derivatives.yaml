@@ -3,7 +3,7 @@
 # is a jump in time that a derivative cannot follow) and the steady height is its mean over the
 # last sim.average_cycles crank cycles (end_height).  d_steady_height_d_<parameter> per frequency,
 # by forward-mode AD through the rollout (wr_jax.sensitivity); the frequency itself is not offered
-# (docs/design.md).  python -m wr_jax.sensitivity configs/height_derivatives.yaml compares AD with
+# (docs/design.md).  python -m wr_jax sensitivity configs/height_derivatives.yaml compares AD with
 # central differences at the run point (9.7 Hz).
 name: height_derivatives
 experiment: vertical

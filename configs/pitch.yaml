@@ -5,7 +5,7 @@
 # 4 COM positions x 6 frequencies x 2 front-rear phases x 2 tails = 96 runs of at most 3 s
 # (pace and trot are the same motion in the sagittal plane: a 180-deg rear shift only swaps the
 # rear legs left-right, so 90 deg is the other phase).  The Table I robot without a tail is the
-# report's pitch study and python -m wr_jax.pitch_model's.
+# report's pitch study and python -m wr_jax pitch-model's.
 name: pitch
 experiment: pitch
 run:
