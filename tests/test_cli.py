@@ -365,3 +365,35 @@ def test_a_swept_mass_gives_each_point_its_own_weight(tmp_path):
     lines = highlights(ds)
     assert "each point's own, 0.4905-0.6867 N over the swept robot.mass" in lines[-1]
     assert "(the lines above: at robot.mass = 0.05, 0.4905 N)" in lines[-1]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["sweep", "lift", "--set", "sweep.height=[0.05,"],
+        ["sweep", "lift", "--sweep", "height=[0.05,"],
+        ["sweep", "lift", "--set", "run.frequency"],
+        ["sweep", "no/such/config.yaml"],
+        ["sweep", "BROKEN_YAML"],
+        ["render", "lift", "--at", "frequency=[9"],
+        ["render", "lift", "--size", "big"],
+        ["optimize", "--set", "optimize.starts=["],
+        ["uncertainty", "--set", "no.such.key=1"],
+        ["pitch-model", "--frequency", "seven"],
+        ["sensitivity", "--steps", "abc"],
+        ["explore", "no/such/results.nc"],
+        ["plot", "no/such/results.nc"],
+        ["export", "no/such/results.nc"],
+        ["convergence", "no/such/results.nc", "frequency"],
+    ],
+)
+def test_every_bad_command_line_value_is_one_line_and_exit_2(argv, tmp_path, capsys):
+    from wr_jax.cli import main
+
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("sweep: {frequency: [7, 9\n")
+    argv = [str(broken) if a == "BROKEN_YAML" else a for a in argv]
+    assert main([*argv, *(["--out", str(tmp_path / "o")] if argv[0] == "sweep" else [])]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"wr-jax {argv[0]}: error: ") and err.count("\n") == 1, err
+    assert "Traceback" not in err and not (tmp_path / "o").exists()

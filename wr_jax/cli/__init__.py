@@ -35,6 +35,21 @@ COMMANDS = {
 }
 
 
+def study_arguments(ap: argparse.ArgumentParser, default: str, section: str) -> None:
+    """CONFIG (default: the shipped ``default``), --out, --set and --quiet of a study command."""
+    ap.add_argument(
+        "config",
+        nargs="?",
+        default=default,
+        help=f"a config with a section {section}: (default: the shipped {default}.yaml)",
+    )
+    ap.add_argument("--out", help=f"output folder (default: sweeps/<name>/{section})")
+    ap.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="override a setting"
+    )
+    ap.add_argument("--quiet", action="store_true", help="no progress lines")
+
+
 class CommandError(Exception):
     """Arguments a command cannot use (not a config's): one line and exit status 2."""
 

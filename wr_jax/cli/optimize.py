@@ -13,22 +13,13 @@ import sys
 from pathlib import Path
 
 from wr_jax import config as config_mod
+from wr_jax.cli import study_arguments
 
 HELP = "gradient-based design (SLSQP with AD gradients)"
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
-    ap.add_argument(
-        "config",
-        nargs="?",
-        default="design",
-        help="a config with an optimize section (default: the shipped design.yaml)",
-    )
-    ap.add_argument("--out", help="output folder (default: sweeps/<name>/optimize)")
-    ap.add_argument(
-        "--set", action="append", default=[], metavar="KEY=VALUE", help="override a setting"
-    )
-    ap.add_argument("--quiet", action="store_true", help="no progress lines")
+    study_arguments(ap, "design", "optimize")
 
 
 def run(args: argparse.Namespace) -> int:

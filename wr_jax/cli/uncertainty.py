@@ -12,22 +12,13 @@ import sys
 from pathlib import Path
 
 from wr_jax import config as config_mod
+from wr_jax.cli import study_arguments
 
 HELP = "Sobol indices and bands of the uncertain physics"
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
-    ap.add_argument(
-        "config",
-        nargs="?",
-        default="uncertainty",
-        help="a config with an uncertainty section (default: the shipped uncertainty.yaml)",
-    )
-    ap.add_argument("--out", help="output folder (default: sweeps/<name>/uncertainty)")
-    ap.add_argument(
-        "--set", action="append", default=[], metavar="KEY=VALUE", help="override a setting"
-    )
-    ap.add_argument("--quiet", action="store_true", help="no progress lines")
+    study_arguments(ap, "uncertainty", "uncertainty")
 
 
 def run(args: argparse.Namespace) -> int:

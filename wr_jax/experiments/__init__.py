@@ -74,6 +74,20 @@ class Experiment:
     summary: Callable[[Any], list[str]] | None = None  # Dataset -> the end-of-run summary lines
 
 
+def declare(module: dict[str, Any], **what: Any) -> Experiment:
+    """An experiment whose statistics protocol is its module's names (``VARIABLES``, ``OUTCOMES``,
+    ``init``, ``update``, ``done``, ``horizon``, ``finalize``, optionally ``model_values``):
+    ``FIXED = declare(globals(), name="fixed", figures=...)``."""
+    protocol = {k: module[k] for k in ("init", "update", "done", "horizon", "finalize")}
+    return Experiment(
+        variables=module["VARIABLES"],
+        outcomes=module["OUTCOMES"],
+        model_values=module.get("model_values"),
+        **protocol,
+        **what,
+    )
+
+
 # The shipped experiments: name -> (module of this package, its Experiment).  Their modules are
 # imported on first use (they import JAX), so the config schema can name them without JAX.
 BUILTIN = {

@@ -15,7 +15,7 @@ import jax.numpy as jnp
 import numpy as np
 import yaml
 
-from wr_jax.experiments import Experiment, Figure, common, text
+from wr_jax.experiments import Figure, common, declare, text
 
 OUTCOMES = None
 
@@ -270,15 +270,9 @@ def summary(ds) -> list[str]:
     return [*lines, f"weight compared with: {weight_text(ds)}"]
 
 
-FIXED = Experiment(
+FIXED = declare(
+    globals(),
     name="fixed",
-    variables=VARIABLES,
-    outcomes=OUTCOMES,
-    init=init,
-    update=update,
-    done=done,
-    horizon=horizon,
-    finalize=finalize,
     figures=(
         Figure("lift_map.png", "lift_map", frozenset({"height"})),
         Figure("lift_samples.png", "lift_samples", frozenset({"sample"})),

@@ -19,7 +19,15 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from wr_jax.experiments import TORSO_PITCH, TORSO_X, TORSO_Z, Experiment, Figure, common, text
+from wr_jax.experiments import (
+    TORSO_PITCH,
+    TORSO_X,
+    TORSO_Z,
+    Figure,
+    common,
+    declare,
+    text,
+)
 
 STEADY, NOSE_DOWN, NOSE_UP, SANK, DIVERGED = 0, 1, 2, 3, 4
 OUTCOMES = {
@@ -227,16 +235,9 @@ def free_summary(ds) -> list[str]:
     return lines
 
 
-PITCH = Experiment(
+PITCH = declare(
+    globals(),
     name="pitch",
-    variables=VARIABLES,
-    outcomes=OUTCOMES,
-    init=init,
-    update=update,
-    done=done,
-    horizon=horizon,
-    finalize=finalize,
-    model_values=model_values,
     joints=(TORSO_Z, TORSO_PITCH),
     settings="pitch",
     figures=(Figure("pitch_map.png", "pitch_map", frozenset({"frequency", "pitch_x"})),),

@@ -16,7 +16,7 @@ import jax
 import jax.numpy as jnp
 import mujoco
 
-from wr_jax.experiments import TORSO_ROLL, TORSO_Z, Experiment, Figure, common
+from wr_jax.experiments import TORSO_ROLL, TORSO_Z, Figure, common, declare
 
 STABLE, CAPSIZED, SANK, DIVERGED = 0, 1, 2, 3
 OUTCOMES = {STABLE: "stable", CAPSIZED: "capsized", SANK: "sank", DIVERGED: "diverged"}
@@ -174,16 +174,9 @@ def summary(ds) -> list[str]:
     ]
 
 
-ROLL = Experiment(
+ROLL = declare(
+    globals(),
     name="roll",
-    variables=VARIABLES,
-    outcomes=OUTCOMES,
-    init=init,
-    update=update,
-    done=done,
-    horizon=horizon,
-    finalize=finalize,
-    model_values=model_values,
     joints=(TORSO_Z, TORSO_ROLL),
     settings="roll",
     figures=(

@@ -29,7 +29,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from wr_jax.experiments import TORSO_Z, Experiment, Figure, common, text
+from wr_jax.experiments import TORSO_Z, Figure, common, declare, text
 
 SETTLED, SANK, FLEW, DIVERGED, UNSETTLED, SPLASHED = 0, 1, 2, 3, 4, 5
 OUTCOMES = {
@@ -274,15 +274,9 @@ def summary(ds) -> list[str]:
     return lines
 
 
-VERTICAL = Experiment(
+VERTICAL = declare(
+    globals(),
     name="vertical",
-    variables=VARIABLES,
-    outcomes=OUTCOMES,
-    init=init,
-    update=update,
-    done=done,
-    horizon=horizon,
-    finalize=finalize,
     joints=(TORSO_Z,),
     settings="vertical",
     figures=(
