@@ -7,7 +7,7 @@ after it, e.g. ``exact,sim.water_kernel=pallas``); each ``--file``
 reads a finished sweep (e.g. one a GPU wrote: ``benchmarks/gpu_engines.sh maps``).  The first is
 the reference: for every other and every shared float variable, the largest absolute difference
 and that difference over the reference's largest magnitude (the float32 tolerance of
-tests/test_mjwarp.py is stated in the same terms).
+tests/backends/test_mjwarp.py is stated in the same terms).
 """
 
 from __future__ import annotations

@@ -91,3 +91,10 @@ def test_the_layers_are_the_packages():
     # Below wr_jax/ there are packages only (and the two entry points of ``python -m``).
     flat = sorted(p.name for p in PKG.glob("*.py"))
     assert flat == ["__init__.py", "__main__.py", "sweep.py"], flat
+
+
+def test_the_tests_mirror_the_layers():
+    # tests/<layer>/ holds the tests of wr_jax/<layer>/; the repository-wide checks stay at the top.
+    layers = {p.name for p in PKG.iterdir() if (p / "__init__.py").exists()}
+    folders = {p.name for p in (ROOT / "tests").iterdir() if p.is_dir() and p.name != "__pycache__"}
+    assert folders - {"fixtures"} <= layers, sorted(folders - {"fixtures"} - layers)

@@ -35,7 +35,7 @@ def test_scale_benchmark_measures_a_child_sweep(tmp_path):
     assert "1 runs: 1 ok" in r["stdout"][0] and (tmp_path / "out" / "results.nc").exists()
 
 
-@pytest.mark.slow  # ~70 s of fresh processes; the cache itself is tests/test_compile_cache.py's (fast)
+@pytest.mark.slow  # ~70 s of fresh processes; the cache itself is tests/engine/test_compile_cache.py's (fast)
 def test_compile_benchmark_reads_the_cache_back(tmp_path):
     from benchmarks import compile as compile_bench
 

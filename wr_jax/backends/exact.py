@@ -22,7 +22,7 @@ D implicit (both ``sim.integrator`` values: the motor torques are set from outsi
 the only velocity derivative either integrator would take).
 
 Checked against C MuJoCo's mass matrix, bias and Jacobians projected the same way
-(tests/test_exact.py, float64, random states of every experiment); MJX's soft-loop engine
+(tests/backends/test_exact.py, float64, random states of every experiment); MJX's soft-loop engine
 converges to it as its time step and loop softness shrink (docs/exact.md).
 """
 

@@ -2,7 +2,7 @@
 
 A cross-check of the 3-D MJX model's *dynamics*, independent of MJX, the controller and the
 loop closures, but not of the water model: it calls the same ``foot_wrench``, which is checked
-on its own against hand integrals and quadrature (tests/test_water.py).  Each leg's pad
+on its own against hand integrals and quadrature (tests/physics/test_water.py).  Each leg's pad
 follows the closed-form four-bar (``kinematics``) with the crank turning at exactly 2 pi f;
 its velocity and the pad's angular velocity come from the derivative of the closed form
 (``jax.jvp``), and cycle means are quadratures over ``n_samples`` crank angles.  No controller,
@@ -168,7 +168,7 @@ def fixed_base(
     ``shared`` (default: when the points hold at most half as many distinct (height, footpad)
     pairs, as a grid over frequency does) computes each pair's series once for every frequency
     (``_fixed_shared``); otherwise every point computes its own (``_fixed``).  Both give the same
-    numbers up to float32 rounding (tests/test_report.py).
+    numbers up to float32 rounding (tests/paper/test_report.py).
     """
     frequency, height, footpad = np.broadcast_arrays(
         np.asarray(frequency, float), np.asarray(height, float), np.asarray(footpad)

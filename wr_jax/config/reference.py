@@ -3,7 +3,7 @@
 Writes ``docs/config.md`` (every key: type, default, allowed values, description) and
 ``docs/config.schema.json`` (JSON Schema, for editors' completion and checking of YAML
 configs).  ``--check`` exits 1 when either file differs from what the schema gives
-(``tests/test_reference.py`` runs it), so the reference cannot go stale.
+(``tests/config/test_reference.py`` runs it), so the reference cannot go stale.
 """
 
 from __future__ import annotations
@@ -76,7 +76,7 @@ def markdown() -> str:
         "# Config reference",
         "",
         "Generated from the schema by `python -m wr_jax reference` (do not edit: "
-        "`tests/test_reference.py` fails when this page is stale). Units are SI unless the "
+        "`tests/config/test_reference.py` fails when this page is stale). Units are SI unless the "
         "description says otherwise; every key can be set in YAML, by `--set KEY=VALUE`, and "
         "swept (`sweep: {KEY: [...]}`) unless marked not sweepable. "
         "[`config.schema.json`](config.schema.json) is the same schema for editors.",

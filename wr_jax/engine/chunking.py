@@ -19,7 +19,7 @@ from wr_jax.engine import rates
 
 DEFAULT_CHUNK = {"cpu": 256, "gpu": 32768, "tpu": 8192}
 # A simulation's working memory as a multiple of its mjx.Data: the compiled lift-map batch
-# needed 1.4x (XLA's memory_analysis on the 2-core CPU, tests/test_scale.py checks <= this).
+# needed 1.4x (XLA's memory_analysis on the 2-core CPU, tests/engine/test_scale.py checks <= this).
 DATA_FACTOR = 4.0
 
 

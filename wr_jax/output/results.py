@@ -245,7 +245,7 @@ def write_streamed(cfg: Config, design: Design, info: RunInfo, store, path: Path
     The file is first written whole as ``to_dataset`` writes it, every per-point value zero (a
     broadcast array: one variable's worth of memory at a time, in the netCDF writer); then each
     chunk file's values go to their points by HDF5 point selection.  The result is the file the
-    in-memory path writes, bit for bit (``tests/test_scale.py``).
+    in-memory path writes, bit for bit (``tests/engine/test_scale.py``).
     """
     import h5py
 

@@ -332,7 +332,7 @@ def hull_wrench(
 
     The hull is not a cavity-making pad: water closes round it, so its hydrostatic term is
     Archimedes' on every wet cell.  Midpoint cells converge in ``cells`` for a tilted hull
-    (tests/test_hull.py).  ``xp``: ``jnp`` (traced) or ``np``.
+    (tests/physics/test_hull.py).  ``xp``: ``jnp`` (traced) or ``np``.
     """
     centre, rot, lin_vel, ang_vel = (xp.asarray(x) for x in (centre, rot, lin_vel, ang_vel))
     dtype = xp.result_type(centre, rot, float)

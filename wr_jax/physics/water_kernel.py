@@ -5,7 +5,7 @@ component by component, so that the kernel holds only elementwise arithmetic on 
 of lanes — no (3,)-vectors, no gathers, no reduction across lanes — and reads and writes each
 lane's numbers once (``FEATURES`` in, ``OUTPUTS`` out) instead of XLA's fusions passing the
 pieces of the integral between them.  Written for GPUs (lanes = threads); on a CPU it runs in
-Pallas' interpret mode, which is how tests/test_water_kernel.py checks it against
+Pallas' interpret mode, which is how tests/physics/test_water_kernel.py checks it against
 ``foot_wrench`` (1e-5) without a GPU.  Whether it is faster than XLA's own fusion of
 ``foot_wrench`` is a GPU measurement (``benchmarks/water_kernel.py``).
 """

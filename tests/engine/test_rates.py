@@ -14,7 +14,7 @@ from wr_jax import config
 from wr_jax.config import grid
 from wr_jax.engine import rates, runner
 
-LIFT = Path(__file__).parents[1] / "configs" / "lift.yaml"
+LIFT = Path(__file__).parents[2] / "configs" / "lift.yaml"
 
 
 def test_record_and_lookup_by_chunk_size(tmp_path, monkeypatch):

@@ -10,7 +10,7 @@ from wr_jax import config
 from wr_jax.config import grid
 from wr_jax.physics.model import compile_model
 
-CONFIGS = sorted((Path(__file__).parents[1] / "configs").glob("*.yaml"))
+CONFIGS = sorted((Path(__file__).parents[2] / "configs").glob("*.yaml"))
 
 
 @pytest.mark.parametrize("path", CONFIGS, ids=[p.name for p in CONFIGS])

@@ -122,7 +122,7 @@ def test_lowering_the_legs_is_lowering_the_body(swept):
 
 
 def test_every_design_parameter_is_documented():
-    text = (Path(__file__).parents[1] / "docs" / "design.md").read_text()
+    text = (Path(__file__).parents[2] / "docs" / "design.md").read_text()
     for key, (short, _) in config.DESIGN_PARAMETERS.items():
         assert f"`{short}`" in text and (key == "pullout_ratio" or f"`{key}`" in text), key
 

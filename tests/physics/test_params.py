@@ -14,7 +14,7 @@ from wr_jax.engine import batch, runner
 from wr_jax.physics import params
 
 # Same runs in a different batch: same float32 operations, but XLA may fuse and vectorise a
-# batch differently, so agreement is to rounding (tests/test_engine.py BATCH_RTOL).
+# batch differently, so agreement is to rounding (tests/engine/test_engine.py BATCH_RTOL).
 BATCH_RTOL = 2e-4
 
 

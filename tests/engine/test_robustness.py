@@ -20,7 +20,7 @@ from wr_jax.engine import runner
 from wr_jax.experiments.common import LOOP_GAP, NONFINITE, OK, TRACKING
 from wr_jax.physics.water import foot_wrench
 
-CORPUS = sorted((Path(__file__).parent / "bad_configs").glob("*.yaml"))
+CORPUS = sorted((Path(__file__).resolve().parents[1] / "config" / "bad_configs").glob("*.yaml"))
 
 
 def test_corpus_is_large_enough():
@@ -64,7 +64,7 @@ def test_cli_limits_dry_run_and_unwritable_output(tmp_path):
         timeout=120,
     )
     assert proc.returncode == 2 and "pass --yes" in proc.stderr and not (tmp_path / "o").exists()
-    lift = Path(__file__).parents[1] / "configs" / "lift.yaml"
+    lift = Path(__file__).parents[2] / "configs" / "lift.yaml"
     proc = subprocess.run(
         [
             sys.executable,

@@ -106,7 +106,7 @@ def test_sampled_design_maps_ranges_and_lists():
 
 def test_a_grid_config_turns_into_a_sample_by_override():
     cfg = config.load(
-        Path(__file__).parents[1] / "configs" / "lift.yaml"
+        Path(__file__).parents[2] / "configs" / "lift.yaml"
     )  # num is unused once sampled
     sampled = config.with_overrides(cfg, {"sampling.method": "random", "sampling.samples": 5})
     d = grid.design(sampled.model_copy(update={"sweep": cfg.sweep}))

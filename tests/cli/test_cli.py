@@ -11,7 +11,7 @@ import pytest
 import xarray as xr
 import yaml
 
-BAD = Path(__file__).parent / "bad_configs" / "56_integrator_rk4.yaml"
+BAD = Path(__file__).resolve().parents[1] / "config" / "bad_configs" / "56_integrator_rk4.yaml"
 
 
 def _write(tmp_path, data):
@@ -116,7 +116,7 @@ def _cli(*args, timeout=120):
 
 
 def test_sweep_axes_from_the_command_line():
-    lift = Path(__file__).parents[1] / "configs" / "lift.yaml"
+    lift = Path(__file__).parents[2] / "configs" / "lift.yaml"
     proc = _cli(
         lift,
         "--sweep",
@@ -155,7 +155,7 @@ def test_a_finished_dataset_is_not_overwritten_without_force(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
     (out / "results.nc").write_text("a finished run")
-    lift = Path(__file__).parents[1] / "configs" / "lift.yaml"
+    lift = Path(__file__).parents[2] / "configs" / "lift.yaml"
     proc = _cli(lift, "--out", out)
     assert proc.returncode == 2 and "holds a finished run (results.nc); pass --force" in proc.stderr
     assert (out / "results.nc").read_text() == "a finished run"
@@ -216,7 +216,7 @@ def test_one_command_line_plots_exports_and_informs(tmp_path):
 
 
 def test_summary_labels_unset_axis_values():
-    from wr_jax.cli.sweep import _label
+    from wr_jax.experiments.text import label as _label
 
     assert [_label(v) for v in (None, float("nan"), 0.02, 7, "rigid")] == [
         "null",
@@ -308,7 +308,7 @@ def test_dense_sweeps_summarise_in_ranges_and_draw_a_map(tmp_path):
 
 
 def test_malformed_command_line_yaml_is_one_line(tmp_path):
-    lift = Path(__file__).parents[1] / "configs" / "lift.yaml"
+    lift = Path(__file__).parents[2] / "configs" / "lift.yaml"
     for args in (["--set", "sweep.height=[0.05,"], ["--sweep", "height={start: 0.03"]):
         proc = _cli(lift, *args, "--dry-run")
         assert (

@@ -19,7 +19,7 @@ from wr_jax.cli.sweep import highlights
 from wr_jax.output import explore, plots
 from wr_jax.studies.search import grid_search
 
-PACKAGE = Path(__file__).resolve().parents[1] / "wr_jax"
+PACKAGE = Path(__file__).resolve().parents[2] / "wr_jax"
 SWEEP = {"frequency": [9.0, 11.0], "height": [0.04, 0.06]}
 
 
