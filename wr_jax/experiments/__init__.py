@@ -20,7 +20,7 @@ the config section of its free-body settings (``settings``), its figures (by the
 ``output.plots`` function that draws each), the explorer's default views, its films'
 slow-motion factor, the statistics it differentiates (and how from a run's results) and its
 end-of-run summary.  Adding an experiment is its module and one line in ``BUILTIN``
-(``register`` does the same at run time: tests/test_experiments.py adds one that way).  The
+(``register`` does the same at run time: tests/experiments/test_experiments.py adds one that way).  The
 config checks of an experiment stay in the schema (config/schema.py): a check declared here
 would import JAX to validate a YAML file.
 """
@@ -72,6 +72,20 @@ class Experiment:
     )  # statistic -> units, desc
     derivative_values: Callable | None = None  # a run's results -> those statistics (traced)
     summary: Callable[[Any], list[str]] | None = None  # Dataset -> the end-of-run summary lines
+
+
+def declare(module: dict[str, Any], **what: Any) -> Experiment:
+    """An experiment whose statistics protocol is its module's names (``VARIABLES``, ``OUTCOMES``,
+    ``init``, ``update``, ``done``, ``horizon``, ``finalize``, optionally ``model_values``):
+    ``FIXED = declare(globals(), name="fixed", figures=...)``."""
+    protocol = {k: module[k] for k in ("init", "update", "done", "horizon", "finalize")}
+    return Experiment(
+        variables=module["VARIABLES"],
+        outcomes=module["OUTCOMES"],
+        model_values=module.get("model_values"),
+        **protocol,
+        **what,
+    )
 
 
 # The shipped experiments: name -> (module of this package, its Experiment).  Their modules are

@@ -11,7 +11,7 @@ import pytest
 import xarray as xr
 import yaml
 
-BAD = Path(__file__).parent / "bad_configs" / "56_integrator_rk4.yaml"
+BAD = Path(__file__).resolve().parents[1] / "config" / "bad_configs" / "56_integrator_rk4.yaml"
 
 
 def _write(tmp_path, data):
@@ -116,7 +116,7 @@ def _cli(*args, timeout=120):
 
 
 def test_sweep_axes_from_the_command_line():
-    lift = Path(__file__).parents[1] / "configs" / "lift.yaml"
+    lift = Path(__file__).parents[2] / "configs" / "lift.yaml"
     proc = _cli(
         lift,
         "--sweep",
@@ -155,7 +155,7 @@ def test_a_finished_dataset_is_not_overwritten_without_force(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
     (out / "results.nc").write_text("a finished run")
-    lift = Path(__file__).parents[1] / "configs" / "lift.yaml"
+    lift = Path(__file__).parents[2] / "configs" / "lift.yaml"
     proc = _cli(lift, "--out", out)
     assert proc.returncode == 2 and "holds a finished run (results.nc); pass --force" in proc.stderr
     assert (out / "results.nc").read_text() == "a finished run"
@@ -216,7 +216,7 @@ def test_one_command_line_plots_exports_and_informs(tmp_path):
 
 
 def test_summary_labels_unset_axis_values():
-    from wr_jax.cli.sweep import _label
+    from wr_jax.experiments.text import label as _label
 
     assert [_label(v) for v in (None, float("nan"), 0.02, 7, "rigid")] == [
         "null",
@@ -308,7 +308,7 @@ def test_dense_sweeps_summarise_in_ranges_and_draw_a_map(tmp_path):
 
 
 def test_malformed_command_line_yaml_is_one_line(tmp_path):
-    lift = Path(__file__).parents[1] / "configs" / "lift.yaml"
+    lift = Path(__file__).parents[2] / "configs" / "lift.yaml"
     for args in (["--set", "sweep.height=[0.05,"], ["--sweep", "height={start: 0.03"]):
         proc = _cli(lift, *args, "--dry-run")
         assert (
@@ -365,3 +365,35 @@ def test_a_swept_mass_gives_each_point_its_own_weight(tmp_path):
     lines = highlights(ds)
     assert "each point's own, 0.4905-0.6867 N over the swept robot.mass" in lines[-1]
     assert "(the lines above: at robot.mass = 0.05, 0.4905 N)" in lines[-1]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["sweep", "lift", "--set", "sweep.height=[0.05,"],
+        ["sweep", "lift", "--sweep", "height=[0.05,"],
+        ["sweep", "lift", "--set", "run.frequency"],
+        ["sweep", "no/such/config.yaml"],
+        ["sweep", "BROKEN_YAML"],
+        ["render", "lift", "--at", "frequency=[9"],
+        ["render", "lift", "--size", "big"],
+        ["optimize", "--set", "optimize.starts=["],
+        ["uncertainty", "--set", "no.such.key=1"],
+        ["pitch-model", "--frequency", "seven"],
+        ["sensitivity", "--steps", "abc"],
+        ["explore", "no/such/results.nc"],
+        ["plot", "no/such/results.nc"],
+        ["export", "no/such/results.nc"],
+        ["convergence", "no/such/results.nc", "frequency"],
+    ],
+)
+def test_every_bad_command_line_value_is_one_line_and_exit_2(argv, tmp_path, capsys):
+    from wr_jax.cli import main
+
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("sweep: {frequency: [7, 9\n")
+    argv = [str(broken) if a == "BROKEN_YAML" else a for a in argv]
+    assert main([*argv, *(["--out", str(tmp_path / "o")] if argv[0] == "sweep" else [])]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"wr-jax {argv[0]}: error: ") and err.count("\n") == 1, err
+    assert "Traceback" not in err and not (tmp_path / "o").exists()
