@@ -98,3 +98,12 @@ def test_the_tests_mirror_the_layers():
     layers = {p.name for p in PKG.iterdir() if (p / "__init__.py").exists()}
     folders = {p.name for p in (ROOT / "tests").iterdir() if p.is_dir() and p.name != "__pycache__"}
     assert folders - {"fixtures"} <= layers, sorted(folders - {"fixtures"} - layers)
+
+
+def test_no_library_module_parses_arguments():
+    # The command line is wr_jax/cli alone: no other module builds a parser or has a main().
+    for name, path in MODULES.items():
+        if _layer(name) in ("cli", "sweep", "__main__"):
+            continue
+        text = path.read_text()
+        assert "argparse" not in text and "def main(" not in text, name

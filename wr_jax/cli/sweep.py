@@ -76,6 +76,24 @@ def _check_writable(out: Path) -> None:
 HELP = "run a sweep of a config: results.nc, figures, explorer.html"
 
 
+def _distributed_arguments(ap: argparse.ArgumentParser) -> None:
+    g = ap.add_argument_group("many hosts (jax.distributed)")
+    g.add_argument(
+        "--coordinator",
+        metavar="HOST:PORT",
+        help="process 0's address (or JAX_COORDINATOR_ADDRESS)",
+    )
+    g.add_argument(
+        "--num-processes", type=int, metavar="P", help="processes in the run (or JAX_NUM_PROCESSES)"
+    )
+    g.add_argument(
+        "--process-id", type=int, metavar="I", help="this process, 0..P-1 (or JAX_PROCESS_ID)"
+    )
+    g.add_argument(
+        "--cluster", action="store_true", help="let JAX detect the rest from SLURM, Open MPI, ..."
+    )
+
+
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("config", help="YAML config (see configs/)")
     ap.add_argument("--out", help="output directory (default sweeps/<config name>/)")
@@ -117,12 +135,13 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
         help="continue an unfinished run in --out: keep its finished chunks, simulate the rest (a "
         "finished run of the same config: print its summary)",
     )
-    distributed.add_arguments(ap)
+    _distributed_arguments(ap)
 
 
 def _checked(args):
     """(config, design, output folder, distributed settings) of the arguments; ConfigError if they cannot run."""
-    dist = distributed.settings(args)  # checked before any file is read or JAX starts
+    # checked before any file is read or JAX starts
+    dist = distributed.settings(args.coordinator, args.num_processes, args.process_id, args.cluster)
     cfg = config_mod.load_with(args.config, args.set, args.sweep)
     n = grid.planned_points(cfg)
     if n > MAX_POINTS and not (args.yes or args.print_config):  # before a design is drawn

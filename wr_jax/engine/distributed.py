@@ -17,28 +17,9 @@ With none of them the run is a single process and nothing is initialised.
 
 from __future__ import annotations
 
-import argparse
 import os
 
 from wr_jax.config import ConfigError
-
-
-def add_arguments(ap: argparse.ArgumentParser) -> None:
-    g = ap.add_argument_group("many hosts (jax.distributed)")
-    g.add_argument(
-        "--coordinator",
-        metavar="HOST:PORT",
-        help="process 0's address (or JAX_COORDINATOR_ADDRESS)",
-    )
-    g.add_argument(
-        "--num-processes", type=int, metavar="P", help="processes in the run (or JAX_NUM_PROCESSES)"
-    )
-    g.add_argument(
-        "--process-id", type=int, metavar="I", help="this process, 0..P-1 (or JAX_PROCESS_ID)"
-    )
-    g.add_argument(
-        "--cluster", action="store_true", help="let JAX detect the rest from SLURM, Open MPI, ..."
-    )
 
 
 def _env_int(name: str) -> int | None:
@@ -51,13 +32,19 @@ def _env_int(name: str) -> int | None:
         raise ConfigError(f"environment {name}={raw!r}: expected a whole number") from None
 
 
-def settings(args: argparse.Namespace) -> dict | None:
-    """Keyword arguments for ``jax.distributed.initialize``, or None for a single process."""
-    coordinator = args.coordinator or os.environ.get("JAX_COORDINATOR_ADDRESS")
-    num = args.num_processes if args.num_processes is not None else _env_int("JAX_NUM_PROCESSES")
-    pid = args.process_id if args.process_id is not None else _env_int("JAX_PROCESS_ID")
+def settings(
+    coordinator: str | None = None,
+    num_processes: int | None = None,
+    process_id: int | None = None,
+    cluster: bool = False,
+) -> dict | None:
+    """Keyword arguments for ``jax.distributed.initialize``, or None for a single process: the
+    flags' values where given, else the environment's (messages name the flags)."""
+    coordinator = coordinator or os.environ.get("JAX_COORDINATOR_ADDRESS")
+    num = num_processes if num_processes is not None else _env_int("JAX_NUM_PROCESSES")
+    pid = process_id if process_id is not None else _env_int("JAX_PROCESS_ID")
     given = {"--coordinator": coordinator, "--num-processes": num, "--process-id": pid}
-    if not args.cluster:
+    if not cluster:
         if all(v is None for v in given.values()) or num == 1:
             return None
         missing = [k for k, v in given.items() if v is None]
