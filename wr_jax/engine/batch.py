@@ -23,9 +23,8 @@ _COMPILED: dict = {}  # (key, optimize) -> Future of a ChunkProgram (threads may
 _LOCK = threading.Lock()
 
 # XLA options for the batch program on a CPU: XLA's newer fusion emitters compile this program
-# in about twice the time of the classic ones for the same run time (`python -m benchmarks.ab
-# --baseline dbfcd8c`: compile 31.4 s vs 15.1 s, 39 600 vs 38 284 env-steps/s; float64 results
-# equal to 4.9e-15, float32 lift maps to 3.3e-5 relative; benchmarks/README.md).
+# in about twice the time of the classic ones for the same run time and results equal to
+# rounding (`python -m benchmarks.ab`; the measurement is in benchmarks/README.md).
 CPU_COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
 # ``optimize="compile"``: XLA's backend optimisation level 0.  On this CPU the quick report's batch
 # programs then compiled in 64% of the time and simulated 2.4x slower (benchmarks/README.md, "time
@@ -306,9 +305,9 @@ def _per_device(flat, ins, outs):
     placements ``ins``/``outs``), the count of points still going summed over the devices.
 
     Each device's loop ends when its own points are done, with no exchange between devices
-    inside it: under XLA's automatic partitioning of the vmapped loop (``jit`` with shardings,
-    before 2026-12-16) every step's ``any(going)`` was an all-reduce over the devices, and a
-    device whose points were done still stepped them until the other's were.
+    inside it: under XLA's automatic partitioning of the vmapped loop (``jit`` with shardings)
+    every step's ``any(going)`` would be an all-reduce over the devices, and a device whose
+    points were done would still step them until the other's were.
     """
 
     def local(*xs):
