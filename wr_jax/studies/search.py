@@ -60,33 +60,53 @@ def grid_search(
     ``progress``: progress lines on stderr (compiling, each chunk); by default shown on a
     terminal or in a notebook.  ``quiet=True`` silences them whatever ``progress`` says.
     """
-    if quiet is None:  # progress=None: shown on a terminal or in a notebook, not in scripts' logs
-        quiet = not (progress if progress is not None else _interactive())
+    quiet = _quiet(quiet, progress)
     cfg = config_mod.load(config_or_path)
-    compile_cache.configure(
-        cfg.sim.compile_cache
-    )  # before any compile, the reduced model's included
-    design = grid.design(cfg)  # refused first if its points would not fit the host's memory
-    if cfg.backend == "warp" and cfg.model == "full":
-        mjwarp.require()  # before anything is written
+    design = _prepare(cfg)
     if out is None:
         return _simulate(cfg, design, None, quiet, resume, stream=False)
-    with store.folder_lock(out) as out:
+    with store.folder_lock(out) as out:  # this run's alone while it writes
         if resume and (out / "results.nc").exists():
-            ds = finished(cfg, out)
-            shutil.rmtree(
-                out / "chunks", ignore_errors=True
-            )  # left by a run stopped while it cleaned up
-            return ds
+            return _finished_again(cfg, out)
         stream = streams(cfg, design, out)
         ds = _simulate(cfg, design, out, quiet, resume, stream)
-        if jax.process_index() == 0:
-            _write(cfg, ds, out, explorer, stream)
-        if cfg.model == "full":
-            store.ChunkStore(
-                out, cfg
-            ).finish()  # only once every file is written: a failure leaves them
+        _keep(cfg, ds, out, explorer, stream)
     return ds
+
+
+def _quiet(quiet: bool | None, progress: bool | None) -> bool:
+    """``quiet`` as given; else progress lines on a terminal or in a notebook, not in scripts' logs."""
+    if quiet is not None:
+        return quiet
+    return not (progress if progress is not None else _interactive())
+
+
+def _prepare(cfg: config_mod.Config) -> grid.Design:
+    """The compile cache set up (before any compile, the reduced model's included), the design
+    (refused first if its points would not fit the host's memory) and the backend's package
+    checked (before anything is written)."""
+    compile_cache.configure(cfg.sim.compile_cache)
+    design = grid.design(cfg)
+    if cfg.backend == "warp" and cfg.model == "full":
+        mjwarp.require()
+    return design
+
+
+def _finished_again(cfg: config_mod.Config, out: Path) -> xr.Dataset:
+    """A finished run's Dataset (of the same config), its chunks gone (a run stopped while it
+    cleaned up may have left them)."""
+    ds = finished(cfg, out)
+    shutil.rmtree(out / "chunks", ignore_errors=True)
+    return ds
+
+
+def _keep(cfg: config_mod.Config, ds: xr.Dataset, out: Path, explorer: bool, stream: bool) -> None:
+    """Process 0 writes the files; then the chunks go, only once every file is written (a failure
+    leaves them, and the run resumes)."""
+    if jax.process_index() == 0:
+        _write(cfg, ds, out, explorer, stream)
+    if cfg.model == "full":
+        store.ChunkStore(out, cfg).finish()
 
 
 def _simulate(
