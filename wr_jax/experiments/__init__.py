@@ -71,6 +71,7 @@ class Experiment:
         default_factory=dict
     )  # statistic -> units, desc
     derivative_values: Callable | None = None  # a run's results -> those statistics (traced)
+    derivative_run: Callable = lambda params: params  # RunParams -> those of a derivative's run
     summary: Callable[[Any], list[str]] | None = None  # Dataset -> the end-of-run summary lines
 
 

@@ -24,6 +24,7 @@ Outcome classes (checked every step, first match wins):
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import NamedTuple
 
 import jax
@@ -257,6 +258,15 @@ def derivative_values(out: dict) -> dict:
     return {"steady_height": jnp.where(out["outcome"] == SANK, jnp.nan, out["end_height"])}
 
 
+NEVER_SETTLES = 2**30  # settle_cycles of the free body's derivative runs
+
+
+def derivative_run(params):
+    """A derivative's run is never "settled": every run goes to vertical.max_time (a stop at a
+    detected cycle is a jump in time that a derivative cannot follow)."""
+    return replace(params, settle_cycles=jnp.full_like(params.settle_cycles, NEVER_SETTLES))
+
+
 def summary(ds) -> list[str]:
     """Per footpad: the steady height at each frequency, from rest and the highest start."""
     if "frequency" not in ds.dims:
@@ -296,5 +306,6 @@ VERTICAL = declare(
         )
     },
     derivative_values=derivative_values,
+    derivative_run=derivative_run,
     summary=summary,
 )

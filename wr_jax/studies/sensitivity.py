@@ -43,7 +43,6 @@ from wr_jax.output.derivatives import name_of, value_of
 from wr_jax.physics.model import compile_model
 from wr_jax.physics.params import RunParams, run_params
 
-NEVER_SETTLES = 2**30  # settle_cycles of the free body's derivative runs
 BUILDER_STEP = (
     1e-3  # relative step of the builder's central differences (the arrays are smooth in it)
 )
@@ -99,8 +98,7 @@ def _programs(static, spec):
     if key not in _PROGRAMS:
 
         def value(floats, rest, p):
-            if static.experiment == "vertical":  # never "settled": every run goes to max_time
-                p = replace(p, settle_cycles=jnp.full_like(p.settle_cycles, NEVER_SETTLES))
+            p = experiments.get(static.experiment).derivative_run(p)
             return statistics(simulate(_merge(floats, rest, spec), p, static), static.experiment)
 
         def with_tangents(
