@@ -276,7 +276,7 @@ def _build(static: Static, varying, args, key, optimize: str) -> ChunkProgram:
         ins, outs = shard[0](len(carry_leaves)), shard[1]
         return jax.jit(_per_device(flat, ins, outs), in_shardings=ins, out_shardings=outs), spec
 
-    if static.backend == "warp":
+    if not compile_cache.exportable(static):
         program, spec = jitted()
         out = ChunkProgram(
             compile_lowered(program.lower(*spec), optimize),

@@ -94,6 +94,14 @@ def _canonical(x) -> str:
     return repr(x)
 
 
+def exportable(static) -> bool:
+    """Whether a program of ``static`` can go through ``jax.export`` (and so into the cache).
+    Not MuJoCo Warp's (its FFI targets exist only in the process that registered them), nor the
+    Pallas water kernel's: on a GPU it is a Triton custom call, which export's safety check
+    refuses.  Those programs are jitted in each process instead."""
+    return static.backend != "warp" and static.water_kernel != "pallas"
+
+
 def program_key(*parts) -> str | None:
     """A file name for a program shaped by ``parts`` on this machine and code (None: no stable
     name, so the program is traced each time)."""

@@ -91,7 +91,7 @@ def _compile_track(static, leaves, tree, key, optimize: str):
     """The trajectory program through ``jax.export``, as the batch program (``batch._build``): a
     process that finds it in the cache's ``programs/`` reads it back instead of tracing it, and
     the exported module is compiled either way (the same results with and without the cache).
-    The Warp backend's is jitted, not exported (as its batch program)."""
+    A program that cannot be exported (``compile_cache.exportable``) is jitted, as its batch program."""
     n_frames, every = key[3], key[4]
 
     def flat(*xs):
@@ -99,7 +99,7 @@ def _compile_track(static, leaves, tree, key, optimize: str):
             track(*jax.tree_util.tree_unflatten(tree, xs), static, n_frames, every)
         )
 
-    if static.backend == "warp":
+    if not compile_cache.exportable(static):
         program = compile_lowered(jax.jit(flat).lower(*leaves), optimize)
     else:
         name = compile_cache.program_key("track", static.layout._key(), static[1:], key[1:])
