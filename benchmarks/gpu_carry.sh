@@ -7,10 +7,11 @@
 #               MuJoCo, MJX and the few pure-Python packages the device lacks, at the versions this
 #               machine's .venv runs (so both sides run the same engine): the two largest in .wA.
 # Then the device calls, each at once after the last (a warm machine keeps ignored paths ~30 s):
-#   1. carry [".wA"]            command: ls .wA
-#   2. carry [".wB"]            command: bash benchmarks/gpu_engines.sh speed
-#   3. no carry                 command: bash benchmarks/gpu_engines.sh maps
-# If .wA is missing in call 2, the machine was given back in between: start again.
+#   1. carry [".wA"]   command: mkdir -p /tmp/wA && cp .wA/* /tmp/wA/
+#   2. carry [".wB"]   command: mkdir -p .wA && cp /tmp/wA/* .wA/ && bash benchmarks/gpu_engines.sh speed
+#   3. no carry        command: bash benchmarks/gpu_engines.sh maps   (installed in /tmp/site by call 2)
+# A carried folder does not survive the next call's carry (hence the copy in /tmp).  If /tmp/wA is
+# missing in call 2, the machine was given back in between: start again.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 py=.venv/bin/python

@@ -14,7 +14,7 @@ set -uo pipefail
 part=${1:-speed}
 BATCHES=${BATCHES:-16384 65536 131072}
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
-if [ ! -f .wA/warp.partaa ] || ! ls .wB/warp.part* >/dev/null 2>&1; then
+if [ ! -d /tmp/site/warp ] && { [ ! -f .wA/warp.partaa ] || ! ls .wB/warp.part* >/dev/null 2>&1; }; then
   echo "warp-lang's pieces are not all here (.wA: $(ls .wA 2>/dev/null | wc -l), .wB: $(ls .wB 2>/dev/null | wc -l)):"\
        "carry them again (benchmarks/gpu_carry.sh)"; exit 3
 fi
