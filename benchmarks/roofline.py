@@ -1,6 +1,7 @@
 """Where one chunk's time goes: XLA's cost analysis, a roofline fraction and the top kernels.
 
-``python -m benchmarks.roofline [--batch N] [--steps N] [--out FILE] [--trace-dir DIR] [--set KEY=VALUE]``
+``python -m benchmarks.roofline [--batch N] [--steps N] [--out FILE] [--trace-dir DIR] [--set
+KEY=VALUE]``
 
 For the suite's workload (10 Hz fixed base, both pads, 16 strips) at one batch size:
 
@@ -29,7 +30,7 @@ import jax
 
 from wr_jax import config
 from wr_jax.config import grid
-from wr_jax.engine import batch as wr_batch
+from wr_jax.engine import programs as wr_programs
 from wr_jax.engine import runner
 
 from .files import write_result
@@ -58,10 +59,11 @@ def cost(program) -> dict:
 
 
 def _program_of(cfg, ax):
-    """Run the workload once; the compiled program it used, its RunInfo and the arguments' shapes."""
-    wr_batch.clear_cache()
+    """Run the workload once; the compiled program it used, its RunInfo and the arguments'
+    shapes."""
+    wr_programs.clear()
     _, info = runner.run(cfg, ax, quiet=True)
-    (program,) = wr_batch.programs().values()
+    (program,) = wr_programs.table().values()
     return program, info
 
 
@@ -131,7 +133,8 @@ def measure(
             out["traced_run_s"] = time.perf_counter() - t
         out["top_kernels"] = top_kernels(trace_dir)
     log(
-        f"{dev.device_kind} batch {batch}: {rate:,.0f} env-steps/s; per env-step {out['flops_per_env_step']:,.0f} "
+        f"{dev.device_kind} batch {batch}: {rate:,.0f} env-steps/s; per env-step "
+        f"{out['flops_per_env_step']:,.0f} "
         f"flops, {out['bytes_per_env_step']:,.0f} B"
         + (
             f"; {out['bandwidth_fraction']:.1%} of {peak['bytes_per_s'] / 1e12:.2f} TB/s, "

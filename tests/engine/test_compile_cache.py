@@ -9,7 +9,7 @@ import numpy as np
 from conftest import fast_config
 
 from wr_jax.config import grid
-from wr_jax.engine import batch, compile_cache, runner
+from wr_jax.engine import batch, compile_cache, programs, runner
 
 
 def test_where_the_cache_lives(monkeypatch, tmp_path):
@@ -28,7 +28,8 @@ def test_where_the_cache_lives(monkeypatch, tmp_path):
 
 
 def test_off_as_yaml_reads_it(tmp_path):
-    # A bare `off` is YAML's false: in a file and on the command line it still switches the cache off.
+    # A bare `off` is YAML's false: in a file and on the command line it still switches the cache
+    # off.
     from wr_jax import config
 
     assert config.set_values(["sim.compile_cache=off"]) == {"sim.compile_cache": False}
@@ -51,22 +52,22 @@ def test_a_cached_program_gives_bit_identical_results(tmp_path, monkeypatch):
     off = fast_config(sim={"compile_cache": "off"}, **base)
     on = fast_config(sim={"compile_cache": str(where)}, **base)
     try:
-        batch.clear_cache()
+        programs.clear()
         plain, _ = runner.run(off, grid.axes(off), quiet=True)
-        batch.clear_cache()
+        programs.clear()
         cold, _ = runner.run(on, grid.axes(on), quiet=True)
         entries = list(where.glob("*-cache"))
         assert entries, "the compiled batch program was not written to the cache"
-        programs = list((where / "programs").glob("*.jaxexport"))
-        assert len(programs) == 1, "the exported batch program was not written"
-        batch.clear_cache()  # a new process in all but name: the program comes from the files
+        exported = list((where / "programs").glob("*.jaxexport"))
+        assert len(exported) == 1, "the exported batch program was not written"
+        programs.clear()  # a new process in all but name: the program comes from the files
         with (
             monkeypatch.context() as mp
         ):  # read back, not traced: tracing starts with the start program
             mp.setattr(batch, "_start", _must_not_trace)
             warm, _ = runner.run(on, grid.axes(on), quiet=True)
         assert sorted(where.glob("*-cache")) == sorted(entries)  # read back, nothing compiled anew
-        assert list((where / "programs").glob("*.jaxexport")) == programs
+        assert list((where / "programs").glob("*.jaxexport")) == exported
         for k in plain:
             np.testing.assert_array_equal(cold[k], plain[k], err_msg=k)
             np.testing.assert_array_equal(warm[k], plain[k], err_msg=k)
@@ -80,11 +81,11 @@ def test_an_unreadable_program_file_is_traced_anew(tmp_path, capfd):
         sim={"compile_cache": str(where)}, sweep={"frequency": [9.0], "height": [0.05]}
     )
     try:
-        batch.clear_cache()
+        programs.clear()
         first, _ = runner.run(cfg, grid.axes(cfg), quiet=True)
         (program,) = (where / "programs").glob("*.jaxexport")
         program.write_bytes(program.read_bytes()[:1000])  # a truncated file (a full disk, a kill)
-        batch.clear_cache()
+        programs.clear()
         again, _ = runner.run(cfg, grid.axes(cfg), quiet=True)
         assert "ignoring unreadable cached program" in capfd.readouterr().err
         np.testing.assert_array_equal(again["lift"], first["lift"])
@@ -124,14 +125,46 @@ def test_a_trajectory_program_is_exported_and_read_back(tmp_path, monkeypatch):
     cfg = fast_config(sim={"compile_cache": str(where)})
     try:
         compile_cache.configure(cfg.sim.compile_cache)
-        monkeypatch.setattr(traces, "_TRACK", {})
+        programs.clear()
         cold = traces.record(cfg, 40)
         assert len(list((where / "programs").glob("*.jaxexport"))) == 1
-        monkeypatch.setattr(traces, "_TRACK", {})  # a new process in all but name
+        programs.clear()  # a new process in all but name
         monkeypatch.setattr(traces, "track", lambda *a: _must_not_trace())
         warm = traces.record(cfg, 40)
         np.testing.assert_array_equal(warm.qpos, cold.qpos)
         np.testing.assert_array_equal(warm.out.pad_force, cold.out.pad_force)
         assert np.isfinite(cold.qpos).all() and cold.qpos.shape == (40, cold.model.nq)
+    finally:
+        compile_cache.configure("auto")
+
+
+def test_a_warm_derivative_run_neither_traces_nor_compiles(tmp_path, monkeypatch):
+    # The derivatives' programs go through the program layer as the sweep's do: exported to the
+    # cache's programs/, so a process that finds them reads them back (no trace of the rollout)
+    # and XLA's compile is a read of JAX's cache (no new entry); the values are bit-identical.
+    from wr_jax.studies import sensitivity
+
+    where = tmp_path / "cache"
+    cfg = fast_config(
+        sim={"compile_cache": str(where)}, sweep={"frequency": [9.0, 11.0], "height": [0.05]}
+    )
+    design = grid.design(cfg)
+    try:
+        compile_cache.configure(cfg.sim.compile_cache)
+        programs.clear()
+        cold = sensitivity.derivatives(cfg, design, ["frequency"])
+        exported = sorted((where / "programs").glob("*.jaxexport"))
+        entries = sorted(where.glob("*-cache"))
+        assert len(exported) == 1 and entries
+        programs.clear()  # a new process in all but name
+        monkeypatch.setattr(sensitivity, "simulate", _must_not_trace)
+        warm = sensitivity.derivatives(cfg, design, ["frequency"])
+        assert sorted((where / "programs").glob("*.jaxexport")) == exported
+        assert sorted(where.glob("*-cache")) == entries  # nothing compiled anew
+        assert not any(p.traced for p in programs.table().values())
+        for c, w in zip(cold, warm, strict=True):
+            for k in c:
+                assert np.isfinite(c[k]).all(), k
+                np.testing.assert_array_equal(w[k], c[k], err_msg=k)
     finally:
         compile_cache.configure("auto")

@@ -1,4 +1,5 @@
-"""One JAX device per CPU core (``WR_JAX_CPU_DEVICES``), and XLA's compile-time setting (``sim.optimize_for``)."""
+"""One JAX device per CPU core (``WR_JAX_CPU_DEVICES``), and XLA's compile-time setting
+(``sim.optimize_for``)."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from conftest import fast_config
 
 from wr_jax import config
 from wr_jax.config import grid
-from wr_jax.engine import batch, devices, runner
+from wr_jax.engine import devices, programs, runner
 from wr_jax.engine.groups import AUTO_COMPILE_STEPS, make_groups, optimization
 
 
@@ -60,7 +61,8 @@ def test_importing_wr_jax_gives_one_device_per_core():
     assert _child(code).stdout.split()[-1] == str(len(os.sched_getaffinity(0)))
     assert _child(code, WR_JAX_CPU_DEVICES="3").stdout.split()[-1] == "3"
     assert _child(code, WR_JAX_CPU_DEVICES="1").stdout.split()[-1] == "1"
-    # The user's own XLA_FLAGS count wins; so do devices JAX started with before wr_jax was imported.
+    # The user's own XLA_FLAGS count wins; so do devices JAX started with before wr_jax was
+    # imported.
     flags = "--xla_force_host_platform_device_count=1"
     assert _child(code, WR_JAX_CPU_DEVICES="3", XLA_FLAGS=flags).stdout.split()[-1] == "1"
     late = "import jax; jax.numpy.zeros(1); import wr_jax; print(jax.local_device_count())"
@@ -89,11 +91,11 @@ ONE_DEVICE = """
 import json, numpy as np
 from wr_jax import config
 from wr_jax.config import grid
-from wr_jax.engine import batch, runner
+from wr_jax.engine import batch, programs, runner
 cfg = config.from_dict({"sim": {"warmup_cycles": 0.5, "average_cycles": 1, "compile_cache": %r},
                         "sweep": {"frequency": [9.0, 11.0], "height": [0.05]}})
 cold, _ = runner.run(cfg, grid.axes(cfg), quiet=True)
-batch.clear_cache()
+programs.clear()
 batch._start = None  # the warm run must read the exported program back, not trace it
 warm, info = runner.run(cfg, grid.axes(cfg), quiet=True)
 print("RESULT" + json.dumps({"devices": info.devices, "lift": cold["lift"].tolist(),
@@ -142,20 +144,20 @@ def test_auto_compiles_small_groups_for_compile_time():
 
 def test_compile_time_programs_are_compiled_at_level_0_and_agree(monkeypatch):
     seen = []
-    real = batch.compile_lowered
+    real = programs.compile_lowered
 
     def spy(lowered, optimize="run"):
         compiled = real(lowered, optimize)
         seen.append((optimize, compiled.as_text()))
         return compiled
 
-    monkeypatch.setattr(batch, "compile_lowered", spy)
+    monkeypatch.setattr(programs, "compile_lowered", spy)
     out = {}
     for setting in ("run", "compile"):
         cfg = fast_config(
             sim={"optimize_for": setting}, sweep={"frequency": [7.0, 12.0], "height": [0.04, 0.06]}
         )
-        batch.clear_cache()
+        programs.clear()
         out[setting], _ = runner.run(cfg, grid.axes(cfg), quiet=True)
     assert [s for s, _ in seen] == ["run", "compile"]
     # The same module, compiled with other options (XLA's backend optimisation level 0): results

@@ -14,7 +14,7 @@ from wr_jax import config
 from wr_jax.backends import rollout
 from wr_jax.backends.rollout import simulate
 from wr_jax.config import grid
-from wr_jax.engine import batch, precision, runner
+from wr_jax.engine import batch, precision, programs, runner
 from wr_jax.physics.model import compile_model
 from wr_jax.physics.params import run_params, static_of
 
@@ -127,13 +127,14 @@ def test_native_backend_matches_soft_mjx(tiny_sweep):
 
 
 def test_float32_matrix_products_are_traced_at_full_precision():
-    """sim.matmul_precision (default highest) reaches every dot of the compiled sweep program: a GPU's
-    default is TF32, under which the 2 ms step of configs/million.yaml diverged (benchmarks/README.md)."""
+    """sim.matmul_precision (default highest) reaches every dot of the compiled sweep program: a
+    GPU's default is TF32, under which the 2 ms step of configs/million.yaml diverged
+    (benchmarks/README.md)."""
     cfg = fast_config(sweep={"frequency": [9.0]})
     runner.run(cfg, grid.design(cfg), quiet=True)
-    programs = [p for (k, _), p in batch.programs().items() if k[-1] == "highest"]
-    dots = [line for p in programs for line in p.as_text().splitlines() if " dot(" in line]
-    assert programs and dots
+    highest = [p for (k, _), p in programs.table().items() if k[-1] == "highest"]
+    dots = [line for p in highest for line in p.as_text().splitlines() if " dot(" in line]
+    assert highest and dots
     assert all("operand_precision={highest,highest}" in line for line in dots), dots[0]
 
 
@@ -216,19 +217,20 @@ def test_compiled_from_two_threads_builds_each_program_once(monkeypatch):
     import time as time_mod
 
     builds = []
+    trace = None  # never called: _build is the stand-in
 
-    def slow_build(static, varying, args, key, optimize):
+    def slow_build(key, static, trace, optimize, shardings):
         builds.append(key)
         time_mod.sleep(0.3)
         if static == "bad":
             raise RuntimeError("no")
         return object()
 
-    monkeypatch.setattr(batch, "_build", slow_build)
-    monkeypatch.setattr(batch, "_COMPILED", {})
+    monkeypatch.setattr(programs, "_build", slow_build)
+    monkeypatch.setattr(programs, "_TABLE", {})
     got = []
     threads = [
-        threading.Thread(target=lambda: got.append(batch.compiled("s", (), np.zeros(3))))
+        threading.Thread(target=lambda: got.append(programs.compiled("k", "s", np.zeros(3), trace)))
         for _ in range(2)
     ]
     for t in threads:
@@ -239,7 +241,7 @@ def test_compiled_from_two_threads_builds_each_program_once(monkeypatch):
     assert got[0][0] is got[1][0] and sorted(fresh for _, fresh in got) == [False, True]
     for _ in range(2):
         with pytest.raises(RuntimeError):
-            batch.compiled("bad", (), np.zeros(3))
+            programs.compiled("k", "bad", np.zeros(3), trace)
     assert len(builds) == 3
 
 
@@ -248,11 +250,11 @@ def test_programs_compiled_ahead_are_the_ones_the_run_uses():
     # then compiles nothing and its results are bit-identical to a run that compiled its own.
     cfg = fast_config(sweep={"frequency": [10.0], "height": [0.05], "water.n_strips": [8, 12]})
     design = grid.design(cfg)
-    batch.clear_cache()
+    programs.clear()
     assert runner.compile_programs(cfg, design) == 2
     ahead, info = runner.run(cfg, design, quiet=True)
     assert info.compiles == 0
-    batch.clear_cache()
+    programs.clear()
     own, info = runner.run(cfg, design, quiet=True)
     assert info.compiles == 2
     for k in ("lift", "thrust", "lift_max", "steps"):

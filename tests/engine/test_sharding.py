@@ -1,4 +1,5 @@
-"""A chunk sharded over several local devices (1-D mesh over the batch) gives one device's results."""
+"""A chunk sharded over several local devices (1-D mesh over the batch) gives one device's
+results."""
 
 from __future__ import annotations
 
@@ -13,11 +14,12 @@ CODE = """
 import json, jax
 from wr_jax import config
 from wr_jax.config import grid
-from wr_jax.engine import batch, runner
+from wr_jax.engine import programs, runner
 cfg = config.from_dict({"sim": {"warmup_cycles": 0.5, "average_cycles": 1, "chunk_size": 8},
-                        "sweep": {"frequency": [7.0, 12.0], "height": [0.04, 0.06], "footpad": ["rigid", "compliant"]}})
+                        "sweep": {"frequency": [7.0, 12.0], "height": [0.04, 0.06], "footpad":
+                        ["rigid", "compliant"]}})
 f, _ = runner.run(cfg, grid.axes(cfg), quiet=True)
-(program,) = batch.programs().values()
+(program,) = programs.table().values()
 print("RESULT" + json.dumps({"devices": jax.local_device_count(), "lift": f["lift"].tolist(),
                              "all_reduces": program.as_text().count(" all-reduce("),
                              "lift_max": f["lift_max"].tolist(), "valid": bool(f["valid"].all())}))

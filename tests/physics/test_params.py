@@ -10,7 +10,7 @@ from conftest import fast_config
 
 from wr_jax import config
 from wr_jax.config import grid
-from wr_jax.engine import batch, runner
+from wr_jax.engine import programs, runner
 from wr_jax.physics import params
 
 # Same runs in a different batch: same float32 operations, but XLA may fuse and vectorise a
@@ -142,7 +142,7 @@ def test_traced_axes_compile_once_and_equal_one_compile_per_point():
         sweep=TRACED_SAMPLE,
     )
     design = grid.design(cfg)
-    batch.clear_cache()
+    programs.clear()
     flat, info = runner.run(cfg, design, quiet=True)
     assert info.compiles == 1 and runner.plan(cfg, design)["compiled_groups"] == 1
     assert flat["valid"].all()
@@ -151,7 +151,7 @@ def test_traced_axes_compile_once_and_equal_one_compile_per_point():
         alone = config.with_overrides(cfg, point, keep_sweep=False).model_copy(
             update={"sampling": config.Sampling()}
         )
-        batch.clear_cache()
+        programs.clear()
         one, one_info = runner.run(alone, [], quiet=True)
         assert one_info.compiles == 1
         for k in ("lift", "thrust", "lift_max", "lift_min", "motor_power"):

@@ -6,12 +6,12 @@ directory ``$XDG_CACHE_HOME/wr_jax/jax`` (``~/.cache/wr_jax/jax``).  A cached pr
 same XLA executable, so results are bit-identical with and without it.
 
 JAX looks its cache up by the lowered program, so a warm run still traces and lowers the whole
-rollout in Python first (~2-3 s of this CPU's 3 s).  The batch programs are therefore kept a
-step earlier as well: ``programs/`` beside JAX's entries holds each one's exported StableHLO
-(``jax.export``), under a digest of everything that shapes it — the static settings, the
-argument shapes, the device, the precision, the versions of jax, jaxlib and mujoco, and the
-source of this package (an edit to any module is a new program).  A warm run reads it back and
-compiles it (JAX's cache: a file read) without tracing.
+rollout in Python first (~2-3 s of this CPU's 3 s).  Our programs (``engine.programs``: the
+batch, derivative and trajectory programs) are therefore kept a step earlier as well: ``programs/``
+beside JAX's entries holds each one's exported StableHLO (``jax.export``), under a digest of
+everything that shapes it — the static settings, the argument shapes, the device, the precision, the
+versions of jax, jaxlib and mujoco, and the source of this package (an edit to any module is a new
+program).  A warm run reads it back and compiles it (JAX's cache: a file read) without tracing.
 """
 
 from __future__ import annotations
@@ -67,7 +67,8 @@ def configure(setting: str = "auto") -> Path | None:
         compilation_cache.reset_cache()
     jax.config.update("jax_enable_compilation_cache", where is not None)
     jax.config.update("jax_compilation_cache_dir", str(where) if where is not None else None)
-    # Cache every program that took noticeable time (ours take ~10 s; tiny helpers are not worth a file).
+    # Cache every program that took noticeable time (ours take ~10 s; tiny helpers are not worth a
+    # file).
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.2)
     jax.config.update("jax_compilation_cache_max_size", MAX_BYTES)
     _ACTIVE["dir"] = where
@@ -82,7 +83,8 @@ def _canonical(x) -> str:
         if x.num_nodes == 1 and x.num_leaves <= 1:
             return "*" if x.num_leaves else repr(x)
         kind, data = x.node_data()
-        return f"{kind.__module__}.{kind.__qualname__}({_canonical(data)};{','.join(map(_canonical, x.children()))})"
+        children = ",".join(map(_canonical, x.children()))
+        return f"{kind.__module__}.{kind.__qualname__}({_canonical(data)};{children})"
     if isinstance(getattr(x, "array", None), np.ndarray):
         x = x.array
     if isinstance(x, np.ndarray):
@@ -150,7 +152,8 @@ def load_program(key: str | None):
 
 
 def exported_program(key: str | None, export):
-    """The exported program of ``key``: read from the cache, else ``export()`` and saved under it."""
+    """The exported program of ``key``: read from the cache, else ``export()`` and saved under
+    it."""
     exported = load_program(key)
     if exported is None:
         exported = export()
@@ -159,7 +162,8 @@ def exported_program(key: str | None, export):
 
 
 def save_program(key: str | None, exported) -> None:
-    """Write an exported program under ``key`` (atomically; silently skipped when off or unwritable)."""
+    """Write an exported program under ``key`` (atomically; silently skipped when off or
+    unwritable)."""
     path = _program_file(key)
     if path is None:
         return

@@ -13,16 +13,13 @@ from wr_jax import experiments
 from wr_jax.backends import mjwarp
 from wr_jax.backends.rollout import track
 from wr_jax.config import Config
-from wr_jax.engine import compile_cache
-from wr_jax.engine.batch import cast, compile_lowered
+from wr_jax.engine import programs
+from wr_jax.engine.batch import cast
 from wr_jax.engine.groups import optimization
 from wr_jax.engine.precision import dtype_of, precision
 from wr_jax.physics.model import Layout, compile_model
 from wr_jax.physics.params import run_params, static_of
 from wr_jax.physics.signals import StepOut
-from wr_jax.physics.water import Cavity
-
-_TRACK: dict = {}
 
 
 @dataclass(frozen=True)
@@ -60,7 +57,8 @@ def horizon(cfg: Config) -> float:
 
 def _program(c: Config, n_frames: int, every: int):
     """(compiled trajectory program, its model, its params, the MuJoCo model, layout, compiled
-    now?) of point ``c`` (compiled once per shape in a process, with the batch program's XLA options)."""
+    now?) of point ``c`` (the program layer's: compiled once per shape in a process, exported to
+    the compile cache)."""
     dtype = dtype_of(c)
     mj, lay = compile_model(c)
     # Cast on the host (batch.cast), then put on the first device once.
@@ -68,48 +66,15 @@ def _program(c: Config, n_frames: int, every: int):
     point = jax.tree.map(lambda x: np.asarray(x[0], dtype), run_params(c))
     m, p = jax.device_put((model, point), jax.local_devices()[0])
     static = static_of(c, lay)
-    optimize = optimization(c, n_frames * every)
-    leaves, tree = jax.tree_util.tree_flatten((m, p))
-    shapes = tuple((x.shape, str(x.dtype)) for x in leaves)
-    # The matmul precision is read at trace time (engine.precision's context): part of the key.
-    precision = jax.config.jax_default_matmul_precision  # type: ignore[attr-defined]  # context flag
-    key = (static, tree, shapes, n_frames, every, precision)
-    fresh = (key, optimize) not in _TRACK
-    if fresh:
-        _TRACK[key, optimize] = _compile_track(static, leaves, tree, key, optimize)
-    return _TRACK[key, optimize], m, p, mj, lay, fresh
-
-
-# track's output, (qpos, qvel, StepOut), as a tree of leaves: the exported program returns leaves.
-_CAVITY = Cavity._make([0] * len(Cavity._fields))
-_OUT = jax.tree_util.tree_structure(
-    (0, 0, StepOut._make([0] * (len(StepOut._fields) - 1) + [_CAVITY]))
-)
-
-
-def _compile_track(static, leaves, tree, key, optimize: str):
-    """The trajectory program through ``jax.export``, as the batch program (``batch._build``): a
-    process that finds it in the cache's ``programs/`` reads it back instead of tracing it, and
-    the exported module is compiled either way (the same results with and without the cache).
-    A program that cannot be exported (``compile_cache.exportable``) is jitted, as its batch program."""
-    n_frames, every = key[3], key[4]
-
-    def flat(*xs):
-        return jax.tree_util.tree_leaves(
-            track(*jax.tree_util.tree_unflatten(tree, xs), static, n_frames, every)
-        )
-
-    if not compile_cache.exportable(static):
-        program = compile_lowered(jax.jit(flat).lower(*leaves), optimize)
-    else:
-        name = compile_cache.program_key("track", static.layout._key(), static[1:], key[1:])
-        exported = compile_cache.exported_program(
-            name, lambda: jax.export.export(jax.jit(flat))(*leaves)
-        )
-        program = compile_lowered(jax.jit(exported.call).lower(*leaves), optimize)
-    return lambda m, p: jax.tree_util.tree_unflatten(
-        _OUT, program(*jax.tree_util.tree_leaves((m, p)))
+    program, fresh = programs.function(
+        "track",
+        static,
+        lambda m, p: track(m, p, static, n_frames, every),
+        (m, p),
+        extra=(n_frames, every),
+        optimize=optimization(c, n_frames * every),
     )
+    return program, m, p, mj, lay, fresh
 
 
 def compile_record(c: Config, n_frames: int, every: int = 1) -> int:

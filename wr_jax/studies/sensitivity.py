@@ -36,6 +36,7 @@ from wr_jax.backends._mjx import put_model
 from wr_jax.backends.rollout import simulate
 from wr_jax.config import Config, ConfigError
 from wr_jax.config.grid import Design
+from wr_jax.engine import programs
 from wr_jax.engine.batch import cast
 from wr_jax.engine.groups import group_params, make_groups
 from wr_jax.engine.precision import dtype_of, precision
@@ -89,38 +90,52 @@ def statistics(out: dict, experiment: str) -> dict:
     return values(out)
 
 
-_PROGRAMS: dict = {}
+def _value(static, spec):
+    """The statistics of one point: (model floats, model integers, RunParams) -> {stat: value}."""
+
+    def value(floats, rest, p):
+        p = experiments.get(static.experiment).derivative_run(p)
+        return statistics(simulate(_merge(floats, rest, spec), p, static), static.experiment)
+
+    return value
 
 
-def _programs(static, spec):
-    """(values, values and tangents) of a batch of points, compiled once per static and model structure."""
-    key = (static, spec)
-    if key not in _PROGRAMS:
+def _with_tangents(static, spec):
+    """One point's statistics and their tangents (a leading parameter axis on the tangents)."""
+    value = _value(static, spec)
 
-        def value(floats, rest, p):
-            p = experiments.get(static.experiment).derivative_run(p)
-            return statistics(simulate(_merge(floats, rest, spec), p, static), static.experiment)
+    def with_tangents(floats, rest, p, d_floats, d_p):
+        def one(df, dp):
+            return jax.jvp(lambda fl, pp: value(fl, rest, pp), (floats, p), (df, dp))
 
-        def with_tangents(
-            floats, rest, p, d_floats, d_p
-        ):  # one point; tangents with a leading parameter axis
-            def one(df, dp):
-                return jax.jvp(lambda fl, pp: value(fl, rest, pp), (floats, p), (df, dp))
+        return jax.vmap(one, out_axes=(None, 0))(d_floats, d_p)
 
-            return jax.vmap(one, out_axes=(None, 0))(d_floats, d_p)
+    return with_tangents
 
-        _PROGRAMS[key] = (
-            jax.jit(jax.vmap(value, in_axes=(None, None, 0))),
-            jax.jit(jax.vmap(with_tangents, in_axes=(None, None, 0, None, 0))),
-            # one model per point: designs of different geometry in one call
-            jax.jit(jax.vmap(with_tangents, in_axes=(0, None, 0, 0, 0))),
-        )
-    return _PROGRAMS[key]
+
+# The derivative programs, each a vmap over points: (what it computes, vmap's in_axes).
+_PROGRAMS = {
+    "derivatives.values": (_value, (None, None, 0)),
+    "derivatives.tangents": (_with_tangents, (None, None, 0, None, 0)),
+    # one model per point: designs of different geometry in one call
+    "derivatives.tangents_per_model": (_with_tangents, (0, None, 0, 0, 0)),
+}
+
+
+def _call(kind: str, static, spec, *args):
+    """Run the derivative program ``kind`` of ``static`` and model structure ``spec`` on ``args``,
+    compiled once per shape through the program layer (``programs.function``: exported to the
+    compile cache, so a warm run neither traces nor compiles it anew)."""
+    make, in_axes = _PROGRAMS[kind]
+    fn = jax.vmap(make(static, spec), in_axes=in_axes)
+    program, _ = programs.function(kind, static, fn, args, extra=spec)
+    return program(*args)
 
 
 @dataclass
 class Slot:
-    """One model of a design and its points (numpy), with the tangents of the parameters asked for."""
+    """One model of a design and its points (numpy), with the tangents of the parameters asked
+    for."""
 
     cfg: Config
     static: object
@@ -156,7 +171,8 @@ def _shifted(c: Config, columns: dict, key: str, rel: float, n: int):
 
 
 def _params_at(c: Config, columns: dict, key: str, n: int, base: RunParams, moved: float):
-    """The points' RunParams at ``c``; for ``pullout_ratio``, each point's own ratio moved by ``moved``."""
+    """The points' RunParams at ``c``; for ``pullout_ratio``, each point's own ratio moved by
+    ``moved``."""
     p = run_params(c, columns, n)
     return replace(p, pullout_ratio=base.pullout_ratio + moved) if key == "pullout_ratio" else p
 
@@ -256,11 +272,13 @@ def derivatives(
     with precision(cfg):
         dtype = dtype_of(cfg)
         for slot in slots(cfg, design, keys):
-            _, tangents, _ = _programs(slot.static, slot.spec)
             floats, d_floats = _device(slot.floats, dtype), _device(slot.d_floats, dtype)
             for pos in _chunks(len(slot.points), chunk):
                 primal, tangent = jax.device_get(
-                    tangents(
+                    _call(
+                        "derivatives.tangents",
+                        slot.static,
+                        slot.spec,
                         floats,
                         slot.rest,
                         _device(slot.params, dtype, pos),
@@ -275,9 +293,9 @@ def derivatives(
 
 
 def derivatives_at(cfgs: list[Config], keys: list[str]) -> list[tuple[dict, dict]]:
-    """(values, derivatives) at the run point of each config, all in one compiled call (one model per
-    point): designs that differ in their numbers only, as an optimiser's starts do.  Each result is
-    shaped as ``derivatives``' for a one-point design."""
+    """(values, derivatives) at the run point of each config, all in one compiled call (one model
+    per point): designs that differ in their numbers only, as an optimiser's starts do.  Each result
+    is shaped as ``derivatives``' for a one-point design."""
     from wr_jax.config.grid import design
 
     keys = [config_mod.design_key(k, "derivatives") for k in keys]
@@ -295,13 +313,15 @@ def derivatives_at(cfgs: list[Config], keys: list[str]) -> list[tuple[dict, dict
                 raise ConfigError(
                     "derivatives: these designs differ in the model's structure; run them apart"
                 )
-        _, _, program = _programs(first.static, first.spec)
 
         def stack(trees, join):
             return jax.tree.map(lambda *x: join(x), *trees)
 
         primal, tangent = jax.device_get(
-            program(
+            _call(
+                "derivatives.tangents_per_model",
+                first.static,
+                first.spec,
                 _device(stack([s.floats for s in sl], np.stack), dtype),
                 first.rest,
                 _device(stack([s.params for s in sl], np.concatenate), dtype),
@@ -328,7 +348,6 @@ def finite_differences(cfg: Config, design: Design, keys: list[str], rel_step: f
     with precision(cfg):
         dtype = dtype_of(cfg)
         for slot in slots(cfg, design, []):
-            value, _, _ = _programs(slot.static, slot.spec)
             n = len(slot.points)
             for j, key in enumerate(keys):
                 runs = []
@@ -337,7 +356,16 @@ def finite_differences(cfg: Config, design: Design, keys: list[str], rel_step: f
                     floats, _ = _model64(c)
                     p = _params_at(c, cols, key, n, slot.params, np.sign(rel) * h)
                     runs.append(
-                        jax.device_get(value(_device(floats, dtype), slot.rest, _device(p, dtype)))
+                        jax.device_get(
+                            _call(
+                                "derivatives.values",
+                                slot.static,
+                                slot.spec,
+                                _device(floats, dtype),
+                                slot.rest,
+                                _device(p, dtype),
+                            )
+                        )
                     )
                 for k in names:
                     out[k][slot.points, j] = (runs[0][k] - runs[1][k]) / (2 * h)
