@@ -1,12 +1,13 @@
 """This tree against a baseline revision on the same machine in one run: the batch program's rate.
 
-``python -m benchmarks.ab (--baseline REV | --baseline-tree DIR) [--batch N ...] [--steps N] [--out FILE]``
+``python -m benchmarks.ab (--baseline REV | --baseline-tree DIR) [--batch N ...] [--steps N] [--out
+FILE]``
 
 For each batch size the baseline and this tree each run ``benchmarks.roofline.measure`` (the
 suite's workload: env-steps/s as the best of two runs, compile, XLA's flops and bytes per
 env-step) in a fresh process with the compile cache off, one after the other, and the ratio is
-printed.  ``--baseline REV`` extracts REV's ``wr_jax/`` (and ``configs/``) with ``git archive``; on a machine
-without the history (the GPU device) pass an extracted copy as ``--baseline-tree``.
+printed.  ``--baseline REV`` extracts REV's ``wr_jax/`` (and ``configs/``) with ``git archive``; on
+a machine without the history (the GPU device) pass an extracted copy as ``--baseline-tree``.
 
 XLA's bytes count the program's inputs and outputs once besides one loop body: since the batch
 program returns its loop's state (it runs in segments), its bytes per env-step include that
@@ -67,13 +68,15 @@ def run(baseline_tree: Path, batches: list[int], steps: int, log=print) -> dict:
 
 def table(res: dict, name: str) -> str:
     lines = [
-        "| device | batch | baseline env-steps/s | this tree env-steps/s | ratio | compile (s) base / this |",
+        "| device | batch | baseline env-steps/s | this tree env-steps/s | ratio | compile (s) "
+        "base / this |",
         "|---|---|---|---|---|---|",
     ]
     for r in res["rows"]:
         a, b = r["baseline"], r["this tree"]
         lines.append(
-            f"| {b['device']} | {r['batch']} | {a['env_steps_per_s']:,.0f} | {b['env_steps_per_s']:,.0f} | "
+            f"| {b['device']} | {r['batch']} | {a['env_steps_per_s']:,.0f} | "
+            f"{b['env_steps_per_s']:,.0f} | "
             f"{r['ratio']:.3f} | {a['compile_s']:.1f} / {b['compile_s']:.1f} |"
         )
     return f"baseline: {name}\n" + "\n".join(lines)

@@ -1,6 +1,7 @@
 """Time to a first result: cold and warm compiles, import and ``--help`` time, in child processes.
 
-``python -m benchmarks.compile [--baseline REV] [--soft] [--repeat N] [--case NAME] [--report] [--out FILE]``
+``python -m benchmarks.compile [--baseline REV] [--soft] [--repeat N] [--case NAME] [--report]
+[--out FILE]``
 
 Cases: the lift map, a 1-point sweep and a small roll sweep (three kinds of program: its own, the
 fixed-base run behind f_max, a trajectory).  Cold: a fresh, empty cache directory
@@ -11,7 +12,8 @@ checked.  ``--baseline REV`` runs the same cases on REV's ``wr_jax/`` and ``conf
 archive), interleaved with this tree's (one run, same machine: the ratios are what to read on a
 noisy CPU); ``--soft`` runs the same cases on this tree with ``--set backend=mjx-soft`` (the
 soft-loop engine), interleaved likewise; ``--repeat N`` keeps the best of N of each figure.
-``--report`` adds the cold wall time of ``python -m wr_jax report --quick`` (a fresh cache each run; issue 14's ≤ 90 s).
+``--report`` adds the cold wall time of ``python -m wr_jax report --quick`` (a fresh cache each run;
+issue 14's ≤ 90 s).
 """
 
 from __future__ import annotations
@@ -32,8 +34,8 @@ from .scale import sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 ONE_POINT = "sim: {warmup_cycles: 0.5, average_cycles: 1}\nsweep: {frequency: [9.0]}\n"
-# A roll sweep needs three kinds of program (its own, the fixed-base run behind f_max, a trajectory):
-# search.compile_ahead compiles them side by side.
+# A roll sweep needs three kinds of program (its own, the fixed-base run behind f_max, a
+# trajectory): search.compile_ahead compiles them side by side.
 ROLL = (
     "experiment: roll\nroll: {max_time: 1.0, transient: 0.5, trajectories: [{inertia: 1.2e-3}]}\n"
     "sweep: {frequency: [7.0, 12.0], inertia: [3.99e-5, 1.2e-3]}\n"
@@ -179,7 +181,8 @@ def run(
 def table(res: dict) -> str:
     cases = res["cases"]
     lines = [
-        "| tree | case | cold compile (s) | warm compile (s) | cold wall (s) | warm wall (s) | bit-identical |",
+        "| tree | case | cold compile (s) | warm compile (s) | cold wall (s) | warm wall (s) | "
+        "bit-identical |",
         "|---|---|---|---|---|---|---|",
     ]
     for label, t in res["trees"].items():
@@ -187,7 +190,8 @@ def table(res: dict) -> str:
             r = t[case]
             same = "yes" if r["bit_identical"] else "NO"
             lines.append(
-                f"| {label} | {case} | {r['cold']['compile_s']:.1f} | {r['warm']['compile_s']:.2f} | "
+                f"| {label} | {case} | {r['cold']['compile_s']:.1f} | {r['warm']['compile_s']:.2f} "
+                "| "
                 f"{r['cold']['wall_s']:.1f} | {r['warm']['wall_s']:.1f} | {same} |"
             )
     if len(res["trees"]) == 2:

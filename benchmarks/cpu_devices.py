@@ -1,4 +1,5 @@
-"""CPU devices: the exact and the soft-loop MJX engines on one JAX device and on one per core, against native.
+"""CPU devices: the exact and the soft-loop MJX engines on one JAX device and on one per core,
+against native.
 
 ``python -m benchmarks.cpu_devices [--batch 256] [--steps 1000] [--repeat 2] [--out FILE]``
 
@@ -59,7 +60,8 @@ def run(batch: int = 256, steps: int = 1000, repeat: int = 2, log=print) -> dict
             res = case(backend, devices, batch, steps)
             key = f"{backend}, {devices} device" + ("s" if devices != "1" else "")
             log(
-                f"round {r + 1}: {key}: {res['env_steps_per_s']:,.0f} env-steps/s, compile {res['compile_s']:.1f} s"
+                f"round {r + 1}: {key}: {res['env_steps_per_s']:,.0f} env-steps/s, compile "
+                f"{res['compile_s']:.1f} s"
             )
             if key not in best or res["env_steps_per_s"] > best[key]["env_steps_per_s"]:
                 best[key] = res
@@ -108,12 +110,14 @@ def main(argv=None) -> int:
         args.batch, args.steps, args.repeat, log=lambda m: print(m, file=sys.stderr, flush=True)
     )
     print(
-        f"| case (batch {res['batch']}, {res['cores']} cores) | env-steps/s | over native | compile (s) |"
+        f"| case (batch {res['batch']}, {res['cores']} cores) | env-steps/s | over native | "
+        "compile (s) |"
     )
     print("|---|---|---|---|")
     for r in res["rows"]:
         print(
-            f"| {r['case']} | {r['env_steps_per_s']:,.0f} | {r['over_native']:.2f} | {r['compile_s']:.1f} |"
+            f"| {r['case']} | {r['env_steps_per_s']:,.0f} | {r['over_native']:.2f} | "
+            f"{r['compile_s']:.1f} |"
         )
     print(
         "lift, several devices vs one (max / largest): "

@@ -115,7 +115,8 @@ def _nc_difference(a: Path, b: Path) -> str | None:
 
 
 def compare(a: Path, b: Path) -> int:
-    """Datasets (.nc) variable by variable; the optimiser's history (.csv) and designs (.yaml) byte by byte."""
+    """Datasets (.nc) variable by variable; the optimiser's history (.csv) and designs (.yaml) byte
+    by byte."""
 
     def found(root: Path) -> set[Path]:
         return {p.relative_to(root) for p in root.rglob("*") if p.suffix in DATA}

@@ -103,10 +103,12 @@ def main(argv=None) -> int:
         )
     print(
         f"{cfg.optimize.goal} {cfg.optimize.objective} over {', '.join(cfg.optimize.bounds)} "
-        f"(lift >= {cfg.optimize.min_lift}) at {cfg.run.frequency:g} Hz, {cfg.run.height * 1e3:g} mm"
+        f"(lift >= {cfg.optimize.min_lift}) at {cfg.run.frequency:g} Hz, {cfg.run.height * 1e3:g} "
+        "mm"
     )
     print(
-        "| method | simulations | objective | lift (N) | wall s (compile incl.) |\n|---|---|---|---|---|"
+        "| method | simulations | objective | lift (N) | wall s (compile incl.) "
+        "|\n|---|---|---|---|---|"
     )
     print(
         f"| gradient (SLSQP, {cfg.optimize.starts} starts) | {g['evaluations']} evaluations = "
@@ -115,18 +117,21 @@ def main(argv=None) -> int:
     )
     if args.batched:
         print(
-            f"| gradient, starts batched | {b['evaluations']} evaluations = {b['simulations_equivalent']} "
+            f"| gradient, starts batched | {b['evaluations']} evaluations = "
+            f"{b['simulations_equivalent']} "
             f"sim-equivalents | {b['objective']:.5g} | {b['lift']:.4f} | {b['wall_s']:.1f} |"
         )
     for r in res["grid"]:
         print(
-            f"| grid {r['per_axis']}^{len(cfg.optimize.bounds)} | {r['simulations']} | {r['objective']:.5g} | "
+            f"| grid {r['per_axis']}^{len(cfg.optimize.bounds)} | {r['simulations']} | "
+            f"{r['objective']:.5g} | "
             f"{r['lift']:.4f} | {r['wall_s']:.1f} |"
         )
     for r in res["grid"]:
         sims = r["simulations"] / g["simulations_equivalent"]
         print(
-            f"grid {r['per_axis']}: objective {r['objective'] / g['objective'] - 1:+.2%} vs gradient, "
+            f"grid {r['per_axis']}: objective {r['objective'] / g['objective'] - 1:+.2%} vs "
+            "gradient, "
             f"wall time x{r['wall_s'] / g['wall_s']:.2f}, simulations x{sims:.2f}"
         )
     if args.batched:

@@ -1,6 +1,7 @@
 """Engines side by side in one run, this tree's and a baseline revision's: env-steps/s and compile.
 
-``python -m benchmarks.engines [--case [REV:]BACKEND ...] [--batch 256] [--steps 200] [--repeat 2] [--out FILE]``
+``python -m benchmarks.engines [--case [REV:]BACKEND ...] [--batch 256] [--steps 200] [--repeat 2]
+[--out FILE]``
 
 Each case is ``suite.measure`` (the suite's fixed-base workload at the default devices, the
 compile cache off) in a fresh child process; ``REV:BACKEND`` runs BACKEND on git revision REV's
@@ -26,8 +27,10 @@ from .files import extract, write_result
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_CASES = ["exact", "9162c05:minimal", "mjx-soft"]
 CHILD = (
-    "import sys; sys.path.insert(0, {tree!r}); import json, wr_jax; assert wr_jax.__file__.startswith({tree!r}); "
-    "from benchmarks.suite import measure; r = measure({batch}, {steps}, {{'sim.compile_cache': 'off'}}, "
+    "import sys; sys.path.insert(0, {tree!r}); import json, wr_jax; assert "
+    "wr_jax.__file__.startswith({tree!r}); "
+    "from benchmarks.suite import measure; r = measure({batch}, {steps}, {{'sim.compile_cache': "
+    "'off'}}, "
     "backend={backend!r}, repeats=2); "
     "print('RESULT' + json.dumps({{k: r[k] for k in ('env_steps_per_s', 'compile_s', 'device')}}))"
 )

@@ -1,12 +1,13 @@
-"""The exact engine against the soft-loop MJX engine and an independent reference: accuracy, convergence, speed.
+"""The exact engine against the soft-loop MJX engine and an independent reference: accuracy,
+convergence, speed.
 
 ``python -m benchmarks.exact [--quick] [--parts P,...] [--out FILE]``
 
 0. **The default map** (``default``; configs/lift.yaml at the default float32): each engine's
-   rigid lift against the reduced-order model (``wr_jax.backends.reduced``: the closed-form four-bar at an
-   ideal crank speed, cycle means by quadrature; it shares only the four-bar and the water wrench
-   with the engines), pointwise where the lift is at least ``LIFT_FLOOR`` of the largest, and the
-   lowest frequency whose best height carries the weight (``claims.best_lift_frequency``).
+   rigid lift against the reduced-order model (``wr_jax.backends.reduced``: the closed-form four-bar
+   at an ideal crank speed, cycle means by quadrature; it shares only the four-bar and the water
+   wrench with the engines), pointwise where the lift is at least ``LIFT_FLOOR`` of the largest, and
+   the lowest frequency whose best height carries the weight (``claims.best_lift_frequency``).
 1. **Lift** (configs/lift.yaml's map, float64): the soft-loop engine at its defaults, and at finer
    time steps with the loop closures made stiffer in step (the limit in which its soft
    constraints become the closed-form loops), against the exact engine at its default 0.5 ms.
@@ -48,8 +49,8 @@ from .suite import measure
 
 PARTS = ("default", "lift", "height", "roll", "pitch", "speed")
 LIFT_FLOOR = 0.1
-# The soft engine's refinement path: (time step s, loop solref timeconst s, solimp): timeconst = 2 dt
-# (MuJoCo's floor) and the impedance nearer 1 as the step shrinks.
+# The soft engine's refinement path: (time step s, loop solref timeconst s, solimp): timeconst = 2
+# dt (MuJoCo's floor) and the impedance nearer 1 as the step shrinks.
 SOFT_PATH = [
     (5e-4, None, None),
     (2.5e-4, 5e-4, (0.999, 0.9999, 0.001)),
@@ -74,8 +75,8 @@ def _run(
 
 
 def lift_difference(a, ref) -> dict:
-    """Pointwise |a - ref| / |ref| where |ref| >= LIFT_FLOOR of the largest; and the largest difference
-    relative to the largest lift."""
+    """Pointwise |a - ref| / |ref| where |ref| >= LIFT_FLOOR of the largest; and the largest
+    difference relative to the largest lift."""
     a, ref = np.asarray(a), np.asarray(ref)
     big = np.abs(ref) >= LIFT_FLOOR * np.abs(ref).max()
     rel = np.abs(a - ref)[big] / np.abs(ref)[big]
@@ -135,7 +136,8 @@ def breakdown(n: int = 256) -> dict:
 
 
 def _study(path: str, sweep) -> tuple:
-    """(config, axes, each axis's value at every point) of ``path`` with its sweep replaced by ``sweep``."""
+    """(config, axes, each axis's value at every point) of ``path`` with its sweep replaced by
+    ``sweep``."""
     cfg = config.load(path)
     if sweep is not None:
         cfg = cfg.model_copy(update={"sweep": sweep})
@@ -181,8 +183,10 @@ def _default_part(out: dict, lift_sweep, log) -> None:
         }
         out["default"][b] = row
         log(
-            f"default {b} (float32) vs reduced, rigid, {row['points']} points >= {LIFT_FLOOR:.0%} of the largest: "
-            f"{row['min_rel']:+.2%} ... {row['max_rel']:+.2%}, median {row['median_rel']:+.2%}; carries the weight "
+            f"default {b} (float32) vs reduced, rigid, {row['points']} points >= {LIFT_FLOOR:.0%} "
+            "of the largest: "
+            f"{row['min_rel']:+.2%} ... {row['max_rel']:+.2%}, median {row['median_rel']:+.2%}; "
+            "carries the weight "
             f"from {row['weight_frequency_hz']:.3f} Hz (reference "
             f"{out['default']['reference_weight_frequency_hz']:.3f} Hz)"
         )
@@ -205,7 +209,8 @@ def _lift_part(out: dict, lift_sweep, log) -> None:
         red = reduced.fixed_base(cfg, f, h, pad, n_samples=n)
         out[f"reduced_{n}"] = lift_difference(red["lift"], ref["lift"])
         log(
-            f"reduced ({n} crank angles) vs exact: lift max {out[f'reduced_{n}']['max_rel']:.2e}, median "
+            f"reduced ({n} crank angles) vs exact: lift max {out[f'reduced_{n}']['max_rel']:.2e}, "
+            "median "
             f"{out[f'reduced_{n}']['median_rel']:.2e}"
         )
     out["lift"] = []
@@ -222,7 +227,8 @@ def _lift_part(out: dict, lift_sweep, log) -> None:
         }
         out["lift"].append(row)
         log(
-            f"mjx-soft dt {dt * 1e3:.3g} ms solref {tc} solimp {imp}: lift vs exact max {row['max_rel']:.2%}, "
+            f"mjx-soft dt {dt * 1e3:.3g} ms solref {tc} solimp {imp}: lift vs exact max "
+            f"{row['max_rel']:.2%}, "
             f"median {row['median_rel']:.2%}; loop gap {row['loop_gap_max_mm']:.3f} mm"
         )
 
@@ -249,7 +255,8 @@ def _height_part(out: dict, quick: bool, log) -> None:
         "median_mm": float(np.median(dh) * 1e3) if dh.size else float("nan"),
     }
     log(
-        f"steady height: {out['height']['same_outcome']}/{out['height']['points']} same outcome; settled in both "
+        f"steady height: {out['height']['same_outcome']}/{out['height']['points']} same outcome; "
+        "settled in both "
         f"{out['height']['settled_both']}: max difference {out['height']['max_mm']:.3f} mm, "
         f"median {out['height']['median_mm']:.3f} mm"
     )
@@ -292,8 +299,10 @@ def _worst_along_soft_path(path, sweep, both, diff, var, exact_res, unit, name, 
         out[f"worst_exact_path_{name}"].append(float(ex[var][0] * unit))
         out[f"worst_soft_path_value_{name}"].append(float(soft[var][0] * unit))
         log(
-            f"  worst point {out['worst_point']}, dt {dt * 1e3:.3g} ms: mjx-soft {soft[var][0] * unit:.3f}, exact "
-            f"{ex[var][0] * unit:.3f} {name}: differ by {d:.3f} {name} (outcomes {int(soft['outcome'][0])}, "
+            f"  worst point {out['worst_point']}, dt {dt * 1e3:.3g} ms: mjx-soft "
+            f"{soft[var][0] * unit:.3f}, exact "
+            f"{ex[var][0] * unit:.3f} {name}: differ by {d:.3f} {name} (outcomes "
+            f"{int(soft['outcome'][0])}, "
             f"{int(ex['outcome'][0])})"
         )
     return out
@@ -352,8 +361,10 @@ def _pitch_part(out: dict, quick: bool, log) -> None:
     }
     p = out["pitch"]
     log(
-        f"pitch: {p['same_outcome']}/{p['points']} same outcome; steady in both {p['steady_both']}: mean pitch "
-        f"differs by max {p['pitch_mean_max_deg']:.2f} deg, median {p['pitch_mean_median_deg']:.2f} deg"
+        f"pitch: {p['same_outcome']}/{p['points']} same outcome; steady in both "
+        f"{p['steady_both']}: mean pitch "
+        f"differs by max {p['pitch_mean_max_deg']:.2f} deg, median "
+        f"{p['pitch_mean_median_deg']:.2f} deg"
     )
     if dp.size:
         p.update(
@@ -379,14 +390,19 @@ def _speed_part(out: dict, log) -> None:
     ratio = out["speed"]["exact"]["env_steps_per_s"] / out["speed"]["mjx-soft"]["env_steps_per_s"]
     out["speed"]["exact_over_soft"] = ratio
     log(
-        f"speed, batch 256 float32: mjx-soft {out['speed']['mjx-soft']['env_steps_per_s']:,.0f}, exact "
-        f"{out['speed']['exact']['env_steps_per_s']:,.0f} env-steps/s ({ratio:.2f}x); compile mjx-soft "
-        f"{out['speed']['mjx-soft']['compile_s']:.1f} s, exact {out['speed']['exact']['compile_s']:.1f} s"
+        f"speed, batch 256 float32: mjx-soft {out['speed']['mjx-soft']['env_steps_per_s']:,.0f}, "
+        "exact "
+        f"{out['speed']['exact']['env_steps_per_s']:,.0f} env-steps/s ({ratio:.2f}x); compile "
+        "mjx-soft "
+        f"{out['speed']['mjx-soft']['compile_s']:.1f} s, exact "
+        f"{out['speed']['exact']['compile_s']:.1f} s"
     )
     b = out["breakdown"] = breakdown()
     log(
-        f"one step of {b['batch']} (ms): mjx-soft {b['soft_step_ms']:.2f}, exact {b['exact_step_ms']:.2f} = dynamics "
-        f"{b['exact_dynamics_ms']:.2f} (of which MJX's smooth stages {b['mjx_smooth_ms']:.2f}) + water wrench, "
+        f"one step of {b['batch']} (ms): mjx-soft {b['soft_step_ms']:.2f}, exact "
+        f"{b['exact_step_ms']:.2f} = dynamics "
+        f"{b['exact_dynamics_ms']:.2f} (of which MJX's smooth stages {b['mjx_smooth_ms']:.2f}) + "
+        "water wrench, "
         f"controller and signals {b['water_and_control_ms']:.2f}"
     )
 

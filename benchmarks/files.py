@@ -1,4 +1,5 @@
-"""What every benchmark shares that needs neither JAX nor wr_jax: a revision's tree, the result file.
+"""What every benchmark shares that needs neither JAX nor wr_jax: a revision's tree, the result
+file.
 
 Kept apart so that a benchmark measuring child processes (``benchmarks.guards``) stays small
 itself: a forked child's peak resident memory counts its parent's pages until it execs.
@@ -15,7 +16,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def extract(rev: str, dest: Path) -> Path:
-    """``wr_jax/`` and ``configs/`` of git revision ``rev`` written into ``dest`` (a baseline tree)."""
+    """``wr_jax/`` and ``configs/`` of git revision ``rev`` written into ``dest`` (a baseline
+    tree)."""
     archive = subprocess.run(
         ["git", "-C", str(ROOT), "archive", rev, "wr_jax", "configs"],
         check=True,

@@ -96,7 +96,8 @@ def main(argv: list[str] | None = None) -> int:
                 r = run(case_args, tree, Path(work) / "out")
                 results.append({"case": name, "tree": label, **r})
                 print(
-                    f"{name:<52} {label:<10} {r['wall_s']:6.2f} s {r['peak_rss_mb']:8.0f} MB  exit {r['exit']}  "
+                    f"{name:<52} {label:<10} {r['wall_s']:6.2f} s {r['peak_rss_mb']:8.0f} MB  exit "
+                    f"{r['exit']}  "
                     f"{r['said'][:110]}",
                     flush=True,
                 )

@@ -1,4 +1,5 @@
-"""The reduced-order lift map's speed: each point on its own vs the series shared across frequencies.
+"""The reduced-order lift map's speed: each point on its own vs the series shared across
+frequencies.
 
 ``python -m benchmarks.reduced [--points N] [--out FILE]``
 
@@ -54,7 +55,8 @@ def main(argv=None) -> int:
         outs[name], compile_s, run_s = timed(cfg, f, h, p, shared)
         res[name] = {"compile_s": compile_s, "run_s": run_s, "points_per_s": f.size / run_s}
         print(
-            f"{name}: {f.size:,} points in {run_s:.3f} s (compile and first call +{compile_s:.1f} s)",
+            f"{name}: {f.size:,} points in {run_s:.3f} s (compile and first call +{compile_s:.1f} "
+            "s)",
             file=sys.stderr,
             flush=True,
         )

@@ -69,16 +69,19 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     r = measure()
     print(
-        f"default point of configs/lift.yaml: {r['frames']} frames = {r['film_s']:.1f} s of film at "
+        f"default point of configs/lift.yaml: {r['frames']} frames = {r['film_s']:.1f} s of film "
+        "at "
         f"{r['fps']:.1f} fps; simulate (compile included) {r['simulate_s']:.1f} s"
     )
     print(
-        "| view size | cameras | render s per film s | MP4 encode s per film s | MP4 MB | GIF encode s per film s "
+        "| view size | cameras | render s per film s | MP4 encode s per film s | MP4 MB | GIF "
+        "encode s per film s "
         "| GIF MB |\n|---|---|---|---|---|---|---|"
     )
     for c in r["cases"]:
         print(
-            f"| {c['size']} | {c['cameras']} | {c['render_s_per_film_s']:.2f} | {c['mp4_encode_s_per_film_s']:.2f} "
+            f"| {c['size']} | {c['cameras']} | {c['render_s_per_film_s']:.2f} | "
+            f"{c['mp4_encode_s_per_film_s']:.2f} "
             f"| {c['mp4_mb']:.2f} | {c['gif_encode_s_per_film_s']:.2f} | {c['gif_mb']:.2f} |"
         )
     write_result(r, args.out, "render")

@@ -27,7 +27,8 @@ from .files import write_result
 def sweep(
     config: str, out: Path, *args: str, env: dict | None = None, cwd: Path | None = None
 ) -> dict:
-    """Run the sweep CLI once (in ``cwd``: that tree's wr_jax); wall time, peak RSS, stdout's tail."""
+    """Run the sweep CLI once (in ``cwd``: that tree's wr_jax); wall time, peak RSS, stdout's
+    tail."""
     t = time.perf_counter()
     with (
         tempfile.TemporaryFile() as so,
@@ -72,8 +73,9 @@ def million(config: str, work: Path) -> dict:
 
 
 def growth(config: str, work: Path) -> dict:
-    """The 1e6-point config at a quarter of its heights and whole: the child's peak RSS should grow by the
-    per-point bookkeeping only (its dataset is written from the chunks: ``search.STREAM_POINTS``)."""
+    """The 1e6-point config at a quarter of its heights and whole: the child's peak RSS should grow
+    by the per-point bookkeeping only (its dataset is written from the chunks:
+    ``search.STREAM_POINTS``)."""
     runs = {}
     for share, heights in (("quarter", 250), ("whole", 1000)):
         out = work / f"growth_{share}"

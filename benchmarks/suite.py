@@ -1,4 +1,5 @@
-"""The benchmark suite: baseline, native backend, the exact engine and the soft-loop MJX engine side by side.
+"""The benchmark suite: baseline, native backend, the exact engine and the soft-loop MJX engine side
+by side.
 
 Every measurement runs the same model (configs' defaults), time step and water wrench on a
 fixed-base workload of 10 Hz runs spread over heights 30-80 mm and both footpads, for
@@ -30,7 +31,8 @@ FREQ = 10.0
 def _workload(
     batch: int, steps: int, overrides: dict | None = None, backend: str = "exact"
 ) -> config.Config:
-    """``batch`` fixed-base runs of exactly ``steps`` steps: the horizon is warm-up + 1 averaged cycle."""
+    """``batch`` fixed-base runs of exactly ``steps`` steps: the horizon is warm-up + 1 averaged
+    cycle."""
     overrides = dict(overrides or {})
     dt = overrides.get("sim.timestep", 5e-4)
     cycles = steps * dt * FREQ
@@ -100,7 +102,8 @@ def accuracy(result: dict, reference: dict) -> float:
 
 
 def lift_map_wall(quick: bool) -> dict:
-    """Wall time of the standard lift map (configs/lift.yaml), or a 3 x 4 x 2 version in quick mode."""
+    """Wall time of the standard lift map (configs/lift.yaml), or a 3 x 4 x 2 version in quick
+    mode."""
     cfg = config.load("configs/lift.yaml")
     if quick:
         cfg = cfg.model_copy(
@@ -164,7 +167,8 @@ def run_suite(quick: bool = True, gpu: bool = False, batches=None, log=print) ->
             r = measure(b, steps, backend=backend)
             out[key].append(r)
             log(
-                f"{label} batch {b}: {r['env_steps_per_s']:,.0f} env-steps/s, compile {r['compile_s']:.1f} s, "
+                f"{label} batch {b}: {r['env_steps_per_s']:,.0f} env-steps/s, compile "
+                f"{r['compile_s']:.1f} s, "
                 f"peak RSS {r['peak_rss_mb']:.0f} MB"
             )
     # The soft engine's own settings (solver iterations, its J-dot term) and the strip count, each

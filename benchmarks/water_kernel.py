@@ -86,7 +86,8 @@ def main(argv=None) -> int:
         r = measure(n, args.repeat, interpret)
         rows.append(r)
         print(
-            f"{r['device']} {n} pads: XLA {r['xla_pads_per_s']:,.0f} pads/s, Pallas {r['pallas_pads_per_s']:,.0f} "
+            f"{r['device']} {n} pads: XLA {r['xla_pads_per_s']:,.0f} pads/s, Pallas "
+            f"{r['pallas_pads_per_s']:,.0f} "
             f"({r['pallas_over_xla']:.2f}x{', interpret mode' if interpret else ''}); "
             f"max |diff| {r['max_abs_diff']:.2g}"
         )

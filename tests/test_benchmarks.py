@@ -1,4 +1,5 @@
-"""The benchmark suite's code paths on a tiny size, so they cannot rot (timings are not asserted)."""
+"""The benchmark suite's code paths on a tiny size, so they cannot rot (timings are not
+asserted)."""
 
 from __future__ import annotations
 
@@ -35,7 +36,8 @@ def test_scale_benchmark_measures_a_child_sweep(tmp_path):
     assert "1 runs: 1 ok" in r["stdout"][0] and (tmp_path / "out" / "results.nc").exists()
 
 
-@pytest.mark.slow  # ~70 s of fresh processes; the cache itself is tests/engine/test_compile_cache.py's (fast)
+# ~70 s of fresh processes; the cache itself is tests/engine/test_compile_cache.py's (fast)
+@pytest.mark.slow
 def test_compile_benchmark_reads_the_cache_back(tmp_path):
     from benchmarks import compile as compile_bench
 
@@ -72,7 +74,8 @@ def test_exact_benchmark_lift_difference():
     assert d["max_over_largest"] == pytest.approx(0.2 / 2.2)
 
 
-@pytest.mark.slow  # both engines over the quick maps, float64 and float32, and the step breakdown (~4 min)
+# both engines over the quick maps, float64 and float32, and the step breakdown (~4 min)
+@pytest.mark.slow
 def test_exact_benchmark_quick_parts(tmp_path):
     import json
 
@@ -121,7 +124,8 @@ def test_roofline_counts_one_step_of_the_batch_and_lists_kernels(tmp_path):
 
     short = roofline.measure(2, 200, trace_dir=tmp_path / "trace", log=lambda m: None)
     long = roofline.measure(2, 400, log=lambda m: None)
-    # XLA's cost analysis counts the while body once: per env-step figures independent of the horizon.
+    # XLA's cost analysis counts the while body once: per env-step figures independent of the
+    # horizon.
     assert short["flops_per_env_step"] > 0 and short["bytes_per_env_step"] > 0
     assert long["flops_per_env_step"] == short["flops_per_env_step"]
     assert long["bytes_per_env_step"] == short["bytes_per_env_step"]

@@ -1,4 +1,5 @@
-"""Installed from a built wheel, as from a package index, the command line finds its shipped configs."""
+"""Installed from a built wheel, as from a package index, the command line finds its shipped
+configs."""
 
 from __future__ import annotations
 

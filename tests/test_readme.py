@@ -16,7 +16,8 @@ def test_readme_shows_the_main_job():
 
 
 def test_every_relative_link_in_the_docs_resolves():
-    """Figures and pages the README and docs/ link to exist (generated outputs under sweeps/ aside)."""
+    """Figures and pages the README and docs/ link to exist (generated outputs under sweeps/
+    aside)."""
     import re
 
     missing = []

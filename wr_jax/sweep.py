@@ -1,4 +1,5 @@
-"""``python -m wr_jax.sweep CONFIG ...`` is ``wr-jax sweep CONFIG ...`` (the command line: wr_jax.cli)."""
+"""``python -m wr_jax.sweep CONFIG ...`` is ``wr-jax sweep CONFIG ...`` (the command line:
+wr_jax.cli)."""
 
 if __name__ == "__main__":
     import sys

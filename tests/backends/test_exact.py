@@ -1,4 +1,5 @@
-"""The exact engine: MJX's tree projected onto the closed-form loops against C MuJoCo; convergence; the soft limit."""
+"""The exact engine: MJX's tree projected onto the closed-form loops against C MuJoCo; convergence;
+the soft limit."""
 
 from __future__ import annotations
 
@@ -47,7 +48,8 @@ CASES = {
 
 
 def _at_random_state(case: str, seed: int = 0, gravity: bool = True):
-    """(C MuJoCo model and data at the state, layout, links, the MJX model, state, G, qdd at rdd = 0)."""
+    """(C MuJoCo model and data at the state, layout, links, the MJX model, state, G, qdd at rdd =
+    0)."""
     cfg = config.from_dict(CASES[case])
     mj, lay = compile_model(cfg)
     if not gravity:
@@ -62,7 +64,8 @@ def _at_random_state(case: str, seed: int = 0, gravity: bool = True):
     def joint_q(x):
         return exact.joint_q(x, lay, links)
 
-    # G and qdd0 here by finite-free autodiff of the closed form alone, independently of exact.loop_map.
+    # G and qdd0 here by finite-free autodiff of the closed form alone, independently of
+    # exact.loop_map.
     g = np.asarray(jax.jit(jax.jacfwd(joint_q))(r))
     qdd0 = np.asarray(
         jax.jit(lambda x, v: jax.jvp(lambda y: jax.jvp(joint_q, (y,), (v,))[1], (x,), (v,))[1])(
@@ -88,7 +91,8 @@ def _full_m(mj, d):
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_equations_of_motion_equal_mujoco(x64, case):
     # MJX's tree projected onto the closed-form loops against C MuJoCo's (CRB mass matrix, RNE
-    # bias) projected the same way: M_r = G^T M G, c_r = G^T (M qdd0 + qfrc_bias), passive = G^T qfrc_passive.
+    # bias) projected the same way: M_r = G^T M G, c_r = G^T (M qdd0 + qfrc_bias), passive = G^T
+    # qfrc_passive.
     mj, d, lay, links, m, state, g, qdd0 = _at_random_state(case)
     dyn = _DYNAMICS(m, state, lay, links)
     full = _full_m(mj, d)
@@ -205,7 +209,8 @@ def test_batch_equals_one_run():
 
 
 def _lift(backend: str, **sim) -> np.ndarray:
-    # The default averaging window (1 warm-up cycle, 3 averaged): the one the claims below were measured on.
+    # The default averaging window (1 warm-up cycle, 3 averaged): the one the claims below were
+    # measured on.
     cfg = config.from_dict(
         {
             "backend": backend,

@@ -1,4 +1,5 @@
-"""The Warp backend (``backend: warp``, wr_jax.backends.mjwarp): MuJoCo Warp's step against the soft-loop MJX engine.
+"""The Warp backend (``backend: warp``, wr_jax.backends.mjwarp): MuJoCo Warp's step against the
+soft-loop MJX engine.
 
 Both run the same soft-loop MJCF with the same water and controller; MJWarp runs on this CPU
 (warp-lang's CPU kernels), so these checks need no GPU.

@@ -41,7 +41,8 @@ def sweep_file(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def reference(sweep_file, tmp_path_factory):
-    """(dataset, wall seconds) of one uninterrupted run (its programs then in the session's cache)."""
+    """(dataset, wall seconds) of one uninterrupted run (its programs then in the session's
+    cache)."""
     out = tmp_path_factory.mktemp("reference")
     subprocess.run(
         _cli(sweep_file, "--out", out, "--quiet"), check=True, capture_output=True, timeout=600

@@ -131,8 +131,8 @@ def test_diverging_points_leave_the_rest_bit_identical():
         np.testing.assert_array_equal(
             flat[k].reshape(2, 2, 2, *rest)[0, 0], alone[k].reshape(2, *rest)
         )
-    # The heavy water opens the soft loops at 7 Hz before the tracking check; at 9 Hz both limits are
-    # crossed within a few steps of each other, and which is first depends on float32 rounding
+    # The heavy water opens the soft loops at 7 Hz before the tracking check; at 9 Hz both limits
+    # are crossed within a few steps of each other, and which is first depends on float32 rounding
     # (tracking on one CPU device, the loop gap on two: each vectorises its share of the chunk).
     soft = fast_config(
         **common, backend="mjx-soft", sweep={"water.density": [1e5], "frequency": [7.0, 9.0]}
@@ -153,8 +153,10 @@ def test_float64_is_scoped_to_its_run(tmp_path):
     # (nothing global is flipped): the float32 runs are bit-identical and the float64 one agrees
     # with them to float32 rounding of the statistics (benchmarks/README.md: ~1e-5).
     code = (
-        "from wr_jax import config; from wr_jax.config import grid; from wr_jax.engine import runner;"
-        "base = {'sim': {'warmup_cycles': 0.5, 'average_cycles': 1}, 'sweep': {'frequency': [7.0]}};"
+        "from wr_jax import config; from wr_jax.config import grid; from wr_jax.engine import "
+        "runner;"
+        "base = {'sim': {'warmup_cycles': 0.5, 'average_cycles': 1}, 'sweep': {'frequency': "
+        "[7.0]}};"
         "c32 = config.from_dict(base);"
         "c64 = config.from_dict({**base, 'sim': {**base['sim'], 'precision': 'float64'}});"
         "out = [runner.run(c, grid.axes(c), quiet=True)[0]['lift'] for c in (c32, c64, c32)];"

@@ -337,8 +337,9 @@ def test_ctrl_c_ends_cleanly_and_says_how_to_resume(sweep_file, tmp_path):
 
 @pytest.mark.parametrize("sampled", [False, True])
 def test_a_streamed_dataset_equals_the_gathered_one(sampled, tmp_path, monkeypatch):
-    """Past search.STREAM_POINTS the dataset is written chunk by chunk from the store, never gathered:
-    the same file, value for value, as the in-memory path's (a grid with vector variables, and samples)."""
+    """Past search.STREAM_POINTS the dataset is written chunk by chunk from the store, never
+    gathered: the same file, value for value, as the in-memory path's (a grid with vector variables,
+    and samples)."""
     extra = (
         {
             "sampling": {"method": "random", "samples": 10, "seed": 2},

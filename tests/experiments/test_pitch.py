@@ -1,4 +1,5 @@
-"""Pitch and free running (issue 16): conventions, conservation, the reduced criterion, the outcome."""
+"""Pitch and free running (issue 16): conventions, conservation, the reduced criterion, the
+outcome."""
 
 from __future__ import annotations
 
@@ -21,7 +22,8 @@ FAST_PITCH = {"sim": {"warmup_cycles": 0.5, "average_cycles": 1}}
 
 
 def _ode_failure(m0, k, inertia, limit, t_end=5.0):
-    """The linear model integrated numerically: first time |theta| reaches the limit (NaN if never)."""
+    """The linear model integrated numerically: first time |theta| reaches the limit (NaN if
+    never)."""
     hit = lambda t, y: abs(y[0]) - limit  # noqa: E731
     hit.terminal = True
     r = solve_ivp(
@@ -85,7 +87,8 @@ def test_pitch_is_nose_up_positive_and_the_hinge_is_the_torso():
 
 
 def _momentum_drift(dt: float) -> float:
-    """Relative change of the y angular momentum (about the COM) between two crank cycles at 10 Hz."""
+    """Relative change of the y angular momentum (about the COM) between two crank cycles at 10
+    Hz."""
     c = config.from_dict(
         {
             "experiment": "free",
@@ -113,7 +116,8 @@ def _momentum_drift(dt: float) -> float:
 
 
 def test_free_body_without_water_conserves_its_angular_momentum():
-    """No water, no external moment about the COM (gravity acts there): motors and loops are internal.
+    """No water, no external moment about the COM (gravity acts there): motors and loops are
+    internal.
 
     The cranks' armature is off: MuJoCo adds it as a rotor fixed in the world, whose reaction the
     torso never feels.  What is left is the integrator's error, first order in the time step
@@ -135,7 +139,8 @@ def test_table_one_robot_pitches_over_nose_up():
 
 
 def test_initial_pitch_is_traced_for_free_bodies():
-    """run.pitch is an initial coordinate of the pitch hinge: one model, one program (a weld's angle for fixed)."""
+    """run.pitch is an initial coordinate of the pitch hinge: one model, one program (a weld's angle
+    for fixed)."""
     from wr_jax.config import grid
     from wr_jax.engine import runner
 
@@ -152,7 +157,8 @@ def test_a_plate_needs_a_tail():
 
 
 def _tail_angle(cfg, seconds: float, start: float = 0.0) -> np.ndarray:
-    """The sprung tail's root angle every step of a native run (torso welded: the tail moves alone)."""
+    """The sprung tail's root angle every step of a native run (torso welded: the tail moves
+    alone)."""
     mj, _ = compile_model(cfg)
     j = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, "tail_hinge")
     d = mujoco.MjData(mj)
@@ -168,7 +174,8 @@ def test_sprung_tail_sags_to_its_static_balance_and_swings_at_its_frequency():
     m, length, g, k = 0.005, 0.15, 9.81, 0.02
     tail = {"length": length, "mass": m, "stiffness": k}
     # Balance: k (theta - ref) + m g L cos(theta) = 0 (nose-up positive angles raise the tip); the
-    # preload ref = m g L / k puts it at the rigid pose. Started 0.3 rad off, the tail returns there.
+    # preload ref = m g L / k puts it at the rigid pose. Started 0.3 rad off, the tail returns
+    # there.
     ref = m * g * length / k
     balance = brentq(lambda th: k * (th - ref) + m * g * length * math.cos(th), -1.5, 1.5)
     assert abs(balance) < 1e-12
@@ -197,7 +204,8 @@ def test_sprung_tail_needs_a_mass():
 
 
 def test_the_tail_plate_pushes_the_tail_up_and_holds_the_pitch():
-    """The plate starts 10 mm under water; a nose-up pitch pushes it deeper and the water pushes it back up."""
+    """The plate starts 10 mm under water; a nose-up pitch pushes it deeper and the water pushes it
+    back up."""
     c = config.from_dict(
         {
             "experiment": "pitch",
@@ -232,8 +240,9 @@ def test_pitch_model_refuses_bad_input(args, needle, capsys):
 
 
 def test_rear_pair_set_lower_is_the_rear_legs_run_lower():
-    """robot.rear.h_com deeper by d = the rear legs of the unchanged robot at a COM height d lower (the fixed
-    base's water sees only where the pads are); the front legs keep the unchanged robot's lift."""
+    """robot.rear.h_com deeper by d = the rear legs of the unchanged robot at a COM height d lower
+    (the fixed base's water sees only where the pads are); the front legs keep the unchanged robot's
+    lift."""
     h, d, run = 0.05, 0.006, {"frequency": 9.7}
     ref = grid_search(
         {**FAST_PITCH, "run": run, "sweep": {"height": [h, h - d]}}, quiet=True, explorer=False
@@ -251,11 +260,12 @@ def test_rear_pair_set_lower_is_the_rear_legs_run_lower():
 
 
 def test_symmetric_load_cancels_the_lift_moment_but_not_the_thrusts():
-    """COM midway between the crank axes: the pairs' lifts pull with equal and opposite arms, so the water's
-    pitch moment does not depend on the wheelbase l7.  With the pairs in phase (pace) that holds at every
-    instant (max and min too); 90 degrees apart only on average.  What is left is not zero (0.17 N m nose up
-    at 9.7 Hz, 50 mm): the thrust acts below the COM and each pad lifts ahead of its own crank axis — why a
-    symmetric load does not give a level mean in this robot (docs/pitch.md)."""
+    """COM midway between the crank axes: the pairs' lifts pull with equal and opposite arms, so the
+    water's pitch moment does not depend on the wheelbase l7.  With the pairs in phase (pace) that
+    holds at every instant (max and min too); 90 degrees apart only on average.  What is left is not
+    zero (0.17 N m nose up at 9.7 Hz, 50 mm): the thrust acts below the COM and each pad lifts ahead
+    of its own crank axis — why a symmetric load does not give a level mean in this robot
+    (docs/pitch.md)."""
     out = {}
     for l7 in (0.17325, 0.21):
         ds = grid_search(
@@ -280,7 +290,8 @@ def test_symmetric_load_cancels_the_lift_moment_but_not_the_thrusts():
 
 
 def test_pitch_map_draws_over_another_axis_when_the_com_is_not_swept(tmp_path):
-    """The map's x axis: the COM offset where swept, else the first other numeric axis with its units."""
+    """The map's x axis: the COM offset where swept, else the first other numeric axis with its
+    units."""
     import matplotlib.pyplot as plt
     import xarray as xr
 

@@ -1,4 +1,5 @@
-"""Boundary condition II: the steady-state detector, outcome classes, and agreement with the lift map."""
+"""Boundary condition II: the steady-state detector, outcome classes, and agreement with the lift
+map."""
 
 from __future__ import annotations
 

@@ -206,7 +206,8 @@ def test_a_clicked_point_shows_its_command_and_its_film(grid, browser):
     _open(browser, page)
     flat = int(np.ravel_multi_index((0, 2, 0), ds["lift"].shape))
     browser.execute_script(
-        "document.getElementById('curves').emit('plotly_click', {points: [{customdata: arguments[0]}]})",
+        "document.getElementById('curves').emit('plotly_click', {points: [{customdata: "
+        "arguments[0]}]})",
         flat,
     )
     command = browser.execute_script("return document.getElementById('render-command').textContent")
@@ -232,7 +233,8 @@ def test_sampled_design_brushing_selects_the_points_in_range(sampled, browser):
     assert _open(browser, out / "explorer.html") == []
     lo, hi = 8.0, 10.0
     browser.execute_script(
-        "Plotly.restyle('parcoords', {'dimensions[0].constraintrange': [[arguments[0], arguments[1]]]})",
+        "Plotly.restyle('parcoords', {'dimensions[0].constraintrange': [[arguments[0], "
+        "arguments[1]]]})",
         lo,
         hi,
     )

@@ -56,7 +56,8 @@ def test_lift_curve_measures_on_a_hand_made_map():
     assert claims.heights_where(gain) == pytest.approx([0.05, 0.06])
 
 
-@pytest.mark.slow  # ~4 min: the whole quick report (CI ran it on 730e83c: passed); python -m pytest -m slow
+# ~4 min: the whole quick report (CI ran it on 730e83c: passed); python -m pytest -m slow
+@pytest.mark.slow
 def test_quick_report_values_come_from_its_datasets(tmp_path):
     res = report.build(tmp_path, quick=True, log=lambda m: None)
     rows, m = res["claims"], res["measures"]
@@ -158,7 +159,8 @@ def test_report_films_are_made_and_listed(tmp_path):
 def test_the_quick_report_flags_verdicts_its_coarse_grids_move(tmp_path, monkeypatch):
     full = tmp_path / "report.md"
     full.write_text(
-        "| claim | reading | paper | ours | rule | verdict | cause |\n|---|---|---|---|---|---|---|\n"
+        "| claim | reading | paper | ours | rule | verdict | cause "
+        "|\n|---|---|---|---|---|---|---|\n"
         "| weight from ~7 Hz | stroke | 7 | 7.7 | within 1 Hz | agree | |\n"
         "| roll \\|theta\\| small | - | 1e-3 | 2e-3 | within 20% | differ | x |\n"
     )

@@ -1,4 +1,5 @@
-"""The air cavity's lifetime (``water.cavity``): the seal, a re-entry into an open cavity, both readings in one run."""
+"""The air cavity's lifetime (``water.cavity``): the seal, a re-entry into an open cavity, both
+readings in one run."""
 
 from __future__ import annotations
 
@@ -47,8 +48,9 @@ def test_seal_time_is_glasheen_and_mcmahons():
 
 
 def test_the_lifetime_changes_the_stroke_only_after_the_seal(x64):
-    # Hand integral of a pad plunging at v from the surface (Glasheen & McMahon's F = C_D S rho (v^2/2 + g d),
-    # d = v t) while the cavity is open; C_D S rho v^2 / 2 once it has sealed (water on both faces).
+    # Hand integral of a pad plunging at v from the surface (Glasheen & McMahon's F = C_D S rho
+    # (v^2/2 + g d), d = v t) while the cavity is open; C_D S rho v^2 / 2 once it has sealed (water
+    # on both faces).
     v = 0.3
     t, open_ = _plunge(False, v)
     _, life = _plunge(True, v)
@@ -58,7 +60,8 @@ def test_the_lifetime_changes_the_stroke_only_after_the_seal(x64):
     np.testing.assert_allclose(life, hand_life, rtol=1e-9)
     before = t < T_SEAL
     assert np.array_equal(open_[before], life[before]) and np.all(open_[~before] > life[~before])
-    # The stroke's impulse: open C_D S rho (v^2 T + g v T^2) / 2, lifetime C_D S rho (v^2 T + g v t_s^2) / 2.
+    # The stroke's impulse: open C_D S rho (v^2 T + g v T^2) / 2, lifetime C_D S rho (v^2 T + g v
+    # t_s^2) / 2.
     dt, big_t = t[1], t[-1] + t[1]
     np.testing.assert_allclose(
         life.sum() * dt, 0.5 * CD * RHO * S * (v**2 * big_t + G * v * T_SEAL**2), rtol=2e-2
@@ -66,8 +69,8 @@ def test_the_lifetime_changes_the_stroke_only_after_the_seal(x64):
 
 
 def test_a_pad_back_in_its_open_cavity_meets_air():
-    # In at 0, out at 0.03 s, back in at 0.06 s (before the 0.103 s seal, at the same place): inside its
-    # own cavity, until the cavity seals; back in at 0.06 s 5 cm away: a fresh cavity.
+    # In at 0, out at 0.03 s, back in at 0.06 s (before the 0.103 s seal, at the same place): inside
+    # its own cavity, until the cavity seals; back in at 0.06 s 5 cm away: a fresh cavity.
     cav = cavity_init(2, jnp.float32)
     pos = lambda z, x=0.0: jnp.array([[0.0, 0.0, z], [x, 0.0, z]])  # noqa: E731
     cav, _, air = cavity_step(cav, pos(-0.01), 0.0, T_SEAL, R)

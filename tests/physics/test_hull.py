@@ -1,4 +1,5 @@
-"""The hull (issue 34): buoyancy and drag on the underside, how they reach the free coordinates, the sink rule."""
+"""The hull (issue 34): buoyancy and drag on the underside, how they reach the free coordinates, the
+sink rule."""
 
 from __future__ import annotations
 
@@ -42,7 +43,8 @@ def _rot_y(a):
 
 @pytest.mark.parametrize("draft", [0.0005, 0.003, 0.0124, 0.040])
 def test_buoyancy_of_a_level_box_at_rest_is_rho_g_v(draft):
-    # Centre at depth - draft: the underside `draft` below the surface; at 40 mm the whole 25 mm box is under.
+    # Centre at depth - draft: the underside `draft` below the surface; at 40 mm the whole 25 mm box
+    # is under.
     w = hull_wrench(
         np.array([0.0, 0.0, BOX["depth"] - draft]),
         np.eye(3),
@@ -68,7 +70,8 @@ def test_a_dry_hull_feels_nothing():
 
 @pytest.mark.parametrize("v", [-0.4, 0.4])
 def test_drag_resists_the_underside_both_ways(v):
-    # Level, 3 mm under, moving vertically at v: buoyancy plus C_D rho S v|v| / 2 against the motion.
+    # Level, 3 mm under, moving vertically at v: buoyancy plus C_D rho S v|v| / 2 against the
+    # motion.
     w = hull_wrench(
         np.array([0.0, 0.0, 0.012]), np.eye(3), np.array([0.0, 0.0, v]), np.zeros(3), xp=np, **BOX
     )
@@ -80,7 +83,8 @@ def test_drag_resists_the_underside_both_ways(v):
 
 def test_a_pitched_hull_at_rest_rights_itself_by_its_first_moment():
     # Nose down by 2 deg, every cell wet: the column is linear along the body, so the cells' volume
-    # is exact and the moment converges (midpoint rule, second order) to rho g times the first moment.
+    # is exact and the moment converges (midpoint rule, second order) to rho g times the first
+    # moment.
     a = np.radians(2.0)
     centre = np.array([0.0, 0.0, 0.008])
     rot = _rot_y(a)  # +a about y turns the nose (+x) down
@@ -124,9 +128,9 @@ def test_rolled_hull_converges_in_cells_to_the_wedge():
 
 
 def test_the_hull_reaches_the_free_coordinates_as_its_force_and_moment():
-    # The exact engine's roll body, rolled 10 deg with the hull in the water: the generalized force the
-    # hull adds (signals with it minus without) is its vertical force on the slide and its moment about
-    # the roll axis (through the torso's origin) on the hinge; the shafts feel none.
+    # The exact engine's roll body, rolled 10 deg with the hull in the water: the generalized force
+    # the hull adds (signals with it minus without) is its vertical force on the slide and its
+    # moment about the roll axis (through the torso's origin) on the hinge; the shafts feel none.
     from wr_jax.physics import params as params_mod
     from wr_jax.physics.signals import signals
 
@@ -194,8 +198,9 @@ def test_sink_rule_is_the_displacement():
 
 
 def test_a_run_that_dips_its_hull_settles_only_after_it_is_dry():
-    # Dropped at -1 m/s from 20 mm (the hull 5 mm above the water): at 6 Hz the body sinks; at 12 Hz the
-    # hull slaps the water and the legs lift it out again; its steady cycles begin after the last wet step.
+    # Dropped at -1 m/s from 20 mm (the hull 5 mm above the water): at 6 Hz the body sinks; at 12 Hz
+    # the hull slaps the water and the legs lift it out again; its steady cycles begin after the
+    # last wet step.
     cfg = fast_config(
         experiment="vertical",
         sim={"chunk_size": 8},

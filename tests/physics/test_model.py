@@ -139,7 +139,8 @@ def test_configured_inertias_are_the_assembled_robots():
 
 
 def test_pad_angle_turns_the_stroke_face_about_the_hinge():
-    """The compiled pad's normal is the closed form's at theta3 + alpha; 0 is the paper's pad, bit for bit."""
+    """The compiled pad's normal is the closed form's at theta3 + alpha; 0 is the paper's pad, bit
+    for bit."""
     from wr_jax.physics.kinematics import pad_axes_torso
     from wr_jax.physics.model import build_mjcf, leg_reference_angles
 
@@ -178,8 +179,9 @@ def test_pad_angle_moves_lift_the_same_in_mjx_and_the_reduced_model():
 
 
 def test_rear_pair_takes_its_own_crank_height_and_pad_angle():
-    """robot.rear: the rear shaft and rockers sit at their own depth, the rear pads at their own angle (closed
-    form per pair, MuJoCo's kinematics at the reference pose); null is the front's value, MJCF bit for bit."""
+    """robot.rear: the rear shaft and rockers sit at their own depth, the rear pads at their own
+    angle (closed form per pair, MuJoCo's kinematics at the reference pose); null is the front's
+    value, MJCF bit for bit."""
     from wr_jax.physics.kinematics import pad_axes_torso
     from wr_jax.physics.model import build_mjcf, leg_reference_angles
 

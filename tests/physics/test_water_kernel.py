@@ -1,4 +1,5 @@
-"""The Pallas water kernel (wr_jax.physics.water_kernel) against water.foot_wrench, in Pallas' interpret mode."""
+"""The Pallas water kernel (wr_jax.physics.water_kernel) against water.foot_wrench, in Pallas'
+interpret mode."""
 
 import jax
 import jax.numpy as jnp
@@ -14,7 +15,8 @@ REL_TOL = 1e-5
 
 
 def _random_pads(n, seed):
-    """Pads at random depths, attitudes and velocities: dry, partly and fully wet, both stroke signs."""
+    """Pads at random depths, attitudes and velocities: dry, partly and fully wet, both stroke
+    signs."""
     rng = np.random.default_rng(seed)
     q, _ = np.linalg.qr(rng.normal(size=(n, 3, 3)))
     rot = q * np.sign(np.linalg.det(q))[:, None, None]
@@ -75,7 +77,8 @@ def test_kernel_names_its_parameters():
 
 
 def test_vmap_folds_the_worlds_into_one_kernel(monkeypatch):
-    # One kernel over 6 worlds x 4 pads = 24 lanes, not one program per world of 4 (the custom vmap rule).
+    # One kernel over 6 worlds x 4 pads = 24 lanes, not one program per world of 4 (the custom vmap
+    # rule).
     from wr_jax.physics import water_kernel
 
     seen, lanes = [], water_kernel._lanes

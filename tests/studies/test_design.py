@@ -1,4 +1,5 @@
-"""Design derivatives (wr_jax.studies.sensitivity) against central differences, and gradient-based design."""
+"""Design derivatives (wr_jax.studies.sensitivity) against central differences, and gradient-based
+design."""
 
 from __future__ import annotations
 
@@ -31,10 +32,10 @@ KEYS = [
 FD_STEP = 1e-4
 # Claims of docs/design.md (python -m wr_jax sensitivity): AD equals central differences to 1%
 # (the issue's bar; measured <= 3e-3), and to 1e-6 for the drag coefficient, which scales
-# every water force linearly (measured 1e-10).  The frequency moves the averaging window's edges over the time steps:
-# the discrete mean has a kink wherever an edge lands on a step (round frequencies: 8 Hz with
-# dt 0.5 ms puts both edges on steps), where AD gives a one-sided slope (docs/design.md).
-# These frequencies put no edge on a step.
+# every water force linearly (measured 1e-10).  The frequency moves the averaging window's edges
+# over the time steps: the discrete mean has a kink wherever an edge lands on a step (round
+# frequencies: 8 Hz with dt 0.5 ms puts both edges on steps), where AD gives a one-sided slope
+# (docs/design.md). These frequencies put no edge on a step.
 FREQUENCIES = [8.3, 9.7]
 # For lift_per_watt the drag coefficient's derivative is ~0 (lift and power both scale with it, and
 # the exact engine's cranks track the command whatever the load), so its 1e-6 is taken of the
@@ -92,7 +93,8 @@ def test_derivatives_equal_central_differences(swept, differences):
 
 
 def _value(ds, stat: str) -> np.ndarray:
-    """A differentiated statistic's own value from the dataset (``sensitivity.statistics``' names)."""
+    """A differentiated statistic's own value from the dataset (``sensitivity.statistics``'
+    names)."""
     power = ds["motor_power"].sum("motor").values
     return {
         "lift": ds["lift"].values,
@@ -161,8 +163,9 @@ def test_optimize_improves_the_objective_and_keeps_the_constraint(tmp_path):
 
 @pytest.mark.slow
 def test_lowest_frequency_that_carries_the_weight_is_where_the_lift_crosses_it():
-    """objective: frequency at a fixed height: the optimum is the root of lift(f) = weight, which the sweep
-    engine's own lift confirms from both sides (0.05 Hz below: short of the weight; above: over it)."""
+    """objective: frequency at a fixed height: the optimum is the root of lift(f) = weight, which
+    the sweep engine's own lift confirms from both sides (0.05 Hz below: short of the weight; above:
+    over it)."""
     cfg = fast_config(
         run={"frequency": 9.0, "height": 0.05},
         optimize={
@@ -187,9 +190,9 @@ def test_lowest_frequency_that_carries_the_weight_is_where_the_lift_crosses_it()
 
 def test_free_body_steady_height_derivatives():
     """vertical: the crank axes lower by d and the start higher by d is the same run, d higher — so
-    d steady height / d h_com + d / d initial height = 1 (two routes: the compiled model's moved bodies, the
-    traced start); the start is nearly forgotten after 1 s; AD = central differences for the pad radius and
-    the mass (same compiled program, float64)."""
+    d steady height / d h_com + d / d initial height = 1 (two routes: the compiled model's moved
+    bodies, the traced start); the start is nearly forgotten after 1 s; AD = central differences for
+    the pad radius and the mass (same compiled program, float64)."""
     cfg = config.from_dict(
         {
             "experiment": "vertical",
@@ -214,8 +217,8 @@ def test_free_body_steady_height_derivatives():
 
 @pytest.mark.slow
 def test_designs_of_different_geometry_share_one_derivative_call():
-    """derivatives_at: two designs (other pad radius and crank) in one compiled call, one model per point,
-    equal each design's own derivative run (float32: the two programs round differently)."""
+    """derivatives_at: two designs (other pad radius and crank) in one compiled call, one model per
+    point, equal each design's own derivative run (float32: the two programs round differently)."""
     base = fast_config(run={"frequency": 9.7, "height": 0.05})
     cfgs = [base, config.with_overrides(base, {"water.radius": 0.023, "robot.links.l2": 0.02})]
     keys = ["radius", "l2"]

@@ -1,4 +1,5 @@
-"""The uncertainty study: Saltelli rows reach the right runs, Sobol indices against their formulas, bad input."""
+"""The uncertainty study: Saltelli rows reach the right runs, Sobol indices against their formulas,
+bad input."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""The exact engine (``backend: exact``, the default): MJX's tree dynamics projected onto the closed-form loops.
+"""The exact engine (``backend: exact``, the default): MJX's tree dynamics projected onto the
+closed-form loops.
 
 MJX's tree carries every joint of the robot (10 to 14 dofs); the four leg loops close it into a
 mechanism with only as many degrees of freedom as it has motors and free torso joints.  The
@@ -50,7 +51,8 @@ class State(NamedTuple):
 
 
 def free_dofs(layout: Layout) -> tuple[int, ...]:
-    """The dofs that are coordinates beside the shafts (torso joints, a tail hinge), in dof order."""
+    """The dofs that are coordinates beside the shafts (torso joints, a tail hinge), in dof
+    order."""
     mech = set(np.asarray(layout.leg_dofs).ravel().tolist())
     return tuple(d for d in range(layout.nv) if d not in mech)
 
@@ -63,7 +65,8 @@ def coordinate_index(layout: Layout) -> np.ndarray:
 
 
 def joint_q(r, layout: Layout, links):
-    """MuJoCo's joint coordinates (nv,) at coordinates ``r``: the legs' by the closed-form four-bar."""
+    """MuJoCo's joint coordinates (nv,) at coordinates ``r``: the legs' by the closed-form
+    four-bar."""
     free = free_dofs(layout)
     q = control.joint_coordinates(r[:2], layout, links)
     place = np.zeros((layout.nv, len(free)))
@@ -132,14 +135,16 @@ def dynamics(m: mjx.Model, state: State, layout: Layout, links) -> Dynamics:
 
 
 def initial_data(m: mjx.Model, params: RunParams, static: Static) -> State:
-    """The state at t = 0: the soft engine's initial state (``signals.initial_state``) read at the coordinates."""
+    """The state at t = 0: the soft engine's initial state (``signals.initial_state``) read at the
+    coordinates."""
     q, qvel = initial_state(params, static, m.opt.timestep.dtype)
     idx = coordinate_index(static.layout)  # numpy: constant indices
     return State(q[idx], qvel[idx])
 
 
 def shaft_basis(state: State):
-    """The controller's basis in these coordinates: G selects the shafts (coordinates 0 and 1), dG/dt = 0."""
+    """The controller's basis in these coordinates: G selects the shafts (coordinates 0 and 1),
+    dG/dt = 0."""
     nr = state.qpos.shape[0]
     return jnp.eye(nr, 2, dtype=state.qpos.dtype), jnp.zeros(nr, state.qpos.dtype)
 
@@ -147,7 +152,8 @@ def shaft_basis(state: State):
 def step(
     m: mjx.Model, state: State, t, params: RunParams, static: Static, cavity=None
 ) -> tuple[State, StepOut]:
-    """Advance one time step from ``t`` with fresh water forces and motor torques (as ``rollout.step``)."""
+    """Advance one time step from ``t`` with fresh water forces and motor torques (as
+    ``rollout.step``)."""
     dyn = dynamics(m, state, static.layout, params.link_lengths)
     basis = shaft_basis(state)
     tau, q_water, out = signals(

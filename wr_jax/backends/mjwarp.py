@@ -1,4 +1,5 @@
-"""The Warp backend (``backend: warp``): MuJoCo Warp steps the soft-loop MJCF, our water and controller in JAX.
+"""The Warp backend (``backend: warp``): MuJoCo Warp steps the soft-loop MJCF, our water and
+controller in JAX.
 
 MuJoCo Warp (MJWarp) is MuJoCo's own GPU engine, written in NVIDIA Warp; MJX reaches it through
 JAX's foreign-function interface (``mjx.put_model(mj, impl="warp")``), so its step is one call
@@ -62,14 +63,16 @@ def missing() -> str | None:
         from mujoco.mjx import warp as mjxw
     if not mjxw.WARP_INSTALLED:
         return (
-            "backend: 'warp': warp-lang is installed but MuJoCo Warp does not import with it (python -c "
+            "backend: 'warp': warp-lang is installed but MuJoCo Warp does not import with it "
+            "(python -c "
             "'import mujoco.mjx.warp' says why); choose backend exact, mjx-soft or native"
         )
     return None
 
 
 def require() -> None:
-    """ConfigError (one line: the key, the value, the remedy) unless the Warp backend can run here."""
+    """ConfigError (one line: the key, the value, the remedy) unless the Warp backend can run
+    here."""
     reason = missing()
     if reason:
         raise ConfigError(reason)
@@ -98,7 +101,8 @@ def device_model(mj: mujoco.MjModel, layout: Layout, backend: str, device=None) 
 
 
 def template(layout: Layout) -> mjx.Data:
-    """MJWarp's (host) data of the model structure of ``layout`` (registered by :func:`put_model`)."""
+    """MJWarp's (host) data of the model structure of ``layout`` (registered by
+    :func:`put_model`)."""
     return _TEMPLATES[layout]
 
 
@@ -133,7 +137,8 @@ def _field(d, dotted: str):
 
 
 def initial_data(m: mjx.Model, params: RunParams, static: Static) -> mjx.Data:
-    """State at t = 0 (``rollout.initial_data``'s) in MJWarp's data of the model's structure, stripped."""
+    """State at t = 0 (``rollout.initial_data``'s) in MJWarp's data of the model's structure,
+    stripped."""
     d = jax.tree.map(jnp.asarray, strip(template(static.layout)))
     q, qvel = initial_state(params, static, d.qpos.dtype)
     return d.replace(qpos=d.qpos.at[: q.shape[0]].set(q), qvel=qvel)

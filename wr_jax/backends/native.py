@@ -115,7 +115,8 @@ def run_chunk(
     dtype=jnp.float32,
     nthread: int | None = None,
 ) -> dict[str, np.ndarray]:
-    """Simulate one chunk natively: ``models[i]`` with ``params`` row i; the experiment's statistics.
+    """Simulate one chunk natively: ``models[i]`` with ``params`` row i; the experiment's
+    statistics.
 
     C MuJoCo integrates in float64; the per-step JAX part (wrench, torques, statistics) runs in
     ``dtype``, as the MJX path does.

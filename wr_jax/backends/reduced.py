@@ -33,7 +33,8 @@ from wr_jax.physics.water import foot_wrench, hull_wrench
 
 
 def _pad_state(phi, links: LinkLengths, x_o: float, h_com: float, mount: float = 0.0):
-    """Pad centre (3,), axes (3, 3), d(centre)/d(phi) (3,) and d(theta3)/d(phi) in the torso frame."""
+    """Pad centre (3,), axes (3, 3), d(centre)/d(phi) (3,) and d(theta3)/d(phi) in the torso
+    frame."""
 
     def geom(p):
         pose = leg_pose(p, links)
@@ -134,7 +135,8 @@ F_REF = 10.0
 
 @partial(jax.jit, static_argnames=("n_samples", "n_strips", "cfg_key", "shifts"))
 def _fixed_shared(scale, pair, height, ratio, direction, cfg_key, shifts, n_samples, n_strips):
-    """The fixed base over a grid: one pair of series per (height, ratio), every frequency from them.
+    """The fixed base over a grid: one pair of series per (height, ratio), every frequency from
+    them.
 
     At an ideal crank speed every velocity is the crank speed times a function of the angle, so a
     pad's pressure is f^2 (drag) + 2 g d (hydrostatic), and where it acts (the wet pieces, the
@@ -321,7 +323,8 @@ def vertical(cfg: Config, frequency, height, footpad, velocity=0.0) -> dict[str,
 
 
 def run_grid(cfg: Config, design) -> dict[str, np.ndarray]:
-    """Flat per-point results (design order) of ``model: reduced`` over the run axes of the sweep."""
+    """Flat per-point results (design order) of ``model: reduced`` over the run axes of the
+    sweep."""
     from wr_jax.config.grid import as_design
 
     design = as_design(design)

@@ -1,11 +1,12 @@
-"""One simulation of the robot on water: the soft-loop MJX step, and the loop (with its statistics) of either engine.
+"""One simulation of the robot on water: the soft-loop MJX step, and the loop (with its statistics)
+of either engine.
 
 Written for one robot; the batch program vmaps the step inside the loop.  The loop runs the exact
-engine's step (``wr_jax.backends.exact``: MJX's tree projected onto the closed-form loops, the default)
-or MJX's whole step with the loops held by soft equality constraints (``backend: mjx-soft``,
-below), as ``Static.backend`` says.  The step uses fresh kinematics:
-the water wrench and the motor torques of step k are computed from the state at t_k and
-applied in the same step (``mjx.step`` would apply forces computed from the previous state).
+engine's step (``wr_jax.backends.exact``: MJX's tree projected onto the closed-form loops, the
+default) or MJX's whole step with the loops held by soft equality constraints (``backend:
+mjx-soft``, below), as ``Static.backend`` says.  The step uses fresh kinematics: the water wrench
+and the motor torques of step k are computed from the state at t_k and applied in the same step
+(``mjx.step`` would apply forces computed from the previous state).
 
 Boundary condition I (``experiment: fixed``): the torso is welded to the world origin and the
 free surface is placed at z = -height, which is the same as holding the COM at ``height``
@@ -134,8 +135,8 @@ def step(
 def warp_step(
     m: mjx.Model, d: mjx.Data, t, params: RunParams, static: Static, cavity=None
 ) -> tuple[mjx.Data, StepOut]:
-    """:func:`step` with MuJoCo Warp's dynamics (``backend: warp``, ``wr_jax.backends.mjwarp``): its forward
-    pass for the kinematics, M and bias at ``t``, our forces, then its whole step.  ``d`` is
+    """:func:`step` with MuJoCo Warp's dynamics (``backend: warp``, ``wr_jax.backends.mjwarp``): its
+    forward pass for the kinematics, M and bias at ``t``, our forces, then its whole step.  ``d`` is
     one world's state without the batch-wide fields (``mjwarp.strip``)."""
     d = mjx.forward(m, mjwarp.dress(d, static.layout))
     tau, q_water, out = forces(
@@ -159,7 +160,8 @@ def warp_step(
 
 
 def _backend(static: Static):
-    """(initial state, step) of ``static.backend``: the exact engine's, MuJoCo Warp's or the soft-loop one's."""
+    """(initial state, step) of ``static.backend``: the exact engine's, MuJoCo Warp's or the
+    soft-loop one's."""
     if static.backend == "exact":
         return exact.initial_data, exact.step
     if static.backend == "warp":

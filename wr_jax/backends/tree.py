@@ -1,9 +1,9 @@
 """MJX's dynamics of the joint tree at given joint coordinates, and what the water reads of it.
 
-Both JAX engines compute the tree with MJX: the exact one (``wr_jax.backends.exact``) runs only the smooth
-stages here at the closed-form loops' joint angles and projects their mass matrix and bias onto
-its free coordinates; the soft-loop one (``wr_jax.backends.rollout``) runs MJX's whole step.  Both read
-the pads (positions, frames, Jacobians) the same way: :func:`kinematics`.
+Both JAX engines compute the tree with MJX: the exact one (``wr_jax.backends.exact``) runs only the
+smooth stages here at the closed-form loops' joint angles and projects their mass matrix and bias
+onto its free coordinates; the soft-loop one (``wr_jax.backends.rollout``) runs MJX's whole step.
+Both read the pads (positions, frames, Jacobians) the same way: :func:`kinematics`.
 """
 
 from __future__ import annotations
@@ -35,7 +35,8 @@ def smooth(m: mjx.Model, qpos, qvel) -> mjx.Data:
 
 def point_jacobians(d: mjx.Data, points, dof_mask):
     """(k, nv, 3) translational and rotational Jacobians of ``points`` (k, 3) of bodies under the
-    torso, each moved by the dofs of its row of ``dof_mask`` (k, nv) (MuJoCo's ``mj_jac`` from cdof)."""
+    torso, each moved by the dofs of its row of ``dof_mask`` (k, nv) (MuJoCo's ``mj_jac`` from
+    cdof)."""
     root = d.subtree_com[1]  # every pad's root body is the torso (body 1)
     mask = jnp.asarray(dof_mask, d.qpos.dtype)[..., None]
     cdof = d.cdof

@@ -1,4 +1,5 @@
-"""Convergence along a swept axis: ``wr-jax convergence RESULTS.nc AXIS [--var lift] [--footpad F]``.
+"""Convergence along a swept axis: ``wr-jax convergence RESULTS.nc AXIS [--var lift] [--footpad
+F]``.
 
 A table of each level's largest relative difference from the finest level over the other
 points, and the observed order (docs/validation.md).
@@ -32,6 +33,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"| {r['level']:g} | {r['error']:.2e} | {order} |")
     if "change_from_previous" in rows[-1]:
         print(
-            f"finest two levels differ by {rows[-1]['change_from_previous']:.2e} (relative, largest over points)"
+            f"finest two levels differ by {rows[-1]['change_from_previous']:.2e} (relative, "
+            "largest over points)"
         )
     return 0

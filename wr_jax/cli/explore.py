@@ -27,7 +27,8 @@ def run(args: argparse.Namespace) -> int:
     where = Path(args.results).parent
     out = write(ds, Path(args.out) if args.out else where / "explorer.html", where / "films")
     print(
-        f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB, of which plotly.js {len(get_plotlyjs()) / 1e6:.1f} MB); "
+        f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB, of which plotly.js "
+        f"{len(get_plotlyjs()) / 1e6:.1f} MB); "
         "open it in a browser"
     )
     return 0

@@ -24,7 +24,8 @@ def run(args: argparse.Namespace) -> int:
         import mujoco
 
         lines += [
-            f"jax {jax.__version__}, mujoco {mujoco.__version__}, mujoco-mjx {version('mujoco-mjx')}",
+            f"jax {jax.__version__}, mujoco {mujoco.__version__}, mujoco-mjx "
+            f"{version('mujoco-mjx')}",
             f"devices: {', '.join(f'{d.platform}:{d.device_kind}' for d in jax.devices())}",
         ]
     except Exception as err:  # an install problem is exactly what info should show

@@ -28,7 +28,8 @@ _STATE: dict = {"prog": "wr-jax", "saved": None}
 
 
 def install(prog: str):
-    """Handle SIGINT from now on: ``PROG: interrupted; <what was saved>`` and exit 130; the handler before."""
+    """Handle SIGINT from now on: ``PROG: interrupted; <what was saved>`` and exit 130; the handler
+    before."""
     _STATE.update(prog=prog, saved=None)
     return signal.signal(signal.SIGINT, _handler)
 

@@ -41,7 +41,8 @@ def run(args: argparse.Namespace) -> int:
     written = optimize.write(out, folder)
     print(optimize.summary(out))
     print(
-        f"  the sweep engine's own run of the optimised design at {out.optimum.values['frequency']:.5g} Hz "
+        "  the sweep engine's own run of the optimised design at "
+        f"{out.optimum.values['frequency']:.5g} Hz "
         f"(float32): lift {out.engine_lift:.4f} N"
     )
     print(f"wrote {folder}/: " + ", ".join(p.name for p in written))

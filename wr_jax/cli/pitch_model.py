@@ -1,5 +1,5 @@
-"""The reduced pitch model against the 3-D simulation: ``wr-jax pitch-model [CONFIG] [--frequency 7,9,12]
-[--com 0.09,0.129,0.21] [--set KEY=VALUE ...]``.
+"""The reduced pitch model against the 3-D simulation: ``wr-jax pitch-model [CONFIG] [--frequency
+7,9,12] [--com 0.09,0.129,0.21] [--set KEY=VALUE ...]``.
 
 At each (frequency, COM position) point: the fixed base's pitch moments (water, motors), the
 linear model M0 + k theta, its verdict, and the 3-D run's outcome (docs/pitch.md).
@@ -49,7 +49,8 @@ def run(args: argparse.Namespace) -> int:
     cfg = config_mod.load_with(args.config, args.set)
     rows = compare(cfg, _numbers("--frequency", args.frequency), _numbers("--com", args.com))
     print(
-        "| f (Hz) | COM (mm) | water (N m) | motors (N m) | M0 (N m) | k (N m/rad) | reduced | 3-D |"
+        "| f (Hz) | COM (mm) | water (N m) | motors (N m) | M0 (N m) | k (N m/rad) | reduced | 3-D "
+        "|"
     )
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:
@@ -69,12 +70,14 @@ def run(args: argparse.Namespace) -> int:
             else ""
         )
         print(
-            f"| {r['frequency']:g} | {r['com'] * 1e3:.0f} | {r['water']:+.4f} | {r['motor']:+.4f} | {r['M0']:+.4f} "
+            f"| {r['frequency']:g} | {r['com'] * 1e3:.0f} | {r['water']:+.4f} | {r['motor']:+.4f} "
+            f"| {r['M0']:+.4f} "
             f"| {r['k']:+.3f} | {r['reduced']}{reduced} | {simulated} |"
         )
     agree = sum(r["reduced"] == r["simulated"] for r in rows)
     print(
-        f"outcome agrees at {agree} of {len(rows)} points (limit {cfg.pitch.limit_angle:g} deg, from rest and "
+        f"outcome agrees at {agree} of {len(rows)} points (limit {cfg.pitch.limit_angle:g} deg, "
+        "from rest and "
         f"level at {cfg.run.height * 1e3:.0f} mm)"
     )
     return 0

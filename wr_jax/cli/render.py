@@ -87,8 +87,10 @@ def run(args: argparse.Namespace) -> int:
         raise CommandError(str(err)) from None
     mb = film.path.stat().st_size / 1e6
     print(
-        f"wrote {film.path}: {film.frames} frames, {film.seconds:.1f} s of film at {film.fps:.1f} fps "
-        f"({film.simulated_s:.3f} s simulated; simulate {film.simulate_s:.1f} s, render {film.render_s:.1f} s; "
+        f"wrote {film.path}: {film.frames} frames, {film.seconds:.1f} s of film at {film.fps:.1f} "
+        "fps "
+        f"({film.simulated_s:.3f} s simulated; simulate {film.simulate_s:.1f} s, render "
+        f"{film.render_s:.1f} s; "
         f"{mb:.2f} MB)"
     )
     if args.figures:

@@ -1,4 +1,5 @@
-"""Derivatives checked: ``wr-jax sensitivity [CONFIG] [--params radius,l2,...] [--steps 1e-3,1e-4,1e-5]``.
+"""Derivatives checked: ``wr-jax sensitivity [CONFIG] [--params radius,l2,...] [--steps
+1e-3,1e-4,1e-5]``.
 
 Forward-mode derivatives of the fixed-base statistics at the config's run point, against
 central differences of the whole pipeline at several relative steps (float64; docs/design.md).
@@ -51,12 +52,14 @@ def run(args: argparse.Namespace) -> int:
     cfg, values, ad, fds = res["config"], res["values"], res["ad"], res["fd"]
     r = cfg.run
     print(
-        f"{cfg.experiment} at {r.frequency:g} Hz, {r.height * 1e3:g} mm, {r.footpad} pad, dt {cfg.sim.timestep:g} s, "
+        f"{cfg.experiment} at {r.frequency:g} Hz, {r.height * 1e3:g} mm, {r.footpad} pad, dt "
+        f"{cfg.sim.timestep:g} s, "
         f"{cfg.water.n_strips} strips, float64: "
         + ", ".join(f"{k} {v[0]:.6g}" for k, v in values.items())
     )
     print(
-        f"AD (values + {len(keys)} tangents): {res['first_s']:.1f} s with the compile, {res['again_s']:.2f} s again; "
+        f"AD (values + {len(keys)} tangents): {res['first_s']:.1f} s with the compile, "
+        f"{res['again_s']:.2f} s again; "
         f"one set of central differences ({2 * len(keys)} runs, compiled) {res['fd_s']:.2f} s"
     )
     head = " | ".join(f"FD {h:g} | rel. diff" for h in steps)
@@ -65,7 +68,8 @@ def run(args: argparse.Namespace) -> int:
     for stat in values:
         for j, key in enumerate(keys):
             a = ad[stat][0, j]
-            # A derivative that is 0 (the welded torso's mass): both below 1e-8 statistic / parameter.
+            # A derivative that is 0 (the welded torso's mass): both below 1e-8 statistic /
+            # parameter.
             theta = abs(value_of(cfg, key)) or 1.0
             zero = 1e-8 * abs(values[stat][0]) / theta
             cells = " | ".join(

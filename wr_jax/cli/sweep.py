@@ -1,4 +1,5 @@
-"""Run a sweep: ``wr-jax sweep CONFIG [--out DIR] [--set KEY=VALUE ...] [--sweep AXIS=V1,V2 ...] [--resume]``.
+"""Run a sweep: ``wr-jax sweep CONFIG [--out DIR] [--set KEY=VALUE ...] [--sweep AXIS=V1,V2 ...]
+[--resume]``.
 
 CONFIG is a YAML file or a shipped config's name (``lift``).  Writes results.nc, its figures
 and explorer.html to --out (default sweeps/<config name>/).  Exit status 0 on success, 2 for
@@ -139,14 +140,16 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
 
 
 def _checked(args):
-    """(config, design, output folder, distributed settings) of the arguments; ConfigError if they cannot run."""
+    """(config, design, output folder, distributed settings) of the arguments; ConfigError if they
+    cannot run."""
     # checked before any file is read or JAX starts
     dist = distributed.settings(args.coordinator, args.num_processes, args.process_id, args.cluster)
     cfg = config_mod.load_with(args.config, args.set, args.sweep)
     n = grid.planned_points(cfg)
     if n > MAX_POINTS and not (args.yes or args.print_config):  # before a design is drawn
         raise config_mod.ConfigError(
-            f"sweep: the sweep has {n:,} points, more than the limit of {MAX_POINTS:,}; pass --yes to run it"
+            f"sweep: the sweep has {n:,} points, more than the limit of {MAX_POINTS:,}; pass --yes "
+            "to run it"
         )
     design = grid.design(cfg)  # refused if its points would not fit the host's memory
     if args.print_config:
@@ -155,7 +158,8 @@ def _checked(args):
     _check_writable(out)
     if (out / "results.nc").exists() and not (args.force or args.dry_run or args.resume):
         raise config_mod.ConfigError(
-            f"--out {str(out)!r} holds a finished run (results.nc); pass --force to overwrite it, --resume to "
+            f"--out {str(out)!r} holds a finished run (results.nc); pass --force to overwrite it, "
+            "--resume to "
             "read it back, or choose another --out"
         )
     if cfg.model == "reduced" and (args.resume or dist):
@@ -178,7 +182,8 @@ def _dry_run(cfg, design, out: Path) -> None:
         f"{cfg.name}: {p['points']:,} {how} over {over}; "
         f"{p['compiled_groups']} compiled program(s), {p['models']} model(s); "
         f"{p['chunks']} chunk(s) of up to {p['chunk_size']} (~{p['chunk_memory_mb']:.0f} MB each); "
-        f"host memory of the points ~{p['result_memory_mb']:.1f} MB; {'about' if p['sampled'] else 'at most'} "
+        f"host memory of the points ~{p['result_memory_mb']:.1f} MB; "
+        f"{'about' if p['sampled'] else 'at most'} "
         f"{p['env_steps_max']:,} env-steps; "
         f"estimate {p['estimate_s']:.0f} s ({p['estimate_source']}); output {out}/"
     )
@@ -227,7 +232,8 @@ def run(args: argparse.Namespace) -> int:
         if err.errno not in (errno.ENOSPC, errno.EDQUOT):
             raise
         print(
-            f"{args.prog}: error: {err.strerror} writing {err.filename or out}; {_saved(out)} once space is free",
+            f"{args.prog}: error: {err.strerror} writing {err.filename or out}; {_saved(out)} once "
+            "space is free",
             file=sys.stderr,
         )  # the disk filled: nothing half-written is kept, so say it in one line
         return 1
@@ -241,7 +247,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"{out}/results.nc: the run finished earlier (nothing to resume); {summary(ds)}")
     else:
         speed = (
-            f" (compile {ds.attrs['compile_s']:.1f} s, {ds.attrs['env_steps_per_s']:,.0f} env-steps/s)"
+            f" (compile {ds.attrs['compile_s']:.1f} s, {ds.attrs['env_steps_per_s']:,.0f} "
+            "env-steps/s)"
             if ds.attrs["model"] == "full"
             else " (reduced model)"
         )

@@ -30,7 +30,8 @@ def run(args: argparse.Namespace) -> int:
     n_map = design(cfg).n_points
     rows = cfg.uncertainty.samples * (len(params) + 2)
     print(
-        f"{cfg.name}: {n_map} map points x {rows} drawn runs + {n_map} nominal = {n_map * (rows + 1):,} runs",
+        f"{cfg.name}: {n_map} map points x {rows} drawn runs + {n_map} nominal = "
+        f"{n_map * (rows + 1):,} runs",
         file=sys.stderr,
         flush=True,
     )

@@ -45,7 +45,8 @@ def _values(name: str, spec, sampled: bool = False, section: str = "sweep") -> l
             e = err.errors()[0]
             where = ".".join(str(p) for p in e["loc"])
             raise ConfigError(
-                f"{section}.{name}.{where}: {e['msg']} (got {e.get('input')!r}); a range is {{start, stop, num >= 1}}"
+                f"{section}.{name}.{where}: {e['msg']} (got {e.get('input')!r}); a range is "
+                "{start, stop, num >= 1}"
             ) from None
     elif not isinstance(spec, list):
         raise ConfigError(
@@ -73,7 +74,8 @@ def _values(name: str, spec, sampled: bool = False, section: str = "sweep") -> l
 
 
 def axes(cfg: Config) -> list[Axis]:
-    """The sweep axes of a full grid over ``cfg``, each value validated against the config schema."""
+    """The sweep axes of a full grid over ``cfg``, each value validated against the config
+    schema."""
     return [a for a, _ in checked_axes(cfg, sampled=False)]
 
 
@@ -203,7 +205,8 @@ def host_budget(cfg: Config) -> tuple[int, str]:
 
 
 def available_memory() -> int:
-    """Bytes the host can give without swapping (MemAvailable; all physical memory where unknown)."""
+    """Bytes the host can give without swapping (MemAvailable; all physical memory where
+    unknown)."""
     try:
         with open("/proc/meminfo") as f:
             for line in f:
@@ -215,20 +218,23 @@ def available_memory() -> int:
 
 
 def check_memory(cfg: Config, n_points: int, n_axes: int, sampled: bool = False) -> None:
-    """Refuse, before anything per point is made, a sweep whose points would not fit the host budget."""
+    """Refuse, before anything per point is made, a sweep whose points would not fit the host
+    budget."""
     each = point_bytes(n_axes, sampled)
     need = n_points * each
     budget, source = host_budget(cfg)
     if need > budget:
         raise ConfigError(
             f"sweep: {n_points:,} points need ~{_size(need)} of host memory ({each} B a point: "
-            f"index, bookkeeping, results), more than the budget of {_size(budget)} ({source}); sweep fewer "
+            f"index, bookkeeping, results), more than the budget of {_size(budget)} ({source}); "
+            "sweep fewer "
             "points, split the sweep into several configs, or raise sim.host_memory_mb"
         )
 
 
 def planned_points(cfg: Config) -> int:
-    """How many points ``cfg`` asks for, known before any is made (a grid from its axes, samples from
+    """How many points ``cfg`` asks for, known before any is made (a grid from its axes, samples
+    from
     ``sampling.samples``): the size guards answer before a design is drawn."""
     n = cfg.sampling.samples
     return size(axes(cfg)) if cfg.sampling.method == "grid" or n is None else n
@@ -287,7 +293,8 @@ def unit_samples(method: str, n: int, d: int, seed: int) -> np.ndarray:
 
 
 def slug(case: dict) -> str:
-    """File-name stem of one point, independent of key order: 'footpad=rigid_frequency=9_height=0.05'."""
+    """File-name stem of one point, independent of key order:
+    'footpad=rigid_frequency=9_height=0.05'."""
 
     def fmt(v):
         return f"{v:g}" if isinstance(v, (int, float)) and not isinstance(v, bool) else str(v)

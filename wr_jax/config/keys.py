@@ -26,7 +26,8 @@ from wr_jax.config.schema import (
 
 
 def key_values(items: Sequence[str], flag: str) -> list[tuple[str, str]]:
-    """Command-line ``KEY=VALUE`` items as (key, raw value) pairs; ConfigError naming ``flag`` if malformed."""
+    """Command-line ``KEY=VALUE`` items as (key, raw value) pairs; ConfigError naming ``flag`` if
+    malformed."""
     out = []
     for item in items:
         key, sep, value = item.partition("=")
@@ -48,8 +49,10 @@ def with_command_line(cfg: Config, sets: list[str], sweeps: Sequence[str] = ()) 
         full = resolve_axis(key, where="--set ")
         if full in swept:
             raise ConfigError(
-                f"--set {key}: the config sweeps it (sweep.{swept[full]}); replace the axis with --sweep "
-                f"{swept[full]}={value} or --set sweep.{swept[full]}=[...], or drop it from the sweep"
+                f"--set {key}: the config sweeps it (sweep.{swept[full]}); replace the axis with "
+                "--sweep "
+                f"{swept[full]}={value} or --set sweep.{swept[full]}=[...], or drop it from the "
+                "sweep"
             )
         overrides[key] = _cli_yaml(value, f"--set {key}")
     for key, value in key_values(sweeps, "--sweep"):
@@ -67,7 +70,8 @@ def with_command_line(cfg: Config, sets: list[str], sweeps: Sequence[str] = ()) 
 
 
 def _cli_yaml(text: str, where: str):
-    """A command-line value read as YAML (``[7, 9]``, ``{start: 5, ...}``, ``0.05``); malformed: a ConfigError."""
+    """A command-line value read as YAML (``[7, 9]``, ``{start: 5, ...}``, ``0.05``); malformed: a
+    ConfigError."""
     try:
         return read_yaml(text)
     except yaml.YAMLError as err:
@@ -79,7 +83,8 @@ def _cli_yaml(text: str, where: str):
 
 
 def set_values(items: list[str], flag: str = "--set") -> dict[str, Any]:
-    """Command-line ``KEY=VALUE`` items as a mapping, each value read as YAML (``0.02``, ``[7, 9]``, ``null``)."""
+    """Command-line ``KEY=VALUE`` items as a mapping, each value read as YAML (``0.02``, ``[7, 9]``,
+    ``null``)."""
     return {key: _cli_yaml(raw, f"{flag} {key}") for key, raw in key_values(items, flag)}
 
 

@@ -106,7 +106,8 @@ def stale() -> list[Path]:
 
 
 def write() -> list[Path]:
-    """Write docs/config.md and docs/config.schema.json; the paths written (relative to the checkout)."""
+    """Write docs/config.md and docs/config.schema.json; the paths written (relative to the
+    checkout)."""
     MARKDOWN.write_text(markdown())
     SCHEMA.write_text(schema())
     return [MARKDOWN.relative_to(ROOT), SCHEMA.relative_to(ROOT)]

@@ -92,7 +92,8 @@ class Inertia(_Frozen):
     yaw: float = Field(5.32e-4, gt=0, description="whole robot's yaw moment (kg m^2)")
     roll_ballast: bool = Field(
         True,
-        description="roll inertia above Table I's is lateral ballast, which adds the same amount to yaw "
+        description="roll inertia above Table I's is lateral ballast, which adds the same amount "
+        "to yaw "
         "(I_xx and I_zz both hold the sum of m y^2)",
     )
 
@@ -106,7 +107,8 @@ class Inertia(_Frozen):
         a, b, c = self.roll, self.pitch, self.effective_yaw
         if a + b < c or b + c < a or a + c < b:
             raise ValueError(
-                f"roll, pitch, yaw (effective) = {a:g}, {b:g}, {c:g} kg m^2 break the triangle inequality "
+                f"roll, pitch, yaw (effective) = {a:g}, {b:g}, {c:g} kg m^2 break the triangle "
+                "inequality "
                 "of a rigid body's principal moments; set roll_ballast: true or raise the others"
             )
         return self
@@ -122,8 +124,8 @@ class LinkMass(_Frozen):
 
 
 class Tail(_Frozen):
-    """A passive tail (issue 16): a massless rod from the torso's rear end, rigid or on a sprung hinge; a mass and a
-    plate at its tip."""
+    """A passive tail (issue 16): a massless rod from the torso's rear end, rigid or on a sprung
+    hinge; a mass and a plate at its tip."""
 
     length: float = Field(
         0.0, ge=0, le=1.0, description="rod length behind the torso's rear end (m); 0: no tail"
@@ -169,7 +171,8 @@ class Tail(_Frozen):
             )
         if self.stiffness is not None and (self.length == 0 or self.mass == 0):
             raise ValueError(
-                f"stiffness = {self.stiffness}: a sprung tail needs a length and a tip mass (a hinged "
+                f"stiffness = {self.stiffness}: a sprung tail needs a length and a tip mass (a "
+                "hinged "
                 f"massless rod has no dynamics); got length {self.length}, mass {self.mass}"
             )
         return self
@@ -292,14 +295,16 @@ class Robot(_Frozen):
 
     @property
     def pairs_unlike(self) -> str:
-        """Why the rear pair differs from the front ('' when alike): what ``model: reduced`` refuses."""
+        """Why the rear pair differs from the front ('' when alike): what ``model: reduced``
+        refuses."""
         if (
             self.crank_heights[0] == self.crank_heights[1]
             and self.pad_angles[0] == self.pad_angles[1]
         ):
             return ""
         return (
-            f"model: reduced needs the rear pair like the front (robot.rear = {self.rear.model_dump()}; "
+            "model: reduced needs the rear pair like the front (robot.rear = "
+            f"{self.rear.model_dump()}; "
             "allowed: null or the front's robot.h_com / robot.pad_angle; or model: full)"
         )
 
@@ -321,7 +326,8 @@ class Gait(_Frozen):
     left_right_phase: float = Field(180.0, description="right crank arm ahead of the left (deg)")
     front_rear_phase: float = Field(
         0.0,
-        description="rear shaft ahead of the front (deg), or 'pace' (0: same side together) / 'trot' (180)",
+        description="rear shaft ahead of the front (deg), or 'pace' (0: same side together) / "
+        "'trot' (180)",
     )
     initial_crank_angle: float = Field(0.0, description="front-left crank angle at t = 0 (deg)")
 
@@ -350,19 +356,24 @@ class Water(_Frozen):
     # "band" is the text's 69% smaller folded pad and gives the paper's +20% at 70 mm.
     hydrostatic: Literal["always", "stroke"] = Field(
         "stroke",
-        description="where the hydrostatic term 2 g d acts: on every wet strip, or only while the face "
+        description="where the hydrostatic term 2 g d acts: on every wet strip, or only while the "
+        "face "
         "moves into the water (an air cavity open above it, paper §IV-B)",
     )
     compliant_shape: Literal["disc", "band"] = Field(
         "band",
-        description="the folded compliant pad while pulling out: a concentric disc of radius q r, or the "
+        description="the folded compliant pad while pulling out: a concentric disc of radius q r, "
+        "or the "
         "central band |y| <= q r at full chord (q = the footpad's pull-out ratio)",
     )
     cavity: Literal["open", "lifetime"] = Field(
         "open",
-        description="the air cavity over a pad: open (the paper's model: it never closes while the pad "
-        "is in the water) or lifetime (it seals water.seal_coefficient sqrt(r/g) after the pad entered: a pad "
-        "still in the water then has water above its face and loses the hydrostatic term, and a pad re-entering "
+        description="the air cavity over a pad: open (the paper's model: it never closes while the "
+        "pad "
+        "is in the water) or lifetime (it seals water.seal_coefficient sqrt(r/g) after the pad "
+        "entered: a pad "
+        "still in the water then has water above its face and loses the hydrostatic term, and a "
+        "pad re-entering "
         "its own cavity before it seals meets air; wr_jax.physics.water.cavity_step)",
     )
     seal_coefficient: float = Field(
@@ -427,10 +438,12 @@ class Sim(_Frozen):
     precision: Literal["float32", "float64"] = Field("float32", json_schema_extra=NOT_SWEPT)
     # On NVIDIA GPUs XLA's default float32 matrix product is TF32 (10-bit mantissa): at a 2 ms step
     # (configs/million.yaml) 999 997 of 10^6 runs went non-finite on an H100, all finite at highest,
-    # which cost 1.7% of the speed there (benchmarks/README.md).  A CPU computes float32 in full either way.
+    # which cost 1.7% of the speed there (benchmarks/README.md).  A CPU computes float32 in full
+    # either way.
     matmul_precision: Literal["highest", "default"] = Field(
         "highest",
-        description="float32 matrix products: highest (full float32) or default (the device's: TF32 "
+        description="float32 matrix products: highest (full float32) or default (the device's: "
+        "TF32 "
         "on NVIDIA GPUs); no effect on a CPU",
         json_schema_extra=NOT_SWEPT,
     )
@@ -446,8 +459,10 @@ class Sim(_Frozen):
     )
     water_kernel: Literal["xla", "pallas"] = Field(
         "xla",
-        description="the pads' water wrench: xla (XLA's fusion of water.foot_wrench) or pallas (one Pallas "
-        "kernel over every pad of the batch, wr_jax.physics.water_kernel; on a CPU in interpret mode: for checks)",
+        description="the pads' water wrench: xla (XLA's fusion of water.foot_wrench) or pallas "
+        "(one Pallas "
+        "kernel over every pad of the batch, wr_jax.physics.water_kernel; on a CPU in interpret "
+        "mode: for checks)",
         json_schema_extra=NOT_SWEPT,
     )
     warmup_cycles: float = Field(1.0, ge=0, description="crank cycles discarded before averaging")
@@ -465,28 +480,35 @@ class Sim(_Frozen):
     optimize_for: Literal["auto", "run", "compile"] = Field(
         "auto",
         description="what XLA optimises a batch program for: run (fully: the fastest simulation), "
-        "compile (optimisation level 0: up to ~35% shorter compile, ~2.4x slower simulation on a CPU), or auto "
-        "(compile for a group of at most 20 000 env-steps on a CPU when sim.chunk_size is auto, else run; "
+        "compile (optimisation level 0: up to ~35% shorter compile, ~2.4x slower simulation on a "
+        "CPU), or auto "
+        "(compile for a group of at most 20 000 env-steps on a CPU when sim.chunk_size is auto, "
+        "else run; "
         "wr_jax.engine.groups.optimization)",
         json_schema_extra=NOT_SWEPT,
     )
     memory_budget_mb: float | Literal["auto"] = Field(
         "auto",
         description="device memory one chunk's simulations may use (MB); auto: half the "
-        "accelerator's memory, or a quarter of the host's RAM on a CPU (wr_jax.engine.chunking.memory_budget)",
+        "accelerator's memory, or a quarter of the host's RAM on a CPU "
+        "(wr_jax.engine.chunking.memory_budget)",
         json_schema_extra=NOT_SWEPT,
     )
     host_memory_mb: float | Literal["auto"] = Field(
         "auto",
-        description="host memory a sweep's points may hold (MB): the design's index, the engine's per-point "
-        "bookkeeping and the gathered results; a larger sweep is refused before anything per point is made; auto: "
+        description="host memory a sweep's points may hold (MB): the design's index, the engine's "
+        "per-point "
+        "bookkeeping and the gathered results; a larger sweep is refused before anything per point "
+        "is made; auto: "
         "half the host's available memory (wr_jax.config.grid.host_budget)",
         json_schema_extra=NOT_SWEPT,
     )
     chunk_seconds: float | Literal["off"] = Field(
         30.0,
-        description="with chunk_size auto, a chunk is cut to about this many seconds of simulation (at the "
-        "rate last measured on this machine), so an interrupted run loses at most that; off: the platform's size "
+        description="with chunk_size auto, a chunk is cut to about this many seconds of simulation "
+        "(at the "
+        "rate last measured on this machine), so an interrupted run loses at most that; off: the "
+        "platform's size "
         "alone (wr_jax.engine.chunking.chunk_len)",
         json_schema_extra=NOT_SWEPT,
     )
@@ -585,7 +607,8 @@ class Roll(_Frozen):
     l0: float = Field(0.04672, gt=0, description="largest foot penetration depth (m)")
     f_max_source: Literal["total", "side", "leg"] = Field(
         "total",
-        description="f_max from the total lift of four legs, from one side's two legs or from one leg",
+        description="f_max from the total lift of four legs, from one side's two legs or from one "
+        "leg",
     )
     pivot_height: float = Field(
         0.05, gt=0, le=1.0, description="fixed-base height at which f_max is taken (m)"
@@ -613,7 +636,8 @@ class Roll(_Frozen):
 
 
 class Pitch(_Frozen):
-    """Pitch and free running (issue 16): torso free in heave and pitch (and surge, experiment free)."""
+    """Pitch and free running (issue 16): torso free in heave and pitch (and surge, experiment
+    free)."""
 
     max_time: float = Field(3.0, gt=0, le=60, description="simulated time of a run (s)")
     transient: float = Field(1.0, ge=0, description="time discarded before pitch statistics (s)")
@@ -639,7 +663,8 @@ class Vertical(_Frozen):
     )
     trajectories: list[dict[str, Any]] = Field(
         default_factory=list,
-        description="run points (frequency, height, velocity, footpad) whose height vs time is saved",
+        description="run points (frequency, height, velocity, footpad) whose height vs time is "
+        "saved",
     )
 
 
@@ -682,7 +707,8 @@ class Sampling(_Frozen):
 
 
 # The design parameters (derivatives, optimisation): config key -> (short name, units).
-# ``pullout_ratio`` is the running footpad's pull-out radius ratio (``water.footpads[run.footpad]``).
+# ``pullout_ratio`` is the running footpad's pull-out radius ratio
+# (``water.footpads[run.footpad]``).
 DESIGN_PARAMETERS = {
     "run.frequency": ("frequency", "Hz"),
     "run.height": ("height", "m"),
@@ -702,12 +728,14 @@ DESIGN_SHORT = {short: key for key, (short, _) in DESIGN_PARAMETERS.items()}
 
 
 def design_key(name: str, where: str = "") -> str:
-    """The config key of a design parameter named by key or short name; ConfigError if there is none."""
+    """The config key of a design parameter named by key or short name; ConfigError if there is
+    none."""
     key = DESIGN_SHORT.get(name, name)
     if key not in DESIGN_PARAMETERS:
         allowed = ", ".join(f"{k} ({s})" for k, (s, _) in DESIGN_PARAMETERS.items())
         raise ConfigError(
-            f"{where + ': ' if where else ''}{name!r} is not a design parameter (allowed: {allowed})"
+            f"{where + ': ' if where else ''}{name!r} is not a design parameter (allowed: "
+            f"{allowed})"
         )
     return key
 
@@ -718,7 +746,8 @@ class Optimize(_Frozen):
     objective: Literal["lift", "thrust", "power", "lift_per_watt", "frequency"] = Field(
         "lift_per_watt",
         description="the fixed-base statistic to optimise (power: both motors, W), or the running "
-        "frequency itself (then a design parameter in bounds: with min_lift, the lowest frequency that carries it)",
+        "frequency itself (then a design parameter in bounds: with min_lift, the lowest frequency "
+        "that carries it)",
     )
     goal: Literal["maximize", "minimize"] = Field(
         "maximize", description="maximise or minimise the objective"
@@ -762,7 +791,8 @@ class Optimize(_Frozen):
     def _frequency_is_free(self):
         if self.objective == "frequency" and "run.frequency" not in self.bounds:
             raise ValueError(
-                f"objective: frequency needs frequency in bounds (got {', '.join(self.bounds) or 'none'}; "
+                "objective: frequency needs frequency in bounds (got "
+                f"{', '.join(self.bounds) or 'none'}; "
                 "e.g. bounds: {frequency: [5, 12], height: [0.03, 0.08]})"
             )
         return self
@@ -811,9 +841,11 @@ class Uncertainty(_Frozen):
 
 # Backends of earlier versions, and what replaced them (issue 32).
 RENAMED_BACKENDS = {
-    "mjx": "the soft-loop MJX engine is now 'mjx-soft'; the default, 'exact', is MJX's dynamics with the loops "
+    "mjx": "the soft-loop MJX engine is now 'mjx-soft'; the default, 'exact', is MJX's dynamics "
+    "with the loops "
     "closed in closed form",
-    "minimal": "its closed-form loops are now the default engine, 'exact' (MJX's dynamics of the joint tree "
+    "minimal": "its closed-form loops are now the default engine, 'exact' (MJX's dynamics of the "
+    "joint tree "
     "projected onto them)",
 }
 
@@ -826,8 +858,10 @@ class Config(_Frozen):
     )
     experiment: str = Field(
         "fixed",
-        description="fixed: torso held (Fig. 4); vertical: on a vertical slide (Fig. 7); roll: heave and "
-        "roll (Figs. 9-10); pitch: heave and pitch; free: surge, heave and pitch (issue 16); or one "
+        description="fixed: torso held (Fig. 4); vertical: on a vertical slide (Fig. 7); roll: "
+        "heave and "
+        "roll (Figs. 9-10); pitch: heave and pitch; free: surge, heave and pitch (issue 16); or "
+        "one "
         "added with wr_jax.experiments.register",
         json_schema_extra={**NOT_SWEPT, "enum": list(experiments.BUILTIN)},
     )
@@ -841,7 +875,8 @@ class Config(_Frozen):
         "exact",
         description="exact: MJX's dynamics of the joint tree projected onto the closed-form leg "
         "loops, jit + vmap (wr_jax.backends.exact, docs/exact.md); mjx-soft: MJX's whole step, the "
-        "loops held by soft equality constraints (any MJCF; a cross-check); warp: MuJoCo Warp's step "
+        "loops held by soft equality constraints (any MJCF; a cross-check); warp: MuJoCo Warp's "
+        "step "
         "of the soft-loop MJCF inside the same JAX program (wr_jax.backends.mjwarp; float32, needs "
         "pip install 'wr_jax[warp]'); native: C MuJoCo on all cores (mujoco.batch), soft loops",
         json_schema_extra=NOT_SWEPT,
@@ -864,7 +899,8 @@ class Config(_Frozen):
     derivatives: list[str] = Field(
         default_factory=list,
         description="design parameters (keys or short names) whose derivatives the sweep "
-        "adds as d_<statistic>_d_<parameter> (forward-mode AD; the fixed and vertical experiments of the full model)",
+        "adds as d_<statistic>_d_<parameter> (forward-mode AD; the fixed and vertical experiments "
+        "of the full model)",
         json_schema_extra=NOT_SWEPT,
     )
     optimize: Optimize = Field(Optimize(), json_schema_extra=NOT_SWEPT)
@@ -906,15 +942,19 @@ class Config(_Frozen):
             or self.sim.water_kernel != "xla"
         ):
             raise ValueError(
-                f"derivatives need experiment {' or '.join(offered)}, model full and a differentiable "
+                f"derivatives need experiment {' or '.join(offered)}, model full and a "
+                "differentiable "
                 f"backend (exact or mjx-soft) with sim.water_kernel xla "
-                f"(this config: {self.experiment}, {self.model}, {self.backend}, {self.sim.water_kernel})"
+                f"(this config: {self.experiment}, {self.model}, {self.backend}, "
+                f"{self.sim.water_kernel})"
             )
         if self.experiment == "vertical" and "run.frequency" in self.derivatives:
-            # docs/design.md: over a free body's long run the pads' entry and exit times drift with the
-            # frequency, which the time-stepped derivative does not follow (AD and differences disagree).
+            # docs/design.md: over a free body's long run the pads' entry and exit times drift with
+            # the frequency, which the time-stepped derivative does not follow (AD and differences
+            # disagree).
             raise ValueError(
-                "derivatives: run.frequency of the vertical experiment's steady height is not offered "
+                "derivatives: run.frequency of the vertical experiment's steady height is not "
+                "offered "
                 "(the pad events' drift over the run; docs/design.md): sweep frequency instead"
             )
         return self
@@ -938,7 +978,8 @@ class Config(_Frozen):
     def _footpad_known(self):
         if self.run.footpad not in self.water.footpads:
             raise ValueError(
-                f"run.footpad = {self.run.footpad!r} is not one of water.footpads {sorted(self.water.footpads)}"
+                f"run.footpad = {self.run.footpad!r} is not one of water.footpads "
+                f"{sorted(self.water.footpads)}"
             )
         return self
 
@@ -975,7 +1016,8 @@ def _format_error(err: ValidationError, data: dict) -> str:
         else:
             msg = e["msg"].removeprefix("Value error, ")  # pydantic's prefix on our own messages
             got = e.get("input")
-            # The offending value, unless it is a whole section (the message already names its values).
+            # The offending value, unless it is a whole section (the message already names its
+            # values).
             shown = "" if isinstance(got, dict) else f" (got {got!r})"
             lines.append(f"{loc or '<config>'}: {msg}{shown}")
     return "; ".join(lines)
@@ -1017,8 +1059,8 @@ SHIPPED = Path(str(resources.files("wr_jax") / "configs"))
 
 
 def shipped(name: str | Path) -> Path:
-    """``name`` itself if it exists, else the shipped config of that name (``lift`` or ``configs/lift.yaml``
-    from any directory -> the package's configs/lift.yaml)."""
+    """``name`` itself if it exists, else the shipped config of that name (``lift`` or
+    ``configs/lift.yaml`` from any directory -> the package's configs/lift.yaml)."""
     path = Path(name)
     if path.exists():
         return path

@@ -26,8 +26,8 @@ DATA_FACTOR = 4.0
 def chunk_size(cfg: Config) -> int:
     """Largest batch the platform runs well: the config's, or a per-platform default.
 
-    On the 2-core CPU, batches of >= 512 were seen to stall (benchmarks/README.md); 256 gave the best
-    throughput measured there.  On an H200 throughput grows to ~32k and then flattens
+    On the 2-core CPU, batches of >= 512 were seen to stall (benchmarks/README.md); 256 gave the
+    best throughput measured there.  On an H200 throughput grows to ~32k and then flattens
     (benchmarks/README.md).
     """
     if cfg.sim.chunk_size != "auto":
@@ -51,7 +51,8 @@ def memory_budget(cfg: Config) -> int:
 
 
 def sim_bytes(model: mjx.Model, dtype, data: mjx.Data | None = None) -> int:
-    """Estimated working memory of one simulation (DATA_FACTOR x its mjx.Data: MJX's own, or ``data``)."""
+    """Estimated working memory of one simulation (DATA_FACTOR x its mjx.Data: MJX's own, or
+    ``data``)."""
     data = mjx.make_data(model, device=jax.local_devices()[0]) if data is None else data
     itemsize = np.dtype(dtype).itemsize
     return int(

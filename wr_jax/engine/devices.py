@@ -3,8 +3,8 @@
 XLA runs one program on one CPU device with its own intra-op threads; split over one device
 per core (a 1-D mesh over the batch, ``batch._shardings``), each device runs its share of the
 batch in a thread of its own.  On this 2-core CPU that ran the MJX batch 1.66x faster
-(``python -m benchmarks.cpu_devices``, best of two rounds; benchmarks/README.md).  Results differ from one
-device's at float32 rounding (XLA vectorises each device's share of the batch as a batch of
+(``python -m benchmarks.cpu_devices``, best of two rounds; benchmarks/README.md).  Results differ
+from one device's at float32 rounding (XLA vectorises each device's share of the batch as a batch of
 that size), as they already do between batch sizes.
 
 The count must be known before JAX starts its CPU backend, so it is set through ``XLA_FLAGS``
@@ -45,7 +45,8 @@ def apply() -> None:
 
 
 def check() -> None:
-    """Raise ``ConfigError`` for a ``WR_JAX_CPU_DEVICES`` that is neither auto nor a whole number >= 1."""
+    """Raise ``ConfigError`` for a ``WR_JAX_CPU_DEVICES`` that is neither auto nor a whole number >=
+    1."""
     if wanted() is None:
         from wr_jax.config import ConfigError
 

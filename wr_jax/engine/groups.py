@@ -84,7 +84,8 @@ def make_groups(cfg: Config, design: Design, dtype) -> list[Group]:
     if len(combos) > MAX_MODELS:
         names = ", ".join(ax[i].name for i in model_cols)
         raise config_mod.ConfigError(
-            f"sweep: {len(combos):,} distinct model settings ({names}), more than {MAX_MODELS:,}; each builds "
+            f"sweep: {len(combos):,} distinct model settings ({names}), more than {MAX_MODELS:,}; "
+            "each builds "
             "its own MuJoCo model: sample such an axis from a list of values"
         )
     members = np.split(np.argsort(inverse, kind="stable"), np.cumsum(np.bincount(inverse))[:-1])
@@ -161,7 +162,8 @@ def optimization(cfg: Config, env_steps: int) -> str:
 
 
 def model_bytes(g: Group, dtype) -> int:
-    """Working memory of one simulation of a group (the exact engine's: the soft engine's, an upper bound)."""
+    """Working memory of one simulation of a group (the exact engine's: the soft engine's, an upper
+    bound)."""
     warp = mjwarp.template(g.static.layout) if g.static.backend == "warp" else None
     return sim_bytes(g.models[0], dtype, warp)
 

@@ -16,8 +16,9 @@ def dtype_of(cfg: Config):
 
 @contextlib.contextmanager
 def precision(cfg: Config):
-    """A context in which JAX traces and computes at the config's precision: float64 needs x64 on (only
-    there), and float32 matrix products at ``sim.matmul_precision`` (a GPU's default is TF32)."""
+    """A context in which JAX traces and computes at the config's precision: float64 needs x64 on
+    (only there), and float32 matrix products at ``sim.matmul_precision`` (a GPU's default is
+    TF32)."""
     with (
         jax.enable_x64(cfg.sim.precision == "float64"),
         jax.default_matmul_precision(cfg.sim.matmul_precision),

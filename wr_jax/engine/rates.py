@@ -31,9 +31,9 @@ def path() -> Path | None:
 
 
 def machine(platform: str, device_kind: str, backend: str = "exact") -> str:
-    """The key of a machine and backend (each backend has its own rate).  Every key names its backend:
-    the key without one held the soft-loop engine's rates when it was the default (before the exact
-    engine), which must not estimate the exact engine's runs."""
+    """The key of a machine and backend (each backend has its own rate).  Every key names its
+    backend: the key without one held the soft-loop engine's rates when it was the default (before
+    the exact engine), which must not estimate the exact engine's runs."""
     return f"{platform}/{device_kind}/{os.cpu_count()} cpus/{backend}"
 
 
@@ -85,7 +85,8 @@ def record(
 def lookup(
     platform: str, device_kind: str, chunk_size: int, backend: str = "exact"
 ) -> tuple[float, float, str]:
-    """(env-steps/s, compile s, where they come from) for a run of ``chunk_size`` on this machine."""
+    """(env-steps/s, compile s, where they come from) for a run of ``chunk_size`` on this
+    machine."""
     p = path()
     entry = _load(p).get(machine(platform, device_kind, backend), {}) if p is not None else {}
     sizes = sorted(int(k) for k in entry if k.isdigit())
@@ -93,7 +94,8 @@ def lookup(
         return (
             DEFAULT["env_steps_per_s"],
             DEFAULT["compile_s"],
-            f"no run measured on this machine yet: the defaults {DEFAULT['env_steps_per_s']:,.0f} env-steps/s "
+            f"no run measured on this machine yet: the defaults {DEFAULT['env_steps_per_s']:,.0f} "
+            "env-steps/s "
             f"and {DEFAULT['compile_s']:.0f} s a compile",
         )
     want = _bucket(chunk_size)
@@ -103,7 +105,8 @@ def lookup(
     return (
         rate["env_steps_per_s"],
         compile_s,
-        f"measured here at chunk {near} on {rate['date']}: {rate['env_steps_per_s']:,.0f} env-steps/s, "
+        f"measured here at chunk {near} on {rate['date']}: {rate['env_steps_per_s']:,.0f} "
+        "env-steps/s, "
         f"{compile_s:.1f} s a compile",
     )
 

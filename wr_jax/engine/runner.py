@@ -61,7 +61,8 @@ PLAN_EXACT_POINTS, PLAN_SAMPLE = 1_000_000, 65_536
 
 
 def plan(cfg: Config, design: Design | list[Axis]) -> dict:
-    """What ``run`` would do, without simulating: sizes, chunking, memory, an estimate of the time."""
+    """What ``run`` would do, without simulating: sizes, chunking, memory, an estimate of the
+    time."""
     compile_cache.configure(cfg.sim.compile_cache)  # where its programs would be found
     design = as_design(design)
     n, scale, part = design.n_points, 1.0, design
@@ -86,11 +87,15 @@ def plan(cfg: Config, design: Design | list[Axis]) -> dict:
     )
     estimate = len(cold) * cold_s + (len(groups) - len(cold)) * compile_s + steps / rate
     if cold:
-        source += f"; {len(cold)} program(s) not in the compile cache: a cold compile each ({cold_source})"
+        source += (
+            f"; {len(cold)} program(s) not in the compile cache: a cold compile each "
+            f"({cold_source})"
+        )
     if cfg.derivatives:
         estimate += DERIVATIVE_COMPILE_S + TANGENT_COST * len(cfg.derivatives) * steps / rate
         source += (
-            f"; derivatives: {TANGENT_COST:g} runs a tangent + {DERIVATIVE_COMPILE_S:.0f} s compile, "
+            f"; derivatives: {TANGENT_COST:g} runs a tangent + {DERIVATIVE_COMPILE_S:.0f} s "
+            "compile, "
             "a rule of thumb"
         )
     if scale != 1.0:
@@ -152,7 +157,8 @@ def _run(
     n, pid, nproc = design.n_points, jax.process_index(), jax.process_count()
     if nproc > 1 and store is None:
         raise config_mod.ConfigError(
-            f"a run over {nproc} processes needs an output directory all of them share (--out / out=)"
+            f"a run over {nproc} processes needs an output directory all of them share (--out / "
+            "out=)"
         )
     info = RunInfo(
         n_points=n,
@@ -255,7 +261,10 @@ class _Progress:
             # The padding repeats the chunk's last run, whose horizon is its shortest: while it is
             # going, every run is (exact unless a run stops early before it).
             going = min(going, runs)
-            where = f"chunk {chunk}/{self.total}: step {min(steps, total_steps)}/{total_steps}, {going} of {runs} going"
+            where = (
+                f"chunk {chunk}/{self.total}: step {min(steps, total_steps)}/{total_steps}, "
+                f"{going} of {runs} going"
+            )
             if not self.bar.disable:
                 self.bar.set_postfix_str(where)
             elif not self.quiet and going and time.perf_counter() - last >= self.LOG_EVERY_S:
@@ -366,7 +375,8 @@ def _compile_group(g: Group, design: Design, dtype, progress: _Progress):
 
 
 def _program_args(g: Group, design: Design, dtype) -> tuple:
-    """(varying model leaves, a chunk's arguments on the device): what a group's program is shaped by."""
+    """(varying model leaves, a chunk's arguments on the device): what a group's program is shaped
+    by."""
     stacked, varying = batch.stack_models([batch.cast(m, dtype) for m in g.models])
     return varying, _device_args(g, design, _rows(g, 0)[1], dtype, stacked)
 

@@ -130,27 +130,33 @@ class ChunkStore:
             found = self._found()
             if not self.resume:
                 raise ConfigError(
-                    f"--out {str(self.out)!r} holds an unfinished run ({len(found)} chunk(s) done); pass --resume "
+                    f"--out {str(self.out)!r} holds an unfinished run ({len(found)} chunk(s) "
+                    "done); pass --resume "
                     f"to continue it, or delete {str(self.dir)!r} to start again"
                 )
             code = (old.get("wr_jax_version"), old.get("code_hash"))
             if code != (package_version(), code_hash()):
                 raise ConfigError(
-                    f"--resume: the chunks in {str(self.out)!r} were computed by other code (wr_jax {code[0]}, source "
-                    f"{code[1]}) than this (wr_jax {package_version()}, source {code_hash()}); their results may "
+                    f"--resume: the chunks in {str(self.out)!r} were computed by other code "
+                    f"(wr_jax {code[0]}, source "
+                    f"{code[1]}) than this (wr_jax {package_version()}, source {code_hash()}); "
+                    "their results may "
                     f"differ: delete {str(self.dir)!r} to start again, or resume with that code"
                 )
             diff = differences(old["config"], self.config)
             if diff:
                 more = f" and {len(diff) - 5} more" if len(diff) > 5 else ""
                 raise ConfigError(
-                    f"--resume: {str(self.out)!r} holds a run of a different config ({'; '.join(diff[:5])}{more}); "
+                    f"--resume: {str(self.out)!r} holds a run of a different config "
+                    f"({'; '.join(diff[:5])}{more}); "
                     f"use another --out, or delete {str(self.dir)!r} to start again"
                 )
             if old["chunk_plan"] != plan:
                 raise ConfigError(
-                    f"--resume: {str(self.out)!r} was chunked as {old['chunk_plan']} ([points, chunk length] per "
-                    f"compiled group), this machine would chunk it as {plan}; set sim.chunk_size to "
+                    f"--resume: {str(self.out)!r} was chunked as {old['chunk_plan']} ([points, "
+                    "chunk length] per "
+                    f"compiled group), this machine would chunk it as {plan}; set sim.chunk_size "
+                    "to "
                     f"{old['chunk_plan'][0][1]} (and the same device count) to resume it"
                 )
             self.done = found
@@ -172,8 +178,10 @@ class ChunkStore:
         ours = json.loads(self.manifest.read_text())["chunk_plan"]
         if ours != plan:  # hosts that chunk differently would take wrong shares of the work
             raise ConfigError(
-                f"process {jax.process_index()} chunks the sweep as {plan}, the run's manifest as {ours} "
-                "([points, chunk length] per compiled group); every host needs the same platform and local "
+                f"process {jax.process_index()} chunks the sweep as {plan}, the run's manifest as "
+                f"{ours} "
+                "([points, chunk length] per compiled group); every host needs the same platform "
+                "and local "
                 "device count, or set sim.chunk_size explicitly"
             )
 

@@ -20,8 +20,8 @@ the config section of its free-body settings (``settings``), its figures (by the
 ``output.plots`` function that draws each), the explorer's default views, its films'
 slow-motion factor, the statistics it differentiates (and how from a run's results) and its
 end-of-run summary.  Adding an experiment is its module and one line in ``BUILTIN``
-(``register`` does the same at run time: tests/experiments/test_experiments.py adds one that way).  The
-config checks of an experiment stay in the schema (config/schema.py): a check declared here
+(``register`` does the same at run time: tests/experiments/test_experiments.py adds one that way).
+The config checks of an experiment stay in the schema (config/schema.py): a check declared here
 would import JAX to validate a YAML file.
 """
 

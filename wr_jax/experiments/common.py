@@ -63,7 +63,8 @@ HULL_VARIABLES = {
 
 
 def afloat(volume, density, mass):
-    """The sink rule (module docstring) on its numbers: the immersed ``volume`` displaces ``mass``."""
+    """The sink rule (module docstring) on its numbers: the immersed ``volume`` displaces
+    ``mass``."""
     return volume * density >= mass
 
 
@@ -132,7 +133,8 @@ def health_init(dtype) -> Health:
 
 
 def health_update(h: Health, out, w, finite) -> Health:
-    """Fold one step: tracking weighted by ``w`` (the step's share of the window), loop gap always."""
+    """Fold one step: tracking weighted by ``w`` (the step's share of the window), loop gap
+    always."""
     return Health(
         track_sq=h.track_sq + w * speed_error(out) ** 2,
         weight=h.weight + w,
@@ -180,7 +182,8 @@ def masked(values: dict[str, jax.Array], valid) -> dict[str, jax.Array]:
 
 
 def joint_inertia(mj: mujoco.MjModel, joint: str) -> float:
-    """The whole robot's inertia about a torso joint at the reference pose: C MuJoCo's mass matrix entry."""
+    """The whole robot's inertia about a torso joint at the reference pose: C MuJoCo's mass matrix
+    entry."""
     d = mujoco.MjData(mj)
     mujoco.mj_forward(mj, d)
     mass = np.zeros((mj.nv, mj.nv))

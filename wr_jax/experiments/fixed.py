@@ -1,4 +1,5 @@
-"""Boundary condition I (paper §V-A): torso fixed at a height; lift, thrust, power, roll and pitch moment.
+"""Boundary condition I (paper §V-A): torso fixed at a height; lift, thrust, power, roll and pitch
+moment.
 
 Each step contributes with a weight w in [0, 1]: the fraction of the step that lies inside the
 averaging window [t0, t1) of whole crank cycles, so means are over exactly
@@ -209,7 +210,8 @@ def first_crossing(f, best, weight: float) -> float:
 
 
 def best_lift_frequency(rigid, weight: float) -> float:
-    """Lowest frequency (Hz, linear between swept ones) at which the best height carries the weight."""
+    """Lowest frequency (Hz, linear between swept ones) at which the best height carries the
+    weight."""
     return first_crossing(rigid["frequency"].values, rigid.max("height").values, weight)
 
 

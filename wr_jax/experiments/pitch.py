@@ -1,4 +1,5 @@
-"""Pitch and free running (issue 16): torso free in heave and pitch (``pitch``), and in surge (``free``).
+"""Pitch and free running (issue 16): torso free in heave and pitch (``pitch``), and in surge
+(``free``).
 
 The torso's pitch hinge passes through its origin (the torso's own COM, as the roll hinge
 does); pitch is reported nose up positive.  After ``pitch.transient`` seconds the pitch
@@ -147,7 +148,8 @@ def update(acc: PitchStats, out, t, dt, params, state_ok) -> PitchStats:
 
 
 def finalize(acc: PitchStats, params) -> dict[str, jax.Array]:
-    """Outcome and pitch statistics (NaN where the run is invalid, or for the steady-only ones, not steady)."""
+    """Outcome and pitch statistics (NaN where the run is invalid, or for the steady-only ones, not
+    steady)."""
     outcome = jnp.where(
         ~acc.health.finite,
         DIVERGED,
@@ -215,7 +217,8 @@ def summary(ds) -> list[str]:
         amp = np.degrees(ds["pitch_amplitude"].values[steady])
         lines.append(
             f"  steady runs (below the limit to the end): pitch mean {np.nanmin(pm):.1f}-"
-            f"{np.nanmax(pm):.1f} deg nose up, amplitude up to {np.nanmax(amp):.1f} deg, COM height "
+            f"{np.nanmax(pm):.1f} deg nose up, amplitude up to {np.nanmax(amp):.1f} deg, COM "
+            "height "
             f"{np.nanmin(hm):.0f}-{np.nanmax(hm):.0f} mm"
         )
     return lines

@@ -127,7 +127,8 @@ def update(acc: RollStats, out, t, dt, params, state_ok) -> RollStats:
 
 
 def finalize(acc: RollStats, params) -> dict[str, jax.Array]:
-    """Outcome and roll statistics (NaN where the run is invalid, or for the stable-only ones, not stable)."""
+    """Outcome and roll statistics (NaN where the run is invalid, or for the stable-only ones, not
+    stable)."""
     outcome = jnp.where(
         ~acc.health.finite,
         DIVERGED,

@@ -14,7 +14,8 @@ def first(da, keep: set[str]):
 
 
 def label(v) -> str:
-    """An axis value as a summary prints it (null: an unset option, e.g. a rigid tail's stiffness)."""
+    """An axis value as a summary prints it (null: an unset option, e.g. a rigid tail's
+    stiffness)."""
     if v is None or (isinstance(v, float) and v != v):
         return "null"
     return f"{v:g}" if isinstance(v, int | float | np.number) else str(v)

@@ -45,7 +45,8 @@ OUTCOMES = {
 VARIABLES = {
     "outcome": (
         "1",
-        "0 settled (hull dry), 1 sank, 2 flew, 3 diverged, 4 unsettled, 5 splashed (flew, then sank)",
+        "0 settled (hull dry), 1 sank, 2 flew, 3 diverged, 4 unsettled, 5 splashed (flew, then "
+        "sank)",
     ),
     "steady_height": ("m", "cycle-mean COM height once settled"),
     "oscillation": ("m", "half the peak-to-peak COM height within the last cycle"),
@@ -187,8 +188,9 @@ def update(acc: VerticalStats, out, t, dt, params, state_ok) -> VerticalStats:
         common.hull_wet(out),
     )
     finite = state_ok & jnp.isfinite(out.pad_force).all() & jnp.isfinite(out.height)
-    # The last average_cycles before max_time, the step's overlap with it as its weight: smooth in the
-    # frequency and the horizon (as the fixed base's window), so a derivative follows the window's edges.
+    # The last average_cycles before max_time, the step's overlap with it as its weight: smooth in
+    # the frequency and the horizon (as the fixed base's window), so a derivative follows the
+    # window's edges.
     t1 = params.max_time
     w = (
         jnp.clip(
@@ -233,7 +235,8 @@ def finalize(acc: VerticalStats, params) -> dict[str, jax.Array]:
             "min_height": acc.min_height,
             "max_height": acc.max_height,
             "final_height": acc.last_mean,
-            # Complete only if the run reached max_time (the window's weights then sum to its length / dt).
+            # Complete only if the run reached max_time (the window's weights then sum to its length
+            # / dt).
             "end_height": jnp.where(
                 acc.t_end >= params.max_time, acc.end_sum / jnp.maximum(acc.end_w, 1e-30), nan
             ),

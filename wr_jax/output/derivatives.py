@@ -1,7 +1,8 @@
 """Derivative variables of a dataset: their names, units and descriptions, and elasticities.
 
 A sweep with ``derivatives: [...]`` adds ``d_<statistic>_d_<parameter>`` for each statistic
-its experiment differentiates (``Experiment.derivatives``) and each design parameter; the values come from
+its experiment differentiates (``Experiment.derivatives``) and each design parameter; the values
+come from
 ``wr_jax.studies.sensitivity``, the labels from here (``output.results`` writes them).
 """
 
@@ -31,7 +32,8 @@ def name_of(statistic: str, key: str) -> str:
 
 
 def variables(cfg: Config) -> dict[str, tuple[str, str, dict]]:
-    """The derivative variables a sweep of ``cfg`` adds: name -> (units, description, attributes)."""
+    """The derivative variables a sweep of ``cfg`` adds: name -> (units, description,
+    attributes)."""
     out = {}
     for stat, (units, desc) in statistics(cfg.experiment).items():
         for key in cfg.derivatives:
@@ -62,8 +64,8 @@ def derivative_names(ds: xr.Dataset, statistic: str = "lift") -> list[str]:
 
 
 def elasticity(ds: xr.Dataset, name: str) -> tuple[xr.DataArray, bool]:
-    """(theta / y) dy/dtheta of the derivative variable ``name``, or (1 / y) dy/dtheta where theta is 0
-    (then True: a relative change per unit of the parameter)."""
+    """(theta / y) dy/dtheta of the derivative variable ``name``, or (1 / y) dy/dtheta where theta
+    is 0 (then True: a relative change per unit of the parameter)."""
     d = ds[name]
     key = d.attrs["parameter"]
     dim = {"run.frequency": "frequency", "run.height": "height"}.get(key)

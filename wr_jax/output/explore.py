@@ -53,7 +53,8 @@ def _axis(ds: xr.Dataset, name: str) -> dict:
 
 
 def payload(ds: xr.Dataset, films_dir: Path | None = None) -> dict:
-    """The dataset as the page's JSON: axes, per-point variables, the weight, the pendulum boundary, films."""
+    """The dataset as the page's JSON: axes, per-point variables, the weight, the pendulum boundary,
+    films."""
     point_dims = list(ds["valid"].dims)
     sampled = point_dims == ["sample"]
     axes = (
@@ -128,7 +129,8 @@ def payload(ds: xr.Dataset, films_dir: Path | None = None) -> dict:
 
 
 def _defaults(experiment: str, variables: list[dict], axes: list[dict]) -> tuple:
-    """The experiment's default views; for another, its first variable over its first and last axes."""
+    """The experiment's default views; for another, its first variable over its first and last
+    axes."""
     views = experiments.get(experiment).views
     if views:
         return views
@@ -139,7 +141,8 @@ def _defaults(experiment: str, variables: list[dict], axes: list[dict]) -> tuple
 
 
 def _points(axes: list[dict], sampled: bool):
-    """Each point's {axis: value}, in the order of the flat index the page uses (C order for grids)."""
+    """Each point's {axis: value}, in the order of the flat index the page uses (C order for
+    grids)."""
     if sampled:
         yield from (
             {a["name"]: a["values"][i] for a in axes} for i in range(len(axes[0]["values"]))
@@ -163,7 +166,8 @@ body {{ font: 14px system-ui, sans-serif; margin: 12px 20px; color: #222; }}
 h1 {{ font-size: 20px; margin: 4px 0 10px; }} h2 {{ font-size: 16px; margin: 18px 0 6px; }}
 .controls {{ display: flex; flex-wrap: wrap; gap: 6px 18px; align-items: center; margin: 6px 0; }}
 .controls label {{ white-space: nowrap; }} .plot {{ width: 100%; height: 460px; }}
-table {{ border-collapse: collapse; font-size: 12px; }} td, th {{ border: 1px solid #ccc; padding: 2px 6px; }}
+table {{ border-collapse: collapse; font-size: 12px; }}
+td, th {{ border: 1px solid #ccc; padding: 2px 6px; }}
 #point code {{ background: #f3f3f3; padding: 3px 6px; display: inline-block; }}
 </style>
 <script>{get_plotlyjs()}</script></head>
@@ -189,8 +193,10 @@ def write(ds: xr.Dataset, out: Path, films_dir: Path | None = None) -> Path:
 
     if not fits(ds):
         raise ConfigError(
-            f"explorer: {int(ds['valid'].size):,} points are more than a page holds ({MAX_POINTS:,}); "
-            "explore a part of the dataset (a coarser sweep, or ds.isel(...) and wr_jax.output.explore.write)"
+            f"explorer: {int(ds['valid'].size):,} points are more than a page holds "
+            f"({MAX_POINTS:,}); "
+            "explore a part of the dataset (a coarser sweep, or ds.isel(...) and "
+            "wr_jax.output.explore.write)"
         )
     out = Path(out)
     partial = out.with_name(f".{out.name}.partial")
@@ -203,8 +209,8 @@ def write(ds: xr.Dataset, out: Path, films_dir: Path | None = None) -> Path:
 
 
 def read(path: str | Path, lazy: bool = False) -> xr.Dataset:
-    """A wr_jax results file (``lazy``: opened, its variables read on use), or ``ConfigError`` saying
-    why it is not one."""
+    """A wr_jax results file (``lazy``: opened, its variables read on use), or ``ConfigError``
+    saying why it is not one."""
     from wr_jax.config import ConfigError
 
     p = Path(path)

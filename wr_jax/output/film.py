@@ -3,12 +3,13 @@
 Each ``--at`` is one point (any sweepable keys, by axis name or dotted key; the rest from the
 config); several points play side by side, one row each, one column per camera.  The point is
 simulated with the sweep's own step (``rollout.track``: the state every ``every`` steps), then
-drawn through ``scene`` (MuJoCo's Renderer).  MP4 (H.264, through imageio-ffmpeg's bundled ffmpeg) or GIF (Pillow), by
-the file's suffix; where no ffmpeg can run, an .mp4 request writes a GIF and says so.
+drawn through ``scene`` (MuJoCo's Renderer).  MP4 (H.264, through imageio-ffmpeg's bundled ffmpeg)
+or GIF (Pillow), by the file's suffix; where no ffmpeg can run, an .mp4 request writes a GIF and
+says so.
 
 Playback: ``--slow S`` plays the film S times slower than simulated time (default 10 for the
-fixed base, whose crank cycles last ~0.1 s, 2 for vertical and roll, 4 for pitch and free).  Exit status
-2 for input that cannot be used or no OpenGL backend.
+fixed base, whose crank cycles last ~0.1 s, 2 for vertical and roll, 4 for pitch and free).  Exit
+status 2 for input that cannot be used or no OpenGL backend.
 """
 
 from __future__ import annotations
@@ -46,7 +47,8 @@ class Film:
 
 
 def frame_step(dt: float, fps: float, slow: float) -> tuple[int, float]:
-    """(steps per frame, exact fps) so that the film plays ``slow`` times slower than simulated time."""
+    """(steps per frame, exact fps) so that the film plays ``slow`` times slower than simulated
+    time."""
     every = max(1, round(1.0 / (fps * slow * dt)))
     return every, 1.0 / (every * dt * slow)
 
@@ -97,7 +99,8 @@ def frames(tracks, labels, cameras, size, arrow_scale, slow):
                     note = [
                         f"{label}  [{c}]",
                         f"t = {t.time[j]:.3f} s  (x1/{slow:g})  front crank {crank:05.1f} deg",
-                        f"pads FL FR RL RR: {' '.join(sc.states)}; arrows {arrow_scale * 1e3:g} mm/N",
+                        f"pads FL FR RL RR: {' '.join(sc.states)}; arrows {arrow_scale * 1e3:g} "
+                        "mm/N",
                     ]
                     if j < i and last < len(t.time) - 1:
                         note.append(f"diverged at t = {t.time[last + 1]:.3f} s")
@@ -123,7 +126,8 @@ def _ffmpeg() -> str | None:
 
 
 def write(path: Path, film, fps: float) -> tuple[Path, int]:
-    """Write frames (an iterable of (H, W, 3) uint8) as MP4 (H.264) or GIF, by suffix; return (path, frames).
+    """Write frames (an iterable of (H, W, 3) uint8) as MP4 (H.264) or GIF, by suffix; return (path,
+    frames).
 
     An MP4 without ffmpeg falls back to GIF.  The file appears only when complete (written
     beside it, then renamed).
@@ -156,7 +160,8 @@ def write(path: Path, film, fps: float) -> tuple[Path, int]:
                         ffmpeg_log_level="error",
                     )
                     with warnings.catch_warnings():
-                        # JAX warns at every fork; this one only execs ffmpeg (imageio-ffmpeg's preexec_fn)
+                        # JAX warns at every fork; this one only execs ffmpeg (imageio-ffmpeg's
+                        # preexec_fn)
                         warnings.filterwarnings("ignore", "os.fork", RuntimeWarning)
                         writer.send(None)
                 writer.send(np.ascontiguousarray(frame))
@@ -200,7 +205,8 @@ def render(
     duration: float | None = None,
     arrow_scale: float = 0.03,
 ) -> Film:
-    """Simulate each point of ``cfg`` and write one film of them side by side; return what was written.
+    """Simulate each point of ``cfg`` and write one film of them side by side; return what was
+    written.
 
     ``points`` are dicts of sweepable keys (``{"frequency": 9, "footpad": "compliant"}``); the
     film lasts ``duration`` simulated seconds (default: the longest point's experiment horizon).

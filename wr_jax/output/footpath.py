@@ -24,7 +24,8 @@ from wr_jax.physics.model import LEGS
 
 
 def leg_crank_angle(track: Track) -> np.ndarray:
-    """(n, 4) crank angle of each leg (deg, 0-360): the shaft's angle plus the leg's reference angle."""
+    """(n, 4) crank angle of each leg (deg, 0-360): the shaft's angle plus the leg's reference
+    angle."""
     lay = track.layout
     return np.degrees(track.out.shaft[:, lay.leg_motor] + lay.leg_phi_ref) % 360.0
 
@@ -125,6 +126,7 @@ def force_phase_figure(track: Track, path: str | Path) -> Path:
 def _title(track: Track) -> str:
     c = track.cfg
     return (
-        f"{c.run.frequency:g} Hz, {'start ' if c.experiment != 'fixed' else ''}{c.run.height * 1e3:.0f} mm, "
+        f"{c.run.frequency:g} Hz, "
+        f"{'start ' if c.experiment != 'fixed' else ''}{c.run.height * 1e3:.0f} mm, "
         f"{c.run.footpad} pad, front-rear phase {c.gait.front_rear_phase:g} deg"
     )

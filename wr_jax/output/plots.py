@@ -188,7 +188,8 @@ def steady_height(ds: xr.Dataset, path: Path | None = None, min_initial: float =
 
 
 def basin_map(ds: xr.Dataset, path: Path | None = None):
-    """Outcome class over (initial height x frequency), a panel per footpad (and initial velocity)."""
+    """Outcome class over (initial height x frequency), a panel per footpad (and initial
+    velocity)."""
     from matplotlib.colors import BoundaryNorm, ListedColormap
 
     out = ds["outcome"]
@@ -344,8 +345,9 @@ def _trajectories(tr: xr.Dataset, var: str, scale: float, ylabel: str, marks, pa
 
 
 def pitch_trajectories(tr: xr.Dataset, path: Path | None = None):
-    """Pitch angle (nose up) vs time of the chosen runs; the +-45 deg limit dotted, the view clipped at +-90 deg
-    (a run that pitched over goes on tumbling: the recording does not stop at the limit)."""
+    """Pitch angle (nose up) vs time of the chosen runs; the +-45 deg limit dotted, the view clipped
+    at +-90 deg (a run that pitched over goes on tumbling: the recording does not stop at the
+    limit)."""
     return _trajectories(
         tr, "pitch", 180 / np.pi, "pitch angle, nose up (deg)", (-45, 45), path, ylim=(-90, 90)
     )
@@ -357,7 +359,8 @@ def _fmt(v) -> str:
 
 
 def pitch_x_axis(ds: xr.Dataset) -> str | None:
-    """The pitch map's x axis: the COM offset where it is swept, else the first other numeric swept axis."""
+    """The pitch map's x axis: the COM offset where it is swept, else the first other numeric swept
+    axis."""
     dims = [str(d) for d in ds["outcome"].dims if d != "frequency"] if "outcome" in ds else []
     for d in ("com", "robot.l_com", *dims):
         if d in dims and ds.sizes[d] > 1 and np.issubdtype(ds[d].dtype, np.number):
@@ -366,8 +369,9 @@ def pitch_x_axis(ds: xr.Dataset) -> str | None:
 
 
 def pitch_map(ds: xr.Dataset, path: Path | None = None):
-    """Outcome and time to failure over (x axis x frequency), a panel per other small setting; x is the COM
-    offset where it is swept, else the first other numeric axis (a pad angle, a crank height)."""
+    """Outcome and time to failure over (x axis x frequency), a panel per other small setting; x is
+    the COM offset where it is swept, else the first other numeric axis (a pad angle, a crank
+    height)."""
     xaxis = pitch_x_axis(ds)
     if xaxis is None:
         raise ValueError("pitch_map needs a numeric swept axis besides the frequency")
@@ -438,7 +442,8 @@ def pitch_map(ds: xr.Dataset, path: Path | None = None):
 
 
 def forward_speed(ds: xr.Dataset, path: Path | None = None):
-    """Free running: the largest forward speed reached and the time to failure vs frequency, per other setting."""
+    """Free running: the largest forward speed reached and the time to failure vs frequency, per
+    other setting."""
     keep = {"frequency"}
     series = [str(d) for d in ds["forward_speed_max"].dims if d not in keep and ds.sizes[d] <= 4][
         :1
@@ -466,7 +471,8 @@ def forward_speed(ds: xr.Dataset, path: Path | None = None):
 
 
 def sensitivity_map(ds: xr.Dataset, path: Path | None = None, statistic: str = "lift"):
-    """Elasticities (theta / y) dy/dtheta of ``statistic`` over (frequency, height), a panel per parameter.
+    """Elasticities (theta / y) dy/dtheta of ``statistic`` over (frequency, height), a panel per
+    parameter.
 
     An elasticity is the relative change of the statistic per relative change of the
     parameter (0.5: 1% more of the parameter gives 0.5% more lift); a parameter whose value is
@@ -568,7 +574,8 @@ def before_after(designs: dict, min_lift: float | None, path: Path | None = None
 
 
 def _map_layout(da: xr.DataArray) -> tuple[str, str | None, list]:
-    """(x dim, curve dim or None, footpads or [None]) of a map: height on x unless it has one value."""
+    """(x dim, curve dim or None, footpads or [None]) of a map: height on x unless it has one
+    value."""
     x = (
         "height"
         if "height" in da.dims and (da.sizes["height"] > 1 or "frequency" not in da.dims)
@@ -636,7 +643,8 @@ def uncertainty_band(ds: xr.Dataset, path: Path | None = None):
 
 
 def sobol_indices(ds: xr.Dataset, path: Path | None = None):
-    """Total (solid, with its bootstrap interval) and first-order (dashed) Sobol indices over the map's x axis."""
+    """Total (solid, with its bootstrap interval) and first-order (dashed) Sobol indices over the
+    map's x axis."""
     keep = {"height", "frequency", "footpad", "parameter"}
     st, note = _first_of_other_axes(ds["ST"], keep)
     s1, _ = _first_of_other_axes(ds["S1"], keep)

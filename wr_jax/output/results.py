@@ -200,8 +200,8 @@ WEIGHT_KEYS = ("robot.mass", "robot.tail.mass", "water.gravity")
 
 
 def _weight(cfg: Config, design: Design) -> tuple:
-    """(dims, values, attrs) of the weight the lift is compared with: a scalar, or over the axes that
-    set a mass or gravity (each point's own weight; a sampled design: per sample)."""
+    """(dims, values, attrs) of the weight the lift is compared with: a scalar, or over the axes
+    that set a mass or gravity (each point's own weight; a sampled design: per sample)."""
     attrs = {
         "units": "N",
         "long_name": "robot weight, (robot.mass + robot.tail.mass) x water.gravity",
@@ -270,8 +270,8 @@ def write_streamed(cfg: Config, design: Design, info: RunInfo, store, path: Path
 
 
 def _write_points(dset, rows: np.ndarray, values: np.ndarray) -> None:
-    """``values[i]`` (a scalar or a vector along the variable's extra dim) at point ``rows[i]`` of an
-    HDF5 dataset, by one point selection."""
+    """``values[i]`` (a scalar or a vector along the variable's extra dim) at point ``rows[i]`` of
+    an HDF5 dataset, by one point selection."""
     import h5py
 
     extra = dset.shape[rows.shape[1] :]
@@ -334,8 +334,9 @@ def trajectory_dataset(cfg: Config, tr: dict[str, np.ndarray]) -> xr.Dataset:
 
 
 def tidy(ds):
-    """One row per point: the swept coordinates, then every variable (a column per label of an extra dim),
-    coded variables (outcome, reason) by their names, and the weight the lift is compared with."""
+    """One row per point: the swept coordinates, then every variable (a column per label of an extra
+    dim), coded variables (outcome, reason) by their names, and the weight the lift is compared
+    with."""
     import pandas as pd
 
     point_dims = [d for d in ds["valid"].dims]

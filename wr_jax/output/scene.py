@@ -1,4 +1,5 @@
-"""The MuJoCo scene of a recorded ``traces.Track``: cameras, water, pad colours, force arrows, projection.
+"""The MuJoCo scene of a recorded ``traces.Track``: cameras, water, pad colours, force arrows,
+projection.
 
 A posed frame shows the robot as compiled, the free surface as a translucent slab whose top face
 is the water line (over an unlit backdrop), every pad coloured by its state (in air / pushing /
@@ -77,9 +78,12 @@ class Scene:
 
 def _context_error(err: Exception) -> RenderError:
     return RenderError(
-        f"cannot make an OpenGL context for rendering ({type(err).__name__}: {err}); MuJoCo reads MUJOCO_GL "
-        "when first imported: set MUJOCO_GL=egl before Python starts (or import wr_jax before mujoco) and "
-        "install Mesa's EGL (Debian: apt install libegl1 libgl1), or use MUJOCO_GL=osmesa with libosmesa6"
+        f"cannot make an OpenGL context for rendering ({type(err).__name__}: {err}); MuJoCo reads "
+        "MUJOCO_GL "
+        "when first imported: set MUJOCO_GL=egl before Python starts (or import wr_jax before "
+        "mujoco) and "
+        "install Mesa's EGL (Debian: apt install libegl1 libgl1), or use MUJOCO_GL=osmesa with "
+        "libosmesa6"
     )
 
 

@@ -1,1 +1,2 @@
-"""The paper's claims checked against our datasets, the validation report, the reduced pitch model."""
+"""The paper's claims checked against our datasets, the validation report, the reduced pitch
+model."""

@@ -93,7 +93,8 @@ def compliant_gain(lift: xr.Dataset, hydrostatic: str, shape: str) -> xr.DataArr
 
 
 def heights_where(gain: xr.DataArray, target: float = 0.20, tol: float = 0.05) -> list[float]:
-    """Heights (m) at which the gain is within target +- tol at every frequency of the paper's range."""
+    """Heights (m) at which the gain is within target +- tol at every frequency of the paper's
+    range."""
     band = gain.sel(frequency=slice(*PAPER_BAND))
     ok = (abs(band - target) <= tol).all("frequency")
     return [float(h) for h in band["height"].values[ok.values]]
@@ -102,7 +103,8 @@ def heights_where(gain: xr.DataArray, target: float = 0.20, tol: float = 0.05) -
 def from_rest(
     height: xr.Dataset, h0: float, hydrostatic: str, footpad: str = "rigid", var: str = "outcome"
 ) -> xr.DataArray:
-    """``var`` (the outcome code by default) per frequency of runs released at rest from ``h0`` (m)."""
+    """``var`` (the outcome code by default) per frequency of runs released at rest from ``h0``
+    (m)."""
     sel = {"velocity": 0.0, "footpad": footpad, "water.hydrostatic": hydrostatic}
     return (
         height[var]
@@ -112,7 +114,8 @@ def from_rest(
 
 
 def stable_above(roll: xr.Dataset, frequency: float, gait: str = "pace") -> float:
-    """Smallest swept inertia from which every larger swept inertia is stable in 3-D (NaN if none)."""
+    """Smallest swept inertia from which every larger swept inertia is stable in 3-D (NaN if
+    none)."""
     out = roll["outcome"].sel(gait=gait).sel(frequency=frequency, method="nearest")
     inertia = out["inertia"].values
     stable = out.values == roll_exp.STABLE
@@ -149,7 +152,8 @@ def _row(claim, paper, ours, rule, verdict, cause="", reading=""):
 
 
 def lift_rows(lift: xr.Dataset, default: str, weight: float) -> tuple[list[dict], dict]:
-    """Rows of the fixed-base claims for each hydrostatic reading (the default first) and their measures."""
+    """Rows of the fixed-base claims for each hydrostatic reading (the default first) and their
+    measures."""
     band = slice(*PAPER_BAND)
     measures: dict[str, dict[str, Any]] = {}
     for hyd in map(str, lift["water.hydrostatic"].values):
@@ -176,13 +180,15 @@ def lift_rows(lift: xr.Dataset, default: str, weight: float) -> tuple[list[dict]
                 f"{_fmt_hz(m['f_min'], lowest)} (best height; weight {weight:.3f} N)",
                 "|ours - 7 Hz| <= 0.5 Hz agree, <= 1 Hz partial",
                 judge(abs(m["f_min"] - 7.0), 0.5, 1.0),
-                cause=f"best rigid lift at 7 Hz {m['best_7']:.3f} N; {see}{_fmt_hz(measures[other]['f_min'], lowest)}"
+                cause=f"best rigid lift at 7 Hz {m['best_7']:.3f} N; "
+                f"{see}{_fmt_hz(measures[other]['f_min'], lowest)}"
                 if other
                 else "",
                 reading=tag,
             ),
             _row(
-                "the rigid lift has an interior optimum at each frequency of 7-12 Hz (Fig. 4), 50-60 mm",
+                "the rigid lift has an interior optimum at each frequency of 7-12 Hz (Fig. 4), "
+                "50-60 mm",
                 "50-60 mm",
                 "; ".join(f"{f:g} Hz: {_fmt_mm(h)}" for f, h in opt.items()),
                 "all optima in 50-60 mm agree; at least half partial",
@@ -201,12 +207,15 @@ def lift_rows(lift: xr.Dataset, default: str, weight: float) -> tuple[list[dict]
                 reading=tag,
             ),
             _row(
-                "below the optimum lies an unstable equilibrium: no recovery below about 40 mm (§V-B)",
+                "below the optimum lies an unstable equilibrium: no recovery below about 40 mm "
+                "(§V-B)",
                 "40 mm",
                 "; ".join(f"{f:g} Hz: {_fmt_mm(h)}" for f, h in lower.items()),
-                "mean over the frequencies that have one within 10 mm of 40 mm agree, 20 mm partial",
+                "mean over the frequencies that have one within 10 mm of 40 mm agree, 20 mm "
+                "partial",
                 judge(abs(np.mean(found) * 1e3 - 40.0) if found else math.inf, 10.0, 20.0),
-                cause="the lift stays above the weight down to the lowest swept height: no lower equilibrium"
+                cause="the lift stays above the weight down to the lowest swept height: no lower "
+                "equilibrium"
                 if not found
                 else "",
                 reading=tag,
@@ -236,7 +245,8 @@ def compliant_rows(
             _row(
                 "compliant pads give about +20% lift (§IV-A, Fig. 4)",
                 "+20%",
-                f"{100 * mean:+.0f}% at the rigid optimum (mean of 7-12 Hz); +20 +- 5% at every 7-12 Hz "
+                f"{100 * mean:+.0f}% at the rigid optimum (mean of 7-12 Hz); +20 +- 5% at every "
+                "7-12 Hz "
                 f"at: {at}",
                 "mean gain at the rigid optimum within 5 points of +20% agree, 15 points partial",
                 judge(abs(100 * mean - 20), 5, 15),
@@ -368,7 +378,8 @@ def vertical_rows(
         below = [f for f in fs if math.isfinite(low) and f < low]
         if below:
             cause.append(
-                f"at {below[-1]:g} Hz, of the runs started above the optimum: {_counts(per[below[-1]])}"
+                f"at {below[-1]:g} Hz, of the runs started above the optimum: "
+                f"{_counts(per[below[-1]])}"
             )
         if m["window"] and not math.isfinite(upper):
             cause.append(f"no upper limit up to {fs[-1]:g} Hz: " + _flights(per, fs[-3:], reach))
@@ -380,9 +391,11 @@ def vertical_rows(
         excess = max(err - 1.0, up_err - 2.0, 0.0) if math.isfinite(low) else math.inf
         rows.append(
             _row(
-                "7-12 Hz is the range that converges to a steady height; too low a frequency sinks (§V-B)",
+                "7-12 Hz is the range that converges to a steady height; too low a frequency sinks "
+                "(§V-B)",
                 "7-12 Hz",
-                f"converges from every start above the optimum (initial velocities {_list(window, 'velocity')} m/s) "
+                "converges from every start above the optimum (initial velocities "
+                f"{_list(window, 'velocity')} m/s) "
                 f"at {span}"
                 + (
                     f"; upper limit {upper:g} Hz"
@@ -391,7 +404,8 @@ def vertical_rows(
                     if m["window"]
                     else ""
                 ),
-                "lowest converging frequency within 1 Hz of 7 Hz and an upper limit, if the model has one, within "
+                "lowest converging frequency within 1 Hz of 7 Hz and an upper limit, if the model "
+                "has one, within "
                 "2 Hz of 12 Hz agree; each within 1 Hz more partial",
                 judge(excess, 0.0, 1.0),
                 cause="; ".join(cause),
@@ -413,14 +427,16 @@ def vertical_rows(
                 "40 mm",
                 "lowest initial height (at rest) that settles: "
                 + "; ".join(f"{f:g} Hz: {_fmt_mm(r)}" for f, r in zip(band, rec, strict=True)),
-                "mean over the 7-12 Hz frequencies that recover within 10 mm of 40 mm agree, 20 mm partial",
+                "mean over the 7-12 Hz frequencies that recover within 10 mm of 40 mm agree, 20 mm "
+                "partial",
                 judge(
                     abs(float(np.mean(found)) - PAPER_NO_RETURN) * 1e3 if found else math.inf,
                     10.0,
                     20.0,
                 ),
                 cause=(
-                    f"the body recovers from the lowest swept start ({lowest * 1e3:.0f} mm: the hull "
+                    f"the body recovers from the lowest swept start ({lowest * 1e3:.0f} mm: the "
+                    "hull "
                     f"{(lowest - _hull_depth(window)) * 1e3:.0f} mm above the water) at "
                     + ", ".join(f"{f:g}" for f in at_lowest)
                     + " Hz"
@@ -439,7 +455,8 @@ def vertical_rows(
                 "> 12 Hz",
                 "runs started at rest or moving down that flew, then sank: "
                 + (", ".join(f"{f:g} Hz: {n}" for f, n in splash.items() if n) or "none"),
-                "splashes above 12 Hz and none at 7-12 Hz agree; above 12 Hz and some at 7-12 Hz partial",
+                "splashes above 12 Hz and none at 7-12 Hz agree; above 12 Hz and some at 7-12 Hz "
+                "partial",
                 "agree" if high and not inside else ("partial" if high else "differ"),
                 cause=""
                 if high
@@ -455,16 +472,19 @@ def vertical_rows(
 
 
 def _flights(per: dict, fs: list[float], reach: float) -> str:
-    """How high the runs started at rest or moving down rose at ``fs``, against the water's reach."""
+    """How high the runs started at rest or moving down rose at ``fs``, against the water's
+    reach."""
     top = max(per[f]["highest"] for f in fs)
     at = max(fs, key=lambda f: per[f]["highest"])
     if top <= reach:
         return (
-            f"no run rises past the {reach * 1e3:.0f} mm from which no pad reaches the water (highest COM "
+            f"no run rises past the {reach * 1e3:.0f} mm from which no pad reaches the water "
+            "(highest COM "
             f"{top * 1e3:.0f} mm, at {at:g} Hz)"
         )
     return (
-        f"runs fly past the {reach * 1e3:.0f} mm from which no pad reaches the water (up to {top * 1e3:.0f} mm, "
+        f"runs fly past the {reach * 1e3:.0f} mm from which no pad reaches the water (up to "
+        f"{top * 1e3:.0f} mm, "
         f"at {at:g} Hz) and land without sinking"
     )
 
@@ -480,7 +500,8 @@ def _hull_depth(ds: xr.Dataset) -> float:
 def _not_conservative_cause(
     roll: xr.Dataset, i_min: xr.DataArray, conservative: list[float], reach: float
 ) -> str:
-    """Why the 3-D body capsizes above the pendulum bound where it does (pace): how high its start throws it.
+    """Why the 3-D body capsizes above the pendulum bound where it does (pace): how high its start
+    throws it.
 
     The pendulum's water spring acts only while the pads are in the water; a run whose COM passes
     ``reach`` has every pad out of it, and nothing opposes the roll the first strokes gave it.
@@ -499,15 +520,18 @@ def _not_conservative_cause(
         parts.append(
             f"at {f:g} Hz the runs that fail above the bound rise to "
             f"{float(bad['max_height'].max()) * 1e3:.0f} mm from the {start * 1e3:.0f} mm start "
-            f"(steady height {steady * 1e3:.0f} mm), past the {reach * 1e3:.0f} mm from which no pad "
-            f"reaches the water, for up to {float(bad['air_time'].max()) * 1e3:.0f} ms: the roll the first "
+            f"(steady height {steady * 1e3:.0f} mm), past the {reach * 1e3:.0f} mm from which no "
+            "pad "
+            f"reaches the water, for up to {float(bad['air_time'].max()) * 1e3:.0f} ms: the roll "
+            "the first "
             "strokes gave grows unopposed (the vertical coupling)"
         )
     ok = pace.where(pace["frequency"].isin(conservative), drop=True)
     if parts and ok.sizes.get("frequency", 0):
         parts.append(
             f"at {', '.join(f'{f:g}' for f in conservative)} Hz no run rises past "
-            f"{float(ok['max_height'].max()) * 1e3:.0f} mm; check: python -m wr_jax.sweep configs/roll.yaml "
+            f"{float(ok['max_height'].max()) * 1e3:.0f} mm; check: python -m wr_jax.sweep "
+            "configs/roll.yaml "
             "--set run.height=0.08 (a start near the steady height)"
         )
     return "; ".join(parts)
@@ -516,7 +540,8 @@ def _not_conservative_cause(
 def roll_rows(
     roll: xr.Dataset, moment: float, moment_peak: float, reach: float
 ) -> tuple[list[dict], dict]:
-    """Roll moment, the minimum inertia by our criterion and by the paper's readings, the 3-D runs."""
+    """Roll moment, the minimum inertia by our criterion and by the paper's readings, the 3-D
+    runs."""
     proto = float(
         roll["roll_inertia_assembled"].sel(inertia=3.99e-5, method="nearest").values.ravel()[0]
     )
@@ -565,7 +590,8 @@ def roll_rows(
         _row(
             "roll acceleration > 900 rad/s^2 (the moment row over the roll inertia)",
             "> 900 rad/s^2",
-            f"{moment / 3.99e-5:.0f} rad/s^2 on 3.99e-5 kg m^2 (Table I); {moment / proto:.0f} on the 3-D "
+            f"{moment / 3.99e-5:.0f} rad/s^2 on 3.99e-5 kg m^2 (Table I); {moment / proto:.0f} on "
+            "the 3-D "
             f"prototype's assembled {proto:.2e}",
             "follows from the moment row",
             "derived",
@@ -586,7 +612,8 @@ def roll_rows(
             "unstable",
             f"3-D, pace, 7 Hz: {roll_exp.OUTCOMES[cap]}, largest |roll| {proto_roll:.1f} deg in "
             f"{float(proto7['sim_time']):.2f} s",
-            "capsized, or |roll| past the pendulum's 30 deg design limit before the run ended, agrees",
+            "capsized, or |roll| past the pendulum's 30 deg design limit before the run ended, "
+            "agrees",
             judge(0.0 if cap == roll_exp.CAPSIZED or proto_roll > 30.0 else math.inf, 0.0),
         ),
         _row(
@@ -604,7 +631,8 @@ def roll_rows(
                 for f, s in three_d.items()
             )
             + " (pace; the swept inertias)",
-            "every swept inertia at or above the pendulum bound stable in 3-D, at every frequency, agrees; "
+            "every swept inertia at or above the pendulum bound stable in 3-D, at every frequency, "
+            "agrees; "
             "at some frequencies partial",
             judge(len(three_d) - len(conservative), 0, len(three_d) - 1),
             cause=_not_conservative_cause(roll, i_min, conservative, reach),
@@ -645,8 +673,10 @@ def claims(cfgs: dict, ds: dict, fig3: dict) -> tuple[list[dict], dict]:
     re_row = _row(
         "Reynolds number 7.2e4 at 7 Hz (§IV-B)",
         "7.2e4",
-        f"{re_mean:.1e} at the mean pad speed {fig3['mean_speed']:.2f} m/s, {re_peak:.1e} at the peak "
-        f"{fig3['max_speed']:.2f} m/s (d = {d * 100:.0f} cm, mu = 1.0e-3 Pa s); the paper's value is "
+        f"{re_mean:.1e} at the mean pad speed {fig3['mean_speed']:.2f} m/s, {re_peak:.1e} at the "
+        "peak "
+        f"{fig3['max_speed']:.2f} m/s (d = {d * 100:.0f} cm, mu = 1.0e-3 Pa s); the paper's value "
+        "is "
         f"{7.2e4 * WATER_VISCOSITY / (w.density * d):.2f} m/s",
         "the paper's value within [mean, peak] agrees (the paper does not say which speed)",
         judge(0.0 if re_mean <= 7.2e4 <= re_peak else math.inf, 0.0),
@@ -678,7 +708,8 @@ def _config(ds: xr.Dataset) -> dict:
 
 
 def pitch_rows(pitch: xr.Dataset) -> tuple[dict, dict]:
-    """§VII "the pitch motion of the robot is unstable": the Table I robot in heave and pitch, 7-12 Hz."""
+    """§VII "the pitch motion of the robot is unstable": the Table I robot in heave and pitch, 7-12
+    Hz."""
     from wr_jax.experiments import pitch as pitch_exp
 
     codes = pitch["outcome"].values.ravel()
@@ -687,7 +718,8 @@ def pitch_rows(pitch: xr.Dataset) -> tuple[dict, dict]:
     t = pitch["failure_time"].values.ravel()
     names = sorted({pitch_exp.OUTCOMES[int(c)] for c in codes})
     ours = (
-        f"{int(over.sum())} of {codes.size} runs at {f.min():g}-{f.max():g} Hz pitch over ({', '.join(names)}), "
+        f"{int(over.sum())} of {codes.size} runs at {f.min():g}-{f.max():g} Hz pitch over "
+        f"({', '.join(names)}), "
         + (f"in {np.nanmin(t):.3f}-{np.nanmax(t):.3f} s" if over.any() else "none in the run")
         + f" from rest and level (limit {_config(pitch)['pitch']['limit_angle']:g} deg)"
     )

@@ -1,4 +1,5 @@
-"""A reduced model of pitch (issue 16), in the spirit of §VI's roll pendulum: ``python -m wr_jax pitch-model``.
+"""A reduced model of pitch (issue 16), in the spirit of §VI's roll pendulum: ``python -m wr_jax
+pitch-model``.
 
 The torso pitches about its own COM (the 3-D ``pitch`` experiment's hinge) under the cycle-mean
 moment it feels when welded level — measured by fixed-base runs:
@@ -36,7 +37,8 @@ from wr_jax.physics.model import compile_model
 
 
 def failure(m0: float, k: float, inertia: float, limit: float) -> tuple[str, float]:
-    """(outcome, time in s) of the linear model from rest and level: 'steady', 'nose up' or 'nose down'."""
+    """(outcome, time in s) of the linear model from rest and level: 'steady', 'nose up' or 'nose
+    down'."""
     if m0 == 0.0 and k <= 0.0:
         return "steady", math.nan
     direction = "nose up" if m0 > 0 else "nose down"
@@ -64,7 +66,8 @@ def gravity_moment(mj: mujoco.MjModel, gravity: float) -> float:
 
 
 def moments(cfg: config_mod.Config, points: list[dict], delta_deg: float = 5.0):
-    """Per point: (M0, k, I) from fixed-base runs welded at -delta, 0, +delta (and the pitch model's inertia)."""
+    """Per point: (M0, k, I) from fixed-base runs welded at -delta, 0, +delta (and the pitch model's
+    inertia)."""
     from wr_jax.studies.search import grid_search
 
     base = config_mod.with_overrides(cfg, {}, keep_sweep=False).model_dump(mode="json")

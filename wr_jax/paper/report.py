@@ -1,8 +1,8 @@
 """Validation report: ``python -m wr_jax report [--out DIR] [--quick]``.
 
 Regenerates into DIR (default ``sweeps/paper/``) the paper's figures (Fig. 3, 4, 7, 9, 10), the
-convergence study and the reduced-order cross-check, the films (``FILMS``), and ``report.md``: each quantitative
-claim of the paper beside ours with a stated rule and the verdict it gives
+convergence study and the reduced-order cross-check, the films (``FILMS``), and ``report.md``: each
+quantitative claim of the paper beside ours with a stated rule and the verdict it gives
 (``wr_jax.paper.claims``), the readings of the paper's ambiguous passages side by side (hydrostatic
 term, folded pad, roll criterion), and the tables the docs quote.
 """
@@ -207,7 +207,8 @@ def foot_path_figure(cfg: config_mod.Config, frequency: float, height: float, pa
     return {"max_speed": float(speed.max()), "mean_speed": float(speed.mean())}
 
 
-# The report's films: (file, title, config, points, cameras); each point is a column of sweepable keys.
+# The report's films: (file, title, config, points, cameras); each point is a column of sweepable
+# keys.
 FILMS = [
     (
         "pads_9Hz.mp4",
@@ -221,7 +222,8 @@ FILMS = [
     ),
     (
         "roll_7Hz.mp4",
-        "roll at 7 Hz, pace: the prototype's 3.99e-5 kg m^2 (top) rolls over, its hull's low side in "
+        "roll at 7 Hz, pace: the prototype's 3.99e-5 kg m^2 (top) rolls over, its hull's low side "
+        "in "
         "the water, 1.2e-3 (bottom) does not",
         "roll",
         [
@@ -298,7 +300,8 @@ def _gain_table(gains: dict, lines: list[str]) -> None:
         g = gain.sel(frequency=slice(*cl.PAPER_BAND), height=slice(0.04, 0.07))
         lines += [
             "",
-            f"Compliant / rigid - 1, `compliant_shape: {shape}` (rows: frequency, columns: COM height):",
+            f"Compliant / rigid - 1, `compliant_shape: {shape}` (rows: frequency, columns: COM "
+            "height):",
             "",
             "| Hz | " + " | ".join(f"{h * 1e3:.0f} mm" for h in g["height"].values) + " |",
             "|---|" + "---|" * g.sizes["height"],
@@ -312,13 +315,16 @@ def _gain_table(gains: dict, lines: list[str]) -> None:
 
 
 def _window_tables(measures: dict, lines: list[str]) -> None:
-    """The window protocol per frequency (``claims.window_measures``), for each hydrostatic reading."""
+    """The window protocol per frequency (``claims.window_measures``), for each hydrostatic
+    reading."""
     lines += [
         "",
         "## The running window (the paper's protocol, `configs/window.yaml`)",
         "",
-        "Runs started above the rigid lift's optimum (every swept initial height above it, every initial "
-        "velocity), by outcome; the recovery height is the lowest initial height (at rest) that settles. "
+        "Runs started above the rigid lift's optimum (every swept initial height above it, every "
+        "initial "
+        "velocity), by outcome; the recovery height is the lowest initial height (at rest) that "
+        "settles. "
         "A frequency converges when every run started above the optimum settles with the hull dry.",
     ]
     for reading, m in measures.items():
@@ -328,12 +334,14 @@ def _window_tables(measures: dict, lines: list[str]) -> None:
             if m["window"]
             else f"{reading}: no frequency converges",
             "",
-            "| Hz | optimum | started above | settled | sank | splashed | flew | unsettled | recovery height |",
+            "| Hz | optimum | started above | settled | sank | splashed | flew | unsettled | "
+            "recovery height |",
             "|---|---|---|---|---|---|---|---|---|",
         ]
         for f, p in m["per"].items():
             lines.append(
-                f"| {f:g} | {p['optimum'] * 1e3:.0f} mm | {p['runs']} | {p['settled']} | {p['sank']} | "
+                f"| {f:g} | {p['optimum'] * 1e3:.0f} mm | {p['runs']} | {p['settled']} | "
+                f"{p['sank']} | "
                 f"{p['splashed']} | {p['flew']} | {p['unsettled']} | "
                 + ("none" if not math.isfinite(p["recovery"]) else f"{p['recovery'] * 1e3:.0f} mm")
                 + " |"
@@ -353,7 +361,8 @@ def _study_tables(ds: dict, readings: dict, lines: list[str], extra_measures: di
         "## Steady heights (boundary condition II)",
         "",
         f"Steady COM height (mm) from rest at {high['height'].values.min() * 1e3:.0f}-"
-        f"{high['height'].values.max() * 1e3:.0f} mm (mean; spread over initial heights in brackets), "
+        f"{high['height'].values.max() * 1e3:.0f} mm (mean; spread over initial heights in "
+        "brackets), "
         f"hydrostatic={readings['hydrostatic']}; '-' = did not settle from every one of them:",
         "",
         "| pad | " + " | ".join(f"{f:g} Hz" for f in freqs) + " |",
@@ -369,7 +378,8 @@ def _study_tables(ds: dict, readings: dict, lines: list[str], extra_measures: di
     for v0 in outcome["velocity"].values:
         lines += [
             "",
-            f"Outcome by initial height (rows) and frequency, at initial velocity {v0:g} m/s, rigid pads "
+            f"Outcome by initial height (rows) and frequency, at initial velocity {v0:g} m/s, "
+            "rigid pads "
             "(S settled with the hull dry, x sank, ~ splashed, F flew, D diverged, U unsettled):",
             "",
             "| h0 | " + " | ".join(f"{f:g}" for f in freqs) + " |",
@@ -401,7 +411,8 @@ def _study_tables(ds: dict, readings: dict, lines: list[str], extra_measures: di
         out = roll["outcome"].sel(gait=gait)
         lines += [
             "",
-            f"3-D roll amplitude (deg) after the transient, {gait}; rows: running frequency, columns: "
+            f"3-D roll amplitude (deg) after the transient, {gait}; rows: running frequency, "
+            "columns: "
             "assembled roll inertia (kg m^2); x capsized, s sank:",
             "",
             "| f | " + " | ".join(f"{i:.2e}" for i in roll["inertia"].values) + " |",
@@ -436,16 +447,20 @@ def write_markdown(rows, extra: dict, path: Path):
     )
     ds = extra["datasets"].values()
     reused += (
-        f"; its programs compiled side by side in {extra.get('compile_ahead_s', 0):.0f} s before the "
-        f"studies ran; their simulations ran {sum(float(d.attrs.get('run_s', 0)) for d in ds):.0f} s "
+        f"; its programs compiled side by side in {extra.get('compile_ahead_s', 0):.0f} s before "
+        "the "
+        f"studies ran; their simulations ran {sum(float(d.attrs.get('run_s', 0)) for d in ds):.0f} "
+        "s "
         f"(their datasets' run_s)"
     )
     lines = [
         "# wr_jax against the paper",
         "",
-        f"Generated by `{command}` in {extra['wall_s']:.0f} s{reused}. Every 'ours' is computed from its "
+        f"Generated by `{command}` in {extra['wall_s']:.0f} s{reused}. Every 'ours' is computed "
+        "from its "
         "datasets; every "
-        "verdict follows from the rule beside it (`wr_jax/paper/claims.py`). Rows marked with a reading show the "
+        "verdict follows from the rule beside it (`wr_jax/paper/claims.py`). Rows marked with a "
+        "reading show the "
         "paper's ambiguous passages read both ways; '(default)' is the reading the code uses.",
         "",
         "| claim | reading | paper | ours | rule | verdict | cause |",
@@ -459,7 +474,8 @@ def write_markdown(rows, extra: dict, path: Path):
         )
     lines += [
         "",
-        f"{tally['agree']} agree, {tally['partial']} partial, {tally['differ']} differ of {len(counted)} "
+        f"{tally['agree']} agree, {tally['partial']} partial, {tally['differ']} differ of "
+        f"{len(counted)} "
         "counted rows (derived rows are not counted).",
     ]
     if extra["quick"]:
@@ -470,7 +486,8 @@ def write_markdown(rows, extra: dict, path: Path):
         "",
         "## Readings of the roll criterion (§VI)",
         "",
-        "Pendulum minimum inertia (kg m^2) at the ends of the swept range for each f_max and each unit of the "
+        "Pendulum minimum inertia (kg m^2) at the ends of the swept range for each f_max and each "
+        "unit of the "
         "roll frequency (running frequency in Hz); 'reproduces' = within 20% of 1.2e-3 at both.",
         "",
         "| f_max | roll frequency in | I_min (low f) | I_min (high f) | reproduces 1.2e-3 |",
@@ -491,19 +508,24 @@ def write_markdown(rows, extra: dict, path: Path):
         lines.append(
             f"- {axis}: "
             + ", ".join(f"{r['level']:g}: {r['error']:.1e}" for r in rows_c)
-            + f"; finest two levels differ by {rows_c[-1].get('change_from_previous', float('nan')):.1e}"
+            + "; finest two levels differ by "
+            f"{rows_c[-1].get('change_from_previous', float('nan')):.1e}"
         )
     red = extra["reduced"]
     lines += [
         "",
         "## Reduced-order model vs the 3-D engine (fixed base)",
         "",
-        f"Largest relative lift difference over the lift map's points: {red['max_error']:.2%} (median "
-        f"{red['median_error']:.2%}); the reduced model shares `foot_wrench` with the 3-D engines, so this "
-        "checks the dynamics (controller tracking, leg inertia, loop compliance), not the water model. "
+        f"Largest relative lift difference over the lift map's points: {red['max_error']:.2%} "
+        "(median "
+        f"{red['median_error']:.2%}); the reduced model shares `foot_wrench` with the 3-D engines, "
+        "so this "
+        "checks the dynamics (controller tracking, leg inertia, loop compliance), not the water "
+        "model. "
         f"{red['points']:,} reduced points in {red['time_s']:.2f} s.",
         "",
-        f"Vertical (1-D body ODE on the same lift vs the 3-D slide): steady heights differ by at most "
+        "Vertical (1-D body ODE on the same lift vs the 3-D slide): steady heights differ by at "
+        "most "
         f"{red['vertical_max_mm']:.2f} mm.",
         "",
         "## Figures",
@@ -535,13 +557,15 @@ def write_markdown(rows, extra: dict, path: Path):
             "",
         ]
         lines += [
-            f"- [{f['path']}]({f['path']}): {f['title']} ({f['seconds']:.1f} s of film, {f['mb']:.2f} MB)"
+            f"- [{f['path']}]({f['path']}): {f['title']} ({f['seconds']:.1f} s of film, "
+            f"{f['mb']:.2f} MB)"
             for f in extra["films"]
         ]
     path.write_text("\n".join(lines) + "\n")
     # The compact table README.md shows (claim, reading, paper, ours, verdict), verbatim.
     short = [
-        f"Generated by `{command}` with [report.md](report.md); {tally['agree']} agree, {tally['partial']} "
+        f"Generated by `{command}` with [report.md](report.md); {tally['agree']} agree, "
+        f"{tally['partial']} "
         f"partial, {tally['differ']} differ of {len(counted)} counted rows.",
         "",
         "| claim | reading | paper | ours | verdict |",
@@ -558,8 +582,8 @@ FULL_REPORT = Path(__file__).resolve().parents[2] / "docs" / "report.md"
 
 
 def full_verdicts(path: Path | None = None) -> dict[tuple[str, str], str]:
-    """{(claim, reading): verdict} of the full report's claims table (``FULL_REPORT``; empty where it
-    is not at hand)."""
+    """{(claim, reading): verdict} of the full report's claims table (``FULL_REPORT``; empty where
+    it is not at hand)."""
     try:
         text = (path or FULL_REPORT).read_text()
     except OSError:
@@ -577,8 +601,10 @@ def _quick_caveat(rows) -> list[str]:
     which verdicts the coarse grids move."""
     full = full_verdicts()
     lines = [
-        "**This is the quick report**: coarse grids and short averaging windows, a check that runs in "
-        "minutes. The full report (`python -m wr_jax report`, docs/report.md) is the reference; a coarse "
+        "**This is the quick report**: coarse grids and short averaging windows, a check that runs "
+        "in "
+        "minutes. The full report (`python -m wr_jax report`, docs/report.md) is the reference; a "
+        "coarse "
         "grid can move a verdict."
     ]
     if not full:
@@ -595,7 +621,8 @@ def _quick_caveat(rows) -> list[str]:
     missing = sum((r["claim"], r["reading"]) not in full for r in rows)
     lines += [
         "",
-        f"Against the full report's verdicts (docs/report.md): {len(moved)} of {len(rows) - missing} rows "
+        f"Against the full report's verdicts (docs/report.md): {len(moved)} of "
+        f"{len(rows) - missing} rows "
         "differ"
         + (f" ({missing} rows have no counterpart there)" if missing else "")
         + (":" if moved else "."),
@@ -619,7 +646,8 @@ def _finished(cfg: config_mod.Config, out: Path) -> xr.Dataset | None:
 def _study(
     cfg: config_mod.Config, out: Path, resume: bool, log, old: xr.Dataset | None = None
 ) -> xr.Dataset:
-    """The study's dataset: ``old`` (with ``resume``, a finished one made from the same config), or run it."""
+    """The study's dataset: ``old`` (with ``resume``, a finished one made from the same config), or
+    run it."""
     if old is not None:
         log(f"report: {cfg.name}: reusing {out / 'results.nc'}")
         old.attrs["reused"] = 1
@@ -633,7 +661,8 @@ def _study(
 def build(
     out: Path, quick: bool = False, log=print, resume: bool = False, films: bool | None = None
 ) -> dict:
-    """Run (or, with ``resume``, reuse) every study, then write the figures, the films and ``report.md``.
+    """Run (or, with ``resume``, reuse) every study, then write the figures, the films and
+    ``report.md``.
 
     ``films`` defaults to on for the full report and off for ``quick`` (each film simulates and
     renders for ~20 s on the 2-core CPU).
@@ -667,7 +696,8 @@ def build(
     red = reduced.fixed_base(cfgs["lift"], f, h, p)
     t_red = time.perf_counter() - t
     err = np.abs(red["lift"] - lift["lift"].values) / np.abs(lift["lift"].values)
-    # Vertical: the 1-D body ODE against the 3-D steady heights, from the highest initial height at rest.
+    # Vertical: the 1-D body ODE against the 3-D steady heights, from the highest initial height at
+    # rest.
     sh = ds["height"]["steady_height"].sel({"water.hydrostatic": w.hydrostatic})
     sh = sh.sel(velocity=0.0) if "velocity" in sh.dims else sh
     sh = sh.isel(height=-1) if "height" in sh.dims else sh

@@ -72,7 +72,8 @@ def motor_torque(mass_matrix, bias, q_water, shaft, shaft_vel, t, params, basis,
       t: time (s).
       params: the run's :class:`~wr_jax.physics.params.RunParams`.
       basis: (G, dG/dt omega) of the coordinates: :func:`kinematic_basis` for MuJoCo's joints; a
-        selection and zeros where the shaft angles are coordinates themselves (``wr_jax.backends.exact``).
+        selection and zeros where the shaft angles are coordinates themselves
+        (``wr_jax.backends.exact``).
       feedforward: if False, only the inertia-scaled feedback G^T M G a_cmd is applied.
     """
     phi_d, omega_d = reference(t, params.frequency, params.phase0, params.direction)

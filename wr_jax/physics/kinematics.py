@@ -97,7 +97,8 @@ def pad_axes_torso(coupler_angle, mount=0.0):
 
 
 def to_torso(p_uz, x_o, h_com):
-    """Mechanism-plane points (..., 2) as torso-frame (x, 0, z) of a leg whose crank axis is at x_O."""
+    """Mechanism-plane points (..., 2) as torso-frame (x, 0, z) of a leg whose crank axis is at
+    x_O."""
     xp = _xp(p_uz, x_o, h_com)
     p_uz = xp.asarray(p_uz)
     return xp.stack(

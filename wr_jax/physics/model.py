@@ -46,13 +46,15 @@ def links_of(cfg: Config) -> LinkLengths:
 
 # The gait, written once: a leg's crank angle = its shaft's angle + its arm's offset on the shaft.
 def leg_reference_angles(left_right_phase) -> np.ndarray:
-    """Crank angle (rad) of each leg when its shaft joint is zero: left 0, right ``left_right_phase`` (deg)."""
+    """Crank angle (rad) of each leg when its shaft joint is zero: left 0, right
+    ``left_right_phase`` (deg)."""
     lr = math.radians(left_right_phase)
     return np.array([0.0, lr, 0.0, lr])
 
 
 def shaft_phases(initial_crank_angle, front_rear_phase) -> np.ndarray:
-    """Shaft angles (..., 2) in rad at t = 0: front at the initial angle, rear ``front_rear_phase`` ahead (deg)."""
+    """Shaft angles (..., 2) in rad at t = 0: front at the initial angle, rear ``front_rear_phase``
+    ahead (deg)."""
     initial, fr = np.broadcast_arrays(
         np.asarray(initial_crank_angle, float), np.asarray(front_rear_phase, float)
     )
@@ -89,7 +91,8 @@ def _coupler(cfg: Config, leg: int, side_y: float, pose) -> str:
     return f"""
           <body name="{name}_coupler" pos="{-a[0]:.9g} {side_y:.9g} {a[1]:.9g}">
             <joint name="{name}_coupler" type="hinge" axis="0 1 0"/>
-            <geom type="capsule" size="0.002" fromto="{_xz(f - a)} {_xz(b - a)}" mass="{lm.coupler:.9g}"/>
+            <geom type="capsule" size="0.002" fromto="{_xz(f - a)} {_xz(b - a)}"
+                  mass="{lm.coupler:.9g}"/>
             <geom type="cylinder" size="{cfg.water.radius:.9g} 0.0005" pos="{_xz(f - a)}"
                   zaxis="{_vec(*n)}" mass="{lm.pad:.9g}" rgba="0.2 0.5 0.9 0.6"/>
             <site name="{name}_pad" pos="{_xz(f - a)}" xyaxes="{_vec(*lateral)} {_vec(*yaxis)}"/>
@@ -108,7 +111,8 @@ def _mechanism(cfg: Config, m: int, x_o: float) -> tuple[str, str, str]:
         pose = leg_pose(phi_ref[leg], links)
         a, b = np.asarray(pose.crank_pin), np.asarray(pose.rocker_pin)
         arms.append(
-            f'<geom type="capsule" size="0.002" fromto="0 {side_y:.9g} 0 {-a[0]:.9g} {side_y:.9g} {a[1]:.9g}"'
+            f'<geom type="capsule" size="0.002" fromto="0 {side_y:.9g} 0 {-a[0]:.9g} {side_y:.9g} '
+            f'{a[1]:.9g}"'
             f' mass="{lm.crank / 2:.9g}"/>' + _coupler(cfg, leg, side_y, pose)
         )
         c = np.array([links.l1, 0.0])
@@ -118,12 +122,14 @@ def _mechanism(cfg: Config, m: int, x_o: float) -> tuple[str, str, str]:
         <geom type="capsule" size="0.002" fromto="0 0 0 {_xz(b - c)}" mass="{lm.rocker:.9g}"/>
       </body>""")
         loops.append(
-            f'<connect name="{LEGS[leg]}_loop" body1="{LEGS[leg]}_coupler" body2="{LEGS[leg]}_rocker"'
+            f'<connect name="{LEGS[leg]}_loop" body1="{LEGS[leg]}_coupler" '
+            f'body2="{LEGS[leg]}_rocker"'
             f' anchor="{_xz(b - a)}"/>'
         )
     shaft = f"""
       <body name="{MOTORS[m]}_shaft" pos="{x_o:.9g} 0 {-depth:.9g}">
-        <joint name="{MOTORS[m]}_crank" type="hinge" axis="0 1 0" armature="{r.crank_armature:.9g}"/>
+        <joint name="{MOTORS[m]}_crank" type="hinge" axis="0 1 0"
+               armature="{r.crank_armature:.9g}"/>
         {"".join(arms)}
       </body>"""
     return shaft, "".join(rockers), "\n    ".join(loops)
@@ -166,23 +172,24 @@ def _tail(cfg: Config) -> str:
         ""
         if t.plate_radius == 0
         else f"""
-        <geom type="cylinder" size="{t.plate_radius:.9g} 0.0005" pos="{-t.length:.9g} 0 {-t.drop:.9g}" mass="0"
-              rgba="0.2 0.5 0.9 0.6"/>
+        <geom type="cylinder" size="{t.plate_radius:.9g} 0.0005"
+              pos="{-t.length:.9g} 0 {-t.drop:.9g}" mass="0" rgba="0.2 0.5 0.9 0.6"/>
         <site name="tail_plate" pos="{-t.length:.9g} 0 {-t.drop:.9g}" xyaxes="1 0 0 0 -1 0"/>"""
     )
     hinge = (
         ""
         if t.stiffness is None
         else f"""
-        <joint name="tail_hinge" type="hinge" axis="0 1 0" stiffness="{t.stiffness:.9g}" damping="{t.damping:.9g}"
-               springref="{t.mass * cfg.water.gravity * t.length / t.stiffness:.9g}" armature="0"/>"""
+        <joint name="tail_hinge" type="hinge" axis="0 1 0" stiffness="{t.stiffness:.9g}"
+               damping="{t.damping:.9g}" armature="0"
+               springref="{t.mass * cfg.water.gravity * t.length / t.stiffness:.9g}"/>"""
     )
     return f"""
       <body name="tail" pos="{-r.length / 2:.9g} 0 0">{hinge}
         <geom type="capsule" size="0.0015" fromto="0 0 0 {-t.length:.9g} 0 {-t.drop:.9g}" mass="0"
               rgba="0.3 0.3 0.3 1"/>
-        <geom type="sphere" size="{t.radius:.9g}" pos="{-t.length:.9g} 0 {-t.drop:.9g}" mass="{t.mass:.9g}"
-              rgba="0.3 0.3 0.3 1"/>{plate}
+        <geom type="sphere" size="{t.radius:.9g}" pos="{-t.length:.9g} 0 {-t.drop:.9g}"
+              mass="{t.mass:.9g}" rgba="0.3 0.3 0.3 1"/>{plate}
       </body>"""
 
 
@@ -361,15 +368,18 @@ def legs_inertia(mj: mujoco.MjModel) -> np.ndarray:
 
 
 def torso_inertia(cfg: Config, legs: np.ndarray) -> np.ndarray:
-    """The torso's moments: the configured whole-robot ones less the legs' (paper Table I is the whole robot's)."""
+    """The torso's moments: the configured whole-robot ones less the legs' (paper Table I is the
+    whole robot's)."""
     i = cfg.robot.inertia
     whole = np.array([i.roll, i.pitch, i.effective_yaw])
     torso = whole - legs
     for name, w, leg, t in zip(("roll", "pitch", "yaw"), whole, legs, torso, strict=True):
         if t <= 0:
             raise ConfigError(
-                f"robot.inertia.{name} = {w:.4g} kg m^2 is the whole robot's, but the legs alone have {leg:.4g} about "
-                f"the torso's axis: allowed are values above {leg:.4g} (or lighter legs, robot.link_mass)"
+                f"robot.inertia.{name} = {w:.4g} kg m^2 is the whole robot's, but the legs alone "
+                f"have {leg:.4g} about "
+                f"the torso's axis: allowed are values above {leg:.4g} (or lighter legs, "
+                "robot.link_mass)"
             )
     return torso
 

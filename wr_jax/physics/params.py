@@ -1,4 +1,5 @@
-"""What one simulation takes: traced numbers (:class:`RunParams`) and static settings (:class:`Static`).
+"""What one simulation takes: traced numbers (:class:`RunParams`) and static settings
+(:class:`Static`).
 
 The type decides what a sweep may vary without recompiling.  Every ``RunParams`` field names
 the config key(s) it is computed from (``sources``); a sweep axis whose key is a source, and
@@ -49,7 +50,8 @@ def _is(value):
 
 
 def _by_experiment(cfg, vertical, roll, pitch):
-    """The free body's setting of the running experiment (vertical, roll, or pitch for pitch and free)."""
+    """The free body's setting of the running experiment (vertical, roll, or pitch for pitch and
+    free)."""
     return {"roll": roll, "pitch": pitch}.get(experiments.get(cfg.experiment).settings, vertical)
 
 
@@ -148,12 +150,14 @@ class RunParams:
         convert=_links,
         doc="(5,) l1..l5 of the four-bar and the coupler's extension, m (the MJCF too)",
     )
-    # From the model's geometry (link lengths, h_com, pad radius): a model axis, one value per model.
+    # From the model's geometry (link lengths, h_com, pad radius): a model axis, one value per
+    # model.
     reach: Value = _from(convert=_reach, doc="m, COM height above which no pad reaches the water")
 
     @property
     def link_lengths(self) -> LinkLengths:
-        """The four-bar's lengths as the closed-form kinematics takes them (traced where the leaf is)."""
+        """The four-bar's lengths as the closed-form kinematics takes them (traced where the leaf
+        is)."""
         return LinkLengths(*(self.links[..., i] for i in range(5)))
 
 

@@ -5,7 +5,8 @@ gives f_l = A D, with D = (W_a/2) sin(theta) + l0 sin(pi theta / (2 theta_max)) 
 and A = 2 f_max / (W_a sin(theta_max) + 2 l0 cos(theta_max)), so that f_l = f_max at the
 largest displacement.  The moment n_s = -(W_a/2) f_l cos(theta) gives
 
-    theta'' = -A W_a^2 sin(2 theta) / (8 I) - A l0 W_a sin(pi theta / (2 theta_max)) cos^2(theta) / (2 I),
+    theta'' = -A W_a^2 sin(2 theta) / (8 I) - A l0 W_a sin(pi theta / (2 theta_max)) cos^2(theta) /
+    (2 I),
 
 eq. 15 with the factor A restored in its second term (docs/roll.md: the paper's printed
 second term has lost it; the units only work with it).  The roll frequency is that of the
@@ -105,7 +106,8 @@ def pendulum_frequency(inertia, f_max, axis_width, l0=0.04672, theta_max=THETA_M
 
 
 def minimum_inertia(running_frequency, f_max, axis_width, l0=0.04672, theta_max=THETA_MAX):
-    """Smallest roll inertia (kg m^2) whose pendulum roll frequency is below ``running_frequency`` (Hz).
+    """Smallest roll inertia (kg m^2) whose pendulum roll frequency is below ``running_frequency``
+    (Hz).
 
     theta'' scales as 1/I, so the roll frequency scales as I^(-1/2): f_roll(I) = f_roll(1) / sqrt(I)
     and the boundary f_roll(I_min) = f_run is I_min = (f_roll(1) / f_run)^2.  Both sides in Hz.

@@ -1,4 +1,5 @@
-"""What a step computes from the kinematics, whatever the backend: water wrench, motor torques, signals.
+"""What a step computes from the kinematics, whatever the backend: water wrench, motor torques,
+signals.
 
 The exact engine (``exact``), the soft-loop MJX engine (``rollout``) and C MuJoCo (``native``) each
 compute the pads' positions, frames and Jacobians in their own coordinates and pass them here
@@ -82,7 +83,8 @@ def initial_state(params: RunParams, static: Static, dtype) -> tuple[jax.Array, 
 
 
 class Kinematics(NamedTuple):
-    """What the water and the controller read of a state, in a backend's generalized coordinates (n).
+    """What the water and the controller read of a state, in a backend's generalized coordinates
+    (n).
 
     Jacobians are (k, n, 3): translational of the point, rotational of its body.
     """
@@ -154,8 +156,9 @@ def signals(
             hydrostatic_on=hydrostatic_on,
         )
 
-    # The air cavities (water.cavity: lifetime): a sealed one puts water over the face (no hydrostatic
-    # term); a pad back inside its own open cavity meets air (no force).  Tracked under either reading.
+    # The air cavities (water.cavity: lifetime): a sealed one puts water over the face (no
+    # hydrostatic term); a pad back inside its own open cavity meets air (no force).  Tracked under
+    # either reading.
     cavity = cavity_init(pos.shape[0], pos.dtype) if cavity is None else cavity
     cavity, sealed, in_air = cavity_step(
         cavity,

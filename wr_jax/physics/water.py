@@ -52,8 +52,8 @@ def _half_area(y, r, xp=jnp):
     """
     y = xp.clip(y, -r, r)
     s = (r - y) * (r + y)
-    # sqrt's slope is infinite at the rim (s = 0), where c's coefficient in the result, y - r^2 y / y^2,
-    # is zero: a zero slope there keeps forward-mode derivatives finite (inf x 0 would be NaN).
+    # sqrt's slope is infinite at the rim (s = 0), where c's coefficient in the result, y - r^2 y /
+    # y^2, is zero: a zero slope there keeps forward-mode derivatives finite (inf x 0 would be NaN).
     inside = s > 0.0
     c = xp.where(inside, xp.sqrt(xp.where(inside, s, 1.0)), 0.0)
     return 0.5 * (y * c + r * r * xp.arctan2(y, c))
@@ -277,7 +277,8 @@ def _wrench(
     y_mid = 0.5 * (a_eff + b_eff)
     v_n = vn0 + y_mid * dvn
     depth = xp.maximum(-(pos[2] + y_mid * slope), 0.0)
-    # Hydrostatic term: everywhere wet, or ("stroke") only where an air cavity is open above the face.
+    # Hydrostatic term: everywhere wet, or ("stroke") only where an air cavity is open above the
+    # face.
     static_on = xp.where(xp.asarray(hydrostatic_stroke) > 0.5, pushing, True) * hydrostatic_on
     pressure = drag_coefficient * density * (v_n * xp.abs(v_n) + 2.0 * gravity * depth * static_on)
     pressure = xp.where(wet, pressure, 0.0)
@@ -400,7 +401,8 @@ def cavity_step(cav: Cavity, pos, t, seal, radius) -> tuple[Cavity, jax.Array, j
     """The cavities after the step at ``t`` of pads at ``pos`` (k, 3), relative to the surface.
 
     Returns (the new memory, ``sealed``: (k,) a wet pad whose cavity has sealed, so water lies above
-    its face; ``in_air``: (k,) a wet pad inside its own cavity that has not yet sealed: it meets air).
+    its face; ``in_air``: (k,) a wet pad inside its own cavity that has not yet sealed: it meets
+    air).
     """
     wet = pos[:, 2] < 0.0
     enter = wet & ~cav.wet

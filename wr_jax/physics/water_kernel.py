@@ -46,8 +46,9 @@ def _dot(a, b):
 
 
 def lane_wrench(x: list, n_strips: int) -> list:
-    """The strip integral of ``water._wrench`` for vectors of lanes: ``x`` the 26 input rows, out the
-    6 rows (force, torque).  Pure elementwise jnp: the kernel's body, and testable on its own."""
+    """The strip integral of ``water._wrench`` for vectors of lanes: ``x`` the 26 input rows, out
+    the 6 rows (force, torque).  Pure elementwise jnp: the kernel's body, and testable on its
+    own."""
     pos, rot, v, w = x[0:3], x[3:12], x[12:15], x[15:18]
     r, cd, rho, g, q, stroke, band_on, on = x[18:26]
     n = (rot[2], rot[5], rot[8])  # column 2 of the row-major rotation: the stroke-face normal
@@ -116,7 +117,8 @@ def _kernel(x_ref, o_ref, *, n_strips: int):
 
 
 def _lanes(x, n_strips: int, interpret: bool):
-    """(6, n) force and torque rows of the (26, n) input rows: the kernel over the lanes, padded to blocks."""
+    """(6, n) force and torque rows of the (26, n) input rows: the kernel over the lanes, padded to
+    blocks."""
     n = x.shape[1]
     lanes = -(-max(n, 1) // BLOCK) * BLOCK
     # Padding lanes: a dry pad well above the water (radius 1, no force), so nothing divides by 0.
@@ -142,9 +144,9 @@ def _lanes(x, n_strips: int, interpret: bool):
 
 @functools.cache
 def _rows(n_strips: int, interpret: bool):
-    """``_lanes`` whose vmap folds the batch into the lanes: the engine's step is vmapped over worlds
-    of 4 pads each, and one kernel over all of them fills the blocks (vmap's own rule for a Pallas
-    call would give every world a program of its own, 4 lanes of 128 used)."""
+    """``_lanes`` whose vmap folds the batch into the lanes: the engine's step is vmapped over
+    worlds of 4 pads each, and one kernel over all of them fills the blocks (vmap's own rule for a
+    Pallas call would give every world a program of its own, 4 lanes of 128 used)."""
 
     @jax.custom_batching.custom_vmap
     def rows(x):

@@ -91,7 +91,8 @@ def evaluate(cfg: Config, keys: list[str], theta, start: int = 0) -> Evaluation:
 
 
 def starts(cfg: Config, keys: list[str]) -> np.ndarray:
-    """(starts, n) starting designs: the config's own (clipped to the bounds), then uniform draws."""
+    """(starts, n) starting designs: the config's own (clipped to the bounds), then uniform
+    draws."""
     from wr_jax.output.derivatives import value_of
 
     lo, hi = (np.array([cfg.optimize.bounds[k][i] for k in keys]) for i in (0, 1))
@@ -103,11 +104,13 @@ def starts(cfg: Config, keys: list[str]) -> np.ndarray:
 
 
 def check(cfg: Config) -> None:
-    """ConfigError unless ``cfg`` can be optimised: fixed base, some bounds, every corner a valid robot."""
+    """ConfigError unless ``cfg`` can be optimised: fixed base, some bounds, every corner a valid
+    robot."""
     keys = list(cfg.optimize.bounds)
     if not keys:
         raise ConfigError(
-            "optimize.bounds: no design parameter to optimise (e.g. bounds: {radius: [0.015, 0.025]})"
+            "optimize.bounds: no design parameter to optimise (e.g. bounds: {radius: [0.015, "
+            "0.025]})"
         )
     if cfg.experiment != "fixed":
         raise ConfigError(
@@ -154,7 +157,8 @@ def _evaluation(c: Config, keys, theta, start, values, derivs) -> Evaluation:
 
 
 def _descend(cfg: Config, keys, lo, hi, theta0, ev, min_lift) -> Evaluation:
-    """One start's SLSQP from ``theta0``; ``ev(u)`` evaluates the design at scaled parameters ``u``."""
+    """One start's SLSQP from ``theta0``; ``ev(u)`` evaluates the design at scaled parameters
+    ``u``."""
     from scipy.optimize import minimize
 
     opt = cfg.optimize
@@ -251,10 +255,11 @@ def _lockstep(cfg: Config, keys, lo, hi, thetas, record, min_lift) -> list[Evalu
 
 
 def run(cfg: Config, progress=None) -> Outcome:
-    """Optimise from every start; the best end point that meets the lift constraint (or the best of all).
+    """Optimise from every start; the best end point that meets the lift constraint (or the best of
+    all).
 
-    ``optimize.batch_starts``: the starts advance together, each round's designs in one compiled call;
-    otherwise one start after another (the same SLSQP paths either way)."""
+    ``optimize.batch_starts``: the starts advance together, each round's designs in one compiled
+    call; otherwise one start after another (the same SLSQP paths either way)."""
     check(cfg)
     opt = cfg.optimize
     keys = list(opt.bounds)
@@ -329,7 +334,8 @@ def write(out: Outcome, folder: Path) -> list[Path]:
 
 
 def _compare(start: Config, best: Config, n_freq: int = 7) -> dict:
-    """Foot path and lift vs frequency (at the run height) of the starting and the optimised design."""
+    """Foot path and lift vs frequency (at the run height) of the starting and the optimised
+    design."""
     from wr_jax.config.grid import design
     from wr_jax.engine.runner import run as run_engine
     from wr_jax.physics.kinematics import leg_pose
@@ -363,7 +369,8 @@ def summary(out: Outcome) -> str:
         opt.objective
     ]
     lines = [
-        f"{opt.goal} {opt.objective}: {first.values[opt.objective]:.5g} -> {best.values[opt.objective]:.5g} "
+        f"{opt.goal} {opt.objective}: {first.values[opt.objective]:.5g} -> "
+        f"{best.values[opt.objective]:.5g} "
         f"{units} ({out.evaluations} evaluations, {len(out.ends)} starts, {out.wall_s:.1f} s)"
     ]
     for j, key in enumerate(out.keys):

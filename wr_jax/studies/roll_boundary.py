@@ -3,8 +3,8 @@
 For each running frequency the fixed-base sweep (torso at ``roll.pivot_height``, the paper's
 50 mm pivot, pace gait: the worst case) gives f_max = |f_lift,max| + |f_lift,min|, from the
 total lift of four legs (``roll.f_max_source: total``, the paper's Fig. 4 quantity), from one
-side's two legs (``side``) or from one leg (``leg``).  The pendulum's roll frequency (Hz) is then compared with the
-running frequency (Hz): the boundary is the inertia at which they are equal.
+side's two legs (``side``) or from one leg (``leg``).  The pendulum's roll frequency (Hz) is then
+compared with the running frequency (Hz): the boundary is the inertia at which they are equal.
 """
 
 from __future__ import annotations
@@ -69,7 +69,8 @@ def f_max(cfg: Config, frequencies) -> np.ndarray:
 
 
 def pendulum_dataset(cfg: Config, frequencies) -> xr.Dataset:
-    """f_max, the minimum inertia and the Fig. 9 curves (roll frequency vs inertia) per frequency."""
+    """f_max, the minimum inertia and the Fig. 9 curves (roll frequency vs inertia) per
+    frequency."""
     frequencies = np.asarray(frequencies, float)
     readings = f_max_readings(_fixed_base(cfg, frequencies))
     fm = readings[cfg.roll.f_max_source, True]

@@ -47,11 +47,11 @@ def grid_search(
     With ``out``, every finished chunk is kept under ``out/chunks/`` until the sweep is done
     (``resume=True`` continues a killed run there); then the experiment's figures are written,
     configured trajectories to ``out/trajectories.nc`` and a figure, (``explorer=True``) the
-    interactive page ``out/explorer.html`` (``wr_jax.output.explore``) and, last, ``out/results.nc``.
-    Nothing but chunks is written unless the whole sweep finished, and a failure while writing
-    leaves the chunks and no ``results.nc``: the run resumes.  Under
-    ``jax.distributed`` (see ``wr_jax.engine.distributed``) every process runs its share of the chunks
-    and returns the whole Dataset; process 0 writes the files.
+    interactive page ``out/explorer.html`` (``wr_jax.output.explore``) and, last,
+    ``out/results.nc``. Nothing but chunks is written unless the whole sweep finished, and a failure
+    while writing leaves the chunks and no ``results.nc``: the run resumes.  Under
+    ``jax.distributed`` (see ``wr_jax.engine.distributed``) every process runs its share of the
+    chunks and returns the whole Dataset; process 0 writes the files.
 
     One run at a time writes an ``out`` (``store.folder_lock``).  ``resume=True`` on a folder
     whose run finished returns that run's Dataset (it must be a run of the same config), so a
@@ -75,7 +75,8 @@ def grid_search(
 
 
 def _quiet(quiet: bool | None, progress: bool | None) -> bool:
-    """``quiet`` as given; else progress lines on a terminal or in a notebook, not in scripts' logs."""
+    """``quiet`` as given; else progress lines on a terminal or in a notebook, not in scripts'
+    logs."""
     if quiet is not None:
         return quiet
     return not (progress if progress is not None else _interactive())
@@ -117,8 +118,8 @@ def _simulate(
     resume: bool,
     stream: bool,
 ) -> xr.Dataset:
-    """The sweep's Dataset; with ``out``, every finished chunk kept under ``out/chunks``; ``stream``:
-    written from them into ``out/STREAMED`` and opened lazily."""
+    """The sweep's Dataset; with ``out``, every finished chunk kept under ``out/chunks``;
+    ``stream``: written from them into ``out/STREAMED`` and opened lazily."""
     if cfg.model == "reduced":
         t = time.perf_counter()
         flat = reduced.run_grid(cfg, design)
@@ -184,7 +185,8 @@ def streams(cfg: config_mod.Config, design: grid.Design, out: Path | None) -> bo
 
 
 def _write(cfg: config_mod.Config, ds: xr.Dataset, out: Path, explorer: bool, stream: bool) -> None:
-    """The figures, trajectories and explorer, then ``results.nc`` last: a folder holding it is finished."""
+    """The figures, trajectories and explorer, then ``results.nc`` last: a folder holding it is
+    finished."""
     cases = _trajectory_cases(cfg)
     draw_figures(ds, out)
     if cases:
@@ -212,7 +214,8 @@ def finished(cfg: config_mod.Config, out: Path) -> xr.Dataset:
     if diff:
         more = f" and {len(diff) - 5} more" if len(diff) > 5 else ""
         raise config_mod.ConfigError(
-            f"--resume: {str(out)!r} holds a finished run of a different config ({'; '.join(diff[:5])}{more}); "
+            f"--resume: {str(out)!r} holds a finished run of a different config "
+            f"({'; '.join(diff[:5])}{more}); "
             "pass --force to overwrite it, or choose another --out"
         )
     return ds

@@ -1,4 +1,5 @@
-"""wr-jax uncertainty: how much of the map's spread comes from each quantity the paper only estimates.
+"""wr-jax uncertainty: how much of the map's spread comes from each quantity the paper only
+estimates.
 
 The paper estimates the drag coefficient from the literature, reads the pull-out of the
 compliant pad from high-speed video, and leaves open when the hydrostatic term acts and what
@@ -44,7 +45,8 @@ class Parameter:
         return not self.readings
 
     def values(self, u: np.ndarray) -> np.ndarray:
-        """The parameter's values at unit draws ``u`` (a reading: the k-th of K for u in [k/K, (k+1)/K))."""
+        """The parameter's values at unit draws ``u`` (a reading: the k-th of K for u in [k/K,
+        (k+1)/K))."""
         if self.is_range:
             assert self.low is not None and self.high is not None  # a range has both ends
             return self.low + u * (self.high - self.low)
@@ -120,7 +122,8 @@ def unit_sample(cfg: Config, params: list[Parameter]) -> np.ndarray:
 
 
 def design(cfg: Config, params: list[Parameter], u: np.ndarray):
-    """(combined Design, map Design): the map's nominal points, then every map point x every row of ``u``."""
+    """(combined Design, map Design): the map's nominal points, then every map point x every row of
+    ``u``."""
     from wr_jax.config.grid import Axis, Design
     from wr_jax.config.grid import design as map_design
 
@@ -148,13 +151,15 @@ def design(cfg: Config, params: list[Parameter], u: np.ndarray):
 
 
 def indices(y: np.ndarray, params: list[Parameter], seed: int) -> dict[str, np.ndarray]:
-    """S1, S1_conf, ST, ST_conf (each (D,)) of one map point's Saltelli outputs ``y`` (NaN if any run failed)."""
+    """S1, S1_conf, ST, ST_conf (each (D,)) of one map point's Saltelli outputs ``y`` (NaN if any
+    run failed)."""
     from SALib.analyze import sobol
 
     if not np.all(np.isfinite(y)) or np.ptp(y) == 0:
         nan = np.full(len(params), np.nan)
         return {"S1": nan, "S1_conf": nan, "ST": nan, "ST_conf": nan}
-    # SALib seeds its bootstrap only for a truthy seed (0 would mean numpy's global state): seed + 1.
+    # SALib seeds its bootstrap only for a truthy seed (0 would mean numpy's global state): seed +
+    # 1.
     res = sobol.analyze(problem(params), y, calc_second_order=False, seed=seed + 1)
     return {k: np.asarray(res[k], float) for k in ("S1", "S1_conf", "ST", "ST_conf")}
 
@@ -269,7 +274,8 @@ def summary(ds) -> str:
         order = np.argsort(-st.values)
         ranked = ", ".join(f"{ds['parameter'].values[i]} {st.values[i]:.2f}" for i in order)
         lines.append(
-            f"  {label}: {ds.attrs['uncertainty_band']:.0%} band of {stat} {np.nanmin(width):.4g} to "
+            f"  {label}: {ds.attrs['uncertainty_band']:.0%} band of {stat} {np.nanmin(width):.4g} "
+            "to "
             f"{np.nanmax(width):.4g} {units} wide; mean total index: {ranked}"
         )
         line = (
@@ -283,14 +289,16 @@ def summary(ds) -> str:
                 }
                 lines.append(
                     f"    lowest map frequency carrying the weight: {carried[stat]} nominal, "
-                    f"{carried[stat + '_low']} at the band's low edge, {carried[stat + '_high']} at its high "
+                    f"{carried[stat + '_low']} at the band's low edge, {carried[stat + '_high']} "
+                    "at its high "
                     "edge"
                 )
     return "\n".join(lines)
 
 
 def _table(line, stat: str) -> list[str]:
-    """Per frequency: nominal, band, and each parameter's total index +- its bootstrap half-width."""
+    """Per frequency: nominal, band, and each parameter's total index +- its bootstrap
+    half-width."""
     names = list(line["parameter"].values)
     out = [
         f"    {'Hz':>5} {'nominal':>8} {'low':>8} {'high':>8}  "
