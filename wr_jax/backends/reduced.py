@@ -46,27 +46,9 @@ def _pad_state(phi, links: LinkLengths, x_o: float, h_com: float, mount: float =
 
 def leg_force(phi, omega, height, body_velocity, ratio, cfg_tuple, n_strips):
     """Water force (3,) on one pad at crank angle phi, crank speed omega (rad/s), COM height (m)."""
-    links, x_o, h_com, radius, cd, rho, g, stroke, band, mount = cfg_tuple
-    centre, rot, dcentre, dtheta3 = _pad_state(phi, links, x_o, h_com, mount)
-    pos = centre + jnp.array([0.0, 0.0, 1.0]) * height
-    vel = dcentre * omega + jnp.array([0.0, 0.0, 1.0]) * body_velocity
-    # A hinge about +y increases the (u, z) angle, so the pad's angular velocity is +y dtheta3/dt.
-    ang = jnp.array([0.0, 1.0, 0.0]) * dtheta3 * omega
-    f, _ = foot_wrench(
-        pos,
-        rot,
-        vel,
-        ang,
-        radius=radius,
-        drag_coefficient=cd,
-        density=rho,
-        gravity=g,
-        pullout_radius_ratio=ratio,
-        n_strips=n_strips,
-        hydrostatic_stroke=stroke,
-        compliant_band=band,
-    )
-    return f
+    links, x_o, h_com, *_, mount = cfg_tuple
+    kinematics = _pad_state(phi, links, x_o, h_com, mount)
+    return _wrench_at(*kinematics, omega, height, body_velocity, ratio, cfg_tuple, n_strips)
 
 
 def _cfg_tuple(cfg: Config):

@@ -61,6 +61,20 @@ HULL_VARIABLES = {
     ),
 }
 
+# The free bodies' (vertical, roll, pitch) last variables, after their own: the run's health,
+# its end and the hull.
+FREE_BODY_VARIABLES = {
+    "tracking_error_rms": (
+        "1",
+        "RMS crank-speed error relative to the command (worse motor), whole run",
+    ),
+    "loop_gap_max": VARIABLES["loop_gap_max"],
+    "sim_time": ("s", "simulated time when the run ended"),
+    **HULL_VARIABLES,
+    "valid": VARIABLES["valid"],
+    "reason": VARIABLES["reason"],
+}
+
 
 def afloat(volume, density, mass):
     """The sink rule (module docstring) on its numbers: the immersed ``volume`` displaces
@@ -170,6 +184,19 @@ def health_values(h: Health, params, dtype) -> dict[str, jax.Array]:
         "loop_gap_max": jnp.where(h.finite, h.loop_gap_max, nan),
         "valid": code == OK,
         "reason": code,
+    }
+
+
+def free_body_values(health: dict, t_end, hull: HullStats) -> dict[str, jax.Array]:
+    """A free body's results of ``FREE_BODY_VARIABLES``, in its order (``health_values``' health)
+    last."""
+    return {
+        "tracking_error_rms": health["tracking_error_rms"],
+        "loop_gap_max": health["loop_gap_max"],
+        "sim_time": t_end,
+        **hull_values(hull),
+        "valid": health["valid"],
+        "reason": health["reason"],
     }
 
 

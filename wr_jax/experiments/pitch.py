@@ -57,15 +57,7 @@ VARIABLES = {
     ),
     "forward_speed_max": ("m/s", "largest forward speed over the run, failed runs included (free)"),
     "failure_time": ("s", "time the run pitched over or sank (NaN if it did neither)"),
-    "tracking_error_rms": (
-        "1",
-        "RMS crank-speed error relative to the command (worse motor), whole run",
-    ),
-    "loop_gap_max": common.VARIABLES["loop_gap_max"],
-    "sim_time": ("s", "simulated time when the run ended"),
-    **common.HULL_VARIABLES,
-    "valid": common.VARIABLES["valid"],
-    "reason": common.VARIABLES["reason"],
+    **common.FREE_BODY_VARIABLES,
 }
 
 
@@ -179,12 +171,7 @@ def finalize(acc: PitchStats, params) -> dict[str, jax.Array]:
         "pitched_over": acc.over > 0,
         **physics,
         "failure_time": acc.failure_time,
-        "tracking_error_rms": health["tracking_error_rms"],
-        "loop_gap_max": health["loop_gap_max"],
-        "sim_time": acc.t_end,
-        **common.hull_values(acc.hull),
-        "valid": health["valid"],
-        "reason": health["reason"],
+        **common.free_body_values(health, acc.t_end, acc.hull),
     }
 
 

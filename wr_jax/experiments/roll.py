@@ -40,15 +40,7 @@ VARIABLES = {
         "the roll)",
     ),
     "capsize_time": ("s", "time |roll| first passed the capsize angle"),
-    "tracking_error_rms": (
-        "1",
-        "RMS crank-speed error relative to the command (worse motor), whole run",
-    ),
-    "loop_gap_max": common.VARIABLES["loop_gap_max"],
-    "sim_time": ("s", "simulated time when the run ended"),
-    **common.HULL_VARIABLES,
-    "valid": common.VARIABLES["valid"],
-    "reason": common.VARIABLES["reason"],
+    **common.FREE_BODY_VARIABLES,
 }
 
 
@@ -154,12 +146,7 @@ def finalize(acc: RollStats, params) -> dict[str, jax.Array]:
         "capsized": acc.capsized,
         **physics,
         "capsize_time": acc.capsize_time,
-        "tracking_error_rms": health["tracking_error_rms"],
-        "loop_gap_max": health["loop_gap_max"],
-        "sim_time": acc.t_end,
-        **common.hull_values(acc.hull),
-        "valid": health["valid"],
-        "reason": health["reason"],
+        **common.free_body_values(health, acc.t_end, acc.hull),
     }
 
 

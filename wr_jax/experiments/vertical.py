@@ -59,15 +59,7 @@ VARIABLES = {
         "mean COM height over the last sim.average_cycles crank cycles before vertical.max_time "
         "(NaN for a run that ended earlier: settled, sank); the derivatives' steady height",
     ),
-    "tracking_error_rms": (
-        "1",
-        "RMS crank-speed error relative to the command (worse motor), whole run",
-    ),
-    "loop_gap_max": common.VARIABLES["loop_gap_max"],
-    "sim_time": ("s", "simulated time when the run ended"),
-    **common.HULL_VARIABLES,
-    "valid": common.VARIABLES["valid"],
-    "reason": common.VARIABLES["reason"],
+    **common.FREE_BODY_VARIABLES,
 }
 
 
@@ -246,12 +238,7 @@ def finalize(acc: VerticalStats, params) -> dict[str, jax.Array]:
     return {
         "outcome": outcome,
         **physics,
-        "tracking_error_rms": health["tracking_error_rms"],
-        "loop_gap_max": health["loop_gap_max"],
-        "sim_time": acc.t_end,
-        **common.hull_values(acc.hull),
-        "valid": health["valid"],
-        "reason": health["reason"],
+        **common.free_body_values(health, acc.t_end, acc.hull),
     }
 
 

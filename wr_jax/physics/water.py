@@ -36,6 +36,7 @@ Two readings of the paper are parameters (docs/model.md gives the evidence for t
 
 from __future__ import annotations
 
+import inspect
 from functools import partial
 from typing import NamedTuple
 
@@ -140,39 +141,12 @@ def foot_wrench(
     )
 
 
-def foot_wrench_numpy(
-    pos,
-    rot,
-    lin_vel,
-    ang_vel,
-    *,
-    radius=0.02,
-    drag_coefficient=0.703,
-    density=1000.0,
-    gravity=9.81,
-    pullout_radius_ratio=1.0,
-    n_strips: int = 16,
-    hydrostatic_stroke=0.0,
-    compliant_band=0.0,
-    hydrostatic_on=1.0,
-):
-    """``foot_wrench`` evaluated with numpy (float64), the same code: for per-step Python loops."""
-    return _broadcast(
-        np,
-        pos,
-        rot,
-        lin_vel,
-        ang_vel,
-        radius,
-        drag_coefficient,
-        density,
-        gravity,
-        pullout_radius_ratio,
-        n_strips,
-        hydrostatic_stroke,
-        compliant_band,
-        hydrostatic_on,
-    )
+def foot_wrench_numpy(pos, rot, lin_vel, ang_vel, **params):
+    """``foot_wrench`` evaluated with numpy (float64), the same code, keywords and defaults: for
+    per-step Python loops."""
+    bound = inspect.signature(foot_wrench).bind(pos, rot, lin_vel, ang_vel, **params)
+    bound.apply_defaults()  # in foot_wrench's order, which is _broadcast's
+    return _broadcast(np, *bound.arguments.values())
 
 
 _TRAILING = {"pos": (3,), "rot": (3, 3), "lin_vel": (3,), "ang_vel": (3,)}
