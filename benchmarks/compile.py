@@ -3,8 +3,9 @@
 ``python -m benchmarks.compile [--baseline REV] [--soft] [--repeat N] [--case NAME] [--report]
 [--out FILE]``
 
-Cases: the lift map, a 1-point sweep and a small roll sweep (three kinds of program: its own, the
-fixed-base run behind f_max, a trajectory).  Cold: a fresh, empty cache directory
+Cases: the lift map, a 1-point sweep, a small roll sweep (three kinds of program: its own, the
+fixed-base run behind f_max, a trajectory) and a 1-point sweep with two derivatives (the
+derivative program's compile shows in the wall times only).  Cold: a fresh, empty cache directory
 (``WR_JAX_CACHE_DIR``: JAX's compiled programs and our exported ones); warm: a second process
 over the same cache.  Compile times are the dataset's own ``compile_s`` (trace, export and XLA
 compile, or the cache reads); the bit-identity of the two datasets (every float variable) is
@@ -40,10 +41,14 @@ ROLL = (
     "experiment: roll\nroll: {max_time: 1.0, transient: 0.5, trajectories: [{inertia: 1.2e-3}]}\n"
     "sweep: {frequency: [7.0, 12.0], inertia: [3.99e-5, 1.2e-3]}\n"
 )
+# Derivatives: a second program (values and tangents) after the sweep's; its compile is not in
+# the dataset's compile_s, so the wall times are what show it (warm: read back, not traced).
+DERIVATIVES = ONE_POINT + "derivatives: [height, radius]\n"
 CASES = {
     "lift map": "configs/lift.yaml",
     "1-point sweep": ONE_POINT,
     "roll sweep": ROLL,
+    "derivative sweep": DERIVATIVES,
 }  # a path, or YAML text
 
 

@@ -472,7 +472,7 @@ class Sim(_Frozen):
     )
     compile_cache: str = Field(
         "auto",
-        description="where compiled (JAX's persistent cache) and exported batch programs are "
+        description="where compiled (JAX's persistent cache) and exported programs are "
         "kept: auto (WR_JAX_CACHE_DIR, else ~/.cache/wr_jax/jax), off, or a directory "
         "(wr_jax.engine.compile_cache)",
         json_schema_extra=NOT_SWEPT,

@@ -66,11 +66,10 @@ class Program:
 
 
 def _aval(x) -> jax.ShapeDtypeStruct:
-    return (
-        jax.ShapeDtypeStruct(np.shape(x), np.result_type(x))
-        if np.isscalar(x)
-        else (jax.ShapeDtypeStruct(x.shape, x.dtype))
-    )
+    """The shape and dtype of an array or a numpy scalar (the step count, a flag)."""
+    if np.isscalar(x):
+        return jax.ShapeDtypeStruct(np.shape(x), np.result_type(x))
+    return jax.ShapeDtypeStruct(x.shape, x.dtype)
 
 
 def shapes(tree) -> tuple:
@@ -151,6 +150,7 @@ def compiled(
 
 
 def _build(key, static, trace, optimize: str, shardings) -> Program:
+    """Trace (or read back) and compile the program of ``key``."""
     if not compile_cache.exportable(static):  # jitted in each process (compile_cache.exportable)
         jitted, spec = trace()
         return Program(compile_lowered(jitted.lower(*spec), optimize), _avals(spec), True)
