@@ -18,11 +18,11 @@ It holds the statistics protocol, run inside the loop (no trajectories):
 and what the layers above read from it: the torso joints it frees (``joints``, for the MJCF),
 the config section of its free-body settings (``settings``), its figures (by the name of the
 ``output.plots`` function that draws each), the explorer's default views, its films'
-slow-motion factor, the statistics it differentiates (and how from a run's results) and its
-end-of-run summary.  Adding an experiment is its module and one line in ``BUILTIN``
-(``register`` does the same at run time: tests/experiments/test_experiments.py adds one that way).
-The config checks of an experiment stay in the schema (config/schema.py): a check declared here
-would import JAX to validate a YAML file.
+slow-motion factor, the statistics it differentiates (and how from a run's results), its
+end-of-run summary and whether the roll boundary study follows its sweep.  Adding an experiment is
+its module and one line in ``BUILTIN`` (``register`` does the same at run time:
+tests/experiments/test_experiments.py adds one that way). The config checks of an experiment stay in
+the schema (config/schema.py): a check declared here would import JAX to validate a YAML file.
 """
 
 from __future__ import annotations
@@ -73,6 +73,9 @@ class Experiment:
     derivative_values: Callable | None = None  # a run's results -> those statistics (traced)
     derivative_run: Callable = lambda params: params  # RunParams -> those of a derivative's run
     summary: Callable[[Any], list[str]] | None = None  # Dataset -> the end-of-run summary lines
+    # Its full-model sweep is followed by the fixed-base run behind f_max and the pendulum
+    # boundary (studies.roll_boundary), merged into its dataset.
+    roll_boundary: bool = False
 
 
 def declare(module: dict[str, Any], **what: Any) -> Experiment:

@@ -175,4 +175,5 @@ ROLL = declare(
     views=("roll_amplitude", "frequency", "roll_amplitude", "frequency", "inertia"),
     slow=2.0,
     summary=summary,
+    roll_boundary=True,
 )

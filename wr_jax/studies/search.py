@@ -133,7 +133,7 @@ def _simulate(
         tracks = (
             bool(_trajectory_cases(cfg)) and out is not None and jax.process_index() == 0
         )  # run by _write
-        several = cfg.experiment == "roll" or tracks
+        several = _roll_boundary(cfg) or tracks
         fresh, ahead_s = compile_ahead([cfg], quiet, tracks) if several and not resume else (0, 0.0)
         flat, info = runner.run(cfg, design, quiet=quiet, store=chunks, gather=not stream)
         info.compile_s += ahead_s
@@ -155,7 +155,7 @@ def _simulate(
                 )
             flat.update(sensitivity.flat(cfg, design))
     ds = results.to_dataset(cfg, design, flat, info)
-    if cfg.experiment == "roll" and cfg.model == "full":
+    if _roll_boundary(cfg) and cfg.model == "full":
         ds = ds.merge(
             roll_boundary.pendulum_dataset(cfg, _pendulum_frequencies(cfg, design)),
             combine_attrs="override",
@@ -179,7 +179,7 @@ def streams(cfg: config_mod.Config, design: grid.Design, out: Path | None) -> bo
         and cfg.model == "full"
         and design.n_points > STREAM_POINTS
         and not cfg.derivatives
-        and cfg.experiment != "roll"
+        and not _roll_boundary(cfg)
         and jax.process_count() == 1
     )
 
@@ -227,6 +227,11 @@ def _pendulum_frequencies(cfg: config_mod.Config, design: grid.Design) -> list[f
     return [float(f) for f in axis[0].values] if axis else [cfg.run.frequency]
 
 
+def _roll_boundary(cfg: config_mod.Config) -> bool:
+    """Whether the roll boundary study follows the sweep (``Experiment.roll_boundary``)."""
+    return experiments.get(cfg.experiment).roll_boundary
+
+
 def _trajectory_cases(cfg: config_mod.Config) -> list[dict]:
     exp = experiments.get(cfg.experiment)
     if exp.trajectory_figure is None or exp.settings is None:
@@ -240,7 +245,7 @@ def compile_jobs(cfg: config_mod.Config, trajectories: bool = True) -> list:
     search with an output directory records (not derivatives' programs)."""
     design = grid.design(cfg)
     jobs = [lambda: runner.compile_programs(cfg, design)]
-    if cfg.experiment == "roll":
+    if _roll_boundary(cfg):
         fixed = roll_boundary.fixed_base_config(cfg, _pendulum_frequencies(cfg, design))
         jobs.append(lambda: runner.compile_programs(fixed, grid.axes(fixed)))
     cases = _trajectory_cases(cfg) if trajectories else []
