@@ -168,7 +168,7 @@ def compiled(static: Static, varying, *args, optimize: str = "run", before_compi
         shardings=shard,
         before_compile=before_compile,
     )
-    return ChunkProgram(program, n_args, None if shard is None else shard(0)[1][0]), fresh
+    return ChunkProgram(program, n_args, None if shard is None else _shardings()[1]), fresh
 
 
 def is_cached(static: Static, varying, *args) -> bool:
