@@ -1,7 +1,7 @@
 """This tree against a baseline revision on the same machine in one run: the batch program's rate.
 
-``python -m benchmarks.ab (--baseline REV | --baseline-tree DIR) [--batch N ...] [--steps N] [--out
-FILE]``
+    python -m benchmarks.ab (--baseline REV | --baseline-tree DIR) [--batch N ...] [--steps N]
+        [--out FILE]
 
 For each batch size the baseline and this tree each run ``benchmarks.roofline.measure`` (the
 suite's workload: env-steps/s as the best of two runs, compile, XLA's flops and bytes per

@@ -1,7 +1,7 @@
 """Time to a first result: cold and warm compiles, import and ``--help`` time, in child processes.
 
-``python -m benchmarks.compile [--baseline REV] [--soft] [--repeat N] [--case NAME] [--report]
-[--out FILE]``
+    python -m benchmarks.compile [--baseline REV] [--soft] [--repeat N] [--case NAME] [--report]
+        [--out FILE]
 
 Cases: the lift map, a 1-point sweep, a small roll sweep (three kinds of program: its own, the
 fixed-base run behind f_max, a trajectory) and a 1-point sweep with two derivatives (the

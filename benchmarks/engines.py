@@ -1,7 +1,7 @@
 """Engines side by side in one run, this tree's and a baseline revision's: env-steps/s and compile.
 
-``python -m benchmarks.engines [--case [REV:]BACKEND ...] [--batch 256] [--steps 200] [--repeat 2]
-[--out FILE]``
+    python -m benchmarks.engines [--case [REV:]BACKEND ...] [--batch 256] [--steps 200]
+        [--repeat 2] [--out FILE]
 
 Each case is ``suite.measure`` (the suite's fixed-base workload at the default devices, the
 compile cache off) in a fresh child process; ``REV:BACKEND`` runs BACKEND on git revision REV's

@@ -1,5 +1,4 @@
-"""The exact engine against the soft-loop MJX engine and an independent reference: accuracy,
-convergence, speed.
+"""The exact engine against the soft-loop engine and an independent reference: accuracy, speed.
 
 ``python -m benchmarks.exact [--quick] [--parts P,...] [--out FILE]``
 

@@ -1,7 +1,7 @@
 """One lift map from several engines (or machines), compared variable by variable.
 
-``python -m benchmarks.maps [--config configs/lift.yaml] [--backend B[,KEY=VALUE...] ...] [--file
-NAME=results.nc ...]``
+    python -m benchmarks.maps [--config configs/lift.yaml] [--backend B[,KEY=VALUE...] ...]
+        [--file NAME=results.nc ...]
 
 Each ``--backend`` runs the config's sweep on this machine with that backend (and the settings
 after it, e.g. ``exact,sim.water_kernel=pallas``); each ``--file``

@@ -1,5 +1,4 @@
-"""The reduced-order lift map's speed: each point on its own vs the series shared across
-frequencies.
+"""The reduced-order lift map's speed: each point alone vs series shared across frequencies.
 
 ``python -m benchmarks.reduced [--points N] [--out FILE]``
 

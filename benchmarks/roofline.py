@@ -1,7 +1,7 @@
 """Where one chunk's time goes: XLA's cost analysis, a roofline fraction and the top kernels.
 
-``python -m benchmarks.roofline [--batch N] [--steps N] [--out FILE] [--trace-dir DIR] [--set
-KEY=VALUE]``
+    python -m benchmarks.roofline [--batch N] [--steps N] [--out FILE] [--trace-dir DIR]
+        [--set KEY=VALUE]
 
 For the suite's workload (10 Hz fixed base, both pads, 16 strips) at one batch size:
 

@@ -43,8 +43,8 @@ MODULES = {_name(p): p for p in PKG.rglob("*.py") if _name(p) != "__init__"}
 
 
 def _imports(path: Path) -> set[str]:
-    """The wr_jax modules a source file imports (every import is absolute: ``from wr_jax.x import
-    y``)."""
+    """The wr_jax modules a source file imports (every import is absolute:
+    ``from wr_jax.x import y``)."""
     found = set()
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.ImportFrom) and node.level:

@@ -1,5 +1,6 @@
-"""Convergence along a swept axis: ``wr-jax convergence RESULTS.nc AXIS [--var lift] [--footpad
-F]``.
+"""Convergence along a swept axis.
+
+    wr-jax convergence RESULTS.nc AXIS [--var lift] [--footpad F]
 
 A table of each level's largest relative difference from the finest level over the other
 points, and the observed order (docs/validation.md).

@@ -1,5 +1,6 @@
-"""The reduced pitch model against the 3-D simulation: ``wr-jax pitch-model [CONFIG] [--frequency
-7,9,12] [--com 0.09,0.129,0.21] [--set KEY=VALUE ...]``.
+"""The reduced pitch model against the 3-D simulation.
+
+    wr-jax pitch-model [CONFIG] [--frequency 7,9,12] [--com 0.09,0.129,0.21] [--set KEY=VALUE ...]
 
 At each (frequency, COM position) point: the fixed base's pitch moments (water, motors), the
 linear model M0 + k theta, its verdict, and the 3-D run's outcome (docs/pitch.md).

@@ -1,6 +1,8 @@
-"""The config reference: ``wr-jax reference [--check]`` writes docs/config.md and
-docs/config.schema.json from the schema (in a checkout); ``--check`` writes nothing and exits 1 if
-they are stale."""
+"""The config reference: docs/config.md and docs/config.schema.json from the schema.
+
+    wr-jax reference [--check]
+
+It writes both in a checkout; ``--check`` writes nothing and exits 1 if they are stale."""
 
 from __future__ import annotations
 

@@ -1,5 +1,6 @@
-"""Derivatives checked: ``wr-jax sensitivity [CONFIG] [--params radius,l2,...] [--steps
-1e-3,1e-4,1e-5]``.
+"""Derivatives checked.
+
+    wr-jax sensitivity [CONFIG] [--params radius,l2,...] [--steps 1e-3,1e-4,1e-5]
 
 Forward-mode derivatives of the fixed-base statistics at the config's run point, against
 central differences of the whole pipeline at several relative steps (float64; docs/design.md).

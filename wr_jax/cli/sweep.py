@@ -1,5 +1,6 @@
-"""Run a sweep: ``wr-jax sweep CONFIG [--out DIR] [--set KEY=VALUE ...] [--sweep AXIS=V1,V2 ...]
-[--resume]``.
+"""Run a sweep.
+
+    wr-jax sweep CONFIG [--out DIR] [--set KEY=VALUE ...] [--sweep AXIS=V1,V2 ...] [--resume]
 
 CONFIG is a YAML file or a shipped config's name (``lift``).  Writes results.nc, its figures
 and explorer.html to --out (default sweeps/<config name>/).  Exit status 0 on success, 2 for

@@ -1,5 +1,5 @@
-"""A reduced model of pitch (issue 16), in the spirit of §VI's roll pendulum: ``python -m wr_jax
-pitch-model``.
+"""A reduced model of pitch (issue 16), in the spirit of §VI's roll pendulum
+(``python -m wr_jax pitch-model``).
 
 The torso pitches about its own COM (the 3-D ``pitch`` experiment's hinge) under the cycle-mean
 moment it feels when welded level — measured by fixed-base runs:
