@@ -5,7 +5,11 @@ from __future__ import annotations
 import os
 import tempfile
 
-import jax
+# Two CPU devices on every machine (CI's count): chunk counts the tests name are then the same
+# everywhere (a call is a block on each device; wr_jax.engine.chunking).
+os.environ.setdefault("WR_JAX_CPU_DEVICES", "2")
+
+import jax  # noqa: E402  (after the device count)
 import pytest
 from hypothesis import settings
 

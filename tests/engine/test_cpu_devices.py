@@ -21,7 +21,7 @@ from wr_jax.engine.groups import AUTO_COMPILE_STEPS, make_groups, optimization
 
 def test_the_setting_is_read(monkeypatch):
     cores = len(os.sched_getaffinity(0))
-    assert devices.wanted("auto") == devices.wanted("") == cores
+    assert devices.wanted("auto") == devices.wanted("") == max(2, cores)
     assert devices.wanted("3") == 3 and devices.wanted(" 1 ") == 1
     for bad in ("0", "-2", "two", "1.5"):
         assert devices.wanted(bad) is None, bad

@@ -170,7 +170,8 @@ def test_a_chunk_run_in_segments_is_the_chunk_run_at_once():
         np.testing.assert_array_equal(parts[k], whole[k], err_msg=k)
     steps, going = zip(*seen, strict=True)
     assert steps == tuple(37 * (i + 1) for i in range(len(seen))) and going[-1] == 0
-    assert going[0] == 2 and 1 in going  # both running, then only the slower one
+    # All running (the call's padding copies the 12 Hz point), then only the slower one.
+    assert going[0] == len(args[2]) and 1 in going
     assert steps[-2] < int(whole["steps"].max()) <= steps[-1]
 
     def stop(steps, going):

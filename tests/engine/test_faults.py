@@ -18,11 +18,12 @@ import xarray as xr
 import yaml
 
 from wr_jax import config
-from wr_jax.engine import store
+from wr_jax.config import grid
+from wr_jax.engine import runner, store
 
 SWEEP = {
     "name": "faults",
-    "sim": {"warmup_cycles": 0.5, "average_cycles": 1, "chunk_size": 4},
+    "sim": {"warmup_cycles": 0.5, "average_cycles": 1, "chunk_size": 4, "block": 2},
     "sweep": {"frequency": [6.0, 8.0, 10.0, 12.0], "height": [0.04, 0.05, 0.06, 0.07]},
 }
 N_CHUNKS = 4
@@ -284,3 +285,62 @@ def test_an_output_folder_that_cannot_be_made_is_one_line(sweep_file, tmp_path):
         )
         assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
         assert len(proc.stderr.strip().splitlines()) == 1 and str(out) in proc.stderr
+
+
+def _interrupted(cfg: config.Config, out) -> store.ChunkStore:
+    """Every chunk of ``cfg`` saved under ``out/chunks`` and no dataset: a run killed at its end."""
+    chunks = store.ChunkStore(out, cfg)
+    runner.run(cfg, grid.design(cfg), quiet=True, store=chunks)
+    assert len(chunks.chunks()) == N_CHUNKS
+    return chunks
+
+
+def test_damaged_or_foreign_chunks_are_computed_again_on_resume(sweep_file, reference, tmp_path):
+    ref, _ = reference
+    cfg = config.load(sweep_file)
+    out = tmp_path / "out"
+    folder = _interrupted(cfg, out).dir
+    other = _interrupted(config.with_overrides(cfg, {"water.density": 1025.0}), tmp_path / "o")
+    files = sorted(folder.glob("*.npz"))
+    files[0].write_bytes(files[0].read_bytes()[:1000])  # truncated
+    flipped = bytearray(files[1].read_bytes())
+    flipped[len(flipped) // 2] ^= 0x01  # one bit, inside an array: the zip's CRC finds it
+    files[1].write_bytes(bytes(flipped))
+    with np.load(files[3]) as z:  # a whole file, one number changed: the chunk's checksum finds it
+        edited = {k: z[k] for k in z.files}
+    edited["lift"] = edited["lift"] + np.float32(1e-3)
+    np.savez(files[3], **edited)
+    files[2].write_bytes((other.dir / files[2].name).read_bytes())  # another config's chunk
+    (folder / "manifest.json").write_text('{"format": 2, "conf')  # and a torn manifest
+    proc = subprocess.run(
+        _cli(sweep_file, "--out", out, "--resume", "--quiet"),
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 + N_CHUNKS and "Traceback" not in proc.stderr, proc.stderr
+    assert "manifest.json is unreadable" in lines[0]
+    for line, f, why in zip(
+        lines[1:], files, ("unreadable", "Bad CRC-32", "another run", "damaged"), strict=True
+    ):
+        assert f"chunk {f.name} " in line and why in line and "computing it again" in line, line
+    _same(out, ref)
+
+
+def test_a_chunk_under_another_name_is_not_merged(sweep_file, reference, tmp_path):
+    ref, _ = reference
+    cfg = config.load(sweep_file)
+    out = tmp_path / "out"
+    files = sorted(_interrupted(cfg, out).dir.glob("*.npz"))
+    files[3].write_bytes(files[2].read_bytes())  # whole and this run's, but chunk 2's points
+    proc = subprocess.run(
+        _cli(sweep_file, "--out", out, "--resume", "--quiet"),
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert f"chunk {files[3].name} belongs to another run or place" in proc.stderr
+    _same(out, ref)

@@ -14,6 +14,7 @@ import sys
 import time
 from pathlib import Path
 
+import jax
 import numpy as np
 import pytest
 import xarray as xr
@@ -31,7 +32,7 @@ from wr_jax.studies import search
 
 SWEEP = {
     "name": "scale",
-    "sim": {"warmup_cycles": 0.5, "average_cycles": 1, "chunk_size": 32},
+    "sim": {"warmup_cycles": 0.5, "average_cycles": 1, "chunk_size": 32, "block": 16},
     "sweep": {
         "frequency": {"start": 6, "stop": 13, "num": 8},
         "height": {"start": 0.03, "stop": 0.08, "num": 12},
@@ -143,23 +144,23 @@ def test_sampled_sweep_gives_a_dataset_by_sample_equal_to_grid_runs(tmp_path):
 # --- memory-bounded chunks and determinism --------------------------------------------------
 
 
-def test_memory_budget_caps_the_chunk_and_the_estimate_is_conservative(tiny_sweep):
+def test_memory_budget_caps_the_call_and_the_estimate_is_conservative(tiny_sweep):
     cfg, ax, _, info = tiny_sweep
     per_sim = chunking.sim_bytes(mjx.put_model(compile_model(cfg)[0]), np.float32)
-    # XLA's own account of the compiled batch stays within the estimate chunks are sized by.
+    # XLA's own account of the compiled batch stays within the estimate calls are sized by.
     assert 0 < info.bytes_per_sim <= per_sim, (info.bytes_per_sim, per_sim)
-    # A budget of 40 simulations splits 1000 points into 25 chunks of 40.
+    # A budget of 40 simulations makes calls of at most 40 (a block a device), chunks of whole
+    # calls.
+    n_dev = jax.local_device_count()
     small = fast_config(
         sim={"memory_budget_mb": 40 * per_sim / 2**20},
         sweep={"frequency": {"start": 5, "stop": 13, "num": 1000}},
     )
     p = runner.plan(small, grid.design(small))
-    assert (
-        p["chunk_size"] == 40
-        and p["chunks"] == 25
-        and p["chunk_memory_mb"] <= 40 * per_sim / 2**20 + 1e-9
-    )
-    assert runner.plan(cfg, ax)["chunk_size"] == 8  # the default budget leaves small grids alone
+    assert p["call_width"] == 40 // n_dev * n_dev and p["chunk_size"] % p["call_width"] == 0
+    assert p["call_memory_mb"] <= 40 * per_sim / 2**20 + 1e-9
+    # The default budget leaves the platform's block alone.
+    assert runner.plan(cfg, ax)["call_width"] == chunking.DEFAULT_BLOCK["cpu"] * n_dev
 
 
 def test_same_config_is_bit_identical_in_one_process(tiny_sweep):

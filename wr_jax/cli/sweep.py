@@ -182,7 +182,8 @@ def _dry_run(cfg, design, out: Path) -> None:
     print(
         f"{cfg.name}: {p['points']:,} {how} over {over}; "
         f"{p['compiled_groups']} compiled program(s), {p['models']} model(s); "
-        f"{p['chunks']} chunk(s) of up to {p['chunk_size']} (~{p['chunk_memory_mb']:.0f} MB each); "
+        f"{p['chunks']} chunk(s) of up to {p['chunk_size']} in calls of {p['call_width']} "
+        f"(~{p['call_memory_mb']:.0f} MB a call); "
         f"host memory of the points ~{p['result_memory_mb']:.1f} MB; "
         f"{'about' if p['sampled'] else 'at most'} "
         f"{p['env_steps_max']:,} env-steps; "

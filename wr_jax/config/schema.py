@@ -468,7 +468,20 @@ class Sim(_Frozen):
     warmup_cycles: float = Field(1.0, ge=0, description="crank cycles discarded before averaging")
     average_cycles: int = Field(3, ge=1, description="whole crank cycles averaged over")
     chunk_size: int | Literal["auto"] = Field(
-        "auto", description="simulations per compiled batch", json_schema_extra=NOT_SWEPT
+        "auto",
+        description="simulations per saved chunk, rounded up to whole calls (a block a device)",
+        json_schema_extra=NOT_SWEPT,
+    )
+    # A point's numbers must not depend on which others share its batch: the compiled program has
+    # one width on every run (a chunk is run as blocks of it), so every point runs the same
+    # machine code (wr_jax.engine.chunking.call_width).
+    block: int | Literal["auto"] = Field(
+        "auto",
+        description="simulations per device in one call of the compiled program, the same for "
+        "every chunk (a remainder padded), so a point's numbers do not depend on its chunk; auto: "
+        "64 on a CPU, 32768 on a GPU, 8192 on a TPU, less where sim.memory_budget_mb cannot hold "
+        "a call (wr_jax.engine.chunking.call_width)",
+        json_schema_extra=NOT_SWEPT,
     )
     compile_cache: str = Field(
         "auto",
@@ -489,7 +502,7 @@ class Sim(_Frozen):
     )
     memory_budget_mb: float | Literal["auto"] = Field(
         "auto",
-        description="device memory one chunk's simulations may use (MB); auto: half the "
+        description="device memory one call's simulations may use (MB); auto: half the "
         "accelerator's memory, or a quarter of the host's RAM on a CPU "
         "(wr_jax.engine.chunking.memory_budget)",
         json_schema_extra=NOT_SWEPT,
@@ -535,11 +548,11 @@ class Sim(_Frozen):
             raise ValueError(f"solimp {list(v)} needs 0 < dmin, dmax < 1 and width > 0")
         return v
 
-    @field_validator("chunk_size")
+    @field_validator("chunk_size", "block")
     @classmethod
-    def _chunk(cls, v):
+    def _chunk(cls, v, info):
         if v != "auto" and v < 1:
-            raise ValueError(f"chunk_size {v} must be a positive integer or 'auto'")
+            raise ValueError(f"{info.field_name} {v} must be a positive integer or 'auto'")
         return v
 
     @field_validator("chunk_seconds", mode="before")
@@ -1019,6 +1032,8 @@ def _format_error(err: ValidationError, data: dict) -> str:
             # The offending value, unless it is a whole section (the message already names its
             # values).
             shown = "" if isinstance(got, dict) else f" (got {got!r})"
+            if isinstance(got, float) and got != got:  # a bound says nothing of NaN's problem
+                msg, shown = "is not a number (.nan); give a finite value", ""
             lines.append(f"{loc or '<config>'}: {msg}{shown}")
     return "; ".join(lines)
 

@@ -1,7 +1,11 @@
-"""How many simulations a chunk holds: the platform's best batch, capped by a memory budget.
+"""How many simulations a chunk holds, and how many one call of its compiled program runs.
 
-A chunk is the unit of work everywhere: one compiled batch, sharded over the local devices,
-saved to the store when it finishes, and the share one process takes in a multi-host run.
+A chunk is the unit of work everywhere: saved to the store when it finishes, and the share one
+process takes in a multi-host run.  It runs as *blocks*: calls of one compiled program of a fixed
+width (``block_size`` simulations on each local device), the last padded.  The width never follows
+the chunk, so every point of every run, whatever its chunk, its place in it or the chunk plan of a
+resumed run, goes through the same machine code and its numbers are the same to the bit (XLA
+vectorises a batch by its width: a batch of another width rounds otherwise in float32).
 """
 
 from __future__ import annotations
@@ -18,6 +22,10 @@ from wr_jax.config import Config
 from wr_jax.engine import rates
 
 DEFAULT_CHUNK = {"cpu": 256, "gpu": 32768, "tpu": 8192}
+# Simulations per device in one call.  On the 2-core CPU (two devices) the rate at 64 a device was
+# within 4% of 128's and 8% above 32's (benchmarks/README.md, "block width"), and a small block pads
+# a small study little; on a GPU throughput grows to ~32k and then flattens.
+DEFAULT_BLOCK = {"cpu": 64, "gpu": 32768, "tpu": 8192}
 # A simulation's working memory as a multiple of its mjx.Data: the compiled lift-map batch
 # needed 1.4x (XLA's memory_analysis on the 2-core CPU, tests/engine/test_scale.py checks <= this).
 DATA_FACTOR = 4.0
@@ -35,8 +43,22 @@ def chunk_size(cfg: Config) -> int:
     return DEFAULT_CHUNK.get(jax.default_backend(), 128)
 
 
+def call_width(cfg: Config, per_sim: int) -> int:
+    """Simulations in one call of the compiled program: a block on each local device.
+
+    The block is ``sim.block``, or (auto) the platform's (``DEFAULT_BLOCK``), made smaller only
+    where the memory budget cannot hold a call of ``per_sim`` bytes a simulation (a call is what
+    the devices hold at once).
+    """
+    n_dev = jax.local_device_count()
+    if cfg.sim.block != "auto":
+        return int(cfg.sim.block) * n_dev
+    block = DEFAULT_BLOCK.get(jax.default_backend(), 128)
+    return max(1, min(block, memory_budget(cfg) // max(per_sim * n_dev, 1))) * n_dev
+
+
 def memory_budget(cfg: Config) -> int:
-    """Bytes one chunk's simulations may use over all local devices.
+    """Bytes one call's simulations may use over all local devices.
 
     'auto': half of each accelerator's memory (XLA keeps the rest for itself and for the
     compiled program), or a quarter of the host's RAM on a CPU, where the host runs everything.
@@ -64,24 +86,19 @@ def sim_bytes(model: mjx.Model, dtype, data: mjx.Data | None = None) -> int:
     )
 
 
-def chunk_len(cfg: Config, n_points: int, per_sim: int, steps_per_point: float = 0.0) -> int:
-    """Batch length of a group: the platform's size, capped by the memory budget and by time.
+def chunk_len(cfg: Config, n_points: int, width: int, steps_per_point: float = 0.0) -> int:
+    """Chunk length of a group: a whole number of calls of ``width`` (``call_width``).
 
-    An explicit ``sim.chunk_size`` is kept even for a small grid (padded), so a point's result
-    does not depend on how many others share its run.  'auto' splits the grid into equal chunks
-    no larger than the platform's size, the budget and ``time_cap`` (270 points on CPU: 2 x 135,
-    not 256 + 14 padded to 256).  Chunks are multiples of the local device count: a sharded
-    batch splits evenly.
+    An explicit ``sim.chunk_size`` is rounded up to whole calls.  'auto' splits the grid into
+    equal chunks of whole calls no larger than the platform's size and ``time_cap``: 270 points
+    on the 2-core CPU (calls of 128, chunks of at most 256) are chunks of 256 and 14, the last a
+    call padded by 114.  A point's numbers depend on none of this (the call's width is fixed).
     """
-    n_dev = jax.local_device_count()
     if cfg.sim.chunk_size != "auto":
-        return math.ceil(chunk_size(cfg) / n_dev) * n_dev
-    cap = max(
-        n_dev,
-        min(chunk_size(cfg), memory_budget(cfg) // max(per_sim, 1), time_cap(cfg, steps_per_point)),
-    )
-    size = math.ceil(n_points / math.ceil(n_points / cap))
-    return math.ceil(size / n_dev) * n_dev
+        return math.ceil(chunk_size(cfg) / width) * width
+    calls = max(1, min(chunk_size(cfg), time_cap(cfg, steps_per_point)) // width)
+    size = math.ceil(n_points / math.ceil(n_points / (calls * width)))
+    return math.ceil(size / width) * width
 
 
 def time_cap(cfg: Config, steps_per_point: float) -> int:

@@ -20,7 +20,7 @@ from wr_jax import experiments
 from wr_jax.backends import mjwarp
 from wr_jax.config import Config
 from wr_jax.config.grid import Design
-from wr_jax.engine.chunking import chunk_len, sim_bytes
+from wr_jax.engine.chunking import call_width, chunk_len, sim_bytes
 from wr_jax.physics.model import compile_model
 from wr_jax.physics.params import RunParams, Static, is_traced_per_point, run_params, static_of
 
@@ -55,7 +55,8 @@ class Group:
     slot_values: dict = field(
         default_factory=dict
     )  # experiment.model_values per slot, name -> (n_slots,)
-    size: int = 0  # chunk length
+    size: int = 0  # chunk length: a whole number of calls
+    width: int = 0  # simulations in one call of the compiled program (chunking.call_width)
     optimize: str = "run"  # what XLA optimises the group's program for (``optimization``)
 
     @property
@@ -135,7 +136,8 @@ def make_groups(cfg: Config, design: Design, dtype) -> list[Group]:
         )
         order = np.argsort(-n_steps, kind="stable")  # similar horizons share a chunk
         g.points, g.slots, g.n_steps = g.points[order], g.slots[order], n_steps[order]
-        g.size = chunk_len(g.cfg, len(g.points), model_bytes(g, dtype), float(g.n_steps.mean()))
+        g.width = call_width(g.cfg, model_bytes(g, dtype))
+        g.size = chunk_len(g.cfg, len(g.points), g.width, float(g.n_steps.mean()))
         g.optimize = optimization(g.cfg, int(g.n_steps.sum()))
     return list(groups.values())
 
@@ -151,9 +153,9 @@ AUTO_COMPILE_STEPS = 20_000
 def optimization(cfg: Config, env_steps: int) -> str:
     """``sim.optimize_for`` resolved for a group (or a recorded run) of ``env_steps`` steps.
 
-    Auto picks "compile" only where the chunk length is auto: a point's result then depends on
-    its study anyway (the batch shape), while an explicit ``sim.chunk_size`` keeps it
-    independent of how many others run (the two programs differ at float32 rounding).
+    Auto picks "compile" only where the chunk length is auto (a small study's first result):
+    the two programs differ at float32 rounding, so an explicit ``sim.chunk_size`` (or
+    ``optimize_for: run``) keeps a point's numbers those of any larger study.
     """
     if cfg.sim.optimize_for != "auto":
         return cfg.sim.optimize_for

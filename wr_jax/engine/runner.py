@@ -72,7 +72,7 @@ def plan(cfg: Config, design: Design | list[Axis]) -> dict:
     with precision(cfg):
         dtype = dtype_of(cfg)
         groups = make_groups(cfg, part, dtype)
-        chunk_mb = max(g.size * model_bytes(g, dtype) for g in groups) / 2**20
+        call_mb = max(g.width * model_bytes(g, dtype) for g in groups) / 2**20
         cold = [g for g in groups if g.cfg.backend != "native" and not _is_cached(g, part, dtype)]
     steps = int(round(scale * sum(int(g.n_steps.sum()) for g in groups)))
     chunks = sum(math.ceil(len(g.points) * scale / g.size) for g in groups)
@@ -105,8 +105,9 @@ def plan(cfg: Config, design: Design | list[Axis]) -> dict:
         "compiled_groups": len(groups),
         "models": sum(len(g.models) for g in groups),
         "chunk_size": max(g.size for g in groups),
+        "call_width": max(g.width for g in groups),
         "chunks": chunks,
-        "chunk_memory_mb": chunk_mb,
+        "call_memory_mb": call_mb,
         "result_memory_mb": n * point_bytes(len(design.axes), design.sampled) / 2**20,
         "env_steps_max": steps,
         "estimate_s": estimate,
@@ -180,6 +181,9 @@ def _run(
     tasks = [(gi, c) for gi, g in enumerate(groups) for c in range(g.n_chunks)]
     if store is not None:
         store.open(chunk_plan(groups))
+        if pid == 0:
+            for line in store.rejected:  # a resume's damaged or foreign chunks: computed again
+                print(f"wr_jax: {line}", file=sys.stderr, flush=True)
     mine = [t for k, t in enumerate(tasks) if k % nproc == pid and not (store and store.has(*t))]
     results: dict[str, np.ndarray] = {}
     # A progress bar on a terminal; plain log lines otherwise (CI logs, pipes); nothing if quiet.
@@ -214,7 +218,7 @@ def _run(
                 used = (
                     mem.temp_size_in_bytes + mem.argument_size_in_bytes + mem.output_size_in_bytes
                 )
-                info.bytes_per_sim = max(info.bytes_per_sim, used / groups[gi].size)
+                info.bytes_per_sim = max(info.bytes_per_sim, used / groups[gi].width)
         run = _Run(design, dtype, info, results if gather else None, store, progress)
         for gi in busy:
             stacked, program = programs.get(gi, (None, None, False))[:2]
@@ -286,11 +290,12 @@ class _Progress:
             )
 
 
-def _rows(g: Group, c: int) -> tuple[np.ndarray, np.ndarray]:
-    """Positions of chunk ``c``, and the same padded with copies of its last point to the chunk
-    length (one compiled shape for all chunks)."""
-    pos = g.chunk(c)
-    return pos, np.concatenate([pos, np.repeat(pos[-1:], g.size - len(pos))])
+def _calls(g: Group, pos: np.ndarray) -> list[np.ndarray]:
+    """Positions ``pos`` cut into calls of the group's program, the last padded with copies of its
+    last point to the call's width (one compiled shape for every call of every chunk)."""
+    n = -(-len(pos) // g.width) * g.width
+    rows = np.concatenate([pos, np.repeat(pos[-1:], n - len(pos))])
+    return np.split(rows, n // g.width)
 
 
 def _device_args(g: Group, design: Design, rows: np.ndarray, dtype, stacked):
@@ -367,10 +372,10 @@ def _compile_group(g: Group, design: Design, dtype, progress: _Progress):
         varying,
         *args,
         optimize=g.optimize,
-        before_compile=lambda: progress.compiling(g.size, g.optimize),
+        before_compile=lambda: progress.compiling(g.width, g.optimize),
     )
     if fresh:
-        progress.compiled(g.size, time.perf_counter() - t)
+        progress.compiled(g.width, time.perf_counter() - t)
     return stacked, program, fresh
 
 
@@ -378,7 +383,7 @@ def _program_args(g: Group, design: Design, dtype) -> tuple:
     """(varying model leaves, a chunk's arguments on the device): what a group's program is shaped
     by."""
     stacked, varying = batch.stack_models([batch.cast(m, dtype) for m in g.models])
-    return varying, _device_args(g, design, _rows(g, 0)[1], dtype, stacked)
+    return varying, _device_args(g, design, _calls(g, g.chunk(0))[0], dtype, stacked)
 
 
 def _is_cached(g: Group, design: Design, dtype) -> bool:
@@ -403,27 +408,18 @@ def _run_group(run: _Run, gi: int, g: Group, todo: list[int], stacked, program) 
     (both None on native), storing and scattering each as it finishes."""
     design, dtype, info, progress = run.design, run.dtype, run.info, run.progress
     for c in todo:
-        pos, rows = _rows(g, c)
+        pos = g.chunk(c)
         t = time.perf_counter()
         if program is None:
             out = native.run_chunk(
-                [g.mj_models[i] for i in g.slots[rows]],
-                group_params(g, design, rows),
+                [g.mj_models[i] for i in g.slots[pos]],
+                group_params(g, design, pos),
                 g.static,
                 int(g.n_steps[pos].max()),
                 dtype,
             )
         else:
-            args = _device_args(g, design, rows, dtype, stacked)
-            t = time.perf_counter()
-            out = jax.block_until_ready(
-                program(
-                    *args,
-                    on_segment=progress.within(
-                        info.chunks + 1, int(g.n_steps[pos].max()), len(pos)
-                    ),
-                )
-            )
+            out = _run_calls(run, g, pos, stacked, program)
         elapsed = time.perf_counter() - t
         out = {k: np.asarray(v)[: len(pos)] for k, v in out.items()}
         out.update({k: v[g.slots[pos]] for k, v in g.slot_values.items()})
@@ -438,6 +434,19 @@ def _run_group(run: _Run, gi: int, g: Group, todo: list[int], stacked, program) 
         if run.results is not None:
             _scatter(run.results, design.n_points, g.points[pos], out)
         progress.chunk_done(info, len(pos), steps_done, elapsed)
+
+
+def _run_calls(run: _Run, g: Group, pos: np.ndarray, stacked, program) -> dict:
+    """The results of the points at ``pos`` (one chunk), simulated in calls of the program, one
+    after the other (each call's arguments put on the devices as it starts)."""
+    outs = []
+    for rows in _calls(g, pos):
+        args = _device_args(g, run.design, rows, run.dtype, stacked)
+        on_segment = run.progress.within(
+            run.info.chunks + 1, int(g.n_steps[rows].max()), len(np.unique(rows))
+        )
+        outs.append(jax.device_get(program(*args, on_segment=on_segment)))
+    return {k: np.concatenate([o[k] for o in outs]) for k in outs[0]}
 
 
 def _scatter(results: dict, n: int, points: np.ndarray, out: dict) -> None:

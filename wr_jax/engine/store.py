@@ -6,6 +6,11 @@ Layout of ``OUT/chunks/`` while a sweep runs (removed once ``results.nc`` is wri
   ([points, chunk length] per compiled group), the package version and a hash of its source;
 - ``GGG-CCCCCC.npz``: chunk ``C`` of group ``G``, its design point indices and its results,
   written to a hidden temporary file and renamed, so a chunk file is either whole or absent.
+  It carries the run's key (a hash of the manifest's config, chunk plan and code), its own name
+  and a sha256 of all of that and its arrays: a resume reads every chunk back and recomputes one
+  that is unreadable, damaged or not this run's (another config's, another chunk's, another
+  code's), with one line naming it.  A disk, a copy or a hand can spoil a file the rename kept
+  whole.
 
 While a run writes the folder it holds ``OUT/.wr_jax.lock`` (an ``flock``, which the kernel
 frees when the process ends however it ends, so a stale lock is never left to clear) and
@@ -16,8 +21,9 @@ holds the lock for all of them.
 A run finds an existing manifest only if an earlier one did not finish: without ``resume``
 it refuses to overwrite it; with ``resume`` the config and the chunk plan must equal the old
 ones, the code that computed them must be this code (same package version and source hash),
-and the chunks on disk are read back instead of simulated.  Chunks are pure functions of the
-config, the chunk plan and the code, so the resumed dataset equals an uninterrupted one.
+and the chunks on disk that pass their check are read back instead of simulated.  Chunks are
+pure functions of the config, the chunk plan and the code (and a point's numbers do not depend on
+its chunk: ``wr_jax.engine.chunking``), so the resumed dataset equals an uninterrupted one.
 """
 
 from __future__ import annotations
@@ -30,6 +36,8 @@ import re
 import shutil
 import socket
 import time
+import zipfile
+import zlib
 from collections.abc import Iterator
 from datetime import UTC, datetime
 from functools import cache
@@ -43,7 +51,7 @@ from jax.experimental import multihost_utils
 
 from wr_jax.config import Config, ConfigError
 
-FORMAT = 1
+FORMAT = 2  # 2: chunks carry their run's key and a checksum
 LOCK, OWNER = ".wr_jax.lock", ".wr_jax.owner"
 _NAME = re.compile(r"^(\d{3})-(\d{6})\.npz$")
 
@@ -106,6 +114,9 @@ class ChunkStore:
         self.config = recorded_config(cfg)
         self.resume = resume
         self.done: set[tuple[int, int]] = set()
+        self.key = ""  # the run's key (``run_key``), once ``open`` knows the chunk plan
+        self.rejected: list[str] = []  # one line for each chunk on disk a resume recomputes
+        self.plan: set[tuple[int, int]] = set()  # (group, chunk) of the run, once opened
 
     @property
     def manifest(self) -> Path:
@@ -125,8 +136,9 @@ class ChunkStore:
     def open(self, plan: list[list[int]]) -> None:
         """Check an earlier unfinished run against this one; note its finished chunks."""
         n_chunks = sum(-(-points // size) for points, size in plan)
+        self.key = run_key(self.config, plan)
+        self.plan = {(g, c) for g, (p, size) in enumerate(plan) for c in range(-(-p // size))}
         if self.manifest.exists():
-            old = json.loads(self.manifest.read_text())
             found = self._found()
             if not self.resume:
                 raise ConfigError(
@@ -134,34 +146,21 @@ class ChunkStore:
                     "done); pass --resume "
                     f"to continue it, or delete {str(self.dir)!r} to start again"
                 )
-            code = (old.get("wr_jax_version"), old.get("code_hash"))
-            if code != (package_version(), code_hash()):
-                raise ConfigError(
-                    f"--resume: the chunks in {str(self.out)!r} were computed by other code "
-                    f"(wr_jax {code[0]}, source "
-                    f"{code[1]}) than this (wr_jax {package_version()}, source {code_hash()}); "
-                    "their results may "
-                    f"differ: delete {str(self.dir)!r} to start again, or resume with that code"
-                )
-            diff = differences(old["config"], self.config)
-            if diff:
-                more = f" and {len(diff) - 5} more" if len(diff) > 5 else ""
-                raise ConfigError(
-                    f"--resume: {str(self.out)!r} holds a run of a different config "
-                    f"({'; '.join(diff[:5])}{more}); "
-                    f"use another --out, or delete {str(self.dir)!r} to start again"
-                )
-            if old["chunk_plan"] != plan:
-                raise ConfigError(
-                    f"--resume: {str(self.out)!r} was chunked as {old['chunk_plan']} ([points, "
-                    "chunk length] per "
-                    f"compiled group), this machine would chunk it as {plan}; set sim.chunk_size "
-                    "to "
-                    f"{old['chunk_plan'][0][1]} (and the same device count) to resume it"
-                )
-            self.done = found
+            old = self._old_manifest()
+            if old is None:  # each chunk still carries its run's key: checked one by one below
+                self.rejected.append("manifest.json is unreadable: written again")
+            else:
+                self._same_run(old, plan)
+            for gc in sorted(found & self.plan):
+                why = self._fault(*gc)
+                if why is None:
+                    self.done.add(gc)
+                else:
+                    self.rejected.append(f"chunk {_name(*gc)} {why}: computing it again")
         _sync("wr_jax: store checked")  # every process has looked before the manifest is written
-        if jax.process_index() == 0 and not self.manifest.exists():
+        if jax.process_index() == 0 and (
+            not self.manifest.exists() or self._old_manifest() is None
+        ):
             self.dir.mkdir(parents=True, exist_ok=True)
             manifest = {
                 "format": FORMAT,
@@ -185,32 +184,110 @@ class ChunkStore:
                 "device count, or set sim.chunk_size explicitly"
             )
 
+    def _old_manifest(self) -> dict | None:
+        try:
+            old = json.loads(self.manifest.read_text())
+            return old if isinstance(old, dict) and "chunk_plan" in old else None
+        except (OSError, ValueError):
+            return None
+
+    def _same_run(self, old: dict, plan: list[list[int]]) -> None:
+        """Refuse to resume a run of other code, another config or another chunk plan."""
+        code = (old.get("wr_jax_version"), old.get("code_hash"))
+        if code != (package_version(), code_hash()):
+            raise ConfigError(
+                f"--resume: the chunks in {str(self.out)!r} were computed by other code "
+                f"(wr_jax {code[0]}, source "
+                f"{code[1]}) than this (wr_jax {package_version()}, source {code_hash()}); "
+                "their results may "
+                f"differ: delete {str(self.dir)!r} to start again, or resume with that code"
+            )
+        diff = differences(old.get("config", {}), self.config)
+        if diff:
+            more = f" and {len(diff) - 5} more" if len(diff) > 5 else ""
+            raise ConfigError(
+                f"--resume: {str(self.out)!r} holds a run of a different config "
+                f"({'; '.join(diff[:5])}{more}); "
+                f"use another --out, or delete {str(self.dir)!r} to start again"
+            )
+        if old["chunk_plan"] != plan:
+            raise ConfigError(
+                f"--resume: {str(self.out)!r} was chunked as {old['chunk_plan']} ([points, "
+                "chunk length] per "
+                f"compiled group), this machine would chunk it as {plan}; set sim.chunk_size "
+                "to "
+                f"{old['chunk_plan'][0][1]} (and the same device count) to resume it"
+            )
+
     def _found(self) -> set[tuple[int, int]]:
         return {(int(m[1]), int(m[2])) for p in self.dir.iterdir() if (m := _NAME.match(p.name))}
 
     def chunks(self) -> list[tuple[int, int]]:
-        """(group, chunk) of every chunk file on disk, in order."""
-        return sorted(self._found())
+        """(group, chunk) of every chunk file on disk that the plan has, in order."""
+        return sorted(self._found() & self.plan)
 
     def has(self, group: int, chunk: int) -> bool:
         return (group, chunk) in self.done
 
     def save(self, group: int, chunk: int, points: np.ndarray, out: dict[str, np.ndarray]) -> None:
+        arrays = {"__points__": np.asarray(points), **{k: np.asarray(v) for k, v in out.items()}}
+        seal = {"__run__": np.array(f"{self.key}/{_name(group, chunk)}")}
+        seal["__sha256__"] = np.array(_digest({**arrays, **seal}))
         _atomic(
-            self.dir / f"{group:03d}-{chunk:06d}.npz",
-            lambda f: np.savez(f, __points__=points, **out),  # type: ignore[arg-type]  # numpy's stub
+            self.dir / _name(group, chunk),
+            lambda f: np.savez(f, **arrays, **seal),  # type: ignore[arg-type]  # numpy's stub
         )
 
+    def _read(self, group: int, chunk: int) -> dict[str, np.ndarray]:
+        with np.load(self.dir / _name(group, chunk)) as z:
+            return {k: z[k] for k in z.files}
+
     def load(self, group: int, chunk: int) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        with np.load(self.dir / f"{group:03d}-{chunk:06d}.npz") as z:
-            out = {k: z[k] for k in z.files}
+        out = self._read(group, chunk)
+        out.pop("__run__", None), out.pop("__sha256__", None)
         return out.pop("__points__"), out
+
+    def _fault(self, group: int, chunk: int) -> str | None:
+        """Why the chunk file on disk cannot be merged into this run (None: it can)."""
+        try:
+            z = self._read(group, chunk)
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as err:
+            return f"is unreadable ({type(err).__name__}: {err})"
+        if "__sha256__" not in z or "__run__" not in z:
+            return "has no checksum (written by other code)"
+        digest = str(z.pop("__sha256__"))
+        if _digest(z) != digest:
+            return "is damaged (its checksum does not match its contents)"
+        if str(z["__run__"]) != f"{self.key}/{_name(group, chunk)}":
+            return "belongs to another run or place (another config, chunk plan, code or name)"
+        return None
 
     def finish(self) -> None:
         """Remove the chunks once every process has read them (the dataset is written)."""
         _sync("wr_jax: dataset written")
         if jax.process_index() == 0:
             shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def _name(group: int, chunk: int) -> str:
+    return f"{group:03d}-{chunk:06d}.npz"
+
+
+def run_key(config: dict, plan: list[list[int]]) -> str:
+    """First 16 hex digits of the sha256 of what a chunk's numbers are a function of: the recorded
+    config, the chunk plan and the code."""
+    what = {"config": config, "plan": plan, "code": [package_version(), code_hash()]}
+    return hashlib.sha256(json.dumps(what, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _digest(arrays: dict[str, np.ndarray]) -> str:
+    """sha256 of named arrays: each name, dtype, shape and bytes, in name order."""
+    h = hashlib.sha256()
+    for k in sorted(arrays):
+        a = np.ascontiguousarray(arrays[k])
+        h.update(f"{k}\0{a.dtype.str}\0{a.shape}\0".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
 
 
 def make_folder(out: str | Path) -> Path:

@@ -246,7 +246,11 @@ def slots(cfg: Config, design: Design, keys: list[str]) -> list[Slot]:
 
 
 def _chunks(n: int, size: int):
-    return (np.arange(b, min(b + size, n)) for b in range(0, n, size))
+    """Positions 0..n-1 in calls of ``size``, the last padded with copies of its last point: one
+    compiled width for every call, so a point's numbers do not depend on where it falls."""
+    for b in range(0, n, size):
+        pos = np.arange(b, min(b + size, n))
+        yield np.concatenate([pos, np.repeat(pos[-1:], size - len(pos))])
 
 
 def _device(tree, dtype, pos=None):
