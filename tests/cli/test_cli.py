@@ -203,7 +203,7 @@ def test_one_command_line_plots_exports_and_informs(tmp_path):
     bad = subprocess.run(
         [*run, "plot", tmp_path / "missing.nc"], capture_output=True, text=True, timeout=60
     )
-    assert bad.returncode == 2 and "is not a results file" in bad.stderr
+    assert bad.returncode == 2 and "missing.nc' does not exist" in bad.stderr
     # A shipped config by its name, from any directory.
     dry = subprocess.run(
         [*run, "sweep", "lift", "--dry-run"],
@@ -244,7 +244,7 @@ def test_a_config_without_a_sweep_runs_its_point_and_resume_reads_it_back(tmp_pa
     out = tmp_path / "out"
     first = _run("sweep", path, "--out", out)
     assert first.returncode == 0, first.stderr
-    assert "1 runs: 1 ok" in first.stdout and "lift: lift 0." in first.stdout
+    assert "1 runs: 1 ok" in first.stdout and "\nlift 0." in first.stdout
     assert (
         "weight compared with: 0.6046 N = (robot.mass 61.63 g + robot.tail.mass 0 g)"
         in first.stdout

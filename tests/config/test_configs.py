@@ -63,3 +63,20 @@ def test_exponents_without_a_dot_are_numbers(tmp_path):
     path = tmp_path / "roll.yaml"
     path.write_text("experiment: roll\nsweep:\n  inertia: [8e-5, 1.6e-4]\n")
     assert config.load(path).sweep["inertia"] == [8e-5, 1.6e-4]
+
+
+def test_a_local_folder_never_hides_a_shipped_config_and_a_local_file_says_so(
+    tmp_path, monkeypatch, capsys
+):
+    from wr_jax.config import keys, schema
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "lift").mkdir()  # an output folder of an earlier run
+    (tmp_path / "height").mkdir()
+    assert schema.shipped("lift") == schema.SHIPPED / "lift.yaml"
+    assert keys.load_with("height", []).name == "height" and capsys.readouterr().err == ""
+    (tmp_path / "lift.yaml").write_text("name: mine\n")
+    assert keys.load_with("lift", []).name == "mine"
+    err = capsys.readouterr().err
+    assert "using the local 'lift.yaml', not the shipped config 'lift.yaml'" in err, err
+    assert schema.shadowed("configs/lift.yaml") is None  # the shipped one, by its path

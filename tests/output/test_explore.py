@@ -162,7 +162,7 @@ def test_explore_command_writes_the_page_and_refuses_bad_input(grid, tmp_path, c
         "<script src" not in text and "<link" not in text
     )  # self-contained: nothing loaded from elsewhere
     assert main(["explore", str(tmp_path / "missing.nc")]) == 2
-    assert "is not a results file" in capsys.readouterr().err
+    assert "does not exist" in capsys.readouterr().err
 
 
 def test_page_loads_and_curves_follow_the_dataset(grid, browser):

@@ -7,6 +7,7 @@ is a validated copy; ``with_command_line`` / ``load_with`` apply ``--set KEY=VAL
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -22,6 +23,8 @@ from wr_jax.config.schema import (
     load,
     read_yaml,
     resolve_axis,
+    shadowed,
+    shipped,
 )
 
 
@@ -90,7 +93,15 @@ def set_values(items: list[str], flag: str = "--set") -> dict[str, Any]:
 
 def load_with(path_or_name: str | Path, sets: list[str], sweeps: Sequence[str] = ()) -> Config:
     """A config file (or shipped name) with the command line's ``--set KEY=VALUE`` overrides and
-    ``--sweep AXIS=V1,V2`` axes applied (``with_command_line``)."""
+    ``--sweep AXIS=V1,V2`` axes applied (``with_command_line``).  Where a local file takes the
+    place of a shipped config of the same name, one line on stderr says which was used."""
+    other = shadowed(path_or_name)
+    if other is not None:
+        print(
+            f"wr_jax: using the local {str(shipped(path_or_name))!r}, not the shipped config "
+            f"{other.name!r} (give its path to use that one: {other})",
+            file=sys.stderr,
+        )
     return with_command_line(load(path_or_name), sets, sweeps)
 
 
@@ -112,7 +123,7 @@ def with_overrides(cfg: Config, overrides: dict[str, Any], keep_sweep: bool = Tr
     data = cfg.model_dump()
     for key, value in overrides.items():
         node = data
-        *parents, leaf = resolve_axis(key).split(".")
+        *parents, leaf = resolve_axis(key, where="").split(".")
         for p in parents:
             node = node[p]
         node[leaf] = value

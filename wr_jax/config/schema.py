@@ -1074,15 +1074,34 @@ SHIPPED = Path(str(resources.files("wr_jax") / "configs"))
 
 
 def shipped(name: str | Path) -> Path:
-    """``name`` itself if it exists, else the shipped config of that name (``lift`` or
-    ``configs/lift.yaml`` from any directory -> the package's configs/lift.yaml)."""
+    """The config a name means: a *file* here of that name (or ``NAME.yaml``), else the shipped
+    config of that name (``lift`` or ``configs/lift.yaml`` from any directory -> the package's
+    configs/lift.yaml), else ``name`` as it is.  A directory never hides a shipped config (an
+    output folder ``lift/`` beside the user is common)."""
     path = Path(name)
-    if path.exists():
-        return path
-    for candidate in (SHIPPED / path.name, SHIPPED / f"{path.name}.yaml"):
-        if candidate.is_file() and path.parent in (Path("."), Path("configs")):
-            return candidate
+    for local in (path, path.with_name(f"{path.name}.yaml")):
+        if local.is_file():
+            return local
+    if path.parent in (Path("."), Path("configs")):
+        for candidate in (SHIPPED / path.name, SHIPPED / f"{path.name}.yaml"):
+            if candidate.is_file():
+                return candidate
     return path
+
+
+def shadowed(name: str | Path) -> Path | None:
+    """The shipped config that ``name`` would have meant, where a local file of that name is used
+    instead (None: no such choice was made)."""
+    path, used = Path(name), shipped(name)
+    if (
+        path.parent not in (Path("."), Path("configs"))
+        or used.resolve().parent == SHIPPED.resolve()
+    ):
+        return None
+    for candidate in (SHIPPED / path.name, SHIPPED / f"{path.name}.yaml"):
+        if candidate.is_file() and candidate.resolve() != used.resolve():
+            return candidate
+    return None
 
 
 def load(path_or_mapping: str | Path | dict | Config) -> Config:

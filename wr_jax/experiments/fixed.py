@@ -8,6 +8,7 @@ averaging window [t0, t1) of whole crank cycles, so means are over exactly
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import NamedTuple
 
@@ -219,12 +220,10 @@ def weight_text(ds) -> str:
     """The weight the lift is compared with, and the masses behind it (from the run's config)."""
     w = ds["weight"] if "weight" in ds else None
     if w is not None and w.ndim:  # a swept mass or gravity: each point's own weight
-        at = ", ".join(f"{d} = {text.label(w[d].values[0])}" for d in w.dims if d != "sample")
         return (
             f"each point's own, {float(w.min()):.4g}-{float(w.max()):.4g} N over the swept "
             f"{', '.join(str(w[d].attrs.get('key', d)) for d in w.dims)}, (robot.mass + "
-            "robot.tail.mass) x water.gravity"
-            + (f" (the lines above: at {at}, {text.weight_at_first(ds):.4g} N)" if at else "")
+            "robot.tail.mass) x water.gravity (each line above with its own values' weight)"
         )
     cfg = yaml.safe_load(ds.attrs.get("config", "")) or {}
     robot, g = cfg.get("robot", {}), cfg.get("water", {}).get("gravity")
@@ -238,38 +237,68 @@ def weight_text(ds) -> str:
 
 
 def summary(ds) -> list[str]:
-    """Per footpad: the best height at each frequency and the lowest frequency that carries the
-    weight (a map over frequency and height), or the lift's range; then the weight."""
+    """The best height at each frequency and the lowest frequency that carries the weight (a map
+    over frequency and height), or the lift's range; a line for each footpad and each value of
+    any other swept axis (``text.lines_over``: past a few, ranges over them); then the weight."""
     lines = []
-    for at in text.footpads(ds):
-        name = at.get("footpad") or "lift"
-        if {"frequency", "height"} <= set(ds.dims):
-            lift = text.first(ds["lift"].sel(at), {"frequency", "height"})
-            best = lift.idxmax("height")
-            f_min = best_lift_frequency(lift, text.weight_at_first(ds))
-            carries = (
-                "never carries the weight"
-                if f_min != f_min
-                else "carries the weight at every swept frequency"
-                if f_min <= float(lift["frequency"].min())
-                else f"carries the weight from {f_min:.2f} Hz"
-            )
-            lines.append(
-                f"{name}: best height "
-                + text.series(best["frequency"].values, best.values * 1e3, "mm")
-                + f"; {carries}"
-            )
-        else:  # a single point, or axes without the lift map's two
-            lift = ds["lift"].sel(at).values
+    lift_map = {"frequency", "height"} <= set(ds.dims)
+    sels, ranged = text.lines_over(ds["lift"], {"frequency", "height"} if lift_map else set())
+    for at in sels:
+        head = f"{text.at_label(ds, at)}: " if at else ""
+        lift = ds["lift"].sel(at)
+        if lift_map:
+            lines.append(head + _map_line(ds, lift, at, ranged))
+        else:  # a single point, or axes without the lift map's two: the range over every run
+            v = lift.values
             span = (
-                f"{np.nanmin(lift):.4g}-{np.nanmax(lift):.4g} N over {lift.size} runs"
-                if lift.size > 1
-                else f"{lift.ravel()[0]:.4g} N"
+                f"{np.nanmin(v):.4g}-{np.nanmax(v):.4g} N over {v.size} runs"
+                if v.size > 1
+                else f"{v.ravel()[0]:.4g} N"
             )
-            lines.append(
-                f"{name}: " + (f"lift {span}" if np.isfinite(lift).any() else "no valid run")
-            )
+            lines.append(head + (f"lift {span}" if np.isfinite(v).any() else "no valid run"))
     return [*lines, f"weight compared with: {weight_text(ds)}"]
+
+
+def _map_line(ds, lift, at: dict, ranged: list[str]) -> str:
+    """A lift map's line: best heights and where the weight is carried, at one selection, or as
+    ranges over the ``ranged`` dims."""
+
+    def crossing(f_min: float, f_lo: float) -> str:
+        if f_min != f_min:
+            return "never carries the weight"
+        return (
+            "carries the weight at every swept frequency"
+            if f_min <= f_lo
+            else f"carries the weight from {f_min:.2f} Hz"
+        )
+
+    f_lo = float(lift["frequency"].min())
+    if not ranged:
+        best = lift.idxmax("height")
+        return (
+            "best height "
+            + text.series(best["frequency"].values, best.values * 1e3, "mm")
+            + f"; {crossing(best_lift_frequency(lift, text.weight_at(ds, at)), f_lo)}"
+        )
+    cases = [
+        dict(zip(ranged, c, strict=True))
+        for c in itertools.product(*(ds[d].values.tolist() for d in ranged))
+    ]
+    f_min = np.array(
+        [best_lift_frequency(lift.sel(c), text.weight_at(ds, {**at, **c})) for c in cases]
+    )
+    best = lift.idxmax("height").values * 1e3
+    ok = np.isfinite(f_min)
+    carried = (
+        "never carries the weight"
+        if not ok.any()
+        else f"carries the weight from {np.min(f_min[ok]):.2f}-{np.max(f_min[ok]):.2f} Hz"
+        + (f" (never at {(~ok).sum()} of them)" if not ok.all() else "")
+    )
+    return (
+        f"best height {np.nanmin(best):.0f}-{np.nanmax(best):.0f} mm; {carried}"
+        + text.ranged_note(ds, ranged)
+    )
 
 
 FIXED = declare(

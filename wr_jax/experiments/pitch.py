@@ -192,6 +192,8 @@ def summary(ds) -> list[str]:
         )
     ]
     for dim in [d for d in ds["outcome"].dims if d != "frequency"]:
+        if ds.sizes[dim] > text.MAX_LISTED:  # too many to list: the totals above speak for it
+            continue
         ranges = []
         for v in ds[dim].values:
             f = ds["failure_time"].sel({dim: v}).values

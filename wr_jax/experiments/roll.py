@@ -16,7 +16,7 @@ import jax
 import jax.numpy as jnp
 import mujoco
 
-from wr_jax.experiments import TORSO_ROLL, TORSO_Z, Figure, common, declare
+from wr_jax.experiments import TORSO_ROLL, TORSO_Z, Figure, common, declare, text
 
 STABLE, CAPSIZED, SANK, DIVERGED = 0, 1, 2, 3
 OUTCOMES = {STABLE: "stable", CAPSIZED: "capsized", SANK: "sank", DIVERGED: "diverged"}
@@ -155,10 +155,18 @@ def summary(ds) -> list[str]:
     if "min_inertia" not in ds:
         return []
     values = zip(ds["frequency"].values, ds["min_inertia"].values, strict=True)
+    # The pendulum's f_max comes from one fixed-base run at the config's own values
+    # (roll_boundary.fixed_base_config): it does not follow any other swept axis.
+    others = [
+        text.axis_name(ds, d)
+        for d in ds["roll_amplitude"].dims
+        if d not in ("frequency", "inertia")
+    ]
     return [
         "pendulum minimum roll inertia: "
         + ", ".join(f"{f:g} Hz {v:.2e}" for f, v in values)
         + " kg m^2"
+        + (f" (at the config's own {', '.join(others)}: f_max is not swept)" if others else "")
     ]
 
 

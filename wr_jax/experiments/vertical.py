@@ -29,6 +29,7 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from wr_jax.experiments import TORSO_Z, Figure, common, declare, text
 
@@ -258,18 +259,32 @@ def derivative_run(params):
 
 
 def summary(ds) -> list[str]:
-    """Per footpad: the steady height at each frequency, from rest and the highest start."""
+    """The steady height at each frequency, from rest and the highest start: a line for each
+    footpad and each value of any other swept axis (``text.lines_over``: past a few, its range
+    over them)."""
     if "frequency" not in ds.dims:
         return []
+    sh = ds["steady_height"]
+    sh = sh.sel(velocity=0.0) if "velocity" in sh.dims and 0.0 in sh["velocity"] else sh
+    sh = sh.isel(height=-1) if "height" in sh.dims else sh
+    sels, ranged = text.lines_over(
+        sh.drop_vars(["velocity", "height"], errors="ignore"), {"frequency"}
+    )
     lines = []
-    for at in text.footpads(ds):
-        sh = ds["steady_height"].sel(at)
-        sh = sh.sel(velocity=0.0) if "velocity" in sh.dims and 0.0 in sh["velocity"] else sh
-        sh = sh.isel(height=-1) if "height" in sh.dims else sh
-        sh = text.first(sh, {"frequency"})
+    for at in sels:
+        one = sh.sel(at)
+        head = f"{text.at_label(ds, at) or 'steady'}: steady height (from rest, highest start) "
+        if not ranged:
+            lines.append(head + text.series(one["frequency"].values, one.values * 1e3, "mm"))
+            continue
+        v, f = one.values * 1e3, one["frequency"].values
+        ok = np.isfinite(v)
+        span = f"{np.min(v[ok]):.0f}-{np.max(v[ok]):.0f} mm" if ok.any() else "none"
         lines.append(
-            f"{at.get('footpad') or 'steady'}: steady height (from rest, highest start) "
-            + text.series(sh["frequency"].values, sh.values * 1e3, "mm")
+            head
+            + f"{span} over {f.min():g}-{f.max():g} Hz"
+            + (f", none in {(~ok).sum()} of {v.size} runs" if ok.any() and not ok.all() else "")
+            + text.ranged_note(ds, ranged)
         )
     return lines
 

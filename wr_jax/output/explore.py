@@ -214,6 +214,8 @@ def read(path: str | Path, lazy: bool = False) -> xr.Dataset:
     from wr_jax.config import ConfigError
 
     p = Path(path)
+    if not p.exists():
+        raise ConfigError(f"{str(path)!r} does not exist (give a results.nc written by a sweep)")
     if not p.is_file():
         raise ConfigError(f"{str(path)!r} is not a results file (a results.nc written by a sweep)")
     try:

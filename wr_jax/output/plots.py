@@ -12,16 +12,22 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr
 
+from wr_jax.experiments import text
 from wr_jax.experiments.text import weight_at_first
 from wr_jax.experiments.vertical import OUTCOMES
 from wr_jax.output.derivatives import derivative_names, elasticity
 
 
 def _first_of_other_axes(da: xr.DataArray, keep: set[str]) -> tuple[xr.DataArray, str]:
-    """Select the first value of every dim not in ``keep``; say which in a note."""
+    """Select the first value of every dim not in ``keep``; say which, of how many, in a note
+    (the figure's title: it must not pass for the other values)."""
     sel = {d: 0 for d in da.dims if d not in keep}
-    note = ", ".join(f"{d} = {da[d].values[0]}" for d in sel)
-    return da.isel(sel), note
+    note = ", ".join(
+        f"{da[d].attrs.get('key', d)} = {text.label(da[d].values[0])} (the first of "
+        f"{da.sizes[d]}; results.nc holds all)"
+        for d in sel
+    )
+    return da.isel(sel), ("at " + note if note else "")
 
 
 def lift_map(ds: xr.Dataset, path: Path | None = None):

@@ -1,0 +1,2 @@
+# expect: sim.average_cycles: is not a number
+sim: {average_cycles: .nan}
