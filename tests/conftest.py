@@ -29,8 +29,10 @@ os.environ.setdefault(
 settings.register_profile("ci", derandomize=True, print_blob=True)
 settings.load_profile("ci" if os.environ.get("CI") else "default")
 
-# Short windows keep each simulation ~0.25 s of model time; the physics is the default's.
-FAST = {"sim": {"warmup_cycles": 0.5, "average_cycles": 1}}
+# Short windows keep each simulation ~0.25 s of model time; the physics is the default's.  Calls
+# of 4 a device keep small grids from padding to the platform's block (the default's numbers:
+# tests/engine/test_invariance.py).
+FAST = {"sim": {"warmup_cycles": 0.5, "average_cycles": 1, "block": 4}}
 
 
 def fast_config(**sections) -> config.Config:

@@ -90,9 +90,11 @@ def test_a_point_is_bit_identical_at_another_place_in_its_call(reference, tmp_pa
 
 def test_the_call_width_is_what_fixes_the_numbers(reference, tmp_path):
     """The check above can fail: a program of another width (as a chunk's own width was before
-    issue 44) rounds otherwise."""
+    issue 44) rounds otherwise: 128 a device, the old default chunk's.  (On this CPU widths of 2,
+    5, 8 and 16 a device were seen to give the same bits: XLA's code changes with the width in
+    steps, not at every width.)"""
     ref, _ = reference
-    got, _ = _run(tmp_path, 2, chunk_size=64, block=8)
+    got, _ = _run(tmp_path, 2, chunk_size=256, block=128)
     assert _differing(got, ref) != []
     for k in ("lift", "lift_max", "thrust"):  # ... at float32 rounding
         np.testing.assert_allclose(got[k], ref[k], rtol=2e-5, atol=1e-6, err_msg=k)

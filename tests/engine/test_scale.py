@@ -153,14 +153,15 @@ def test_memory_budget_caps_the_call_and_the_estimate_is_conservative(tiny_sweep
     # calls.
     n_dev = jax.local_device_count()
     small = fast_config(
-        sim={"memory_budget_mb": 40 * per_sim / 2**20},
+        sim={"memory_budget_mb": 40 * per_sim / 2**20, "block": "auto"},
         sweep={"frequency": {"start": 5, "stop": 13, "num": 1000}},
     )
     p = runner.plan(small, grid.design(small))
     assert p["call_width"] == 40 // n_dev * n_dev and p["chunk_size"] % p["call_width"] == 0
     assert p["call_memory_mb"] <= 40 * per_sim / 2**20 + 1e-9
     # The default budget leaves the platform's block alone.
-    assert runner.plan(cfg, ax)["call_width"] == chunking.DEFAULT_BLOCK["cpu"] * n_dev
+    auto = config.with_overrides(cfg, {"sim.block": "auto"})
+    assert runner.plan(auto, ax)["call_width"] == chunking.DEFAULT_BLOCK["cpu"] * n_dev
 
 
 def test_same_config_is_bit_identical_in_one_process(tiny_sweep):
