@@ -56,7 +56,7 @@ def measure(cases=CASES, duration: float | None = None) -> dict:
             }
             for suffix in ("mp4", "gif"):
                 t = time.perf_counter()
-                path, _ = film.write(Path(tmp) / f"f.{suffix}", frames, fps)
+                path, *_ = film.write(Path(tmp) / f"f.{suffix}", frames, fps)
                 row[f"{suffix}_encode_s_per_film_s"] = (time.perf_counter() - t) / rows["film_s"]
                 row[f"{suffix}_mb"] = path.stat().st_size / 1e6
             rows["cases"].append(row)

@@ -364,7 +364,9 @@ def test_a_swept_mass_gives_each_point_its_own_weight(tmp_path):
 
     lines = highlights(ds)
     assert "each point's own, 0.4905-0.6867 N over the swept robot.mass" in lines[-1]
-    assert "(the lines above: at robot.mass = 0.05, 0.4905 N)" in lines[-1]
+    assert "(each line above with its own values' weight)" in lines[-1]
+    for mass in ("0.05", "0.07"):  # a line for each swept mass, naming it
+        assert any(f"robot.mass {mass}" in line for line in lines[:-1]), lines
 
 
 @pytest.mark.parametrize(
@@ -397,3 +399,12 @@ def test_every_bad_command_line_value_is_one_line_and_exit_2(argv, tmp_path, cap
     err = capsys.readouterr().err
     assert err.startswith(f"wr-jax {argv[0]}: error: ") and err.count("\n") == 1, err
     assert "Traceback" not in err and not (tmp_path / "o").exists()
+
+
+def test_the_wrote_line_names_the_trajectories_and_their_figure():
+    from wr_jax import config
+    from wr_jax.cli.sweep import tracks
+
+    assert tracks(config.load("roll")) == ["trajectories.nc", "roll_vs_time.png"]
+    assert tracks(config.load("height")) == ["trajectories.nc", "height_vs_time.png"]
+    assert tracks(config.load("lift")) == []

@@ -12,7 +12,7 @@ import pytest
 
 from wr_jax import config
 from wr_jax.config import grid
-from wr_jax.engine import rates, runner
+from wr_jax.engine import chunking, rates, runner
 
 LIFT = Path(__file__).parents[2] / "configs" / "lift.yaml"
 
@@ -39,11 +39,12 @@ def test_dry_run_estimate_uses_the_recorded_rate_and_charges_a_cold_compile(tmp_
     import jax
 
     key = rates.machine(jax.default_backend(), jax.local_devices()[0].device_kind)
+    width = jax.local_device_count() * chunking.DEFAULT_BLOCK["cpu"]  # lift.yaml's calls
     store.write_text(
         json.dumps(
             {
                 key: {
-                    "256": {"env_steps_per_s": 50_000.0, "date": "2026-12-16"},
+                    str(width): {"env_steps_per_s": 50_000.0, "date": "2026-12-16"},
                     "compile_s": 10.0,
                     "cold_compile_s": 30.0,
                 }
@@ -67,11 +68,14 @@ def test_dry_run_estimate_uses_the_recorded_rate_and_charges_a_cold_compile(tmp_
         warm = runner.plan(cfg, design)
     finally:
         os.environ[rates.ENV] = old
-    steps_s = warm["env_steps_max"] / 50_000.0
+    steps_s = warm["lane_steps"] / 50_000.0  # every call's padding included
     cold = (
         30.0 * warm["compiled_groups"] + steps_s
     )  # an empty cache: the cold compile measured here
-    assert f"estimate {cold:.0f} s (measured here at chunk 256 on 2026-12-16" in proc.stdout
+    assert warm["call_width"] == width
+    assert (
+        f"estimate {cold:.0f} s (measured here at call width {width} on 2026-12-16" in proc.stdout
+    )
     assert "1 program(s) not in the compile cache: a cold compile each (30.0 s" in proc.stdout
     assert with_cache["estimate_s"] in (
         pytest.approx(cold),
@@ -79,3 +83,50 @@ def test_dry_run_estimate_uses_the_recorded_rate_and_charges_a_cold_compile(tmp_
     )
     assert warm["estimate_s"] == pytest.approx(10.0 * warm["compiled_groups"] + steps_s)
     assert "not in the compile cache" not in warm["estimate_source"]
+
+
+def test_a_sampled_dry_run_plans_from_a_sample_of_its_count(monkeypatch, capsys):
+    """2^24 Sobol points are planned from 65 536 drawn ones (drawing all took 30.8 s, 2.87 GB)."""
+    from wr_jax import cli
+    from wr_jax.cli import sweep
+
+    drawn = []
+    real = grid.design
+
+    def counting(cfg):
+        drawn.append(cfg.sampling.samples)
+        return real(cfg)
+
+    monkeypatch.setattr(grid, "design", counting)
+    sets = ["sampling.method=sobol", "sampling.samples=16777216"]
+    argv = [str(LIFT), *(a for s in sets for a in ("--set", s)), "--dry-run", "--yes"]
+    assert cli.main(argv, prog="wr_jax.sweep", command="sweep") == 0
+    out = capsys.readouterr().out
+    assert drawn == [sweep.DRY_RUN_SAMPLES], drawn
+    assert out.startswith("lift: 16,777,216 sobol samples") and "counts from 65,536 sampled" in out
+
+
+def test_the_estimate_after_small_runs_is_within_twice_the_run(tmp_path, monkeypatch):
+    """Rates are kept per call width in lane-steps (padding included): a 2-point run measures the
+    program, so the 64-point run's estimate is near what it takes (before, a rate measured at
+    chunk 4 estimated 460 s for a 70 s run)."""
+    monkeypatch.setenv(rates.ENV, str(tmp_path / "rates.json"))
+    monkeypatch.setattr(rates, "MIN_RUN_S", 0.0)
+    sim = {"warmup_cycles": 0.5, "average_cycles": 1}
+    small = config.from_dict({"sim": sim, "sweep": {"frequency": [8.0, 9.0]}})
+    big = config.from_dict(
+        {"sim": sim, "sweep": {"frequency": {"start": 6, "stop": 12, "num": 64}}}
+    )
+    for _ in range(2):  # the first compiles; the second measures a warm rate
+        runner.run(small, grid.design(small), quiet=True)
+    plan = runner.plan(big, grid.design(big))
+    runner.compile_programs(big, grid.design(big))
+    _, info = runner.run(big, grid.design(big), quiet=True)
+    simulate_s = plan["lane_steps"] / rates.lookup("cpu", plan_device(), plan["call_width"])[0]
+    assert info.run_s / 2 <= simulate_s <= 2 * info.run_s, (simulate_s, info.run_s)
+
+
+def plan_device() -> str:
+    import jax
+
+    return jax.local_devices()[0].device_kind

@@ -149,16 +149,16 @@ def test_memory_budget_caps_the_call_and_the_estimate_is_conservative(tiny_sweep
     per_sim = chunking.sim_bytes(mjx.put_model(compile_model(cfg)[0]), np.float32)
     # XLA's own account of the compiled batch stays within the estimate calls are sized by.
     assert 0 < info.bytes_per_sim <= per_sim, (info.bytes_per_sim, per_sim)
-    # A budget of 40 simulations makes calls of at most 40 (a block a device), chunks of whole
-    # calls.
+    # A budget of 10 simulations makes calls of at most 10 (5 a device on two, below the
+    # platform's 16), chunks of whole calls.
     n_dev = jax.local_device_count()
     small = fast_config(
-        sim={"memory_budget_mb": 40 * per_sim / 2**20, "block": "auto"},
+        sim={"memory_budget_mb": 10 * per_sim / 2**20, "block": "auto"},
         sweep={"frequency": {"start": 5, "stop": 13, "num": 1000}},
     )
     p = runner.plan(small, grid.design(small))
-    assert p["call_width"] == 40 // n_dev * n_dev and p["chunk_size"] % p["call_width"] == 0
-    assert p["call_memory_mb"] <= 40 * per_sim / 2**20 + 1e-9
+    assert p["call_width"] == 10 // n_dev * n_dev and p["chunk_size"] % p["call_width"] == 0
+    assert p["call_memory_mb"] <= 10 * per_sim / 2**20 + 1e-9
     # The default budget leaves the platform's block alone.
     auto = config.with_overrides(cfg, {"sim.block": "auto"})
     assert runner.plan(auto, ax)["call_width"] == chunking.DEFAULT_BLOCK["cpu"] * n_dev

@@ -182,11 +182,13 @@ def test_pad_states_follow_the_wrench_sign_rule():
 
 def test_gif_and_the_mp4_fallback(tmp_path, monkeypatch):
     frames = np.random.default_rng(0).integers(0, 255, (5, 48, 64, 3), dtype=np.uint8)
-    gif, n = film.write(tmp_path / "a.gif", iter(frames), 20.0)
+    # 28.6 fps asked: a GIF holds whole 10 ms, so 30 ms frames (33.3 fps) are written and said
+    gif, n, fps = film.write(tmp_path / "a.gif", iter(frames), 28.6)
     with Image.open(gif) as im:
         assert n == 5 and sum(1 for _ in ImageSequence.Iterator(im)) == 5
+        assert im.info["duration"] == 30 and fps == pytest.approx(100 / 3)
     monkeypatch.setattr(film, "_ffmpeg", lambda: None)
-    out, _ = film.write(tmp_path / "b.mp4", frames, 20.0)
+    out, _, _ = film.write(tmp_path / "b.mp4", frames, 20.0)
     assert out.suffix == ".gif" and out.exists() and not (tmp_path / "b.mp4").exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.gif", "b.gif"]  # no partial file left
 

@@ -30,6 +30,8 @@ from wr_jax.engine import distributed
 
 # Larger grids need --yes: a typo in a range can ask for days of simulation.
 MAX_POINTS = 100_000
+# A sampled design's --dry-run draws at most this many of its samples (runner.PLAN_SAMPLE).
+DRY_RUN_SAMPLES = 65_536
 
 
 def highlights(ds) -> list[str]:
@@ -49,6 +51,15 @@ def highlights(ds) -> list[str]:
             f"{float(e.min()):.3g} .. {float(e.max()):.3g}"
         )
     return lines
+
+
+def tracks(cfg) -> list[str]:
+    """The trajectory files a sweep of ``cfg`` writes beside its figures (configured cases)."""
+    from wr_jax import experiments
+    from wr_jax.studies.search import _trajectory_cases
+
+    figure = experiments.get(cfg.experiment).trajectory_figure
+    return ["trajectories.nc", figure.file] if _trajectory_cases(cfg) and figure else []
 
 
 def _saved(out: Path) -> str:
@@ -152,7 +163,14 @@ def _checked(args):
             f"sweep: the sweep has {n:,} points, more than the limit of {MAX_POINTS:,}; pass --yes "
             "to run it"
         )
-    design = grid.design(cfg)  # refused if its points would not fit the host's memory
+    if args.dry_run and cfg.sampling.method != "grid" and n > DRY_RUN_SAMPLES:
+        # planned from a sample of the count (as a large grid's plan is): drawing every sample
+        # took 30.8 s and 2.87 GB for 2^24 Sobol points
+        grid.check_memory(cfg, n, len(grid.axes(cfg)), sampled=True)
+        small = config_mod.with_overrides(cfg, {"sampling.samples": DRY_RUN_SAMPLES})
+        design = grid.design(small)
+    else:
+        design = grid.design(cfg)  # refused if its points would not fit the host's memory
     if args.print_config:
         return cfg, design, None, dist
     out = Path(args.out) if args.out else Path("sweeps") / cfg.name
@@ -173,7 +191,7 @@ def _checked(args):
 def _dry_run(cfg, design, out: Path) -> None:
     from wr_jax.engine import runner
 
-    p = runner.plan(cfg, design)
+    p = runner.plan(cfg, design, total=grid.planned_points(cfg))
     over = (
         ", ".join(f"{a.name} ({len(set(a.values))})" for a in design.axes)
         or "no axis (a single point)"
@@ -271,5 +289,7 @@ def run(args: argparse.Namespace) -> int:
             if fits(ds)
             else [f"no explorer.html (more than {PAGE_POINTS:,} points)"]
         )
-        print(f"wrote {out}/: " + ", ".join(["results.nc", *written_figures(ds)] + page))
+        print(
+            f"wrote {out}/: " + ", ".join(["results.nc", *written_figures(ds), *tracks(cfg)] + page)
+        )
     return 0

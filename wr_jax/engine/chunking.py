@@ -97,12 +97,12 @@ def chunk_len(cfg: Config, n_points: int, width: int, steps_per_point: float = 0
     """
     if cfg.sim.chunk_size != "auto":
         return math.ceil(chunk_size(cfg) / width) * width
-    calls = max(1, min(chunk_size(cfg), time_cap(cfg, steps_per_point)) // width)
+    calls = max(1, min(chunk_size(cfg), time_cap(cfg, steps_per_point, width)) // width)
     size = math.ceil(n_points / math.ceil(n_points / (calls * width)))
     return math.ceil(size / width) * width
 
 
-def time_cap(cfg: Config, steps_per_point: float) -> int:
+def time_cap(cfg: Config, steps_per_point: float, width: int) -> int:
     """Most simulations of ``steps_per_point`` steps a chunk may hold to last about
     ``sim.chunk_seconds`` at the rate last measured on this machine (``rates``; its conservative
     default before any run): an interrupted run then loses at most that much work.
@@ -113,5 +113,5 @@ def time_cap(cfg: Config, steps_per_point: float) -> int:
     if cfg.sim.chunk_seconds == "off" or steps_per_point <= 0 or jax.process_count() > 1:
         return 2**62
     dev = jax.local_devices()[0]
-    rate = rates.lookup(jax.default_backend(), dev.device_kind, chunk_size(cfg), cfg.backend)[0]
+    rate = rates.lookup(jax.default_backend(), dev.device_kind, width, cfg.backend)[0]
     return max(1, int(cfg.sim.chunk_seconds * rate / steps_per_point))

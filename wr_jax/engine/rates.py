@@ -1,10 +1,13 @@
 """Measured simulation rates per machine, for ``--dry-run``'s time estimate.
 
-Every run of the engine that simulated for a noticeable time records its env-steps/s and compile
-time under this machine's key (platform, device kind, CPU count) and its chunk size (rounded
-down to a power of two: throughput depends on the batch).  ``--dry-run`` then estimates from the
-nearest recorded chunk size, and says where the rate came from; with nothing recorded it falls
-back to ``DEFAULT`` and says so.  The file is ``$XDG_CACHE_HOME/wr_jax/rates.json``
+Every run of the engine that simulated for a noticeable time records its rate and compile time
+under this machine's key (platform, device kind, CPU count) and the width of its program's calls
+(rounded down to a power of two: throughput depends on the width, not on the chunk).  The rate is
+in *lane-steps* a second: every simulation a call steps, its padding included, so a small run
+(a few points padded to a whole call) measures the program's speed, not its padding.
+``--dry-run`` then estimates the lane-steps of the plan from the nearest recorded width, and says
+where the rate came from (and when it is another width's); with nothing recorded it falls back
+to ``DEFAULT`` and says so.  The file is ``$XDG_CACHE_HOME/wr_jax/rates.json``
 (``~/.cache/wr_jax/rates.json``); ``WR_JAX_RATES`` names another file, or ``off``.
 """
 
@@ -102,12 +105,17 @@ def lookup(
     near = max((s for s in sizes if s <= want), default=sizes[0])
     rate = entry[str(near)]
     compile_s = entry.get("compile_s", DEFAULT["compile_s"])
+    other = (
+        f" (extrapolated: no run at width {want} measured, {near} is the nearest; the rate "
+        f"changes with the width, x{want / near:.3g} here)"
+        if near != want
+        else ""
+    )
     return (
         rate["env_steps_per_s"],
         compile_s,
-        f"measured here at chunk {near} on {rate['date']}: {rate['env_steps_per_s']:,.0f} "
-        "env-steps/s, "
-        f"{compile_s:.1f} s a compile",
+        f"measured here at call width {near} on {rate['date']}: {rate['env_steps_per_s']:,.0f} "
+        f"lane-steps/s, {compile_s:.1f} s a compile{other}",
     )
 
 

@@ -34,6 +34,8 @@ from wr_jax.engine.precision import dtype_of, precision
 class RunInfo:
     n_points: int = 0
     env_steps: int = 0  # simulated by this process in this call
+    lane_steps: int = 0  # the same with every call's padding: what the devices stepped
+    call_width: int = 0  # simulations in one call of the program (the largest group's)
     compile_s: float = 0.0
     run_s: float = 0.0
     chunks: int = 0  # computed by this process in this call
@@ -51,6 +53,10 @@ class RunInfo:
     def env_steps_per_s(self) -> float:
         return self.env_steps / self.run_s if self.run_s > 0 else float("nan")
 
+    @property
+    def lane_steps_per_s(self) -> float:
+        return self.lane_steps / self.run_s if self.run_s > 0 else float("nan")
+
 
 # --dry-run's estimate of derivatives (docs/design.md, 2-core CPU): a tangent costs about two
 # primal runs, and the float64 jvp program compiles once (~120 s measured).
@@ -60,13 +66,16 @@ TANGENT_COST, DERIVATIVE_COMPILE_S = 2.0, 120.0
 PLAN_EXACT_POINTS, PLAN_SAMPLE = 1_000_000, 65_536
 
 
-def plan(cfg: Config, design: Design | list[Axis]) -> dict:
+def plan(cfg: Config, design: Design | list[Axis], total: int | None = None) -> dict:
     """What ``run`` would do, without simulating: sizes, chunking, memory, an estimate of the
-    time."""
+    time.  ``total``: the points of the whole design where ``design`` is a sample of it (a
+    sampled design's plan need not draw every sample); its counts are scaled up."""
     compile_cache.configure(cfg.sim.compile_cache)  # where its programs would be found
     design = as_design(design)
     n, scale, part = design.n_points, 1.0, design
-    if n > PLAN_EXACT_POINTS:
+    if total is not None and total > n:
+        n, scale = total, total / design.n_points
+    elif n > PLAN_EXACT_POINTS:
         pick = np.sort(np.random.default_rng(0).integers(0, n, PLAN_SAMPLE))
         part, scale = Design(design.axes, design.rows(pick), design.sampled), n / PLAN_SAMPLE
     with precision(cfg):
@@ -75,31 +84,34 @@ def plan(cfg: Config, design: Design | list[Axis]) -> dict:
         call_mb = max(g.width * model_bytes(g, dtype) for g in groups) / 2**20
         cold = [g for g in groups if g.cfg.backend != "native" and not _is_cached(g, part, dtype)]
     steps = int(round(scale * sum(int(g.n_steps.sum()) for g in groups)))
+    lanes = int(
+        round(scale * sum(lane_steps(g, g.chunk(c)) for g in groups for c in range(g.n_chunks)))
+    )
     chunks = sum(math.ceil(len(g.points) * scale / g.size) for g in groups)
     rate, compile_s, source = rates.lookup(
         jax.default_backend(),
         jax.local_devices()[0].device_kind,
-        max(g.size for g in groups),
+        max(g.width for g in groups),
         cfg.backend,
     )
     cold_s, cold_source = rates.cold_compile(
         jax.default_backend(), jax.local_devices()[0].device_kind, cfg.backend
     )
-    estimate = len(cold) * cold_s + (len(groups) - len(cold)) * compile_s + steps / rate
+    estimate = len(cold) * cold_s + (len(groups) - len(cold)) * compile_s + lanes / rate
     if cold:
         source += (
             f"; {len(cold)} program(s) not in the compile cache: a cold compile each "
             f"({cold_source})"
         )
     if cfg.derivatives:
-        estimate += DERIVATIVE_COMPILE_S + TANGENT_COST * len(cfg.derivatives) * steps / rate
+        estimate += DERIVATIVE_COMPILE_S + TANGENT_COST * len(cfg.derivatives) * lanes / rate
         source += (
             f"; derivatives: {TANGENT_COST:g} runs a tangent + {DERIVATIVE_COMPILE_S:.0f} s "
             "compile, "
             "a rule of thumb"
         )
     if scale != 1.0:
-        source += f"; counts from {PLAN_SAMPLE:,} sampled points"
+        source += f"; counts from {design.n_points if total else PLAN_SAMPLE:,} sampled points"
     return {
         "points": n,
         "compiled_groups": len(groups),
@@ -110,6 +122,7 @@ def plan(cfg: Config, design: Design | list[Axis]) -> dict:
         "call_memory_mb": call_mb,
         "result_memory_mb": n * point_bytes(len(design.axes), design.sampled) / 2**20,
         "env_steps_max": steps,
+        "lane_steps": lanes,
         "estimate_s": estimate,
         "estimate_source": source,
         "sampled": scale != 1.0,  # counts scaled up from PLAN_SAMPLE points
@@ -141,8 +154,8 @@ def run(
         rates.record(
             info.platform,
             info.device_kind,
-            info.chunk_size,
-            info.env_steps_per_s,
+            info.call_width,
+            info.lane_steps_per_s,
             info.compile_s if info.compiles else None,
             info.run_s,
             cfg.backend,
@@ -178,6 +191,7 @@ def _run(
         for g, (_, size) in zip(groups, old, strict=True):
             g.size = size
     info.chunk_size = max(g.size for g in groups)
+    info.call_width = max(g.width for g in groups)
     tasks = [(gi, c) for gi, g in enumerate(groups) for c in range(g.n_chunks)]
     if store is not None:
         store.open(chunk_plan(groups))
@@ -430,6 +444,7 @@ def _run_group(run: _Run, gi: int, g: Group, todo: list[int], stacked, program) 
         info.run_s += elapsed
         steps_done = int(out["steps"].sum())
         info.env_steps += steps_done
+        info.lane_steps += lane_steps(g, pos)
         info.chunks += 1
         if run.results is not None:
             _scatter(run.results, design.n_points, g.points[pos], out)
@@ -447,6 +462,14 @@ def _run_calls(run: _Run, g: Group, pos: np.ndarray, stacked, program) -> dict:
         )
         outs.append(jax.device_get(program(*args, on_segment=on_segment)))
     return {k: np.concatenate([o[k] for o in outs]) for k in outs[0]}
+
+
+def lane_steps(g: Group, pos: np.ndarray) -> int:
+    """Steps the devices take for the points at ``pos``: each call steps its whole width until
+    its longest run ends (C MuJoCo, with no calls, steps each point in lock step to the longest)."""
+    if g.cfg.backend == "native":
+        return len(pos) * int(g.n_steps[pos].max())
+    return sum(g.width * int(g.n_steps[rows].max()) for rows in _calls(g, pos))
 
 
 def _scatter(results: dict, n: int, points: np.ndarray, out: dict) -> None:

@@ -125,9 +125,21 @@ def _ffmpeg() -> str | None:
         return None
 
 
-def write(path: Path, film, fps: float) -> tuple[Path, int]:
+def gif_frame_ms(fps: float) -> int:
+    """The frame duration a GIF can hold nearest 1/``fps``: whole hundredths of a second (at least
+    2: browsers slow shorter ones to 10), in ms.  An integer: Pillow truncates its duration to
+    10 ms, so 1000 / 33.33 (29.99...) would be written as 20 ms."""
+    return 10 * max(2, round(100.0 / fps))
+
+
+def gif_fps(fps: float) -> float:
+    """The frame rate a GIF of ``fps`` plays at (``gif_frame_ms``)."""
+    return 1000.0 / gif_frame_ms(fps)
+
+
+def write(path: Path, film, fps: float) -> tuple[Path, int, float]:
     """Write frames (an iterable of (H, W, 3) uint8) as MP4 (H.264) or GIF, by suffix; return (path,
-    frames).
+    frames, the frame rate written: a GIF's is ``gif_fps``).
 
     An MP4 without ffmpeg falls back to GIF.  The file appears only when complete (written
     beside it, then renamed).
@@ -178,7 +190,7 @@ def write(path: Path, film, fps: float) -> tuple[Path, int]:
                 format="GIF",
                 save_all=True,
                 append_images=images[1:],
-                duration=1000.0 / fps,
+                duration=gif_frame_ms(fps),  # whole 10 ms: what the file holds
                 loop=0,
                 optimize=True,
             )
@@ -187,7 +199,7 @@ def write(path: Path, film, fps: float) -> tuple[Path, int]:
         if writer is not None:
             writer.close()  # ends ffmpeg (a no-op after the normal close)
         partial.unlink(missing_ok=True)
-    return path, n
+    return path, n, gif_fps(fps) if path.suffix.lower() == ".gif" else fps
 
 
 FILM_SUFFIXES = (".mp4", ".gif")
@@ -259,7 +271,7 @@ def render(
         if out
         else Path("sweeps") / cfg.name / "films" / ("+".join(grid.slug(p) for p in points) + ".mp4")
     )
-    path, n = write(path, film, fps)
+    path, n, fps = write(path, film, fps)
     return Film(path, n, fps, n / fps, n_frames * every * dt, time.perf_counter() - t1, t1 - t0)
 
 
