@@ -63,7 +63,8 @@ def _same(out, ref: xr.Dataset) -> None:
         np.testing.assert_array_equal(ds[k].values, ref[k].values, err_msg=k)
 
 
-def _resume_to_reference(sweep_file, out, ref) -> None:
+def _resume(sweep_file, out) -> subprocess.CompletedProcess:
+    """``--resume`` of ``out`` on the command line, which must succeed; what it printed."""
     proc = subprocess.run(
         _cli(sweep_file, "--out", out, "--resume", "--quiet"),
         capture_output=True,
@@ -71,6 +72,11 @@ def _resume_to_reference(sweep_file, out, ref) -> None:
         timeout=600,
     )
     assert proc.returncode == 0, proc.stderr
+    return proc
+
+
+def _resume_to_reference(sweep_file, out, ref) -> None:
+    _resume(sweep_file, out)
     _same(out, ref)
     assert (
         not (out / "chunks").exists()
@@ -312,13 +318,7 @@ def test_damaged_or_foreign_chunks_are_computed_again_on_resume(sweep_file, refe
     np.savez(files[3], **edited)
     files[2].write_bytes((other.dir / files[2].name).read_bytes())  # another config's chunk
     (folder / "manifest.json").write_text('{"format": 2, "conf')  # and a torn manifest
-    proc = subprocess.run(
-        _cli(sweep_file, "--out", out, "--resume", "--quiet"),
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert proc.returncode == 0, proc.stderr
+    proc = _resume(sweep_file, out)
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 + N_CHUNKS and "Traceback" not in proc.stderr, proc.stderr
     assert "manifest.json is unreadable" in lines[0]
@@ -335,12 +335,6 @@ def test_a_chunk_under_another_name_is_not_merged(sweep_file, reference, tmp_pat
     out = tmp_path / "out"
     files = sorted(_interrupted(cfg, out).dir.glob("*.npz"))
     files[3].write_bytes(files[2].read_bytes())  # whole and this run's, but chunk 2's points
-    proc = subprocess.run(
-        _cli(sweep_file, "--out", out, "--resume", "--quiet"),
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert proc.returncode == 0, proc.stderr
+    proc = _resume(sweep_file, out)
     assert f"chunk {files[3].name} belongs to another run or place" in proc.stderr
     _same(out, ref)
