@@ -479,7 +479,7 @@ class Sim(_Frozen):
         "auto",
         description="simulations per device in one call of the compiled program, the same for "
         "every chunk (a remainder padded), so a point's numbers do not depend on its chunk; auto: "
-        "16 on a CPU, 32768 on a GPU, 8192 on a TPU, less where sim.memory_budget_mb cannot hold "
+        "64 on a CPU, 32768 on a GPU, 8192 on a TPU, less where sim.memory_budget_mb cannot hold "
         "a call (wr_jax.engine.chunking.call_width)",
         json_schema_extra=NOT_SWEPT,
     )

@@ -22,11 +22,12 @@ from wr_jax.config import Config
 from wr_jax.engine import rates
 
 DEFAULT_CHUNK = {"cpu": 256, "gpu": 32768, "tpu": 8192}
-# Simulations per device in one call.  On the 2-core CPU (two devices) 16, 32, 64 and 128 a device
-# ran at 248k, 246k, 266k and 277k env-steps/s (docs/scale.md): 16 gives up ~7% of a large sweep's
-# rate and pads a small study least (the lift map's 270 points: 288 simulated, not 384 at 64); on a
-# GPU throughput grows to ~32k and then flattens.
-DEFAULT_BLOCK = {"cpu": 16, "gpu": 32768, "tpu": 8192}
+# Simulations per device in one call.  On the 2-core CPU (two devices) a chunk of 256 ran at 218k,
+# 242k, 277k and 299k env-steps/s in calls of 16, 32, 64 and 128 a device, against 285k for
+# 1518d38's one batch of 256 (docs/scale.md): a call has a cost of its own (its segments, its
+# transfers), so 64; a small study pads more (the lift map's 270 points: 384 simulated) but runs
+# about as long as at 16 (288 at 218k).  On a GPU throughput grows to ~32k and then flattens.
+DEFAULT_BLOCK = {"cpu": 64, "gpu": 32768, "tpu": 8192}
 # A simulation's working memory as a multiple of its mjx.Data: the compiled lift-map batch
 # needed 1.4x (XLA's memory_analysis on the 2-core CPU, tests/engine/test_scale.py checks <= this).
 DATA_FACTOR = 4.0
@@ -92,8 +93,8 @@ def chunk_len(cfg: Config, n_points: int, width: int, steps_per_point: float = 0
 
     An explicit ``sim.chunk_size`` is rounded up to whole calls.  'auto' splits the grid into
     equal chunks of whole calls no larger than the platform's size and ``time_cap``: 270 points
-    on the 2-core CPU (calls of 32, chunks of at most 256) are chunks of 160 and 110, 288
-    simulations in 9 calls.  A point's numbers depend on none of this (the call's width is fixed).
+    on the 2-core CPU (calls of 128, chunks of at most 256) are chunks of 256 and 14, 384
+    simulations in 3 calls.  A point's numbers depend on none of this (the call's width is fixed).
     """
     if cfg.sim.chunk_size != "auto":
         return math.ceil(chunk_size(cfg) / width) * width
