@@ -403,7 +403,7 @@ def test_every_bad_command_line_value_is_one_line_and_exit_2(argv, tmp_path, cap
 
 def test_the_wrote_line_names_the_trajectories_and_their_figure():
     from wr_jax import config
-    from wr_jax.cli.sweep import tracks
+    from wr_jax.studies.search import written_trajectories as tracks
 
     assert tracks(config.load("roll")) == ["trajectories.nc", "roll_vs_time.png"]
     assert tracks(config.load("height")) == ["trajectories.nc", "height_vs_time.png"]

@@ -53,15 +53,6 @@ def highlights(ds) -> list[str]:
     return lines
 
 
-def tracks(cfg) -> list[str]:
-    """The trajectory files a sweep of ``cfg`` writes beside its figures (configured cases)."""
-    from wr_jax import experiments
-    from wr_jax.studies.search import _trajectory_cases
-
-    figure = experiments.get(cfg.experiment).trajectory_figure
-    return ["trajectories.nc", figure.file] if _trajectory_cases(cfg) and figure else []
-
-
 def _saved(out: Path) -> str:
     """What an interrupted run left: its finished chunks, and how to continue."""
     import json
@@ -231,7 +222,7 @@ def run(args: argparse.Namespace) -> int:
     import jax
 
     from wr_jax.output.results import summary
-    from wr_jax.studies.search import grid_search, written_figures
+    from wr_jax.studies.search import grid_search, written_figures, written_trajectories
 
     interrupt.report_saved(lambda: _saved(out))
     done_before = args.resume and (out / "results.nc").exists()
@@ -290,6 +281,7 @@ def run(args: argparse.Namespace) -> int:
             else [f"no explorer.html (more than {PAGE_POINTS:,} points)"]
         )
         print(
-            f"wrote {out}/: " + ", ".join(["results.nc", *written_figures(ds), *tracks(cfg)] + page)
+            f"wrote {out}/: "
+            + ", ".join(["results.nc", *written_figures(ds), *written_trajectories(cfg)] + page)
         )
     return 0

@@ -1082,26 +1082,22 @@ def shipped(name: str | Path) -> Path:
     for local in (path, path.with_name(f"{path.name}.yaml")):
         if local.is_file():
             return local
+    return next(_shipped_files(path), path)
+
+
+def _shipped_files(path: Path):
+    """The shipped configs a bare name (``lift``, ``configs/lift.yaml``) may mean, in order."""
     if path.parent in (Path("."), Path("configs")):
         for candidate in (SHIPPED / path.name, SHIPPED / f"{path.name}.yaml"):
             if candidate.is_file():
-                return candidate
-    return path
+                yield candidate
 
 
 def shadowed(name: str | Path) -> Path | None:
     """The shipped config that ``name`` would have meant, where a local file of that name is used
     instead (None: no such choice was made)."""
-    path, used = Path(name), shipped(name)
-    if (
-        path.parent not in (Path("."), Path("configs"))
-        or used.resolve().parent == SHIPPED.resolve()
-    ):
-        return None
-    for candidate in (SHIPPED / path.name, SHIPPED / f"{path.name}.yaml"):
-        if candidate.is_file() and candidate.resolve() != used.resolve():
-            return candidate
-    return None
+    path, used = Path(name), shipped(name).resolve()
+    return next((c for c in _shipped_files(path) if c.resolve() != used), None)
 
 
 def load(path_or_mapping: str | Path | dict | Config) -> Config:

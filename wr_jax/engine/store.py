@@ -54,6 +54,7 @@ from wr_jax.config import Config, ConfigError
 FORMAT = 2  # 2: chunks carry their run's key and a checksum
 LOCK, OWNER = ".wr_jax.lock", ".wr_jax.owner"
 _NAME = re.compile(r"^(\d{3})-(\d{6})\.npz$")
+RUN, SHA = "__run__", "__sha256__"  # a chunk file's seal: its run's key and name, its checksum
 
 
 def _flat(tree, prefix: str = "") -> dict:
@@ -231,8 +232,8 @@ class ChunkStore:
 
     def save(self, group: int, chunk: int, points: np.ndarray, out: dict[str, np.ndarray]) -> None:
         arrays = {"__points__": np.asarray(points), **{k: np.asarray(v) for k, v in out.items()}}
-        seal = {"__run__": np.array(f"{self.key}/{_name(group, chunk)}")}
-        seal["__sha256__"] = np.array(_digest({**arrays, **seal}))
+        seal = {RUN: np.array(f"{self.key}/{_name(group, chunk)}")}
+        seal[SHA] = np.array(_digest({**arrays, **seal}))
         _atomic(
             self.dir / _name(group, chunk),
             lambda f: np.savez(f, **arrays, **seal),  # type: ignore[arg-type]  # numpy's stub
@@ -243,8 +244,7 @@ class ChunkStore:
             return {k: z[k] for k in z.files}
 
     def load(self, group: int, chunk: int) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        out = self._read(group, chunk)
-        out.pop("__run__", None), out.pop("__sha256__", None)
+        out = {k: v for k, v in self._read(group, chunk).items() if k not in (RUN, SHA)}
         return out.pop("__points__"), out
 
     def _fault(self, group: int, chunk: int) -> str | None:
@@ -253,12 +253,12 @@ class ChunkStore:
             z = self._read(group, chunk)
         except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as err:
             return f"is unreadable ({type(err).__name__}: {err})"
-        if "__sha256__" not in z or "__run__" not in z:
+        if SHA not in z or RUN not in z:
             return "has no checksum (written by other code)"
-        digest = str(z.pop("__sha256__"))
+        digest = str(z.pop(SHA))
         if _digest(z) != digest:
             return "is damaged (its checksum does not match its contents)"
-        if str(z["__run__"]) != f"{self.key}/{_name(group, chunk)}":
+        if str(z[RUN]) != f"{self.key}/{_name(group, chunk)}":
             return "belongs to another run or place (another config, chunk plan, code or name)"
         return None
 

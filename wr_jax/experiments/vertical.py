@@ -267,9 +267,7 @@ def summary(ds) -> list[str]:
     sh = ds["steady_height"]
     sh = sh.sel(velocity=0.0) if "velocity" in sh.dims and 0.0 in sh["velocity"] else sh
     sh = sh.isel(height=-1) if "height" in sh.dims else sh
-    sels, ranged = text.lines_over(
-        sh.drop_vars(["velocity", "height"], errors="ignore"), {"frequency"}
-    )
+    sels, ranged = text.lines_over(sh, {"frequency"})
     lines = []
     for at in sels:
         one = sh.sel(at)

@@ -307,6 +307,13 @@ def written_figures(ds: xr.Dataset) -> list[str]:
     return [name for name, _, need in figures(ds.attrs["experiment"]) if need <= have]
 
 
+def written_trajectories(cfg: config_mod.Config) -> list[str]:
+    """Names of the trajectory files ``grid_search`` writes for ``cfg`` (its configured cases):
+    the dataset and its figure."""
+    figure = experiments.get(cfg.experiment).trajectory_figure
+    return ["trajectories.nc", figure.file] if figure and _trajectory_cases(cfg) else []
+
+
 def draw_figures(ds, out: Path) -> list[str]:
     """Draw every figure that applies to ``ds`` (``written_figures``) into ``out``; their names."""
     out.mkdir(parents=True, exist_ok=True)
