@@ -14,6 +14,7 @@ from scipy.optimize import brentq
 from wr_jax import config
 from wr_jax.cli import main
 from wr_jax.engine import traces
+from wr_jax.experiments import pitch
 from wr_jax.paper import pitch_model
 from wr_jax.physics.model import compile_model
 from wr_jax.studies.search import grid_search
@@ -59,16 +60,21 @@ def test_reduced_criterion_steady_case_exists():
     )
 
 
-def test_tail_gravity_moment_is_its_weight_times_its_arm():
-    base = config.from_dict({"experiment": "fixed"})
+def test_gravity_has_no_moment_about_the_hinge_and_the_tails_arm_about_the_table_i_com():
+    # The reduced model's gravity term: about the COM (the hinge's point) the weight has no moment,
+    # with a tail or without; about the Table I COM (the origin) the tail's weight has its arm.
+    base = config.from_dict({"experiment": "pitch"})
     tail = config.from_dict(
-        {"experiment": "fixed", "robot": {"tail": {"length": 0.15, "mass": 0.01}}}
+        {"experiment": "pitch", "robot": {"tail": {"length": 0.15, "mass": 0.01}}}
     )
     g = base.water.gravity
-    without = pitch_model.gravity_moment(compile_model(base)[0], g)
-    with_tail = pitch_model.gravity_moment(compile_model(tail)[0], g)
+    for c in (base, tail):
+        assert abs(pitch_model.gravity_moment(compile_model(c)[0], g)) < 1e-9
+    without = pitch_model.gravity_moment(compile_model(base)[0], g, about="origin")
+    with_tail = pitch_model.gravity_moment(compile_model(tail)[0], g, about="origin")
     arm = base.robot.length / 2 + 0.15  # behind the torso origin: a nose-up moment
-    assert with_tail - without == pytest.approx(0.01 * g * arm, rel=1e-9)
+    assert abs(without) < 1e-9
+    assert with_tail == pytest.approx(0.01 * g * arm, rel=1e-9)
 
 
 def test_pitch_is_nose_up_positive_and_the_hinge_is_the_torso():
@@ -128,13 +134,17 @@ def test_free_body_without_water_conserves_its_angular_momentum():
     assert 3.0 < coarse / fine < 5.5  # x4 smaller step, x4 smaller error
 
 
-def test_table_one_robot_pitches_over_nose_up():
-    """Paper §VII: "the pitch motion of the robot is unstable"; here within a crank cycle or two."""
+def test_table_one_robot_never_runs_level():
+    """Paper §VII: "the pitch motion of the robot is unstable".  With the hinge through the COM
+    (issue 45) it pitches over nose up within a crank cycle or two at 8-12 Hz; at 7 Hz it stays
+    under the 45 deg limit only by riding on its hull's rear, trimmed ~30 deg nose up."""
     ds = grid_search(
         {"experiment": "pitch", "run": {"height": 0.06}, "sweep": {"frequency": [7.0, 12.0]}},
         quiet=True,
     )
-    assert (ds["outcome"].values == 2).all() and (ds["failure_time"].values < 0.3).all()
+    assert list(ds["outcome"].values) == [pitch.ON_HULL, pitch.NOSE_UP]
+    assert ds["failure_time"].values[1] < 0.3 and np.isnan(ds["failure_time"].values[0])
+    assert 20 < np.degrees(ds["pitch_mean"].values[0]) < 45 and ds["hull_wet_time"][0] > 2.0
     assert ds["valid"].values.all()
 
 

@@ -129,6 +129,8 @@ def test_capsize_flag_on_constructed_signals():
         max_time=2.0,
         max_loop_gap=2e-3,
         max_tracking_error=0.1,
+        settle_cycles=3,
+        frequency=3.0,
     )
     acc = capsize.init(jnp.float32)
     t = np.arange(0, 2.0, 1e-3)
@@ -142,6 +144,41 @@ def test_capsize_flag_on_constructed_signals():
     first = t[np.argmax(np.abs(growing) > math.radians(60))]
     assert bool(acc.capsized) and abs(float(acc.capsize_time) - first) < 1e-6
     assert int(capsize.finalize(acc, params)["outcome"]) == capsize.CAPSIZED
+
+
+@pytest.mark.parametrize(
+    ("wet", "outcome"),
+    [
+        ((1.8, 2.0), capsize.ON_HULL),  # in the water at the end
+        ((0.6, 0.7), capsize.ON_HULL),  # its last wet step ends inside the last 4 cycles (1.333 s)
+        ((0.55, 0.65), capsize.STABLE),  # ... and just before them
+        ((0.2, 0.5), capsize.STABLE),  # a splash early on, dry afterwards
+    ],
+)
+def test_an_upright_run_with_its_hull_wet_in_its_last_cycles_rode_on_its_hull(wet, outcome):
+    # common.on_hull: the vertical experiment's dry-hull window, settle_cycles + 1 = 4 crank
+    # cycles at 3 Hz, before the end of a 2 s run.
+    params = SimpleNamespace(
+        transient=0.5,
+        capsize_angle=math.radians(60),
+        mass=0.06163,
+        density=1000.0,
+        reach=0.106,
+        max_time=2.0,
+        max_loop_gap=2e-3,
+        max_tracking_error=0.1,
+        settle_cycles=3,
+        frequency=3.0,
+    )
+    acc = capsize.init(jnp.float32)
+    dt = 1e-3
+    for k in range(2000):
+        tk = k * dt
+        height = 0.014 if wet[0] <= tk < wet[1] - dt / 2 else 0.06  # the underside 15 mm down
+        acc = capsize.update(acc, _fake_step(0.01, height), tk, dt, params, jnp.array(True))
+    result = capsize.finalize(acc, params)
+    assert int(result["outcome"]) == outcome
+    assert np.isfinite(float(result["roll_amplitude"]))  # both ran to the end: their statistics
 
 
 def test_prototype_capsizes_and_heavy_roll_inertia_is_stable():

@@ -159,7 +159,7 @@ def test_the_hull_reaches_the_free_coordinates_as_its_force_and_moment():
     free = list(exact.free_dofs(lay))
     z, roll = 2 + free.index(lay.torso_z_dof), 2 + free.index(lay.torso_roll_dof)
     w = hull_wrench(
-        np.asarray(kin.com),
+        np.asarray(kin.origin),
         np.asarray(kin.torso_rot),
         np.asarray(kin.torso_jacp).T @ np.asarray(kin.qvel),
         np.asarray(kin.torso_jacr).T @ np.asarray(kin.qvel),

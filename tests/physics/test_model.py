@@ -127,9 +127,13 @@ def test_configured_inertias_are_the_assembled_robots():
         mujoco.mj_forward(mj, d)
         full = np.zeros((mj.nv, mj.nv))
         mujoco.mj_fullM(mj, d, full)
-        roll_dof = lay.torso_roll_dof
+        # (The torso's own moment about the hinge: about its COM, plus its COM's offset, which puts
+        # the assembled COM on the hinge: tests/physics/test_com.py.)
+        roll_dof, p = lay.torso_roll_dof, mj.body_ipos[1]
+        torso = mj.body_inertia[1][0] + mj.body_mass[1] * (p[1] ** 2 + p[2] ** 2)
+        assert np.linalg.norm(p) > 0.01  # the legs' mass is mostly aft: the torso's sits ahead
         np.testing.assert_allclose(
-            full[roll_dof, roll_dof] - mj.body_inertia[1][0], legs_inertia(mj)[0], rtol=1e-12
+            full[roll_dof, roll_dof] - torso, legs_inertia(mj)[0], rtol=1e-12
         )
     # The prototype's legs hold ~1.9e-5 of its 3.99e-5: a value below the legs' share is refused.
     with pytest.raises(

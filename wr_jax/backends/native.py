@@ -38,7 +38,6 @@ FIELDS = (
     "subtree_com",
     "xpos",
     "xmat",
-    "xipos",
     "qpos",
     "qvel",
     "qfrc_bias",
@@ -54,7 +53,6 @@ class State(NamedTuple):
     subtree_com: jax.Array
     xpos: jax.Array
     xmat: jax.Array
-    xipos: jax.Array
     qpos: jax.Array
     qvel: jax.Array
     qfrc_bias: jax.Array

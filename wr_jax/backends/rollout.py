@@ -82,7 +82,7 @@ def forces(
 
     ``anchors`` are the loops' closure points (:func:`loop_anchors`).
     ``d`` needs the position- and velocity-stage fields (site_xpos, site_xmat, cdof,
-    subtree_com, xpos, xmat, xipos, qpos, qvel, qfrc_bias): an ``mjx.Data`` after
+    subtree_com, xpos, xmat, qpos, qvel, qfrc_bias): an ``mjx.Data`` after
     ``fwd_velocity``, or the native backend's view of C MuJoCo's data.
     """
     layout = static.layout

@@ -12,6 +12,10 @@ alone then carries the weight, so the body floats on its hull instead of running
 For a level hull that is a draft of m / (rho L W), 3.25 mm for Table I's robot; a hull that only
 touches the water (a splash, a cycle's low point) has not sunk.  :class:`HullStats` records how
 close the hull came to the water and how long it was in it.
+
+A run that ends upright and afloat has not necessarily run on its legs: :func:`on_hull` is the
+vertical experiment's dry-hull rule for "settled" applied to the end of a pitch, roll or free
+run, whose outcome is then "on its hull" rather than steady.
 """
 
 from __future__ import annotations
@@ -85,6 +89,14 @@ def afloat(volume, density, mass):
 def sank(out, params):
     """The sink rule at one step (a ``signals.StepOut``) of a run with ``params``."""
     return afloat(out.hull_volume, params.density, params.mass)
+
+
+def on_hull(hull: HullStats, t_end, params):
+    """Whether a run that reached its end upright rode on its hull: its underside was in the
+    water within the last ``vertical.settle_cycles`` + 1 crank cycles of the run, the cycles whose
+    means the vertical experiment's "settled" asks to be dry (``vertical.observe``)."""
+    window = (params.settle_cycles + 1.0) / params.frequency
+    return hull.last_wet >= t_end - window
 
 
 def hull_wet(out):

@@ -1,13 +1,15 @@
 """Pitch and free running (issue 16): torso free in heave and pitch (``pitch``), and in surge
 (``free``).
 
-The torso's pitch hinge passes through its origin (the torso's own COM, as the roll hinge
+The torso's pitch hinge passes through the assembled COM, tail included (as the roll hinge
 does); pitch is reported nose up positive.  After ``pitch.transient`` seconds the pitch
 angle's mean and half peak-to-peak (``amplitude``), the COM height and the forward speed are
 accumulated.  A run **pitches over** when |pitch| passes ``pitch.limit_angle`` (45 deg by
 default: the front or rear legs can no longer reach the water); it **sinks** by the sink rule
-of ``common.sank`` (the immersed hull displaces the robot's mass).  Either stops the run.
-Outcome: 0 steady, 1 nose down, 2 nose up, 3 sank, 4 diverged.
+of ``common.sank`` (the immersed hull displaces the robot's mass).  Either stops the run.  A run
+that reaches its end otherwise rode **on its hull** when ``common.on_hull`` holds (its hull was in
+the water at the end), and is steady only when it did not.
+Outcome: 0 steady, 1 nose down, 2 nose up, 3 sank, 4 diverged, 5 on its hull.
 """
 
 from __future__ import annotations
@@ -30,24 +32,32 @@ from wr_jax.experiments import (
     text,
 )
 
-STEADY, NOSE_DOWN, NOSE_UP, SANK, DIVERGED = 0, 1, 2, 3, 4
+STEADY, NOSE_DOWN, NOSE_UP, SANK, DIVERGED, ON_HULL = 0, 1, 2, 3, 4, 5
 OUTCOMES = {
     STEADY: "steady",
     NOSE_DOWN: "nose down",
     NOSE_UP: "nose up",
     SANK: "sank",
     DIVERGED: "diverged",
+    ON_HULL: "on its hull",
 }
 
 VARIABLES = {
-    "outcome": ("1", "0 steady, 1 pitched over nose down, 2 nose up, 3 sank, 4 diverged"),
+    "outcome": (
+        "1",
+        "0 steady, 1 pitched over nose down, 2 nose up, 3 sank, 4 diverged, 5 on its hull (upright "
+        "to the end with the hull in the water in its last cycles: common.on_hull)",
+    ),
     "pitch_inertia_assembled": (
         "kg m^2",
         "the whole robot's pitch inertia about the pitch axis at the reference pose "
         "(C MuJoCo's mass matrix): torso, legs and tail",
     ),
     "pitched_over": ("1", "|pitch| passed pitch.limit_angle"),
-    "pitch_mean": ("rad", "mean pitch (nose up) after the transient"),
+    "pitch_mean": (
+        "rad",
+        "mean pitch (nose up) after the transient (runs to the end: steady or on its hull)",
+    ),
     "pitch_amplitude": ("rad", "half peak-to-peak pitch after the transient"),
     "pitch_max": ("rad", "largest |pitch| over the run"),
     "height_mean": ("m", "mean COM height after the transient"),
@@ -140,19 +150,20 @@ def update(acc: PitchStats, out, t, dt, params, state_ok) -> PitchStats:
 
 
 def finalize(acc: PitchStats, params) -> dict[str, jax.Array]:
-    """Outcome and pitch statistics (NaN where the run is invalid, or for the steady-only ones, not
-    steady)."""
+    """Outcome and pitch statistics (NaN where the run is invalid, or for the ones of runs that
+    reached their end, where it did not)."""
+    upright = jnp.where(common.on_hull(acc.hull, acc.t_end, params), ON_HULL, STEADY)
     outcome = jnp.where(
         ~acc.health.finite,
         DIVERGED,
         jnp.where(
             acc.over == 1,
             NOSE_DOWN,
-            jnp.where(acc.over == 2, NOSE_UP, jnp.where(acc.sank, SANK, STEADY)),
+            jnp.where(acc.over == 2, NOSE_UP, jnp.where(acc.sank, SANK, upright)),
         ),
     ).astype(jnp.int32)
     nan = jnp.asarray(jnp.nan, acc.pitch_sum.dtype)
-    steady = outcome == STEADY
+    steady = (outcome == STEADY) | (outcome == ON_HULL)  # ran to the end
     n = jnp.maximum(acc.n, 1.0)
     health = common.health_values(acc.health, params, acc.pitch_sum.dtype)
     physics = common.masked(
@@ -200,16 +211,19 @@ def summary(ds) -> list[str]:
             span = f"{np.nanmin(f):.3f}-{np.nanmax(f):.3f} s" if np.isfinite(f).any() else "-"
             ranges.append(f"{text.label(v)}: {span}")
         lines.append(f"  time to failure by {dim}: " + ", ".join(ranges))
-    steady = ds["outcome"].values == STEADY
-    if steady.any():
-        pm, hm = np.degrees(ds["pitch_mean"].values[steady]), ds["height_mean"].values[steady] * 1e3
-        amp = np.degrees(ds["pitch_amplitude"].values[steady])
-        lines.append(
-            f"  steady runs (below the limit to the end): pitch mean {np.nanmin(pm):.1f}-"
-            f"{np.nanmax(pm):.1f} deg nose up, amplitude up to {np.nanmax(amp):.1f} deg, COM "
-            "height "
-            f"{np.nanmin(hm):.0f}-{np.nanmax(hm):.0f} mm"
-        )
+    for code, what in (
+        (STEADY, "steady runs (below the limit to the end, the hull dry)"),
+        (ON_HULL, "on its hull (upright to the end, the hull in the water)"),
+    ):
+        ran = ds["outcome"].values == code
+        if ran.any():
+            pm, hm = np.degrees(ds["pitch_mean"].values[ran]), ds["height_mean"].values[ran] * 1e3
+            amp = np.degrees(ds["pitch_amplitude"].values[ran])
+            lines.append(
+                f"  {what}: pitch mean {np.nanmin(pm):.1f}-{np.nanmax(pm):.1f} deg nose up, "
+                f"amplitude up to {np.nanmax(amp):.1f} deg, COM height "
+                f"{np.nanmin(hm):.0f}-{np.nanmax(hm):.0f} mm"
+            )
     return lines
 
 
@@ -217,7 +231,8 @@ def free_summary(ds) -> list[str]:
     lines = summary(ds)
     if np.isfinite(ds["forward_speed"].values).any():
         lines.append(
-            f"forward speed of steady runs up to {np.nanmax(ds['forward_speed'].values):.2f} m/s"
+            "forward speed of runs to the end up to "
+            f"{np.nanmax(ds['forward_speed'].values):.2f} m/s"
         )
     if np.isfinite(ds["forward_speed_max"].values).any():
         v = ds["forward_speed_max"].values

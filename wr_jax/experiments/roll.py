@@ -5,7 +5,10 @@ are accumulated.  A run **capsizes** when |roll| passes ``roll.capsize_angle`` (
 default: well past the 30 deg design limit of the pendulum model, and far enough that the
 legs on the high side have left the water and cannot right the body); it **sinks** by the
 sink rule of ``common.sank`` (the immersed hull displaces the robot's mass).  Either stops the run.
-Outcome: 0 stable, 1 capsized, 2 sank, 3 diverged.
+A run that reaches its end otherwise rode **on its hull** when ``common.on_hull`` holds (its hull
+was in the water at the end), and is stable only when it did not.  The roll hinge passes through
+the assembled COM, tail included.
+Outcome: 0 stable, 1 capsized, 2 sank, 3 diverged, 4 on its hull.
 """
 
 from __future__ import annotations
@@ -18,11 +21,21 @@ import mujoco
 
 from wr_jax.experiments import TORSO_ROLL, TORSO_Z, Figure, common, declare, text
 
-STABLE, CAPSIZED, SANK, DIVERGED = 0, 1, 2, 3
-OUTCOMES = {STABLE: "stable", CAPSIZED: "capsized", SANK: "sank", DIVERGED: "diverged"}
+STABLE, CAPSIZED, SANK, DIVERGED, ON_HULL = 0, 1, 2, 3, 4
+OUTCOMES = {
+    STABLE: "stable",
+    CAPSIZED: "capsized",
+    SANK: "sank",
+    DIVERGED: "diverged",
+    ON_HULL: "on its hull",
+}
 
 VARIABLES = {
-    "outcome": ("1", "0 stable, 1 capsized, 2 sank, 3 diverged"),
+    "outcome": (
+        "1",
+        "0 stable, 1 capsized, 2 sank, 3 diverged, 4 on its hull (upright to the end with the hull "
+        "in the water in its last cycles: common.on_hull)",
+    ),
     "roll_inertia_assembled": (
         "kg m^2",
         "the whole robot's roll inertia about the roll axis at the reference pose "
@@ -119,15 +132,16 @@ def update(acc: RollStats, out, t, dt, params, state_ok) -> RollStats:
 
 
 def finalize(acc: RollStats, params) -> dict[str, jax.Array]:
-    """Outcome and roll statistics (NaN where the run is invalid, or for the stable-only ones, not
-    stable)."""
+    """Outcome and roll statistics (NaN where the run is invalid, or for the ones of runs that
+    reached their end, where it did not)."""
+    upright = jnp.where(common.on_hull(acc.hull, acc.t_end, params), ON_HULL, STABLE)
     outcome = jnp.where(
         ~acc.health.finite,
         DIVERGED,
-        jnp.where(acc.capsized, CAPSIZED, jnp.where(acc.sank, SANK, STABLE)),
+        jnp.where(acc.capsized, CAPSIZED, jnp.where(acc.sank, SANK, upright)),
     ).astype(jnp.int32)
     nan = jnp.asarray(jnp.nan, acc.roll_sum.dtype)
-    stable = outcome == STABLE
+    stable = (outcome == STABLE) | (outcome == ON_HULL)  # ran to the end
     n = jnp.maximum(acc.n, 1.0)
     health = common.health_values(acc.health, params, acc.roll_sum.dtype)
     physics = common.masked(
@@ -151,9 +165,19 @@ def finalize(acc: RollStats, params) -> dict[str, jax.Array]:
 
 
 def summary(ds) -> list[str]:
-    """The pendulum's minimum roll inertia at each frequency (when the boundary was computed)."""
+    """How many runs ended each way, and the pendulum's minimum roll inertia at each frequency
+    (when the boundary was computed)."""
+    lines = []
+    if "outcome" in ds:  # (a merged roll boundary alone has none)
+        codes = ds["outcome"].values.ravel()
+        lines.append(
+            "roll: "
+            + ", ".join(
+                f"{(codes == k).sum()} {name}" for k, name in OUTCOMES.items() if (codes == k).any()
+            )
+        )
     if "min_inertia" not in ds:
-        return []
+        return lines
     values = zip(ds["frequency"].values, ds["min_inertia"].values, strict=True)
     # The pendulum's f_max comes from one fixed-base run at the config's own values
     # (roll_boundary.fixed_base_config): it does not follow any other swept axis.
@@ -162,7 +186,7 @@ def summary(ds) -> list[str]:
         for d in ds["roll_amplitude"].dims
         if d not in ("frequency", "inertia")
     ]
-    return [
+    return lines + [
         "pendulum minimum roll inertia: "
         + ", ".join(f"{f:g} Hz {v:.2e}" for f, v in values)
         + " kg m^2"

@@ -12,6 +12,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr
 
+from wr_jax.experiments import pitch as pitch_exp
+from wr_jax.experiments import roll as roll_exp
 from wr_jax.experiments import text
 from wr_jax.experiments.text import weight_at_first
 from wr_jax.experiments.vertical import OUTCOMES
@@ -297,10 +299,13 @@ def pendulum(ds: xr.Dataset, path: Path | None = None):
 
 
 def roll_map(ds: xr.Dataset, path: Path | None = None):
-    """3-D roll amplitude (deg) over (roll inertia x frequency), a panel per gait; x = capsized."""
+    """3-D roll amplitude (deg) over (roll inertia x frequency), a panel per gait; x = capsized,
+    diamond = on its hull (upright to the end with the hull in the water)."""
     inertia_dim = "inertia" if "inertia" in ds["roll_amplitude"].dims else "robot.inertia.roll"
     amp, note = _first_of_other_axes(ds["roll_amplitude"], {inertia_dim, "frequency", "gait"})
     cap, _ = _first_of_other_axes(ds["capsized"], {inertia_dim, "frequency", "gait"})
+    on_hull = ds["outcome"] == roll_exp.ON_HULL if "outcome" in ds else ds["capsized"] & False
+    hull, _ = _first_of_other_axes(on_hull, {inertia_dim, "frequency", "gait"})
     gaits = list(amp["gait"].values) if "gait" in amp.dims else [None]
     fig, axes = plt.subplots(1, len(gaits), figsize=(5 * len(gaits), 4), squeeze=False, sharey=True)
     vmax = float(np.nanmax(np.degrees(amp.values))) if np.isfinite(amp.values).any() else 1.0
@@ -313,12 +318,26 @@ def roll_map(ds: xr.Dataset, path: Path | None = None):
         )
         yy, xx = np.nonzero(c.values)
         ax.plot(np.log10(x)[xx], y[yy], "x", color="tab:blue", ms=9, mew=2, label="capsized")
+        h = (hull.sel(gait=g) if g is not None else hull).transpose("frequency", inertia_dim)
+        hy, hx = np.nonzero(h.values)
+        if len(hy):
+            ax.plot(
+                np.log10(x)[hx],
+                y[hy],
+                "D",
+                mfc="none",
+                color="tab:brown",
+                ms=7,
+                ls="",
+                label=roll_exp.OUTCOMES[roll_exp.ON_HULL],
+            )
         ax.set_xlabel("log10 roll inertia (kg m$^2$)")
         ax.set_title(f"gait {g}" if g is not None else "", fontsize=9)
     axes[0][0].set_ylabel("running frequency (Hz)")
     fig.colorbar(mesh, ax=axes[0].tolist(), label="roll amplitude after transient (deg)")
-    if len(yy):
-        axes[0][-1].legend(fontsize=8, loc="upper right")
+    seen = {h.get_label(): h for ax in axes[0] for h in ax.get_legend_handles_labels()[0]}
+    if seen:
+        axes[0][-1].legend(seen.values(), seen.keys(), fontsize=8, loc="upper right")
     if note:
         fig.suptitle(note, fontsize=9)
     return _save(fig, path)
@@ -415,21 +434,16 @@ def pitch_map(ds: xr.Dataset, path: Path | None = None):
             vmax=t_max,
         )
         for code, mark, colour in (
-            (0, "o", "tab:green"),
-            (1, "v", "tab:red"),
-            (2, "^", "tab:orange"),
-            (3, "s", "tab:blue"),
+            (pitch_exp.STEADY, "o", "tab:green"),
+            (pitch_exp.NOSE_DOWN, "v", "tab:red"),
+            (pitch_exp.NOSE_UP, "^", "tab:orange"),
+            (pitch_exp.SANK, "s", "tab:blue"),
+            (pitch_exp.ON_HULL, "D", "tab:brown"),
         ):
             yy, xx = np.nonzero(o.values == code)
             if len(yy):
                 ax.plot(
-                    x[xx],
-                    y[yy],
-                    mark,
-                    color=colour,
-                    ms=7,
-                    ls="",
-                    label={0: "steady", 1: "nose down", 2: "nose up", 3: "sank"}[code],
+                    x[xx], y[yy], mark, color=colour, ms=7, ls="", label=pitch_exp.OUTCOMES[code]
                 )
         ax.set_xlabel(xlabel)
         ax.set_title(

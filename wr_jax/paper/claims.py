@@ -115,7 +115,7 @@ def from_rest(
 
 def stable_above(roll: xr.Dataset, frequency: float, gait: str = "pace") -> float:
     """Smallest swept inertia from which every larger swept inertia is stable in 3-D (NaN if
-    none)."""
+    none): a run on its hull (``common.on_hull``) is not stable."""
     out = roll["outcome"].sel(gait=gait).sel(frequency=frequency, method="nearest")
     inertia = out["inertia"].values
     stable = out.values == roll_exp.STABLE
@@ -537,6 +537,14 @@ def _not_conservative_cause(
     return "; ".join(parts)
 
 
+def _on_hull_note(roll: xr.Dataset, i_min: xr.DataArray) -> str:
+    """How many pace runs at or above the pendulum bound rode on their hull (not stable)."""
+    pace = roll["outcome"].sel(gait="pace")
+    above = pace["inertia"] >= i_min.reindex(frequency=pace["frequency"], method="nearest")
+    n = int(((pace == roll_exp.ON_HULL) & above).sum())
+    return f"; {n} run{'s' if n != 1 else ''} at or above the bound on the hull" if n else ""
+
+
 def roll_rows(
     roll: xr.Dataset, moment: float, moment_peak: float, reach: float
 ) -> tuple[list[dict], dict]:
@@ -630,7 +638,8 @@ def roll_rows(
                 f"{f:g} Hz: pendulum {float(i_min.sel(frequency=f)):.2e}, 3-D stable from {s:.2e}"
                 for f, s in three_d.items()
             )
-            + " (pace; the swept inertias)",
+            + " (pace; the swept inertias)"
+            + _on_hull_note(roll, i_min),
             "every swept inertia at or above the pendulum bound stable in 3-D, at every frequency, "
             "agrees; "
             "at some frequencies partial",
@@ -714,26 +723,53 @@ def pitch_rows(pitch: xr.Dataset) -> tuple[dict, dict]:
 
     codes = pitch["outcome"].values.ravel()
     over = np.isin(codes, [pitch_exp.NOSE_DOWN, pitch_exp.NOSE_UP])
+    steady = codes == pitch_exp.STEADY
     f = pitch["frequency"].values
     t = pitch["failure_time"].values.ravel()
-    names = sorted({pitch_exp.OUTCOMES[int(c)] for c in codes})
-    ours = (
-        f"{int(over.sum())} of {codes.size} runs at {f.min():g}-{f.max():g} Hz pitch over "
-        f"({', '.join(names)}), "
-        + (f"in {np.nanmin(t):.3f}-{np.nanmax(t):.3f} s" if over.any() else "none in the run")
-        + f" from rest and level (limit {_config(pitch)['pitch']['limit_angle']:g} deg)"
+    names = sorted({pitch_exp.OUTCOMES[int(c)] for c in codes[over]})
+    on_hull = pitch["outcome"] == pitch_exp.ON_HULL
+    hull = on_hull.values.ravel()
+    hull_f = sorted({float(v) for v in pitch["frequency"].broadcast_like(on_hull).values[on_hull]})
+    trim = np.degrees(pitch["pitch_mean"].values[on_hull.values])
+    others = (
+        [
+            f"{int(hull.sum())} ride on the hull (at {', '.join(f'{v:g}' for v in hull_f)} Hz, "
+            f"trimmed {np.nanmin(trim):.0f}-{np.nanmax(trim):.0f} deg nose up)"
+        ]
+        if hull.any()
+        else []
     )
+    others += [
+        f"{int((codes == k).sum())} {name}"
+        for k, name in pitch_exp.OUTCOMES.items()
+        if k in (pitch_exp.SANK, pitch_exp.DIVERGED, pitch_exp.STEADY) and (codes == k).any()
+    ]
+    ours = (
+        f"{int(over.sum())} of {codes.size} runs at {f.min():g}-{f.max():g} Hz pitch over"
+        + (
+            f" ({', '.join(names)}) in {np.nanmin(t):.3f}-{np.nanmax(t):.3f} s"
+            if over.any()
+            else ""
+        )
+        + (f"; {'; '.join(others)}" if others else "")
+        + f"; from rest and level (limit {_config(pitch)['pitch']['limit_angle']:g} deg)"
+    )
+    # A run on its hull has not pitched over, but it does not run level on its legs either.
+    verdict = "agree" if over.all() else "partial" if not steady.any() else "differ"
     row = _row(
         "pitch is unstable (§VII)",
         "unstable (no number)",
         ours,
-        "agree if every run of the Table I robot at the paper's frequencies pitches over",
-        judge(float((~over).sum()), 0.0),
+        "every run of the Table I robot at the paper's frequencies pitches over agrees; none "
+        "steady (the others on the hull: the hull in the water in the run's last "
+        "vertical.settle_cycles + 1 cycles, or sunk) partial; a steady run differs",
+        verdict,
         "the drive's reaction torque and the thrust below the COM both pitch it nose up "
         "(python -m wr_jax pitch-model)",
     )
     return row, {
         "pitched_over": int(over.sum()),
+        "on_hull": int(hull.sum()),
         "runs": int(codes.size),
         "failure_time": (float(np.nanmin(t)), float(np.nanmax(t)))
         if over.any()

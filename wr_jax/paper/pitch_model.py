@@ -1,8 +1,8 @@
 """A reduced model of pitch (issue 16), in the spirit of §VI's roll pendulum
 (``python -m wr_jax pitch-model``).
 
-The torso pitches about its own COM (the 3-D ``pitch`` experiment's hinge) under the cycle-mean
-moment it feels when welded level — measured by fixed-base runs:
+The torso pitches about the assembled COM, tail included (the 3-D ``pitch`` experiment's hinge)
+under the cycle-mean moment it feels when welded level — measured by fixed-base runs:
 
     M(theta) = M_water(theta) + sum_motors tau_m + M_gravity(theta)      (nose up positive)
 
@@ -10,7 +10,8 @@ moment it feels when welded level — measured by fixed-base runs:
 * ``tau_m``: each motor's mean torque, ``motor_power / (2 pi f)``.  A motor turning its crank
   with torque tau pushes back on the torso with -tau about the crank axis (+y), which is nose
   up: the drive itself pitches the body;
-* ``M_gravity``: the legs' and tail's weight about the hinge (their mean pose's x offset).
+* ``M_gravity``: the whole robot's weight about the hinge, which passes through the COM (tail
+  included): zero at the welds' reference pose, kept as a check (``gravity_moment``).
 
 Linearised about level, I theta'' = M0 + k theta with M0 = M(0) and the stiffness
 k = dM/dtheta from welds at +-delta.  From rest and level:
@@ -57,12 +58,18 @@ def failure(m0: float, k: float, inertia: float, limit: float) -> tuple[str, flo
     return direction, math.acos(1.0 - limit / theta_eq) / omega
 
 
-def gravity_moment(mj: mujoco.MjModel, gravity: float) -> float:
-    """Nose-up moment (N m) of the weight of every body below the torso about the torso origin."""
+def gravity_moment(mj: mujoco.MjModel, gravity: float, about: str = "com") -> float:
+    """Nose-up moment (N m) of the whole robot's weight (torso, legs, tail) at the reference pose
+    of a turning torso's model (``compile_model`` of a pitch config), about the COM that its hinge
+    passes through (the "com" site, or the origin without a tail), or about the torso origin
+    (``about="origin"``, the Table I COM).  About the COM it is zero wherever the masses are
+    placed right, at any angle: the term stays as that check."""
     d = mujoco.MjData(mj)
     mujoco.mj_kinematics(mj, d)
-    dx = d.xipos[2:, 0] - d.xpos[1, 0]
-    return float(-gravity * np.sum(mj.body_mass[2:] * dx))
+    site = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_SITE, "com")
+    point = d.site_xpos[site] if about == "com" and site >= 0 else d.xpos[1]
+    dx = d.xipos[1:, 0] - point[0]
+    return float(-gravity * np.sum(mj.body_mass[1:] * dx))
 
 
 def moments(cfg: config_mod.Config, points: list[dict], delta_deg: float = 5.0):
@@ -90,15 +97,14 @@ def moments(cfg: config_mod.Config, points: list[dict], delta_deg: float = 5.0):
         at = ds.sel(p)
         f = float(p.get("frequency", cfg.run.frequency))
         c = config_mod.with_overrides(cfg, p, keep_sweep=False)
+        free = compile_model(c)[0]  # the 3-D model: its masses as they are placed to turn
+        weight = gravity_moment(free, c.water.gravity)  # the same at every angle: about its COM
         m = []
         for theta in (-delta_deg, 0.0, delta_deg):
-            mj, _ = compile_model(
-                config_mod.with_overrides(fixed, {**p, "pitch": theta}, keep_sweep=False)
-            )
             point = at.sel(pitch=theta)
             motor = float(point["motor_power"].sum("motor")) / (2 * math.pi * f)
-            m.append(float(point["pitch_moment"]) + motor + gravity_moment(mj, c.water.gravity))
-        inertia = pitch_exp.model_values(compile_model(c)[0])["pitch_inertia_assembled"]
+            m.append(float(point["pitch_moment"]) + motor + weight)
+        inertia = pitch_exp.model_values(free)["pitch_inertia_assembled"]
         out.append(
             {
                 "M0": m[1],

@@ -1,6 +1,7 @@
 """The robot as MJCF, generated from a :class:`~wr_jax.config.Config`, and its static layout.
 
-Frames: world and torso x forward, y left, z up; the torso frame sits at the robot's COM.  Each
+Frames: world and torso x forward, y left, z up; the torso frame sits at the assembled Table I
+robot's COM (torso and legs at the reference pose; docs/model.md, "Where the COM is").  Each
 leg lives in a vertical plane y = +-W_a/2 whose (u, z) coordinates (see ``kinematics``) map to
 the torso as x = x_O - u, z = -h + z, with x_O the crank axis (front: l7 - l_com,
 rear: -l_com) and h its depth below the COM (``robot.crank_heights``: front, rear).  Every body
@@ -26,12 +27,19 @@ from wr_jax.config import Config, ConfigError
 from wr_jax.physics.kinematics import LinkLengths, leg_pose, pad_axes_torso
 
 
-def torso_joints(experiment: str) -> str:
-    """The MJCF joints of the torso that ``experiment`` frees (none: the fixed base, welded)."""
-    return "".join(
-        f'\n      <joint name="{name}" type="{kind}" axis="{axis}"/>'
-        for name, kind, axis in experiments.get(experiment).joints
-    )
+def turns(experiment: str) -> bool:
+    """Whether ``experiment`` frees a rotation of the torso (a hinge: roll or pitch)."""
+    return any(kind == "hinge" for _, kind, _ in experiments.get(experiment).joints)
+
+
+def torso_joints(experiment: str, pivot=(0.0, 0.0, 0.0)) -> str:
+    """The MJCF joints of the torso that ``experiment`` frees (none: the fixed base, welded); its
+    hinges pass through ``pivot`` (torso frame), the assembled COM with the tail."""
+    joints = []
+    for name, kind, axis in experiments.get(experiment).joints:
+        at = f' pos="{_vec(*pivot)}"' if kind == "hinge" and any(pivot) else ""
+        joints.append(f'\n      <joint name="{name}" type="{kind}" axis="{axis}"{at}/>')
+    return "".join(joints)
 
 
 LEGS = ("front_left", "front_right", "rear_left", "rear_right")
@@ -193,28 +201,52 @@ def _tail(cfg: Config) -> str:
       </body>"""
 
 
-def build_mjcf(cfg: Config, torso_inertia=None) -> str:
+@dataclass(frozen=True)
+class MassLayout:
+    """Where the torso's own mass goes (torso frame), so that the assembled robot is Table I's."""
+
+    com: tuple[float, ...]  # (3,) the torso's own COM
+    inertia: tuple[float, ...]  # (3,) its principal moments about that COM (roll, pitch, yaw)
+    pivot: tuple[float, ...]  # (3,) the assembled COM with the tail: the hinges' point
+
+
+def _com_site(cfg: Config, pivot) -> str:
+    """With a tail, the site at the assembled COM it moves (the moments' point); without one, that
+    is the torso origin and no site is written (the model stays as it was: its bits too)."""
+    if cfg.robot.tail.length == 0:
+        return ""
+    # Turned about z, so that MuJoCo never folds it into the body's frame (site_sameframe, a static
+    # of MJX's model) where the pivot is 0: a sweep of the tail's mass through 0 is one program.
+    return f"""
+      <site name="com" pos="{_vec(*pivot)}" euler="0 0 1.5707963" group="4"/>"""
+
+
+def build_mjcf(cfg: Config, mass: MassLayout | None = None) -> str:
     """MJCF text of the robot for ``cfg.experiment``: the torso (welded, or on the joints its
     experiment frees), its hull, the two four-bar mechanisms, the tail, the loop closures and
     the two crank motors.
 
-    ``torso_inertia`` (roll, pitch, yaw; kg m^2) is the torso's own share; by default the
-    configured (whole-robot) values, which ``compile_model`` corrects for the legs.
+    ``mass`` places the torso's own mass (``compile_model`` measures it on this text's first
+    compile); by default all of it at the torso origin with the configured (whole-robot)
+    inertias, and the hinges through the origin.
     """
     r = cfg.robot
     i = r.inertia
-    torso = torso_inertia if torso_inertia is not None else (i.roll, i.pitch, i.effective_yaw)
+    if mass is None:
+        mass = MassLayout((0.0, 0.0, 0.0), (i.roll, i.pitch, i.effective_yaw), (0.0, 0.0, 0.0))
     x_front, x_rear = _crank_axes_x(cfg)
     front, rear = _mechanism(cfg, 0, x_front), _mechanism(cfg, 1, x_rear)
     hull = r.hull  # drawn for every experiment; the water meets it in the free-body ones
+    site = _com_site(cfg, mass.pivot)
     return f"""<mujoco model="water_runner">
 {_options(cfg)}
   <worldbody>
     <light pos="0 0 1"/>
-    <body name="torso" pos="0 0 0"{_weld(cfg)}>{torso_joints(cfg.experiment)}
-      <inertial pos="0 0 0" mass="{r.torso_mass:.9g}" diaginertia="{_vec(*torso)}"/>
+    <body name="torso" pos="0 0 0"{_weld(cfg)}>{torso_joints(cfg.experiment, mass.pivot)}
+      <inertial pos="{_vec(*mass.com)}" mass="{r.torso_mass:.9g}"
+                diaginertia="{_vec(*mass.inertia)}"/>
       <geom name="hull" type="box" size="{r.length / 2:.9g} {r.width / 2:.9g} {hull.height / 2:.9g}"
-            pos="0 0 {hull.height / 2 - hull.depth:.9g}" mass="0" rgba="0.8 0.4 0.2 0.8"/>
+            pos="0 0 {hull.height / 2 - hull.depth:.9g}" mass="0" rgba="0.8 0.4 0.2 0.8"/>{site}
       {front[0]}{rear[0]}{front[1]}{rear[1]}{_tail(cfg)}
     </body>
   </worldbody>
@@ -257,6 +289,7 @@ class Layout:
     torso_dof_mask: np.ndarray | None = (
         None  # (nv,) the torso's own dofs (None when it is held: no hull acts)
     )
+    com_site: int = -1  # the site at the assembled COM a tail moves; -1: the COM is the origin
 
     def _key(self):
         return tuple(
@@ -326,6 +359,7 @@ def layout(mj: mujoco.MjModel, cfg: Config) -> Layout:
         if plate < 0
         else np.isin(mj.dof_bodyid, _ancestors(mj, mj.site_bodyid[plate])),
         torso_dof_mask=None if jid("torso_z") < 0 else mj.dof_bodyid == bid("torso"),
+        com_site=mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_SITE, "com"),
     )
 
 
@@ -344,40 +378,112 @@ def reach(cfg: Config) -> float:
     return float(max(cfg.robot.crank_heights) - foot[:, 1].min() + cfg.water.radius)
 
 
-def legs_inertia(mj: mujoco.MjModel) -> np.ndarray:
-    """(3,) the legs' moments (kg m^2) about the torso frame's x, y, z axes at the reference pose.
-
-    Parallel-axis sum over every body below the torso but the tail (an addition to the Table I
-    robot, not a part of it): R I R^T + m (|p|^2 1 - p p^T), with p the body's COM relative to
-    the torso origin (the roll axis passes through it).
-    """
+def _parts(mj: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """At the reference pose, in the torso frame: every body's mass, COM (k, 3), rotation
+    (k, 3, 3), and whether it is a leg part (below the torso, not the tail).  Body 0 of the
+    arrays is the torso."""
     d = mujoco.MjData(mj)
     mujoco.mj_kinematics(mj, d)
     origin, frame = d.xpos[1], d.xmat[1].reshape(3, 3)
-    total = np.zeros((3, 3))
+    bodies = np.arange(1, mj.nbody)
+    com = (d.xipos[bodies] - origin) @ frame
+    rot = np.einsum("ji,bjk->bik", frame, d.ximat[bodies].reshape(-1, 3, 3))
     tail = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, "tail")
-    for b in range(2, mj.nbody):
-        if b == tail:
-            continue
-        rot = frame.T @ d.ximat[b].reshape(3, 3)
-        p = frame.T @ (d.xipos[b] - origin)
-        total += rot @ np.diag(mj.body_inertia[b]) @ rot.T + mj.body_mass[b] * (
-            p @ p * np.eye(3) - np.outer(p, p)
-        )
+    legs = (bodies > 1) & ~np.isin(bodies, _subtree(mj, tail))
+    return mj.body_mass[bodies], com, rot, legs
+
+
+def _subtree(mj: mujoco.MjModel, body: int) -> list[int]:
+    """``body`` and every body below it (none for -1)."""
+    if body < 0:
+        return []
+    return [b for b in range(mj.nbody) if body in _ancestors(mj, b)]
+
+
+def _moments(mj: mujoco.MjModel, which: np.ndarray) -> np.ndarray:
+    """(3,) the moments (kg m^2) of the bodies ``which`` (a mask over ``_parts``) about the torso
+    frame's x, y, z axes through its origin: R I R^T + m (|p|^2 1 - p p^T) summed."""
+    mass, com, rot, _ = _parts(mj)
+    inertia = mj.body_inertia[1:]
+    total = np.zeros((3, 3))
+    for m, p, r, i in zip(mass[which], com[which], rot[which], inertia[which], strict=True):
+        total += r @ np.diag(i) @ r.T + m * (p @ p * np.eye(3) - np.outer(p, p))
     return np.diag(total).copy()
 
 
-def torso_inertia(cfg: Config, legs: np.ndarray) -> np.ndarray:
-    """The torso's moments: the configured whole-robot ones less the legs' (paper Table I is the
-    whole robot's)."""
+def legs_inertia(mj: mujoco.MjModel) -> np.ndarray:
+    """(3,) the legs' moments (kg m^2) about the torso frame's x, y, z axes at the reference pose,
+    every body below the torso but the tail (an addition to the Table I robot, not a part of it)."""
+    return _moments(mj, _parts(mj)[3])
+
+
+def assembled_inertia(mj: mujoco.MjModel) -> np.ndarray:
+    """(3,) the Table I robot's moments about the torso axes through its COM: torso and legs."""
+    legs = _parts(mj)[3]
+    return _moments(mj, legs | (np.arange(len(legs)) == 0))
+
+
+def assembled_com(mj: mujoco.MjModel) -> np.ndarray:
+    """(3,) the Table I robot's COM (torso and legs, no tail) in the torso frame at the reference
+    pose: the origin, once ``compile_model`` has placed the torso's mass."""
+    mass, com, _, legs = _parts(mj)
+    robot = legs | (np.arange(len(legs)) == 0)
+    return mass[robot] @ com[robot] / mass[robot].sum()
+
+
+def mass_layout(cfg: Config, first: mujoco.MjModel) -> MassLayout:
+    """Place the torso's own mass so that the assembled robot (torso and legs at the reference pose)
+    has Table I's COM at the torso origin and Table I's moments about it; the hinges pass through
+    the COM with the tail, which hangs where it is mounted and moves the COM as it would on a real
+    robot.  ``first`` is the model of ``build_mjcf(cfg)`` (all of the torso's mass at the origin).
+    A torso that cannot turn keeps its mass at the origin (below); the check of the place is made
+    for every experiment, since it is the configured robot that cannot be built.
+
+    Raises ConfigError when the torso's COM would have to leave the hull, or its moments would
+    not be a rigid body's.
+    """
+    r = cfg.robot
+    mass, com, _, legs = _parts(first)
+    m_t = r.torso_mass
+    torso_com = -(mass[legs] @ com[legs]) / m_t
+    half = np.array([r.length / 2, r.width / 2])
+    z_lo, z_hi = -r.hull.depth, r.hull.height - r.hull.depth
+    if np.any(np.abs(torso_com[:2]) > half) or not z_lo <= torso_com[2] <= z_hi:
+        legs_g = mass[legs].sum() * 1e3
+        raise ConfigError(
+            f"robot.link_mass: the legs' {legs_g:.1f} g put the assembled COM where robot.l_com = "
+            f"{r.l_com} m and robot.h_com = {r.h_com} m place it only if the torso's own COM sits "
+            f"at x = {torso_com[0] * 1e3:.1f} mm, z = {torso_com[2] * 1e3:.1f} mm, outside its "
+            f"hull (allowed: |x| <= {half[0] * 1e3:.0f} mm, {z_lo * 1e3:.0f} <= z <= "
+            f"{z_hi * 1e3:.0f} mm): lighter legs or another l_com"
+        )
+    if not turns(cfg.experiment):
+        # A torso that cannot turn (welded, or on its vertical slide) feels no moment of its own
+        # weight, and where its mass sits enters its run only through rounding: it stays at the
+        # origin, so the lift maps and the vertical runs keep their bits (docs/model.md).
+        torso_com = np.zeros(3)
+    offset = m_t * (torso_com @ torso_com - torso_com**2)  # its parallel-axis share
+    own = torso_inertia(cfg, legs_inertia(first) + offset)
+    tail = ~legs & (np.arange(len(legs)) > 0)
+    pivot = mass[tail] @ com[tail] / (r.mass + mass[tail].sum())  # the Table I COM is the origin
+    return MassLayout(
+        tuple(float(v) for v in torso_com),
+        tuple(float(v) for v in own),
+        tuple(float(v) for v in pivot),
+    )
+
+
+def torso_inertia(cfg: Config, rest: np.ndarray) -> np.ndarray:
+    """The torso's own moments: the configured whole-robot ones less ``rest``, the share of the
+    legs and of the torso's own COM offset (paper Table I is the whole robot's)."""
     i = cfg.robot.inertia
     whole = np.array([i.roll, i.pitch, i.effective_yaw])
-    torso = whole - legs
-    for name, w, leg, t in zip(("roll", "pitch", "yaw"), whole, legs, torso, strict=True):
+    torso = whole - rest
+    for name, w, leg, t in zip(("roll", "pitch", "yaw"), whole, rest, torso, strict=True):
         if t <= 0:
             raise ConfigError(
-                f"robot.inertia.{name} = {w:.4g} kg m^2 is the whole robot's, but the legs alone "
-                f"have {leg:.4g} about "
+                f"robot.inertia.{name} = {w:.4g} kg m^2 is the whole robot's, but the legs (and "
+                f"the torso's COM offset) alone have {leg:.4g} about "
                 f"the torso's axis: allowed are values above {leg:.4g} (or lighter legs, "
                 "robot.link_mass)"
             )
@@ -387,20 +493,16 @@ def torso_inertia(cfg: Config, legs: np.ndarray) -> np.ndarray:
 def compile_model(cfg: Config) -> tuple[mujoco.MjModel, Layout]:
     """Compile the MJCF of ``cfg`` with C MuJoCo; return the model and its layout.
 
-    The configured inertias are the assembled robot's about its torso axes: the model is
-    compiled once to measure the legs' share, then with the torso's remainder.
+    The configured COM place and inertias are the assembled robot's: the model is compiled once
+    to measure the legs, then with the torso's mass placed by ``mass_layout``.
     """
     first = mujoco.MjModel.from_xml_string(build_mjcf(cfg))
-    torso = torso_inertia(cfg, legs_inertia(first))
+    mass = mass_layout(cfg, first)
     try:
-        mj = mujoco.MjModel.from_xml_string(build_mjcf(cfg, torso))
+        mj = mujoco.MjModel.from_xml_string(build_mjcf(cfg, mass))
     except ValueError as err:  # e.g. the torso's remainder breaks the triangle inequality
         raise ConfigError(
-            f"robot.inertia: the torso's share {torso.tolist()} kg m^2 is not a rigid body's: {err}"
+            f"robot.inertia: the torso's share {list(mass.inertia)} kg m^2 is not a rigid body's: "
+            f"{err}"
         ) from None
     return mj, layout(mj, cfg)
-
-
-def assembled_inertia(mj: mujoco.MjModel) -> np.ndarray:
-    """(3,) the whole robot's moments about the torso axes: the torso's own plus the legs'."""
-    return mj.body_inertia[1] + legs_inertia(mj)

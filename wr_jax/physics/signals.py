@@ -94,7 +94,8 @@ class Kinematics(NamedTuple):
     pad_jacp: jax.Array  # (4, n, 3)
     pad_jacr: jax.Array  # (4, n, 3)
     qvel: jax.Array  # (n,)
-    com: jax.Array  # (3,) the torso's COM
+    com: jax.Array  # (3,) the assembled COM, tail included: the moments' point (the hinges')
+    origin: jax.Array  # (3,) the torso frame's origin, the Table I COM: the hull's and height's
     shaft: jax.Array  # (2,) rad
     shaft_vel: jax.Array  # (2,) rad/s
     roll_angle: jax.Array
@@ -108,7 +109,7 @@ class Kinematics(NamedTuple):
     torso_rot: jax.Array | None = (
         None  # (3, 3) the torso's axes, when it is free (the hull acts); its
     )
-    torso_jacp: jax.Array | None = None  # (n, 3) Jacobians at the COM (the torso frame's origin)
+    torso_jacp: jax.Array | None = None  # (n, 3) Jacobians at the torso frame's origin
     torso_jacr: jax.Array | None = None
 
 
@@ -214,7 +215,7 @@ def signals(
     ):  # a free torso: its hull meets the water (a held one's: the mount)
         assert kin.torso_jacp is not None and kin.torso_jacr is not None
         h = hull_wrench(
-            kin.com,
+            kin.origin,
             kin.torso_rot,
             kin.torso_jacp.T @ kin.qvel,
             kin.torso_jacr.T @ kin.qvel,
@@ -228,7 +229,7 @@ def signals(
             cells=static.hull_cells,
         )
         q_water = q_water + kin.torso_jacp @ h.force + kin.torso_jacr @ h.torque
-        extra_moment = extra_moment + h.torque
+        extra_moment = extra_moment + h.torque + jnp.cross(kin.origin - kin.com, h.force)
         hull = (h.force, h.volume, h.clearance)
 
     tau = control.motor_torque(
@@ -246,7 +247,7 @@ def signals(
         omega_ref,
         kin.loop_gap,
         moment[0],
-        kin.com[2] + shift,
+        kin.origin[2] + shift,
         kin.roll_angle,
         kin.pitch_angle,
         -moment[1],
