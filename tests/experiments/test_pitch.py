@@ -331,3 +331,12 @@ def test_pitch_map_draws_over_another_axis_when_the_com_is_not_swept(tmp_path):
         plots.pitch_x_axis(ds.isel({"robot.rear.pad_angle": [0]})) is None
     )  # frequency alone: no map
     assert "pitch_map.png" not in search.written_figures(ds.isel({"robot.rear.pad_angle": [0]}))
+
+
+def test_the_pitch_model_takes_a_one_valued_axis_as_a_setting_and_names_the_held_ones():
+    # `pitch-model --set 'sweep.robot.tail.plate_radius=[0.03]'` compares the plate's robot; the
+    # config's other axes (the phase) are held at its own value, and the command says so.
+    cfg = config.load_with("configs/pitch.yaml", ["sweep.robot.tail.plate_radius=[0.03]"])
+    folded, held = pitch_model.settings_of(cfg)
+    assert folded.robot.tail.plate_radius == 0.03 and cfg.robot.tail.plate_radius == 0.0
+    assert held == ["gait.front_rear_phase"]

@@ -31,7 +31,9 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="override a setting, e.g. --set robot.tail.length=0 (the Table I robot)",
+        help="override a setting, e.g. --set robot.tail.length=0 (the Table I robot); a swept one "
+        "through its axis: --set 'sweep.robot.tail.plate_radius=[0.03]' (a one-valued axis is a "
+        "setting here; the others are held at the config's own value)",
     )
 
 
@@ -45,9 +47,10 @@ def _numbers(flag: str, text: str) -> list[float]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from wr_jax.paper.pitch_model import compare
+    from wr_jax.paper.pitch_model import compare, settings_of
 
     cfg = config_mod.load_with(args.config, args.set)
+    _, held = settings_of(cfg)
     rows = compare(cfg, _numbers("--frequency", args.frequency), _numbers("--com", args.com))
     print(
         "| f (Hz) | COM (mm) | water (N m) | motors (N m) | M0 (N m) | k (N m/rad) | reduced | 3-D "
@@ -59,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
             f" at {r['simulated_time']:.3f} s"
             if r["simulated"] in ("nose down", "nose up")
             else f", mean {math.degrees(r['pitch_mean']):.1f} deg"
-            if r["simulated"] == "steady"
+            if r["simulated"] in ("steady", "on its hull")
             else ""
         )
         t = r["reduced_time"]
@@ -80,5 +83,6 @@ def run(args: argparse.Namespace) -> int:
         f"outcome agrees at {agree} of {len(rows)} points (limit {cfg.pitch.limit_angle:g} deg, "
         "from rest and "
         f"level at {cfg.run.height * 1e3:.0f} mm)"
+        + (f"; at the config's own {', '.join(held)}: not swept here" if held else "")
     )
     return 0

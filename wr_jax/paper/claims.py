@@ -716,6 +716,12 @@ def _config(ds: xr.Dataset) -> dict:
     return yaml.safe_load(ds.attrs["config"])
 
 
+def _span(values: np.ndarray, fmt: str) -> str:
+    """'a-b' of the finite values, or 'a' where they are one number at ``fmt``."""
+    lo, hi = (format(float(f(values)), fmt) for f in (np.nanmin, np.nanmax))
+    return lo if lo == hi else f"{lo}-{hi}"
+
+
 def pitch_rows(pitch: xr.Dataset) -> tuple[dict, dict]:
     """§VII "the pitch motion of the robot is unstable": the Table I robot in heave and pitch, 7-12
     Hz."""
@@ -733,8 +739,8 @@ def pitch_rows(pitch: xr.Dataset) -> tuple[dict, dict]:
     trim = np.degrees(pitch["pitch_mean"].values[on_hull.values])
     others = (
         [
-            f"{int(hull.sum())} ride on the hull (at {', '.join(f'{v:g}' for v in hull_f)} Hz, "
-            f"trimmed {np.nanmin(trim):.0f}-{np.nanmax(trim):.0f} deg nose up)"
+            f"{int(hull.sum())} {'rides' if hull.sum() == 1 else 'ride'} on the hull (at "
+            f"{', '.join(f'{v:g}' for v in hull_f)} Hz, trimmed {_span(trim, '.0f')} deg nose up)"
         ]
         if hull.any()
         else []

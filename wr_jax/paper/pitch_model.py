@@ -117,6 +117,17 @@ def moments(cfg: config_mod.Config, points: list[dict], delta_deg: float = 5.0):
     return out
 
 
+def settings_of(cfg: config_mod.Config) -> tuple[config_mod.Config, list[str]]:
+    """``cfg`` with each one-valued sweep axis but the compared ones (frequency, com) made a
+    setting, and the names of the many-valued ones, which the comparison holds at the config's
+    own value."""
+    from wr_jax.config import grid
+
+    others = [a for a in grid.axes(cfg) if a.key not in ("run.frequency", "robot.l_com")]
+    one = {a.key: a.values[0] for a in others if len(a.values) == 1}
+    return config_mod.with_overrides(cfg, one), [a.name for a in others if len(a.values) > 1]
+
+
 def compare(cfg: config_mod.Config, frequencies: list[float], coms: list[float]) -> list[dict]:
     """The reduced model's verdict beside the 3-D simulation's at every (frequency, COM) point:
     one dict a point with its moments (``moments``), the reduced outcome and time, and the
@@ -128,6 +139,7 @@ def compare(cfg: config_mod.Config, frequencies: list[float], coms: list[float])
             f"experiment: {cfg.experiment!r}; the reduced pitch model compares with "
             "experiment: pitch (e.g. configs/pitch.yaml)"
         )
+    cfg, _ = settings_of(cfg)
     points = [{"frequency": f, "com": c} for f in frequencies for c in coms]
     base = config_mod.with_overrides(cfg, {}, keep_sweep=False).model_dump(mode="json")
     sim = grid_search(
