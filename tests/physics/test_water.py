@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 from scipy import integrate
@@ -259,3 +260,18 @@ def test_leading_dimensions_broadcast_and_shapes_are_checked(x64):
     for bad, name in (((np.zeros(2), rot), "pos"), ((np.zeros(3), np.eye(2)), "rot")):
         with pytest.raises(ValueError, match=f"{name} must have shape"):
             foot_wrench(*bad, np.zeros(3), np.zeros(3))
+
+
+def test_the_end_point_integrals_at_once_equal_the_two_references(x64):
+    # water._half_integrals (one square root, s^1.5 as s sqrt(s): issue 46's cheaper form) against
+    # the two closed forms it replaces in the strip loop, beyond the rim and at it, with finite
+    # forward-mode slopes there (the derivative engine differentiates through them).
+    from wr_jax.physics import water
+
+    y = jnp.concatenate([jnp.linspace(-0.03, 0.03, 2001), jnp.array([-0.02, 0.02])])
+    r = jnp.float64(0.02)
+    area, moment = water._half_integrals(y, r)
+    np.testing.assert_allclose(area, water._half_area(y, r), rtol=1e-13, atol=1e-18)
+    np.testing.assert_allclose(moment, water._half_moment(y, r), rtol=1e-13, atol=1e-19)
+    slopes = jax.vmap(jax.jacfwd(lambda t: jnp.stack(water._half_integrals(t, r))))(y)
+    assert np.isfinite(np.asarray(slopes)).all()

@@ -66,6 +66,18 @@ def _half_moment(y, r, xp=jnp):
     return -(xp.maximum((r - y) * (r + y), 0.0) ** 1.5) / 3.0
 
 
+def _half_integrals(y, r, xp=jnp):
+    """(``_half_area``, ``_half_moment``) at once: one clip, one square root (s^1.5 = s sqrt(s)).
+
+    The step's water costs half of it on a CPU, most of it in these end-point integrals: a pow
+    (an exp and a log) per end point is the dearest of their transcendentals (issue 46)."""
+    y = xp.clip(y, -r, r)
+    s = (r - y) * (r + y)
+    inside = s > 0.0
+    c = xp.where(inside, xp.sqrt(xp.where(inside, s, 1.0)), 0.0)
+    return 0.5 * (y * c + r * r * xp.arctan2(y, c)), -(xp.where(inside, s, 0.0) * c) / 3.0
+
+
 def wet_interval(z, slope, r, xp=jnp):
     """(lo, hi): the pad's wet interval of y, where z + y * slope < 0 (elementwise).  Bounds beyond
     +-r mean "no limit" (2 r); a dry flat pad gets lo > hi."""
@@ -243,10 +255,9 @@ def _wrench(
     r_eff = xp.where(pushing | band, r, q_r)
     lim = xp.where(pushing | ~band, 2.0 * r, q_r)  # band: the piece clipped to [-q r, q r]
     a_eff, b_eff = xp.clip(a, -lim, lim), xp.clip(b, -lim, lim)
-    area = _half_area(b_eff, r_eff, xp) - _half_area(
-        a_eff, r_eff, xp
-    )  # integral of w dy over the wet piece
-    moment = _half_moment(b_eff, r_eff, xp) - _half_moment(a_eff, r_eff, xp)  # integral of y w dy
+    (area_b, moment_b), (area_a, moment_a) = (_half_integrals(y, r_eff, xp) for y in (b_eff, a_eff))
+    area = area_b - area_a  # integral of w dy over the wet piece
+    moment = moment_b - moment_a  # integral of y w dy
     # v_n keeps its sign on a piece, so the band's clipped piece is judged at its own midpoint.
     y_mid = 0.5 * (a_eff + b_eff)
     v_n = vn0 + y_mid * dvn
