@@ -262,16 +262,23 @@ def test_leading_dimensions_broadcast_and_shapes_are_checked(x64):
             foot_wrench(*bad, np.zeros(3), np.zeros(3))
 
 
-def test_the_end_point_integrals_at_once_equal_the_two_references(x64):
-    # water._half_integrals (one square root, s^1.5 as s sqrt(s): issue 46's cheaper form) against
-    # the two closed forms it replaces in the strip loop, beyond the rim and at it, with finite
-    # forward-mode slopes there (the derivative engine differentiates through them).
+def test_the_piece_integrals_equal_their_references(x64):
+    # water._piece_integrals (one square root an end, one arctangent a piece: issue 46's cheaper
+    # form) against the differences of the two closed forms it replaces, for pieces inside, across
+    # and beyond the rim, the whole chord included, with finite forward-mode slopes (the
+    # derivative engine differentiates through them).
     from wr_jax.physics import water
 
-    y = jnp.concatenate([jnp.linspace(-0.03, 0.03, 2001), jnp.array([-0.02, 0.02])])
-    r = jnp.float64(0.02)
-    area, moment = water._half_integrals(y, r)
-    np.testing.assert_allclose(area, water._half_area(y, r), rtol=1e-13, atol=1e-18)
-    np.testing.assert_allclose(moment, water._half_moment(y, r), rtol=1e-13, atol=1e-19)
-    slopes = jax.vmap(jax.jacfwd(lambda t: jnp.stack(water._half_integrals(t, r))))(y)
+    rng = np.random.default_rng(0)
+    ends = np.sort(rng.uniform(-0.03, 0.03, (4000, 2)), axis=1)
+    ends = np.concatenate([ends, [[-0.02, 0.02], [-0.03, 0.03], [0.02, 0.02], [0.01, 0.01]]])
+    a, b, r = jnp.asarray(ends[:, 0]), jnp.asarray(ends[:, 1]), jnp.float64(0.02)
+    area, moment = water._piece_integrals(a, b, r)
+    ref_area = water._half_area(b, r) - water._half_area(a, r)
+    ref_moment = water._half_moment(b, r) - water._half_moment(a, r)
+    np.testing.assert_allclose(area, ref_area, rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(moment, ref_moment, rtol=1e-12, atol=1e-19)
+    slopes = jax.vmap(jax.jacfwd(lambda e: jnp.stack(water._piece_integrals(e[0], e[1], r))))(
+        jnp.asarray(ends)
+    )
     assert np.isfinite(np.asarray(slopes)).all()

@@ -66,16 +66,32 @@ def _half_moment(y, r, xp=jnp):
     return -(xp.maximum((r - y) * (r + y), 0.0) ** 1.5) / 3.0
 
 
-def _half_integrals(y, r, xp=jnp):
-    """(``_half_area``, ``_half_moment``) at once: one clip, one square root (s^1.5 = s sqrt(s)).
+def _piece_integrals(a, b, r, xp=jnp):
+    """(area, first moment) of the disc's chord over the piece [a, b] (ends clipped to [-r, r]):
+    ``_half_area(b) - _half_area(a)`` and ``_half_moment(b) - _half_moment(a)``, their plain
+    references (tests/physics/test_water.py), computed cheaply (issue 46: the strip loop's end
+    points are most of a CPU step's water).
 
-    The step's water costs half of it on a CPU, most of it in these end-point integrals: a pow
-    (an exp and a log) per end point is the dearest of their transcendentals (issue 46)."""
-    y = xp.clip(y, -r, r)
-    s = (r - y) * (r + y)
-    inside = s > 0.0
-    c = xp.where(inside, xp.sqrt(xp.where(inside, s, 1.0)), 0.0)
-    return 0.5 * (y * c + r * r * xp.arctan2(y, c)), -(xp.where(inside, s, 0.0) * c) / 3.0
+    One square root an end point (s^1.5 as s sqrt(s): no pow, whose exp and log were the dearest
+    transcendental), and one arctangent a piece: with theta = arcsin(y / r) = 2 atan(t),
+    t = y / (r + sqrt(r^2 - y^2)) in [-1, 1] (the half-angle form, no division by zero at the
+    rim), theta_b - theta_a = 2 atan2(t_b - t_a, 1 + t_a t_b), which also keeps a thin piece's
+    angle free of cancellation.  1 + t_a t_b >= 0, zero only for the whole chord [-r, r].
+    """
+
+    def end(y):
+        y = xp.clip(y, -r, r)
+        s = (r - y) * (r + y)
+        # sqrt's slope is infinite at the rim (s = 0): a zero one there keeps forward-mode
+        # derivatives finite (inf x 0 would be NaN).
+        inside = s > 0.0
+        c = xp.where(inside, xp.sqrt(xp.where(inside, s, 1.0)), 0.0)
+        return y, xp.where(inside, s, 0.0), c, y / (r + c)
+
+    ya, sa, ca, ta = end(a)
+    yb, sb, cb, tb = end(b)
+    angle = 2.0 * xp.arctan2(tb - ta, 1.0 + ta * tb)
+    return 0.5 * (yb * cb - ya * ca + r * r * angle), -(sb * cb - sa * ca) / 3.0
 
 
 def wet_interval(z, slope, r, xp=jnp):
@@ -255,9 +271,7 @@ def _wrench(
     r_eff = xp.where(pushing | band, r, q_r)
     lim = xp.where(pushing | ~band, 2.0 * r, q_r)  # band: the piece clipped to [-q r, q r]
     a_eff, b_eff = xp.clip(a, -lim, lim), xp.clip(b, -lim, lim)
-    (area_b, moment_b), (area_a, moment_a) = (_half_integrals(y, r_eff, xp) for y in (b_eff, a_eff))
-    area = area_b - area_a  # integral of w dy over the wet piece
-    moment = moment_b - moment_a  # integral of y w dy
+    area, moment = _piece_integrals(a_eff, b_eff, r_eff, xp)  # of w dy and of y w dy
     # v_n keeps its sign on a piece, so the band's clipped piece is judged at its own midpoint.
     y_mid = 0.5 * (a_eff + b_eff)
     v_n = vn0 + y_mid * dvn

@@ -19,7 +19,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax.experimental import pallas as pl
 
-from wr_jax.physics.water import _half_integrals, wet_interval
+from wr_jax.physics.water import _piece_integrals, wet_interval
 
 # Rows of the kernel's input, one lane per pad: pos 3, rot 9 (row-major), lin_vel 3, ang_vel 3,
 # then the per-pad parameters.  Padded to a power of two (GPU blocks are).
@@ -86,10 +86,7 @@ def lane_wrench(x: list, n_strips: int) -> list:
             r_eff = jnp.where(pushing | band, r, q_r)
             lim = jnp.where(pushing | ~band, 2.0 * r, q_r)
             a_eff, b_eff = jnp.clip(lo_s, -lim, lim), jnp.clip(hi_s, -lim, lim)
-            (area_b, moment_b), (area_a, moment_a) = (
-                _half_integrals(y, r_eff) for y in (b_eff, a_eff)
-            )  # water's own elementwise pieces
-            area, moment = area_b - area_a, moment_b - moment_a
+            area, moment = _piece_integrals(a_eff, b_eff, r_eff)  # water's own pieces
             y_mid = 0.5 * (a_eff + b_eff)
             v_n = vn0 + y_mid * dvn
             depth = jnp.maximum(-(pos[2] + y_mid * slope), 0.0)
