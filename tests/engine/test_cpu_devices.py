@@ -166,3 +166,17 @@ def test_compile_time_programs_are_compiled_at_level_0_and_agree(monkeypatch):
         np.testing.assert_allclose(out["compile"][k], out["run"][k], rtol=1e-4, err_msg=k)
     with pytest.raises(ValueError, match="optimize='fast'"):
         real(None, "fast")
+
+
+def test_a_jaxlib_without_the_ynn_option_compiles_without_it(monkeypatch):
+    # programs.YNN_DOTS_ONLY is an experimental XLA option (issue 46): where a jaxlib does not know
+    # its value, the program compiles without it instead of failing; another error still raises.
+    import jax.numpy as jnp
+
+    (key,) = programs.YNN_DOTS_ONLY
+    lowered = jax.jit(lambda x: jnp.sum(x * x)).lower(jnp.ones(8))
+    monkeypatch.setitem(programs.CPU_COMPILER_OPTIONS, key, "LIBRARY_FUSION_TYPE_UNKNOWN")
+    assert float(programs.compile_lowered(lowered)(jnp.ones(8))) == 8.0
+    monkeypatch.setitem(programs.CPU_COMPILER_OPTIONS, "xla_cpu_use_fusion_emitters", "maybe")
+    with pytest.raises(jax.errors.JaxRuntimeError, match="xla_cpu_use_fusion_emitters"):
+        programs.compile_lowered(lowered)

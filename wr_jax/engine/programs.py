@@ -28,10 +28,15 @@ from wr_jax.engine import compile_cache
 from wr_jax.physics.signals import StepOut
 from wr_jax.physics.water import Cavity
 
+# By default XLA:CPU hands reductions of products to the YNNPACK library as well as dots; for the
+# step's many tiny reductions (the strip sums over 32 pieces) its calls cost more than XLA's own
+# loops: dots only, 1.14x a 64-world step (issue 46, benchmarks/README.md).  An experimental
+# option: a jaxlib that no longer knows it compiles without it (``compile_lowered``).
+YNN_DOTS_ONLY = {"xla_cpu_experimental_ynn_fusion_type": "LIBRARY_FUSION_TYPE_DOT"}
 # XLA options for our programs on a CPU: XLA's newer fusion emitters compile the batch program in
 # about twice the time of the classic ones for the same run time and results equal to rounding
 # (`python -m benchmarks.ab`; the measurement is in benchmarks/README.md).
-CPU_COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
+CPU_COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False, **YNN_DOTS_ONLY}
 # ``optimize="compile"``: XLA's backend optimisation level 0.  On this CPU the quick report's
 # batch programs then compiled in 64% of the time and simulated 2.4x slower (benchmarks/README.md,
 # "time to a first result"): the better choice where the simulation is short
@@ -197,7 +202,14 @@ def compile_lowered(lowered, optimize: str = "run"):
         options.update(COMPILE_FAST_OPTIONS)
     elif optimize != "run":
         raise ValueError(f"optimize={optimize!r}: expected 'run' or 'compile'")
-    return lowered.compile(compiler_options=options or None)
+    try:
+        return lowered.compile(compiler_options=options or None)
+    except jax.errors.JaxRuntimeError as err:
+        (ynn,) = YNN_DOTS_ONLY
+        if ynn not in options or ynn not in str(err):
+            raise
+        del options[ynn]  # this jaxlib does not know the experimental option
+        return lowered.compile(compiler_options=options or None)
 
 
 def table() -> dict:
