@@ -278,7 +278,19 @@ def test_the_piece_integrals_equal_their_references(x64):
     ref_moment = water._half_moment(b, r) - water._half_moment(a, r)
     np.testing.assert_allclose(area, ref_area, rtol=1e-12, atol=1e-18)
     np.testing.assert_allclose(moment, ref_moment, rtol=1e-12, atol=1e-19)
-    slopes = jax.vmap(jax.jacfwd(lambda e: jnp.stack(water._piece_integrals(e[0], e[1], r))))(
-        jnp.asarray(ends)
-    )
+
+    # The slopes in both ends and in r (the folded pad's q r is traced): the references', at the
+    # rim too, where both read the chord's zero slope (a half-angle form that did not broke the
+    # sensitivity map's d lift / d pullout_ratio, found by benchmarks.datasets compare).
+    def both(e):
+        piece = water._piece_integrals(e[0], e[1], e[2])
+        ref = (
+            water._half_area(e[1], e[2]) - water._half_area(e[0], e[2]),
+            water._half_moment(e[1], e[2]) - water._half_moment(e[0], e[2]),
+        )
+        return jnp.stack(piece), jnp.stack(ref)
+
+    args = jnp.concatenate([jnp.asarray(ends), jnp.full((len(ends), 1), 0.02)], axis=1)
+    slopes, ref_slopes = jax.vmap(jax.jacfwd(both))(args)
     assert np.isfinite(np.asarray(slopes)).all()
+    np.testing.assert_allclose(slopes, ref_slopes, rtol=1e-9, atol=1e-15)

@@ -73,24 +73,24 @@ def _piece_integrals(a, b, r, xp=jnp):
     points are most of a CPU step's water).
 
     One square root an end point (s^1.5 as s sqrt(s): no pow, whose exp and log were the dearest
-    transcendental), and one arctangent a piece: with theta = arcsin(y / r) = 2 atan(t),
-    t = y / (r + sqrt(r^2 - y^2)) in [-1, 1] (the half-angle form, no division by zero at the
-    rim), theta_b - theta_a = 2 atan2(t_b - t_a, 1 + t_a t_b), which also keeps a thin piece's
-    angle free of cancellation.  1 + t_a t_b >= 0, zero only for the whole chord [-r, r].
+    transcendental), and one arctangent a piece: the end points are the vectors (c, y) of length r
+    (c = sqrt(r^2 - y^2)) at the angles theta = atan2(y, c), so theta_b - theta_a is the angle
+    between them, atan2(c_a y_b - y_a c_b, c_a c_b + y_a y_b), free of cancellation on a thin
+    piece.  It reads c as the references do, so its derivatives are theirs, at the rim too.
     """
 
     def end(y):
         y = xp.clip(y, -r, r)
         s = (r - y) * (r + y)
         # sqrt's slope is infinite at the rim (s = 0): a zero one there keeps forward-mode
-        # derivatives finite (inf x 0 would be NaN).
+        # derivatives finite (inf x 0 would be NaN), as in _half_area.
         inside = s > 0.0
         c = xp.where(inside, xp.sqrt(xp.where(inside, s, 1.0)), 0.0)
-        return y, xp.where(inside, s, 0.0), c, y / (r + c)
+        return y, xp.where(inside, s, 0.0), c
 
-    ya, sa, ca, ta = end(a)
-    yb, sb, cb, tb = end(b)
-    angle = 2.0 * xp.arctan2(tb - ta, 1.0 + ta * tb)
+    ya, sa, ca = end(a)
+    yb, sb, cb = end(b)
+    angle = xp.arctan2(ca * yb - ya * cb, ca * cb + ya * yb)
     return 0.5 * (yb * cb - ya * ca + r * r * angle), -(sb * cb - sa * ca) / 3.0
 
 
