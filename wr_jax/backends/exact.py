@@ -104,17 +104,23 @@ class Dynamics(NamedTuple):
     qvel: jax.Array  # (nv,)
 
 
+def _mm(a, b):
+    """``a @ b`` for the small matrices of one simulation as a multiply and a sum, which XLA fuses
+    with its neighbours; under the batch's vmap a dot is a library call a product (issue 46)."""
+    return (a[..., :, :, None] * b[..., None, :, :]).sum(-2)
+
+
 def project(kin: Kinematics, g, state: State) -> Kinematics:
     """``kin`` (MuJoCo's joint coordinates) in the coordinates r: Jacobians J G, velocities ṙ, the
     shafts' angles and rates read from r."""
     tail = {}
     if kin.tail_pos is not None:
-        tail = dict(tail_jacp=g.T @ kin.tail_jacp, tail_jacr=g.T @ kin.tail_jacr)
+        tail = dict(tail_jacp=_mm(g.T, kin.tail_jacp), tail_jacr=_mm(g.T, kin.tail_jacr))
     if kin.torso_rot is not None:
-        tail.update(torso_jacp=g.T @ kin.torso_jacp, torso_jacr=g.T @ kin.torso_jacr)
+        tail.update(torso_jacp=_mm(g.T, kin.torso_jacp), torso_jacr=_mm(g.T, kin.torso_jacr))
     return kin._replace(
-        pad_jacp=jnp.einsum("kvi,vr->kri", kin.pad_jacp, g),
-        pad_jacr=jnp.einsum("kvi,vr->kri", kin.pad_jacr, g),
+        pad_jacp=_mm(g.T, kin.pad_jacp),  # (k, r, 3): G^T J of each pad
+        pad_jacr=_mm(g.T, kin.pad_jacr),
         qvel=state.qvel,
         shaft=state.qpos[:2],
         shaft_vel=state.qvel[:2],
@@ -127,11 +133,12 @@ def dynamics(m: mjx.Model, state: State, layout: Layout, links) -> Dynamics:
     q, g, qd, qdd0 = loop_map(state, layout, links)
     d = tree.smooth(m, q, qd)
     full = mjx.full_m(m, d)
-    mass = g.T @ full @ g
-    bias = g.T @ (full @ qdd0 + d.qfrc_bias)
-    damping = g.T @ (m.dof_damping[:, None] * g)
+    mass = _mm(g.T, _mm(full, g))
+    forces = jnp.stack([_mm(full, qdd0[:, None])[:, 0] + d.qfrc_bias, d.qfrc_passive], axis=1)
+    bias, passive = _mm(g.T, forces).T
+    damping = _mm(g.T, m.dof_damping[:, None] * g)
     kin = tree.kinematics(d, layout, jnp.zeros(4, q.dtype))
-    return Dynamics(mass, bias, g.T @ d.qfrc_passive, damping, project(kin, g, state), q, qd)
+    return Dynamics(mass, bias, passive, damping, project(kin, g, state), q, qd)
 
 
 def initial_data(m: mjx.Model, params: RunParams, static: Static) -> State:

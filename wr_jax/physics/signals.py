@@ -131,8 +131,10 @@ def signals(
     opened: the ``open`` reading whatever ``water.cavity`` says).
     """
     pos, jacp, jacr = kin.pad_pos, kin.pad_jacp, kin.pad_jacr
-    lin_vel = jnp.einsum("kvi,v->ki", jacp, kin.qvel)
-    ang_vel = jnp.einsum("kvi,v->ki", jacr, kin.qvel)
+    # Products of small matrices as multiplies and sums: XLA fuses them with their neighbours, where
+    # under the batch's vmap a dot is a library call each (issue 46).
+    lin_vel = (jacp * kin.qvel[:, None]).sum(-2)
+    ang_vel = (jacr * kin.qvel[:, None]).sum(-2)
     # Fixed torso at the origin: shift by the height so the water is at z = 0.  Free body: the
     # slide's coordinate already is the height.
     shift = params.height if static.layout.torso_z_dof < 0 else 0.0
@@ -194,7 +196,7 @@ def signals(
         force, torque = wrench(pos + surface, kin.pad_rot, lin_vel, ang_vel, on)
     wet = (1.0 - params.cavity_lifetime * in_air)[:, None]
     force, torque = force * wet, torque * wet
-    q_water = jnp.einsum("kvi,ki->v", jacp, force) + jnp.einsum("kvi,ki->v", jacr, torque)
+    q_water = (jacp * force[:, None]).sum((0, 2)) + (jacr * torque[:, None]).sum((0, 2))
     tail_force = jnp.zeros(3, pos.dtype)
     extra_moment = jnp.zeros(3, pos.dtype)
     if kin.tail_pos is not None:  # the tail's plate: a rigid pad (pull-out ratio 1) of its radius
@@ -202,12 +204,14 @@ def signals(
         tail_force, tail_torque = water(
             kin.tail_pos + surface,
             kin.tail_rot,
-            kin.tail_jacp.T @ kin.qvel,
-            kin.tail_jacr.T @ kin.qvel,
+            (kin.tail_jacp * kin.qvel[:, None]).sum(0),
+            (kin.tail_jacr * kin.qvel[:, None]).sum(0),
             params.tail_radius,
             1.0,
         )
-        q_water = q_water + kin.tail_jacp @ tail_force + kin.tail_jacr @ tail_torque
+        q_water = (
+            q_water + (kin.tail_jacp * tail_force).sum(1) + (kin.tail_jacr * tail_torque).sum(1)
+        )
         extra_moment = jnp.cross(kin.tail_pos - kin.com, tail_force) + tail_torque
     hull = (jnp.zeros(3, pos.dtype), jnp.zeros((), pos.dtype), jnp.full((), jnp.nan, pos.dtype))
     if (
@@ -217,8 +221,8 @@ def signals(
         h = hull_wrench(
             kin.origin,
             kin.torso_rot,
-            kin.torso_jacp.T @ kin.qvel,
-            kin.torso_jacr.T @ kin.qvel,
+            (kin.torso_jacp * kin.qvel[:, None]).sum(0),
+            (kin.torso_jacr * kin.qvel[:, None]).sum(0),
             length=params.body_length,
             width=params.body_width,
             depth=params.hull_depth,
@@ -228,7 +232,7 @@ def signals(
             gravity=params.gravity,
             cells=static.hull_cells,
         )
-        q_water = q_water + kin.torso_jacp @ h.force + kin.torso_jacr @ h.torque
+        q_water = q_water + (kin.torso_jacp * h.force).sum(1) + (kin.torso_jacr * h.torque).sum(1)
         extra_moment = extra_moment + h.torque + jnp.cross(kin.origin - kin.com, h.force)
         hull = (h.force, h.volume, h.clearance)
 
