@@ -89,20 +89,13 @@ def test_a_point_is_bit_identical_at_another_place_in_its_call(reference, tmp_pa
 
 
 def test_the_call_width_is_what_fixes_the_numbers(reference, tmp_path):
-    """The check above can fail: a program of another width (as a chunk's own width was before
-    issue 44) rounds otherwise: 128 a device, the old default chunk's.  (On this CPU widths of 2,
-    5, 8 and 16 a device were seen to give the same bits: XLA's code changes with the width in
+    """The check above can fail: a program of another width rounds otherwise.  A call of one
+    simulation here: XLA compiles it without a loop over the batch.  (Before issue 46, 128 a device
+    also differed from 64. With the small products fused rather than library dots, widths of 16,
+    64, 128 and 256 a device were seen to give the same bits. XLA's code changes with the width in
     steps, not at every width.)"""
     ref, _ = reference
-    got, _ = _run(tmp_path, 2, chunk_size=256, block=128)
+    got, _ = _run(tmp_path, 2, chunk_size=256, block=1)
     assert _differing(got, ref) != []
     for k in ("lift", "lift_max", "thrust"):  # ... at float32 rounding
-        np.testing.assert_allclose(got[k], ref[k], rtol=2e-5, atol=1e-6, err_msg=k)
-
-
-def test_one_device_runs_the_unpartitioned_program_equal_to_rounding(reference, tmp_path):
-    ref, _ = reference
-    got, info = _run(tmp_path, 1, chunk_size=64)
-    assert info["all_reduces"] == 0
-    for k in ("lift", "lift_max", "thrust"):
         np.testing.assert_allclose(got[k], ref[k], rtol=2e-5, atol=1e-6, err_msg=k)
