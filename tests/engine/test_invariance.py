@@ -99,3 +99,11 @@ def test_the_call_width_is_what_fixes_the_numbers(reference, tmp_path):
     assert _differing(got, ref) != []
     for k in ("lift", "lift_max", "thrust"):  # ... at float32 rounding
         np.testing.assert_allclose(got[k], ref[k], rtol=2e-5, atol=1e-6, err_msg=k)
+
+
+def test_one_device_runs_the_unpartitioned_program_equal_to_rounding(reference, tmp_path):
+    ref, _ = reference
+    got, info = _run(tmp_path, 1, chunk_size=64)
+    assert info["all_reduces"] == 0
+    for k in ("lift", "lift_max", "thrust"):
+        np.testing.assert_allclose(got[k], ref[k], rtol=2e-5, atol=1e-6, err_msg=k)
