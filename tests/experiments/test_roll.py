@@ -119,8 +119,9 @@ def _fake_step(roll_angle, height=0.06):
     )
 
 
-def test_capsize_flag_on_constructed_signals():
-    params = SimpleNamespace(
+def _fake_params():
+    """The run parameters the roll statistics read: a 2 s run at 3 Hz (settle window 4 cycles)."""
+    return SimpleNamespace(
         transient=0.5,
         capsize_angle=math.radians(60),
         mass=0.06163,
@@ -132,6 +133,10 @@ def test_capsize_flag_on_constructed_signals():
         settle_cycles=3,
         frequency=3.0,
     )
+
+
+def test_capsize_flag_on_constructed_signals():
+    params = _fake_params()
     acc = capsize.init(jnp.float32)
     t = np.arange(0, 2.0, 1e-3)
     growing = (
@@ -158,18 +163,7 @@ def test_capsize_flag_on_constructed_signals():
 def test_an_upright_run_with_its_hull_wet_in_its_last_cycles_rode_on_its_hull(wet, outcome):
     # common.on_hull: the vertical experiment's dry-hull window, settle_cycles + 1 = 4 crank
     # cycles at 3 Hz, before the end of a 2 s run.
-    params = SimpleNamespace(
-        transient=0.5,
-        capsize_angle=math.radians(60),
-        mass=0.06163,
-        density=1000.0,
-        reach=0.106,
-        max_time=2.0,
-        max_loop_gap=2e-3,
-        max_tracking_error=0.1,
-        settle_cycles=3,
-        frequency=3.0,
-    )
+    params = _fake_params()
     acc = capsize.init(jnp.float32)
     dt = 1e-3
     for k in range(2000):

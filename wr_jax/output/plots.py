@@ -304,7 +304,11 @@ def roll_map(ds: xr.Dataset, path: Path | None = None):
     inertia_dim = "inertia" if "inertia" in ds["roll_amplitude"].dims else "robot.inertia.roll"
     amp, note = _first_of_other_axes(ds["roll_amplitude"], {inertia_dim, "frequency", "gait"})
     cap, _ = _first_of_other_axes(ds["capsized"], {inertia_dim, "frequency", "gait"})
-    on_hull = ds["outcome"] == roll_exp.ON_HULL if "outcome" in ds else ds["capsized"] & False
+    on_hull = (
+        ds["outcome"] == roll_exp.ON_HULL
+        if "outcome" in ds
+        else xr.zeros_like(ds["capsized"], dtype=bool)  # a dataset from before the outcome
+    )
     hull, _ = _first_of_other_axes(on_hull, {inertia_dim, "frequency", "gait"})
     gaits = list(amp["gait"].values) if "gait" in amp.dims else [None]
     fig, axes = plt.subplots(1, len(gaits), figsize=(5 * len(gaits), 4), squeeze=False, sharey=True)
