@@ -5,6 +5,7 @@
 #                                           bytes per env-step, peak memory, top kernels) of exact, warp and
 #                                           mjx-soft; raw MJWarp physics (testspeed, no water); the water
 #                                           wrench alone (XLA against the Pallas kernel: benchmarks.water_kernel)
+#   bash benchmarks/gpu_engines.sh exact    the default engine's roofline and MJWarp's own loop only (issue 46)
 # (The device returns at most 8 files a call: logs go to stdout, the JSON to $OUT.)
 #   bash benchmarks/gpu_engines.sh maps     configs/lift.yaml with each engine (results.nc back, to compare
 #                                           with this CPU's: python -m benchmarks.maps --file ...), and the default
@@ -34,19 +35,26 @@ roofline() {  # backend, extra --set ...
     | grep -v -i "^warp\|^   \|module "
 }
 
-if [ "$part" = speed ]; then  # the most wanted first: a call stopped at its limit keeps what it wrote
-  TAG= roofline exact
-  TAG= roofline warp
-  TAG= roofline mjx-soft
+testspeed() {  # physics only: MJWarp's own loop of CUDA graphs (and through JAX's FFI), no water
   python3 -c "from wr_jax import config; from wr_jax.physics.model import build_mjcf
 open('/tmp/fixed.xml', 'w').write(build_mjcf(config.with_overrides(config.load('configs/lift.yaml'), {}, keep_sweep=False)))"
-  for n in $BATCHES; do  # physics only: MJWarp's own loop of CUDA graphs, then through JAX's FFI
-    for bench in warp jax_warp; do
+  for n in $BATCHES; do
+    for bench in "$@"; do
       echo "== testspeed $bench nenv $n"
       python3 -m mujoco.mjx.warp.testspeed --modelfile /tmp/fixed.xml --function step --benchmark $bench --nenv $n \
         --nstep 200 --njmax 12 --naconmax 0 2>&1 | grep -i "jit time\|steps per second\|error" | tail -3
     done
   done 2>&1 | tee "$OUT/testspeed.log"
+}
+
+if [ "$part" = exact ]; then  # issue 46's goal 2 alone: the default engine against MJWarp's own loop, one call
+  TAG= roofline exact
+  testspeed warp
+elif [ "$part" = speed ]; then  # the most wanted first: a call stopped at its limit keeps what it wrote
+  TAG= roofline exact
+  TAG= roofline warp
+  TAG= roofline mjx-soft
+  testspeed warp jax_warp
   python3 -m benchmarks.water_kernel --pads 65536 262144 524288 --out "$OUT/water_kernel.json" 2>&1
 elif [ "$part" = maps ]; then
   for b in exact mjx-soft warp; do
@@ -57,5 +65,5 @@ elif [ "$part" = maps ]; then
   for u in 2 4; do TAG=-unroll$u roofline exact --set sim.unroll=$u; done
   TAG=-pallas roofline exact --set sim.water_kernel=pallas
 else
-  echo "usage: bash benchmarks/gpu_engines.sh speed|maps"; exit 2
+  echo "usage: bash benchmarks/gpu_engines.sh exact|speed|maps"; exit 2
 fi

@@ -25,6 +25,7 @@ COMMANDS = {
     "explore": "explore",
     "optimize": "optimize",
     "uncertainty": "uncertainty",
+    "fit": "fit",
     "plot": "plot",
     "export": "export",
     "info": "info",

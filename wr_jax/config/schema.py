@@ -736,6 +736,8 @@ DESIGN_PARAMETERS = {
     "robot.mass": ("mass", "kg"),
     "water.drag_coefficient": ("drag_coefficient", "1"),
     "water.density": ("density", "kg/m^3"),
+    # the free body's hull underside (a free-body experiment's; the fixed base has no hull)
+    "robot.hull.drag_coefficient": ("hull_drag", "1"),
 }
 DESIGN_SHORT = {short: key for key, (short, _) in DESIGN_PARAMETERS.items()}
 
@@ -823,8 +825,15 @@ class Uncertainty(_Frozen):
 
     parameters: dict[str, Any] = Field(
         default_factory=dict,
-        description="setting (dotted key or alias) -> {start, stop} (drawn uniformly) or a "
-        "list of readings (equally likely)",
+        description="setting (dotted key or alias) -> {start, stop} (drawn uniformly), {mean, sd} "
+        "(drawn from a normal distribution: a fit's estimate, wr-jax fit) or a list of readings "
+        "(equally likely)",
+    )
+    correlation: list[list[float]] | None = Field(
+        None,
+        description="correlation matrix of the normal parameters, in their order (a Gaussian "
+        "copula; null: independent).  With it, the Sobol indices are those of the independent "
+        "factors of its Cholesky factor, in the parameters' order (docs/design.md)",
     )
     samples: int = Field(
         64,
@@ -849,6 +858,45 @@ class Uncertainty(_Frozen):
                 f"samples = {v}: Saltelli's Sobol points are balanced only in powers of two "
                 f"(e.g. {1 << v.bit_length()})"
             )
+        return v
+
+
+class Fit(_Frozen):
+    """Calibration of the model's constants to measurements (``wr-jax fit``, docs/fit.md)."""
+
+    data: str | None = Field(
+        None,
+        description="CSV of measurements, one row a measured point: a column per swept setting "
+        "(alias or dotted key), a column per measured statistic, optional <statistic>_sd; a "
+        "relative path is read from the config file's folder",
+    )
+    parameters: dict[str, tuple[float, float]] = Field(
+        default_factory=dict,
+        description="the constants to fit: design parameter (key or short name, or "
+        "water.footpads.<pad>) -> [low, high] bounds, in its units",
+    )
+    starts: int = Field(
+        1, ge=1, le=64, description="starts: the config's values, then uniform draws in bounds"
+    )
+    seed: int = Field(0, ge=0, description="seed of the further starts' draw")
+    max_evaluations: int = Field(
+        100, ge=1, le=10000, description="model evaluations (values + Jacobian) per start"
+    )
+    level: float = Field(0.95, gt=0, lt=1, description="confidence level of the intervals")
+    max_relative_error: float = Field(
+        1.0,
+        gt=0,
+        description="a direction of the parameters (a singular vector of the weighted, scaled "
+        "Jacobian) whose standard error exceeds this fraction of the parameters' values is not "
+        "determined by the data: its parameters are flagged, without an error bar",
+    )
+
+    @field_validator("parameters")
+    @classmethod
+    def _bounds(cls, v):
+        for name, (lo, hi) in v.items():
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                raise ValueError(f"{name} = [{lo}, {hi}]: finite, low below high")
         return v
 
 
@@ -918,6 +966,7 @@ class Config(_Frozen):
     )
     optimize: Optimize = Field(Optimize(), json_schema_extra=NOT_SWEPT)
     uncertainty: Uncertainty = Field(Uncertainty(), json_schema_extra=NOT_SWEPT)
+    fit: Fit = Field(Fit(), json_schema_extra=NOT_SWEPT)
 
     @field_validator("backend", mode="before")
     @classmethod

@@ -296,6 +296,31 @@ def derivatives(
     return values, derivs
 
 
+def values(cfg: Config, design: Design, chunk: int = MAX_LANES) -> dict:
+    """The differentiated statistics at every point of ``design`` by the derivatives' own value
+    program (no tangents): ``values[stat]`` (n,), as ``derivatives``' first result."""
+    names = list(experiments.get(_experiment(cfg)).derivatives)
+    out = {k: np.full(design.n_points, np.nan) for k in names}
+    with precision(cfg):
+        dtype = dtype_of(cfg)
+        for slot in slots(cfg, design, []):
+            floats = _device(slot.floats, dtype)
+            for pos in _chunks(len(slot.points), chunk):
+                got = jax.device_get(
+                    _call(
+                        "derivatives.values",
+                        slot.static,
+                        slot.spec,
+                        floats,
+                        slot.rest,
+                        _device(slot.params, dtype, pos),
+                    )
+                )
+                for k in names:
+                    out[k][slot.points[pos]] = got[k]
+    return out
+
+
 def derivatives_at(cfgs: list[Config], keys: list[str]) -> list[tuple[dict, dict]]:
     """(values, derivatives) at the run point of each config, all in one compiled call (one model
     per point): designs that differ in their numbers only, as an optimiser's starts do.  Each result

@@ -4,7 +4,9 @@ estimates.
 The paper estimates the drag coefficient from the literature, reads the pull-out of the
 compliant pad from high-speed video, and leaves open when the hydrostatic term acts and what
 shape the folded pad takes (docs/model.md, "Readings of the paper").  ``uncertainty.parameters``
-gives each such quantity a range (drawn uniformly) or a list of readings (equally likely).
+gives each such quantity a range (drawn uniformly), a normal distribution ``{mean, sd}``
+(``wr-jax fit``'s estimates, correlated by ``uncertainty.correlation``) or a list of readings
+(equally likely).
 Every point of the sweep's grid then runs the same Saltelli sample of them (SALib's Sobol
 sequence, N (D + 2) runs for D parameters, no second-order terms): all in **one engine call**,
 batched like any sweep.  Per map point: Sobol indices (first-order S1: the share of the
@@ -38,20 +40,70 @@ class Parameter:
     key: str  # dotted key
     low: float | None = None  # a range ...
     high: float | None = None
-    readings: tuple = ()  # ... or equally likely readings
+    readings: tuple = ()  # ... or equally likely readings ...
+    mean: float | None = None  # ... or a normal distribution (``wr-jax fit``'s estimates)
+    sd: float | None = None
 
     @property
     def is_range(self) -> bool:
+        return not self.readings and self.mean is None
+
+    @property
+    def is_normal(self) -> bool:
+        return self.mean is not None
+
+    @property
+    def drawn(self) -> bool:
+        """True where every run has a value of its own (a range or a normal), not a listed one."""
         return not self.readings
 
     def values(self, u: np.ndarray) -> np.ndarray:
         """The parameter's values at unit draws ``u`` (a reading: the k-th of K for u in [k/K,
-        (k+1)/K))."""
+        (k+1)/K)).  A normal one's values come from ``normal_values`` (they may be correlated)."""
         if self.is_range:
             assert self.low is not None and self.high is not None  # a range has both ends
             return self.low + u * (self.high - self.low)
         k = np.minimum((u * len(self.readings)).astype(np.int64), len(self.readings) - 1)
         return np.asarray(self.readings, dtype=object)[k]
+
+    def spec(self):
+        """The parameter as the config writes it."""
+        if self.is_normal:
+            return {"mean": self.mean, "sd": self.sd}
+        return {"start": self.low, "stop": self.high} if self.is_range else list(self.readings)
+
+
+# Unit draws are kept this far from 0 and 1 before a normal's inverse CDF (+-4.75 sd): the
+# scrambled Sobol points never reach either end, and a draw must stay a finite number.
+NORMAL_CLIP = 1e-6
+
+
+def _is_normal_spec(spec) -> bool:
+    return isinstance(spec, dict) and "mean" in spec
+
+
+def _normal(cfg: Config, name: str, spec: dict) -> Parameter:
+    """A checked normal parameter ``{mean, sd}``: a setting the sweep may vary, its mean valid."""
+    where = f"uncertainty.parameters.{name}"
+    if set(spec) != {"mean", "sd"}:
+        raise ConfigError(
+            f"{where}: {spec!r}; a normal parameter is {{mean, sd}} (sd > 0), a range "
+            "{start, stop}, or a list of readings"
+        )
+    key = config_mod.resolve_axis(name, "uncertainty.parameters.")
+    if not config_mod.is_sweepable(key):
+        raise ConfigError(f"{where}: {key} chooses how a run is made; it cannot be drawn")
+    try:
+        mean, sd = float(spec["mean"]), float(spec["sd"])
+    except (TypeError, ValueError):
+        raise ConfigError(f"{where}: mean and sd must be numbers (got {spec!r})") from None
+    if not (np.isfinite(mean) and np.isfinite(sd) and sd > 0):
+        raise ConfigError(f"{where}: mean {mean} and sd {sd}: both finite, sd > 0")
+    try:
+        config_mod.with_overrides(cfg, {key: mean})
+    except ConfigError as err:
+        raise ConfigError(f"{where}.mean = {mean!r}: {err}") from None
+    return Parameter(name, key, mean=mean, sd=sd)
 
 
 def parameters(cfg: Config) -> list[Parameter]:
@@ -64,23 +116,87 @@ def parameters(cfg: Config) -> list[Parameter]:
             "uncertainty.parameters: no parameter to draw (e.g. parameters: "
             "{water.drag_coefficient: {start: 0.56, stop: 0.84}})"
         )
-    out = []
     swept = {config_mod.resolve_axis(name) for name in cfg.sweep}
-    for axis, rng in checked_axes(cfg, sampled=True, spec_of=spec, where="uncertainty.parameters"):
-        if axis.key in swept:
-            raise ConfigError(
-                f"uncertainty.parameters.{axis.name}: {axis.key} is also a sweep axis; a quantity "
-                "is either mapped (sweep) or uncertain (drawn), not both"
-            )
+    normals = {n: _normal(cfg, n, v) for n, v in spec.items() if _is_normal_spec(v)}
+    others = {n: v for n, v in spec.items() if n not in normals}
+    axes = checked_axes(cfg, sampled=True, spec_of=others, where="uncertainty.parameters")
+    made = {}
+    for axis, rng in axes:
         if rng is not None:
-            out.append(Parameter(axis.name, axis.key, rng.start, rng.stop))
+            made[axis.name] = Parameter(axis.name, axis.key, rng.start, rng.stop)
         elif len(axis.values) < 2:
             raise ConfigError(
                 f"uncertainty.parameters.{axis.name}: {list(axis.values)} is one reading; give a "
-                "range {start, stop} or at least two readings"
+                "range {start, stop}, a normal {mean, sd} or at least two readings"
             )
         else:
-            out.append(Parameter(axis.name, axis.key, readings=tuple(axis.values)))
+            made[axis.name] = Parameter(axis.name, axis.key, readings=tuple(axis.values))
+    out = [normals.get(n) or made[n] for n in spec]  # the config's order
+    for p in out:
+        if p.key in swept:
+            raise ConfigError(
+                f"uncertainty.parameters.{p.name}: {p.key} is also a sweep axis; a quantity "
+                "is either mapped (sweep) or uncertain (drawn), not both"
+            )
+    if len({p.key for p in out}) != len(out):
+        raise ConfigError(f"uncertainty.parameters: a setting is given twice: {list(spec)}")
+    cholesky(cfg, out)
+    return out
+
+
+def cholesky(cfg: Config, params: list[Parameter]) -> np.ndarray:
+    """The lower Cholesky factor of ``uncertainty.correlation`` over the normal parameters (in
+    their order); the identity where none is given.  ConfigError unless it is a correlation
+    matrix: square over the normal parameters, symmetric, unit diagonal, positive definite."""
+    n = sum(p.is_normal for p in params)
+    rho = cfg.uncertainty.correlation
+    if rho is None:
+        return np.eye(n)
+    r = np.asarray(rho, float)
+    names = [p.name for p in params if p.is_normal]
+    if r.shape != (n, n):
+        raise ConfigError(
+            f"uncertainty.correlation: a {r.shape} matrix; it is {n} x {n}, over the normal "
+            f"parameters in their order ({', '.join(names) or 'none'})"
+        )
+    if not (np.allclose(r, r.T, atol=1e-12) and np.allclose(np.diag(r), 1.0, atol=1e-12)):
+        raise ConfigError(
+            "uncertainty.correlation: a correlation matrix is symmetric with ones on its diagonal"
+        )
+    try:
+        return np.linalg.cholesky(r)
+    except np.linalg.LinAlgError:
+        raise ConfigError(
+            "uncertainty.correlation: not positive definite (two parameters fully correlated? "
+            "then draw one of them)"
+        ) from None
+
+
+def normal_values(cfg: Config, params: list[Parameter], u: np.ndarray) -> dict[int, np.ndarray]:
+    """Column j -> the normal parameter j's values at the unit draws ``u`` (rows x params): through
+    the normal's inverse CDF, correlated by ``uncertainty.correlation``'s Cholesky factor (a
+    Gaussian copula).  ConfigError where a draw falls outside what the setting allows."""
+    from scipy.stats import norm
+
+    cols = [j for j, p in enumerate(params) if p.is_normal]
+    if not cols:
+        return {}
+    z = norm.ppf(np.clip(u[:, cols], NORMAL_CLIP, 1 - NORMAL_CLIP)) @ cholesky(cfg, params).T
+    out = {}
+    for i, j in enumerate(cols):
+        p = params[j]
+        assert p.mean is not None and p.sd is not None
+        v = p.mean + p.sd * z[:, i]
+        for edge in (float(v.min()), float(v.max())):
+            try:
+                config_mod.with_overrides(cfg, {p.key: edge})
+            except ConfigError as err:
+                raise ConfigError(
+                    f"uncertainty.parameters.{p.name}: a draw of {edge:.6g} (mean "
+                    f"{p.mean:g}, {(edge - p.mean) / p.sd:+.2f} sd) is outside what the setting "
+                    f"allows ({err}); give a smaller sd or a range"
+                ) from None
+        out[j] = v
     return out
 
 
@@ -136,10 +252,11 @@ def design(cfg: Config, params: list[Parameter], u: np.ndarray):
             for j in range(len(grid.axes))
         ],
     )
+    normal = normal_values(cfg, params, u)
     for j, p in enumerate(params):
         nominal = config_mod.get(cfg, p.key)
-        if p.is_range:  # the drawn values, then the config's own value as the last entry
-            values = list(p.values(u[:, j])) + [nominal]
+        if p.drawn:  # the drawn values, then the config's own value as the last entry
+            values = list(normal[j] if p.is_normal else p.values(u[:, j])) + [nominal]
             col = np.concatenate([np.full(n_map, n_rows), np.tile(np.arange(n_rows), n_map)])
         else:
             values = list(p.readings) + ([nominal] if nominal not in p.readings else [])
@@ -242,12 +359,8 @@ def run(cfg: Config, quiet: bool = False):
             "uncertainty_runs": int(len(flat["valid"])),
             "uncertainty_band": cfg.uncertainty.band,
             "uncertainty_wall_s": wall,
-            "uncertainty_parameters": json.dumps(
-                {
-                    p.name: ({"start": p.low, "stop": p.high} if p.is_range else list(p.readings))
-                    for p in params
-                }
-            ),
+            "uncertainty_parameters": json.dumps({p.name: p.spec() for p in params}),
+            "uncertainty_correlation": json.dumps(cfg.uncertainty.correlation),
             "keys": json.dumps([p.key for p in params]),
         }
     )
