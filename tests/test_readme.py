@@ -66,6 +66,12 @@ def test_every_common_task_of_the_readme_runs(tmp_path, monkeypatch, capsys):
             for group in parsed.at:
                 traces.point_config(cfg, config.set_values(group, "--at"))
             assert set(parsed.camera.split(",")) <= set(CAMERA_NAMES), argv
+        elif name == "fit":  # from any directory: the shipped config finds its data beside it
+            from wr_jax.cli.fit import _data_path
+            from wr_jax.studies import fit
+
+            cfg = config.load_with(parsed.config, parsed.set)
+            fit.check(cfg, fit.read_data(cfg, _data_path(parsed, cfg)))
         elif name == "info":
             assert cli.main(args, command="info") == 0
     capsys.readouterr()

@@ -49,6 +49,9 @@ def _check_coverage(results, min_covered):
     # The estimates' scatter over the seeds against the errors the fits report: within 1.5x.
     ratio = theta.std(axis=0, ddof=1) / se.mean(axis=0)
     assert np.all((ratio > 1 / 1.5) & (ratio < 1.5)), ratio
+    # chi^2 over the seeds: its mean is the degrees of freedom, within 3 standard errors.
+    chi2, dof = np.array([r.chi2 for r in results]), results[0].dof
+    assert abs(chi2.mean() - dof) < 3 * np.sqrt(2 * dof / len(results)), chi2
 
 
 def test_intervals_cover_the_truth_in_20_seeds(tmp_path):
@@ -96,7 +99,8 @@ def test_the_hull_drag_of_a_fixed_base_is_flagged(tmp_path):
     res = fit.run(cfg, _data(cfg, table, tmp_path))
     assert res.identified.tolist() == [True, False]
     assert np.isnan(res.se[1]) and np.isfinite(res.se[0])
-    assert res.theta[1] == cfg.robot.hull.drag_coefficient  # never moved: no gradient
+    assert res.theta[1] == cfg.robot.hull.drag_coefficient  # held: no row responds to it
+    assert res.starts[0].evaluations < 20
     assert "derivative is 0 at every row" in fit.summary(res)
     assert f"hull_drag = {cfg.robot.hull.drag_coefficient:.5g}: NOT DETERMINED" in fit.summary(res)
 

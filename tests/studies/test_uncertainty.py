@@ -127,6 +127,28 @@ def test_readings_are_equally_likely():
     ]
 
 
+def _normal(drag: dict, correlation=None) -> dict:
+    """An uncertainty section of two normal parameters, the drag coefficient's spec changed."""
+    return {
+        "uncertainty": {
+            "parameters": {
+                "water.drag_coefficient": {"mean": 0.8, "sd": 0.05, **drag},
+                "water.density": {"mean": 997.0, "sd": 1.0},
+            },
+            "correlation": correlation,
+        }
+    }
+
+
+def test_a_normal_draw_outside_the_setting_is_refused():
+    cfg = config.from_dict({**STUDY, **_normal({"sd": 0.3})})  # 0.8 - 4.75 sd < 0
+    ps = uncertainty.check(cfg)
+    with pytest.raises(
+        config.ConfigError, match="a draw of -0.*is outside what the setting allows"
+    ):
+        uncertainty.design(cfg, ps, uncertainty.unit_sample(cfg, ps))
+
+
 @pytest.mark.parametrize(
     "change, fragment",
     [
@@ -149,6 +171,12 @@ def test_readings_are_equally_likely():
             "uncertainty.parameters.water.footpads.compliant.stop = 1.3",
         ),
         ({"experiment": "roll"}, "fixed-base statistics"),
+        (_normal({"sd": 0.0}), "sd 0.0: both finite, sd > 0"),
+        (_normal({"mean": -1.0}), "water.drag_coefficient.mean = -1.0"),
+        (_normal({"spread": 1.0}), "a normal parameter is {mean, sd}"),
+        (_normal({}, [[1.0]]), "it is 2 x 2, over the normal parameters"),
+        (_normal({}, [[1.0, 0.5], [0.4, 1.0]]), "symmetric with ones on its diagonal"),
+        (_normal({}, [[1.0, 1.0], [1.0, 1.0]]), "not positive definite"),
         (
             {
                 "sampling": {"method": "sobol", "samples": 8},

@@ -335,30 +335,40 @@ def weights(data: Data) -> np.ndarray:
 
 
 class _Problem:
-    """The weighted residuals and their Jacobian for scipy, one model evaluation per theta."""
+    """The weighted residuals and their Jacobian for scipy, one model evaluation per theta.
 
-    def __init__(self, cfg: Config, data: Data, params: list[Parameter]):
+    ``free`` picks the parameters the optimiser moves; the others stay at ``theta0``'s values
+    (a parameter no row responds to: a zero column only slows the trust region down)."""
+
+    def __init__(self, cfg: Config, data: Data, params: list[Parameter], theta0, free=None):
         self.cfg, self.data, self.params = cfg, data, params
+        self.theta0 = np.asarray(theta0, float)
+        self.free = np.arange(len(params)) if free is None else np.asarray(free)
         self.w = weights(data)
         self.evaluations = 0
         self._at: tuple | None = None
 
-    def _eval(self, theta):
-        key = tuple(np.asarray(theta, float))
+    def full(self, x) -> np.ndarray:
+        theta = self.theta0.copy()
+        theta[self.free] = x
+        return theta
+
+    def _eval(self, x):
+        key = tuple(np.asarray(x, float))
         if self._at is None or self._at[0] != key:
             self.evaluations += 1
-            y, jac = evaluate(self.cfg, self.data, self.params, theta)
+            y, jac = evaluate(self.cfg, self.data, self.params, self.full(x))
             self._at = (key, y, jac)
         return self._at[1], self._at[2]
 
-    def residuals(self, theta):
-        y, _ = self._eval(theta)
+    def residuals(self, x):
+        y, _ = self._eval(x)
         r = ((y - self.data.y) * self.w).ravel()
         return np.where(np.isfinite(r), r, NON_FINITE_RESIDUAL)
 
-    def jacobian(self, theta):
-        y, jac = self._eval(theta)
-        j = (jac * self.w[:, :, None]).reshape(-1, len(self.params))
+    def jacobian(self, x):
+        y, jac = self._eval(x)
+        j = (jac * self.w[:, :, None]).reshape(-1, len(self.params))[:, self.free]
         return np.where(np.isfinite(j), j, 0.0)
 
 
@@ -385,7 +395,7 @@ def run(cfg: Config, data: Data, progress=None) -> Result:
     lo, hi = np.array([p.low for p in params]), np.array([p.high for p in params])
     starts = []
     for k, theta0 in enumerate(_starts(cfg, params)):
-        prob = _Problem(cfg, data, params)
+        prob = _Problem(cfg, data, params, theta0)
         first = prob.residuals(theta0)
         if k == 0 and not np.all(first < NON_FINITE_RESIDUAL):
             bad = np.nonzero(~(first < NON_FINITE_RESIDUAL))[0][0] // len(data.stats)
@@ -393,18 +403,26 @@ def run(cfg: Config, data: Data, progress=None) -> Result:
                 f"fit.data {data.path!r}: row {bad + 1}: the model's run at the start is not "
                 "valid (no finite statistic); drop the row or change the start"
             )
-        sol = least_squares(
-            prob.residuals,
-            theta0,
-            jac=prob.jacobian,
-            bounds=(lo, hi),
-            method="trf",
-            x_scale="jac",
-            max_nfev=cfg.fit.max_evaluations,
-        )
-        starts.append(Start(theta0, sol.x, float(sol.cost), prob.evaluations, sol.message))
+        free = np.nonzero(np.any(prob.jacobian(theta0) != 0, axis=0))[0]
+        held = _Problem(cfg, data, params, theta0, free)
+        held.evaluations = prob.evaluations
+        held._at = prob._at if len(free) == len(params) else None
+        theta, cost = theta0.copy(), 0.5 * float(first @ first)
+        status = "no parameter moves any row: nothing to fit"
+        if len(free):
+            sol = least_squares(
+                held.residuals,
+                theta0[free],
+                jac=held.jacobian,
+                bounds=(lo[free], hi[free]),
+                method="trf",
+                x_scale="jac",
+                max_nfev=cfg.fit.max_evaluations,
+            )
+            theta, cost, status = held.full(sol.x), float(sol.cost), sol.message
+        starts.append(Start(theta0, theta, cost, held.evaluations, status))
         if progress is not None:
-            progress(k, prob.evaluations, 2 * sol.cost)
+            progress(k, held.evaluations, 2 * cost)
     best = min(starts, key=lambda s: s.cost)
     res = _errors(cfg, data, params, best.theta)
     res.starts, res.wall_s = starts, time.perf_counter() - t0
@@ -511,13 +529,17 @@ def _undetermined_line(params, v, who, rel_err, jw) -> str:
     names = [params[k].name for k in who]
     if len(who) == 1 and not np.any(jw[:, who[0]]):
         return f"{names[0]}: not determined by the data (its derivative is 0 at every row)"
-    err = "no" if not np.isfinite(rel_err) else f"{rel_err:.0%}"
-    combo = " ".join(f"{v[k]:+.2f} {params[k].name}" for k in who)
+    err = (
+        "its singular value is numerically 0"
+        if not np.isfinite(rel_err)
+        else f"relative standard error {rel_err:.0%}"
+    )
     if len(who) == 1:
-        return f"{names[0]}: not determined by the data (relative standard error {err})"
+        return f"{names[0]}: not determined by the data ({err})"
+    combo = " ".join(f"{v[k]:+.2f} {params[k].name}" for k in who)
     return (
-        f"{' and '.join(names)}: trade off; only other combinations are determined ({combo} "
-        f"(relative) has {err} relative standard error)"
+        f"{' and '.join(names)} trade off: the data do not determine the direction {combo} "
+        f"(relative changes; {err}), only other combinations"
     )
 
 
