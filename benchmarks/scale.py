@@ -1,4 +1,4 @@
-"""Scale benchmarks: a 1e6-point sweep's time and peak memory; sharded vs one device; two processes.
+"""Scale benchmarks: a 1e6-point sweep's time and peak memory; sharded vs one device.
 
 ``python -m benchmarks.scale [--skip-million | --growth] [--config configs/lift.yaml] [--out FILE]``
 
@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import socket
 import subprocess
 import sys
 import tempfile
@@ -122,58 +121,11 @@ def sharded(config: str, work: Path, devices: int) -> dict:
     }
 
 
-def processes(config: str, work: Path) -> dict:
-    """One process vs two on localhost (jax.distributed), same sweep, same output layout."""
-    one = sweep(config, work / "proc1")
-    with socket.socket() as s:
-        s.bind(("localhost", 0))
-        port = s.getsockname()[1]
-    out = work / "proc2"
-    t = time.perf_counter()
-    children = [
-        subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "wr_jax.sweep",
-                config,
-                "--out",
-                str(out),
-                "--quiet",
-                "--coordinator",
-                f"localhost:{port}",
-                "--num-processes",
-                "2",
-                "--process-id",
-                str(i),
-            ],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-        )
-        for i in (0, 1)
-    ]
-    for c in children:
-        _, err = c.communicate()
-        if c.returncode != 0:
-            raise RuntimeError(err.decode()[-3000:])
-    two = {"wall_s": time.perf_counter() - t}
-    a, b = _dataset(out), _dataset(work / "proc1")
-    same = all(
-        np.array_equal(a[k].values, b[k].values, equal_nan=a[k].dtype.kind == "f")
-        for k in b.data_vars
-    )
-    return {"one": one, "two": two, "bit_identical": same}
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="benchmarks.scale", description=__doc__)
     ap.add_argument("--million", default="configs/million.yaml", help="the 1e6-point config")
-    ap.add_argument(
-        "--skip-million", action="store_true", help="only the device and process comparisons"
-    )
-    ap.add_argument(
-        "--config", default="configs/lift.yaml", help="sweep for the device and process comparisons"
-    )
+    ap.add_argument("--skip-million", action="store_true", help="only the device comparison")
+    ap.add_argument("--config", default="configs/lift.yaml", help="sweep for the device comparison")
     ap.add_argument(
         "--devices", type=int, default=2, help="forced host devices to compare with one"
     )
@@ -197,8 +149,6 @@ def main(argv=None) -> int:
             print("million:", json.dumps(res["million"]), file=sys.stderr, flush=True)
         res["sharded"] = sharded(args.config, work, args.devices)
         print("sharded:", json.dumps(res["sharded"]), file=sys.stderr, flush=True)
-        res["processes"] = processes(args.config, work)
-        print("processes:", json.dumps(res["processes"]), file=sys.stderr, flush=True)
     write_result(res, args.out, "scale")
     return 0
 

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -237,68 +236,7 @@ def test_a_changed_config_never_mixes_into_old_chunks(tmp_path):
     assert list(points) == [0, 1] and out["lift"].tolist() == [1.0, 2.0]
 
 
-# --- many processes -----------------------------------------------------------------------------
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("localhost", 0))
-        return s.getsockname()[1]
-
-
-@pytest.mark.slow  # ~65 s: two processes compiling on two cores (CI ran it on 730e83c: passed)
-def test_two_processes_on_localhost_merge_into_one_dataset(sweep_file, reference, tmp_path):
-    out, port = tmp_path / "out", _free_port()
-    procs = [
-        subprocess.Popen(
-            _cli(
-                sweep_file,
-                "--out",
-                out,
-                "--coordinator",
-                f"localhost:{port}",
-                "--num-processes",
-                2,
-                "--process-id",
-                i,
-            ),
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        for i in (0, 1)
-    ]
-    logs = [p.communicate(timeout=600) for p in procs]
-    for p, (_, stderr) in zip(procs, logs, strict=True):
-        assert p.returncode == 0, stderr
-    assert "wrote" in logs[0][0] and "process 1: done" in logs[1][0]
-    # Each process simulated every other chunk and read the rest.
-    assert "process 0/2: chunk 3/3" in logs[0][1] and "process 1/2: chunk 3/3" in logs[1][1]
-    ds = xr.load_dataset(out / "results.nc", engine="h5netcdf")
-    assert ds.attrs["processes"] == 2
-    _assert_same(ds, reference)
-
-
-def test_distributed_flags_are_checked(sweep_file, tmp_path):
-    for args, message in [
-        (["--num-processes", 2, "--process-id", 0], "--coordinator: required"),
-        (
-            ["--coordinator", "localhost:1", "--num-processes", 2, "--process-id", 2],
-            "--process-id 2: must be in 0..1",
-        ),
-        (
-            ["--coordinator", "nohost", "--num-processes", 2, "--process-id", 0],
-            "expected HOST:PORT",
-        ),
-    ]:
-        proc = subprocess.run(
-            _cli(sweep_file, "--out", tmp_path / "o", *args),
-            capture_output=True,
-            text=True,
-            timeout=120,
-        )
-        assert proc.returncode == 2 and message in proc.stderr, proc.stderr
-    assert not (tmp_path / "o").exists()
+# (many processes: a Dask cluster's workers, tests/engine/test_cluster.py)
 
 
 def test_resume_refuses_chunks_of_other_code(tmp_path):

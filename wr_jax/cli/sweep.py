@@ -1,17 +1,20 @@
 """Run a sweep.
 
     wr-jax sweep CONFIG [--out DIR] [--set KEY=VALUE ...] [--sweep AXIS=V1,V2 ...] [--resume]
+                        [--scheduler tcp://HOST:8786 | --cluster local:N]
 
 CONFIG is a YAML file or a shipped config's name (``lift``).  Writes results.nc, its figures
 and explorer.html to --out (default sweeps/<config name>/).  Exit status 0 on success, 2 for
-input that cannot be run (nothing is written), 1 if the run fails after it started (what it
-kept is said) or the distributed runtime cannot start.
+input that cannot be run (nothing is written: an unreachable scheduler too), 1 if the run fails
+after it started (what it kept is said).  ``--scheduler`` and ``--cluster`` run the chunks on a
+Dask cluster (docs/scale.md, "On a cluster").
 """
 
 from __future__ import annotations
 
 import argparse
 import errno
+import json
 import os
 import sys
 import time
@@ -23,7 +26,6 @@ import yaml
 from wr_jax import config as config_mod
 from wr_jax.cli import interrupt
 from wr_jax.config import grid
-from wr_jax.engine import distributed
 
 # JAX, MuJoCo and the engine are imported only once the arguments and the config are checked:
 # --help and a bad config answer without waiting for them.
@@ -80,22 +82,39 @@ def _check_writable(out: Path) -> None:
 HELP = "run a sweep of a config: results.nc, figures, explorer.html"
 
 
-def _distributed_arguments(ap: argparse.ArgumentParser) -> None:
-    g = ap.add_argument_group("many hosts (jax.distributed)")
+def _cluster_arguments(ap: argparse.ArgumentParser) -> None:
+    g = ap.add_argument_group("a Dask cluster (docs/scale.md, 'On a cluster')")
     g.add_argument(
-        "--coordinator",
-        metavar="HOST:PORT",
-        help="process 0's address (or JAX_COORDINATOR_ADDRESS)",
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the chunks on the Dask scheduler at ADDRESS, e.g. tcp://node0:8786 "
+        "(= --set cluster.scheduler=ADDRESS)",
     )
     g.add_argument(
-        "--num-processes", type=int, metavar="P", help="processes in the run (or JAX_NUM_PROCESSES)"
+        "--cluster",
+        metavar="local:N",
+        help="run the chunks on N local Dask worker processes (= --set cluster.kind=local "
+        "--set cluster.workers=N); a batch system's cluster: the config's cluster: section",
     )
-    g.add_argument(
-        "--process-id", type=int, metavar="I", help="this process, 0..P-1 (or JAX_PROCESS_ID)"
-    )
-    g.add_argument(
-        "--cluster", action="store_true", help="let JAX detect the rest from SLURM, Open MPI, ..."
-    )
+
+
+def _cluster_overrides(args) -> dict:
+    """The ``cluster`` settings of --scheduler / --cluster."""
+    if args.scheduler and args.cluster:
+        raise config_mod.ConfigError(
+            "--scheduler and --cluster: give a running scheduler or a cluster to start, not both"
+        )
+    if args.scheduler:
+        return {"cluster.kind": "none", "cluster.scheduler": args.scheduler}
+    if args.cluster:
+        kind, _, n = args.cluster.partition(":")
+        if kind != "local" or not n.isdigit() or int(n) < 1:
+            raise config_mod.ConfigError(
+                f"--cluster {args.cluster!r}: expected local:N (N worker processes, e.g. "
+                "local:4); a batch system's cluster is the config's cluster: section"
+            )
+        return {"cluster.kind": "local", "cluster.workers": int(n), "cluster.scheduler": None}
+    return {}
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
@@ -139,15 +158,15 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
         help="continue an unfinished run in --out: keep its finished chunks, simulate the rest (a "
         "finished run of the same config: print its summary)",
     )
-    _distributed_arguments(ap)
+    _cluster_arguments(ap)
 
 
 def _checked(args):
-    """(config, design, output folder, distributed settings) of the arguments; ConfigError if they
-    cannot run."""
-    # checked before any file is read or JAX starts
-    dist = distributed.settings(args.coordinator, args.num_processes, args.process_id, args.cluster)
+    """(config, design, output folder, whether a cluster runs it) of the arguments; ConfigError if
+    they cannot run."""
     cfg = config_mod.load_with(args.config, args.set, args.sweep)
+    cfg = config_mod.with_overrides(cfg, _cluster_overrides(args))
+    dist = cfg.cluster.kind != "none" or cfg.cluster.scheduler is not None
     n = grid.planned_points(cfg)
     if n > MAX_POINTS and not (args.yes or args.print_config):  # before a design is drawn
         raise config_mod.ConfigError(
@@ -174,7 +193,7 @@ def _checked(args):
         )
     if cfg.model == "reduced" and (args.resume or dist):
         raise config_mod.ConfigError(
-            "model: reduced runs in one step; --resume and several processes apply to model: full"
+            "model: reduced runs in one step; --resume and a cluster apply to model: full"
         )
     return cfg, design, out, dist
 
@@ -208,19 +227,7 @@ def run(args: argparse.Namespace) -> int:
     if args.dry_run:
         _dry_run(cfg, design, out)
         return 0
-    if dist is not None:
-        try:
-            distributed.initialize(dist)
-        except (
-            Exception
-        ) as err:  # the runtime's own errors: unreachable coordinator, port in use ...
-            print(
-                f"{args.prog}: error: jax.distributed.initialize({dist}) failed: {err}",
-                file=sys.stderr,
-            )
-            return 1
-    import jax
-
+    from wr_jax.engine.cluster import ChunkFailed, served
     from wr_jax.output.results import summary
     from wr_jax.studies.search import grid_search, written_figures, written_trajectories
 
@@ -239,6 +246,9 @@ def run(args: argparse.Namespace) -> int:
         )
     except config_mod.ConfigError:
         raise  # input the run refused: one line and exit 2 (wr_jax.cli)
+    except ChunkFailed as err:  # a chunk failed on every try: the others are kept
+        print(f"{args.prog}: error: {err}; {_saved(out)}", file=sys.stderr)
+        return 1
     except OSError as err:
         if err.errno not in (errno.ENOSPC, errno.EDQUOT):
             raise
@@ -266,9 +276,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"{summary(ds)}; wall {time.perf_counter() - t:.1f} s{speed}")
     for line in highlights(ds):
         print(line)
-    if ds.attrs.get("processes", 1) > 1 and jax.process_index() != 0:
-        print(f"process {jax.process_index()}: done; process 0 writes {out}/")
-        return 0
+    if not done_before and "workers" in ds.attrs:
+        print(served(json.loads(ds.attrs["workers"])))
     if not done_before:
         from wr_jax.output.explore import MAX_POINTS as PAGE_POINTS
         from wr_jax.output.explore import fits

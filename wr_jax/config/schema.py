@@ -900,6 +900,71 @@ class Fit(_Frozen):
         return v
 
 
+# dask-jobqueue's cluster of each batch system, and the command that submits its jobs.
+JOBQUEUE = {
+    "slurm": ("SLURMCluster", "sbatch"),
+    "pbs": ("PBSCluster", "qsub"),
+    "lsf": ("LSFCluster", "bsub"),
+    "sge": ("SGECluster", "qsub"),
+    "htcondor": ("HTCondorCluster", "condor_submit"),
+    "oar": ("OARCluster", "oarsub"),
+    "moab": ("MoabCluster", "msub"),
+}
+
+
+class Cluster(_Frozen):
+    """Where a sweep's chunks run (docs/scale.md, "On a cluster"): this process (none), a Dask
+    scheduler already running, a local Dask cluster, or one that dask-jobqueue submits."""
+
+    kind: Literal["none", "local", "slurm", "pbs", "lsf", "sge", "htcondor", "oar", "moab"] = Field(
+        "none",
+        description="none: this process alone (or the scheduler at cluster.scheduler); "
+        "local: cluster.workers worker processes on this machine; slurm, pbs, ...: "
+        "cluster.workers jobs through dask-jobqueue",
+    )
+    scheduler: str | None = Field(
+        None, description="the address of a running Dask scheduler (tcp://HOST:8786; kind none)"
+    )
+    workers: int = Field(2, ge=1, le=100000, description="worker processes (local) or jobs")
+    cores: int | None = Field(None, ge=1, description="a job's cores (batch systems)")
+    memory: str | None = Field(None, description="a job's memory, e.g. '16GB' (batch systems)")
+    walltime: str | None = Field(None, description="a job's wall time, e.g. '02:00:00'")
+    queue: str | None = Field(None, description="the queue (partition) jobs go to")
+    account: str | None = Field(None, description="the account jobs are charged to")
+    job_extra: list[str] = Field(
+        default_factory=list,
+        description="more lines of the job script's header, e.g. ['--gres=gpu:1']",
+    )
+    retries: int = Field(
+        2,
+        ge=0,
+        le=100,
+        description="times a chunk is run again after its task raised or its worker died "
+        "(then the run fails naming the chunk)",
+    )
+    connect_timeout: float = Field(
+        20.0, gt=0, description="seconds to wait for the scheduler (and a first worker)"
+    )
+
+    @model_validator(mode="after")
+    def _what(self):
+        if self.scheduler is not None and self.kind != "none":
+            raise ValueError(
+                f"scheduler = {self.scheduler!r} with kind {self.kind!r}: give a running "
+                "scheduler's address or a cluster to start, not both"
+            )
+        if self.scheduler is not None and not re.match(r"^[a-z]+://[^:/]+:\d+$", self.scheduler):
+            raise ValueError(
+                f"scheduler = {self.scheduler!r}: expected an address such as tcp://HOST:8786"
+            )
+        batch = self.kind in JOBQUEUE
+        if batch and (self.cores is None or self.memory is None):
+            raise ValueError(
+                f"kind {self.kind!r}: a job needs cores and memory (e.g. cores: 8, memory: 32GB)"
+            )
+        return self
+
+
 # Backends of earlier versions, and what replaced them (issue 32).
 RENAMED_BACKENDS = {
     "mjx": "the soft-loop MJX engine is now 'mjx-soft'; the default, 'exact', is MJX's dynamics "
@@ -967,6 +1032,7 @@ class Config(_Frozen):
     optimize: Optimize = Field(Optimize(), json_schema_extra=NOT_SWEPT)
     uncertainty: Uncertainty = Field(Uncertainty(), json_schema_extra=NOT_SWEPT)
     fit: Fit = Field(Fit(), json_schema_extra=NOT_SWEPT)
+    cluster: Cluster = Field(Cluster(), json_schema_extra=NOT_SWEPT)
 
     @field_validator("backend", mode="before")
     @classmethod

@@ -1,7 +1,7 @@
 """How many simulations a chunk holds, and how many one call of its compiled program runs.
 
-A chunk is the unit of work everywhere: saved to the store when it finishes, and the share one
-process takes in a multi-host run.  It runs as *blocks*: calls of one compiled program of a fixed
+A chunk is the unit of work everywhere: saved to the store when it finishes, and one task of a
+Dask cluster's run.  It runs as *blocks*: calls of one compiled program of a fixed
 width (``block_size`` simulations on each local device), the last padded.  The width never follows
 the chunk, so every point of every run, whatever its chunk, its place in it or the chunk plan of a
 resumed run, goes through the same machine code and its numbers are the same to the bit (XLA
@@ -106,12 +106,11 @@ def chunk_len(cfg: Config, n_points: int, width: int, steps_per_point: float = 0
 def time_cap(cfg: Config, steps_per_point: float, width: int) -> int:
     """Most simulations of ``steps_per_point`` steps a chunk may hold to last about
     ``sim.chunk_seconds`` at the rate last measured on this machine (``rates``; its conservative
-    default before any run): an interrupted run then loses at most that much work.
-
-    Off (no cap) under ``jax.distributed``, where every process must chunk alike and each
-    measures its own rate.
+    default before any run): an interrupted run then loses at most that much work.  On a Dask
+    cluster the client's own rate decides (the workers' may differ: a chunk is then shorter or
+    longer than asked, its numbers the same).
     """
-    if cfg.sim.chunk_seconds == "off" or steps_per_point <= 0 or jax.process_count() > 1:
+    if cfg.sim.chunk_seconds == "off" or steps_per_point <= 0:
         return 2**62
     dev = jax.local_devices()[0]
     rate = rates.lookup(jax.default_backend(), dev.device_kind, width, cfg.backend)[0]

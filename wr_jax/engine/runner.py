@@ -1,8 +1,9 @@
-"""The chunk loop: every group's chunks simulated (or read back), stored, shared among processes.
+"""The chunk loop: every group's chunks simulated (or read back) and stored.
 
 ``groups.make_groups`` decides what compiles together; ``batch`` compiles and runs one chunk;
-this module walks the chunks in order, saves each to the store as it finishes, gives each
-process of a ``jax.distributed`` run every P-th chunk, shows progress and keeps the timings.
+this module walks the chunks in order (or hands them to a Dask cluster's workers:
+``wr_jax.engine.cluster``), saves each to the store as it finishes, shows progress and keeps
+the timings.
 """
 
 from __future__ import annotations
@@ -13,12 +14,11 @@ import os
 import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import jax
 import numpy as np
-from jax.experimental import multihost_utils
 from tqdm import tqdm
 
 from wr_jax import config as config_mod
@@ -42,12 +42,13 @@ class RunInfo:
     chunks_loaded: int = 0  # read back: finished earlier (--resume) or by other processes
     chunk_size: int = 0
     bytes_per_sim: float = 0.0  # XLA's memory analysis of the compiled batch, per simulation
-    processes: int = 1
     devices: int = 1  # local devices each chunk is split over (wr_jax.engine.devices on a CPU)
     platform: str = ""
     device_kind: str = ""
     compiles: int = 0  # programs compiled in this call (0 when all came from the cache)
     cold_compiles: int = 0  # of which traced anew: none of them was in the compile cache
+    # a Dask cluster's workers that ran chunks: address -> {"chunks": n, "devices": "cpu x2"}
+    workers: dict = field(default_factory=dict)
 
     @property
     def env_steps_per_s(self) -> float:
@@ -135,22 +136,33 @@ def chunk_plan(groups: list[Group]) -> list[list[int]]:
 
 
 def run(
-    cfg: Config, design: Design | list[Axis], quiet: bool = False, store=None, gather: bool = True
+    cfg: Config,
+    design: Design | list[Axis],
+    quiet: bool = False,
+    store=None,
+    gather: bool = True,
+    chunks_elsewhere=None,
 ) -> tuple[dict[str, np.ndarray], RunInfo]:
     """Simulate every point of ``design``; return flat per-point results (design order) and timings.
 
     With a :class:`wr_jax.engine.store.ChunkStore`, every finished chunk is saved before the next
-    starts and chunks it already holds are read back instead of simulated.  Under
-    ``jax.distributed`` each process simulates every P-th chunk; all then read the others'
-    chunks from the shared store, so each returns the whole result.  ``gather=False`` (with a
+    starts and chunks it already holds are read back instead of simulated.  ``gather=False`` (with a
     store): nothing is gathered in memory and the results are {}; the caller reads the store
-    (``results.write_streamed``).
+    (``results.write_streamed``).  ``chunks_elsewhere(cfg, design, groups, todo, store, info,
+    progress)`` runs the chunks ``todo`` instead, each saved into the store by whoever ran it
+    (a Dask cluster's workers: ``wr_jax.engine.cluster.on``); they are read back from there.
     """
     compile_cache.configure(cfg.sim.compile_cache)
     devices.check()
+    if chunks_elsewhere is not None and store is None:
+        raise config_mod.ConfigError(
+            "a run on a Dask cluster needs an output directory its workers share (--out / out=)"
+        )
     with precision(cfg):
-        flat, info = _run(cfg, as_design(design), quiet, store, gather or store is None)
-    if jax.process_index() == 0 and info.env_steps:
+        flat, info = _run(
+            cfg, as_design(design), quiet, store, gather or store is None, chunks_elsewhere
+        )
+    if info.env_steps and not info.workers:  # this machine's own rate
         rates.record(
             info.platform,
             info.device_kind,
@@ -165,18 +177,12 @@ def run(
 
 
 def _run(
-    cfg: Config, design: Design, quiet: bool, store, gather: bool
+    cfg: Config, design: Design, quiet: bool, store, gather: bool, chunks_elsewhere=None
 ) -> tuple[dict[str, np.ndarray], RunInfo]:
     dtype = dtype_of(cfg)
-    n, pid, nproc = design.n_points, jax.process_index(), jax.process_count()
-    if nproc > 1 and store is None:
-        raise config_mod.ConfigError(
-            f"a run over {nproc} processes needs an output directory all of them share (--out / "
-            "out=)"
-        )
+    n = design.n_points
     info = RunInfo(
         n_points=n,
-        processes=nproc,
         devices=jax.local_device_count(),
         platform=jax.default_backend(),
         device_kind=jax.local_devices()[0].device_kind,
@@ -195,13 +201,12 @@ def _run(
     tasks = [(gi, c) for gi, g in enumerate(groups) for c in range(g.n_chunks)]
     if store is not None:
         store.open(chunk_plan(groups))
-        if pid == 0:
-            for line in store.rejected:  # a resume's damaged or foreign chunks: computed again
-                print(f"wr_jax: {line}", file=sys.stderr, flush=True)
-    mine = [t for k, t in enumerate(tasks) if k % nproc == pid and not (store and store.has(*t))]
+        for line in store.rejected:  # a resume's damaged or foreign chunks: computed again
+            print(f"wr_jax: {line}", file=sys.stderr, flush=True)
+    mine = [t for t in tasks if not (store and store.has(*t))]
     results: dict[str, np.ndarray] = {}
     # A progress bar on a terminal; plain log lines otherwise (CI logs, pipes); nothing if quiet.
-    who = f"process {pid}/{nproc}: " if nproc > 1 else ""
+    who = ""
     bar = tqdm(
         total=len(mine),
         unit="chunk",
@@ -210,12 +215,16 @@ def _run(
         ncols=100,
         desc=who.rstrip(": ") or None,
     )
-    if store is not None and len(mine) < len(tasks[pid::nproc]) and not quiet:
+    if store is not None and len(mine) < len(tasks) and not quiet:
         bar.write(
-            f"{who}resuming: {len(tasks[pid::nproc]) - len(mine)} chunk(s) already done",
+            f"resuming: {len(tasks) - len(mine)} chunk(s) already done",
             file=sys.stderr,
         )
     progress = _Progress(bar, who, len(mine), quiet)
+    if chunks_elsewhere is not None:  # a Dask cluster's tasks, each chunk saved by its worker
+        with contextlib.closing(bar):
+            chunks_elsewhere(cfg, design, groups, mine, store, info, progress)
+        mine = []  # every chunk is read back from the store below
     with contextlib.closing(bar):
         busy = sorted({gi for gi, _ in mine})
         t = time.perf_counter()  # every program compiled before any chunk simulates
@@ -237,10 +246,8 @@ def _run(
         for gi in busy:
             stacked, program = programs.get(gi, (None, None, False))[:2]
             _run_group(run, gi, groups[gi], [c for gj, c in mine if gj == gi], stacked, program)
-    if nproc > 1:
-        multihost_utils.sync_global_devices("wr_jax: every chunk is stored")
     simulated = set(mine)
-    for gi, c in tasks:  # what other processes, or an earlier run, simulated
+    for gi, c in tasks:  # what a cluster's workers, or an earlier run, simulated
         if (gi, c) not in simulated:
             if gather:
                 _scatter(results, n, *store.load(gi, c))
@@ -370,9 +377,15 @@ def compile_programs(cfg: Config, design: Design | list[Axis]) -> int:
     with precision(cfg):
         dtype = dtype_of(cfg)
         groups = make_groups(cfg, design, dtype)
-        progress = _Progress(tqdm(disable=True), "", 0, True)
-        programs = _compile_groups(groups, list(range(len(groups))), design, dtype, progress)
+        programs = _compile_groups(
+            groups, list(range(len(groups))), design, dtype, quiet_progress()
+        )
     return sum(fresh for _, _, fresh in programs.values())
+
+
+def quiet_progress() -> _Progress:
+    """Progress that says nothing (a compile ahead, a cluster's worker)."""
+    return _Progress(tqdm(disable=True), "", 0, True)
 
 
 def _compile_group(g: Group, design: Design, dtype, progress: _Progress):
@@ -417,6 +430,25 @@ class _Run:
     progress: _Progress
 
 
+def simulate_chunk(g: Group, design: Design, dtype, pos: np.ndarray, stacked, program, run=None):
+    """The results of the points at ``pos`` of group ``g`` (one chunk), with the group's model
+    values: C MuJoCo's where ``program`` is None (native), else the program's calls one after the
+    other (``run``: the engine run whose progress each call's segments report)."""
+    if program is None:
+        out = native.run_chunk(
+            [g.mj_models[i] for i in g.slots[pos]],
+            group_params(g, design, pos),
+            g.static,
+            int(g.n_steps[pos].max()),
+            dtype,
+        )
+    else:
+        out = _run_calls(g, design, dtype, pos, stacked, program, run)
+    out = {k: np.asarray(v)[: len(pos)] for k, v in out.items()}
+    out.update({k: v[g.slots[pos]] for k, v in g.slot_values.items()})
+    return out
+
+
 def _run_group(run: _Run, gi: int, g: Group, todo: list[int], stacked, program) -> None:
     """Simulate chunks ``todo`` of group ``gi`` with its stacked models and compiled ``program``
     (both None on native), storing and scattering each as it finishes."""
@@ -424,19 +456,8 @@ def _run_group(run: _Run, gi: int, g: Group, todo: list[int], stacked, program) 
     for c in todo:
         pos = g.chunk(c)
         t = time.perf_counter()
-        if program is None:
-            out = native.run_chunk(
-                [g.mj_models[i] for i in g.slots[pos]],
-                group_params(g, design, pos),
-                g.static,
-                int(g.n_steps[pos].max()),
-                dtype,
-            )
-        else:
-            out = _run_calls(run, g, pos, stacked, program)
+        out = simulate_chunk(g, design, dtype, pos, stacked, program, run)
         elapsed = time.perf_counter() - t
-        out = {k: np.asarray(v)[: len(pos)] for k, v in out.items()}
-        out.update({k: v[g.slots[pos]] for k, v in g.slot_values.items()})
         if (
             run.store is not None
         ):  # on disk before the next chunk starts: a kill loses at most this one
@@ -451,14 +472,18 @@ def _run_group(run: _Run, gi: int, g: Group, todo: list[int], stacked, program) 
         progress.chunk_done(info, len(pos), steps_done, elapsed)
 
 
-def _run_calls(run: _Run, g: Group, pos: np.ndarray, stacked, program) -> dict:
+def _run_calls(g: Group, design: Design, dtype, pos: np.ndarray, stacked, program, run) -> dict:
     """The results of the points at ``pos`` (one chunk), simulated in calls of the program, one
     after the other (each call's arguments put on the devices as it starts)."""
     outs = []
     for rows in _calls(g, pos):
-        args = _device_args(g, run.design, rows, run.dtype, stacked)
-        on_segment = run.progress.within(
-            run.info.chunks + 1, int(g.n_steps[rows].max()), len(np.unique(rows))
+        args = _device_args(g, design, rows, dtype, stacked)
+        on_segment = (
+            None
+            if run is None
+            else run.progress.within(
+                run.info.chunks + 1, int(g.n_steps[rows].max()), len(np.unique(rows))
+            )
         )
         outs.append(jax.device_get(program(*args, on_segment=on_segment)))
     return {k: np.concatenate([o[k] for o in outs]) for k in outs[0]}

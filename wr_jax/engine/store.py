@@ -15,8 +15,8 @@ Layout of ``OUT/chunks/`` while a sweep runs (removed once ``results.nc`` is wri
 While a run writes the folder it holds ``OUT/.wr_jax.lock`` (an ``flock``, which the kernel
 frees when the process ends however it ends, so a stale lock is never left to clear) and
 ``OUT/.wr_jax.owner`` says who: a second run into the folder is refused with that, not
-computed twice.  The processes of one ``jax.distributed`` run share the folder: process 0
-holds the lock for all of them.
+computed twice.  The workers of a Dask cluster's run write their chunks into the folder
+(``wr_jax.engine.cluster``); the client holds the lock for all of them.
 
 A run finds an existing manifest only if an earlier one did not finish: without ``resume``
 it refuses to overwrite it; with ``resume`` the config and the chunk plan must equal the old
@@ -45,9 +45,7 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 import filelock
-import jax
 import numpy as np
-from jax.experimental import multihost_utils
 
 from wr_jax.config import Config, ConfigError
 
@@ -77,10 +75,12 @@ def differences(old: dict, new: dict) -> list[str]:
 
 
 def recorded_config(cfg: Config) -> dict:
-    """The config as a run is recorded and compared (its dump without ``sim.compile_cache``: where
-    compiled programs are cached cannot change a result, so a resume may use another)."""
+    """The config as a run is recorded and compared (its dump without ``sim.compile_cache`` and
+    ``cluster``: where compiled programs are cached and which workers run the chunks cannot
+    change a result, so a resume may use others)."""
     dump = cfg.model_dump(mode="json")
     dump["sim"].pop("compile_cache", None)
+    dump.pop("cluster", None)
     return dump
 
 
@@ -101,13 +101,8 @@ def code_hash() -> str:
     return h.hexdigest()[:16]
 
 
-def _sync(name: str) -> None:
-    if jax.process_count() > 1:
-        multihost_utils.sync_global_devices(name)
-
-
 class ChunkStore:
-    """Chunk files of one sweep under ``out/chunks`` (shared by all processes of a run)."""
+    """Chunk files of one sweep under ``out/chunks`` (shared by a cluster's workers)."""
 
     def __init__(self, out: str | Path, cfg: Config, resume: bool = False):
         self.out = Path(out)
@@ -158,32 +153,18 @@ class ChunkStore:
                     self.done.add(gc)
                 else:
                     self.rejected.append(f"chunk {_name(*gc)} {why}: computing it again")
-        _sync("wr_jax: store checked")  # every process has looked before the manifest is written
-        if jax.process_index() == 0 and (
-            not self.manifest.exists() or self._old_manifest() is None
-        ):
+        if not self.manifest.exists() or self._old_manifest() is None:
             self.dir.mkdir(parents=True, exist_ok=True)
             manifest = {
                 "format": FORMAT,
                 "config": self.config,
                 "chunk_plan": plan,
                 "chunks": n_chunks,
-                "processes": jax.process_count(),
                 "wr_jax_version": package_version(),
                 "code_hash": code_hash(),
             }
             _atomic(self.manifest, lambda f: f.write(json.dumps(manifest, indent=1).encode()))
-        _sync("wr_jax: store open")
         self.dir.mkdir(parents=True, exist_ok=True)
-        ours = json.loads(self.manifest.read_text())["chunk_plan"]
-        if ours != plan:  # hosts that chunk differently would take wrong shares of the work
-            raise ConfigError(
-                f"process {jax.process_index()} chunks the sweep as {plan}, the run's manifest as "
-                f"{ours} "
-                "([points, chunk length] per compiled group); every host needs the same platform "
-                "and local "
-                "device count, or set sim.chunk_size explicitly"
-            )
 
     def _old_manifest(self) -> dict | None:
         try:
@@ -263,10 +244,8 @@ class ChunkStore:
         return None
 
     def finish(self) -> None:
-        """Remove the chunks once every process has read them (the dataset is written)."""
-        _sync("wr_jax: dataset written")
-        if jax.process_index() == 0:
-            shutil.rmtree(self.dir, ignore_errors=True)
+        """Remove the chunks (the dataset is written)."""
+        shutil.rmtree(self.dir, ignore_errors=True)
 
 
 def _name(group: int, chunk: int) -> str:
@@ -304,13 +283,10 @@ def make_folder(out: str | Path) -> Path:
 
 @contextlib.contextmanager
 def folder_lock(out: str | Path) -> Iterator[Path]:
-    """The output folder for this run alone while the block runs (process 0 holds it for a
-    distributed run); a folder another live run holds is a ``ConfigError`` naming that run."""
+    """The output folder for this run alone while the block runs (a cluster's client holds it
+    for its workers); a folder another live run holds is a ``ConfigError`` naming that run."""
     created = not Path(out).exists()
     out = make_folder(out)
-    if jax.process_index() != 0:
-        yield out
-        return
     lock = filelock.FileLock(out / LOCK, timeout=0)
     try:
         lock.acquire()
@@ -359,7 +335,8 @@ def _owner(out: Path, wait_s: float = 2.0) -> str:
 
 def _atomic(path: Path, write) -> None:
     """Write through a hidden temporary file, flushed to disk, then renamed over ``path``."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    # host and process: the workers of a cluster write into one shared folder
+    tmp = path.with_name(f".{path.name}.{socket.gethostname()}.{os.getpid()}.tmp")
     try:
         with open(tmp, "wb") as f:
             write(f)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import shlex
 import subprocess
@@ -188,9 +189,10 @@ def to_dataset(
         "env_steps_per_s": info.env_steps_per_s,
         "chunk_size": info.chunk_size,
         "bytes_per_sim": info.bytes_per_sim,
-        "processes": info.processes,
         "devices": info.devices,
         "sampling": cfg.sampling.method,
+        # a Dask cluster's workers that ran chunks, and how many each (wr_jax.engine.cluster)
+        **({"workers": json.dumps(info.workers)} if info.workers else {}),
     }
     return xr.Dataset(data_vars, coords=coords, attrs=attrs)
 

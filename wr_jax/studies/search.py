@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import sys
@@ -10,7 +11,6 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-import jax
 import xarray as xr
 import yaml
 
@@ -18,7 +18,7 @@ from wr_jax import config as config_mod
 from wr_jax import experiments
 from wr_jax.backends import mjwarp, reduced
 from wr_jax.config import grid
-from wr_jax.engine import compile_cache, runner, store, traces
+from wr_jax.engine import cluster, compile_cache, runner, store, traces
 from wr_jax.output import derivatives, explore, plots, results
 from wr_jax.studies import roll_boundary, sensitivity
 
@@ -36,6 +36,7 @@ def grid_search(
     resume: bool = False,
     progress: bool | None = None,
     explorer: bool = True,
+    client=None,
 ) -> xr.Dataset:
     """Run the sweep of a config (YAML path, mapping or Config) and return its Dataset.
 
@@ -49,9 +50,12 @@ def grid_search(
     configured trajectories to ``out/trajectories.nc`` and a figure, (``explorer=True``) the
     interactive page ``out/explorer.html`` (``wr_jax.output.explore``) and, last,
     ``out/results.nc``. Nothing but chunks is written unless the whole sweep finished, and a failure
-    while writing leaves the chunks and no ``results.nc``: the run resumes.  Under
-    ``jax.distributed`` (see ``wr_jax.engine.distributed``) every process runs its share of the
-    chunks and returns the whole Dataset; process 0 writes the files.
+    while writing leaves the chunks and no ``results.nc``: the run resumes.
+
+    ``client``: a ``distributed.Client``; the chunks then run as tasks on its Dask cluster, each
+    worker saving its chunks into ``out`` (which every worker must reach; ``wr_jax.engine.
+    cluster``).  Without one, a config's ``cluster:`` section (a scheduler's address, a local
+    or a batch cluster) is connected to, or started, for the run.
 
     One run at a time writes an ``out`` (``store.folder_lock``).  ``resume=True`` on a folder
     whose run finished returns that run's Dataset (it must be a run of the same config), so a
@@ -64,12 +68,20 @@ def grid_search(
     cfg = config_mod.load(config_or_path)
     design = _prepare(cfg)
     if out is None:
+        if client is not None or cluster.requested(cfg):
+            raise config_mod.ConfigError(
+                "cluster: a run on a Dask cluster needs an output directory its workers share "
+                "(--out / out=)"
+            )
         return _simulate(cfg, design, None, quiet, resume, stream=False)
     with store.folder_lock(out) as out:  # this run's alone while it writes
         if resume and (out / "results.nc").exists():
             return _finished_again(cfg, out)
         stream = streams(cfg, design, out)
-        ds = _simulate(cfg, design, out, quiet, resume, stream)
+        with contextlib.ExitStack() as stack:
+            if client is None and cluster.requested(cfg) and cfg.model == "full":
+                client = stack.enter_context(cluster.connect(cfg, quiet))
+            ds = _simulate(cfg, design, out, quiet, resume, stream, client)
         _keep(cfg, ds, out, explorer, stream)
     return ds
 
@@ -102,10 +114,9 @@ def _finished_again(cfg: config_mod.Config, out: Path) -> xr.Dataset:
 
 
 def _keep(cfg: config_mod.Config, ds: xr.Dataset, out: Path, explorer: bool, stream: bool) -> None:
-    """Process 0 writes the files; then the chunks go, only once every file is written (a failure
+    """The files are written; then the chunks go, only once every file is written (a failure
     leaves them, and the run resumes)."""
-    if jax.process_index() == 0:
-        _write(cfg, ds, out, explorer, stream)
+    _write(cfg, ds, out, explorer, stream)
     if cfg.model == "full":
         store.ChunkStore(out, cfg).finish()
 
@@ -117,6 +128,7 @@ def _simulate(
     quiet: bool,
     resume: bool,
     stream: bool,
+    client=None,
 ) -> xr.Dataset:
     """The sweep's Dataset; with ``out``, every finished chunk kept under ``out/chunks``;
     ``stream``: written from them into ``out/STREAMED`` and opened lazily."""
@@ -130,12 +142,13 @@ def _simulate(
         chunks = store.ChunkStore(out, cfg, resume) if out is not None else None
         # A roll sweep's fixed-base run and any trajectories are programs beside the sweep's own:
         # compiled side by side first (not when resuming: the sweep's may not be needed).
-        tracks = (
-            bool(_trajectory_cases(cfg)) and out is not None and jax.process_index() == 0
-        )  # run by _write
+        tracks = bool(_trajectory_cases(cfg)) and out is not None  # run by _write
         several = _roll_boundary(cfg) or tracks
         fresh, ahead_s = compile_ahead([cfg], quiet, tracks) if several and not resume else (0, 0.0)
-        flat, info = runner.run(cfg, design, quiet=quiet, store=chunks, gather=not stream)
+        elsewhere = None if client is None else cluster.on(client)
+        flat, info = runner.run(
+            cfg, design, quiet=quiet, store=chunks, gather=not stream, chunks_elsewhere=elsewhere
+        )
         info.compile_s += ahead_s
         info.compiles += fresh
         if (
@@ -172,7 +185,7 @@ STREAMED = ".results.nc.partial"  # where it is written; renamed to results.nc l
 
 def streams(cfg: config_mod.Config, design: grid.Design, out: Path | None) -> bool:
     """Whether ``grid_search`` writes this sweep's dataset chunk by chunk (``STREAM_POINTS``): a
-    full-model sweep into a folder, in one process, without the programs of derivatives or the roll
+    full-model sweep into a folder, without the programs of derivatives or the roll
     study's pendulum merged into its dataset."""
     return (
         out is not None
@@ -180,7 +193,6 @@ def streams(cfg: config_mod.Config, design: grid.Design, out: Path | None) -> bo
         and design.n_points > STREAM_POINTS
         and not cfg.derivatives
         and not _roll_boundary(cfg)
-        and jax.process_count() == 1
     )
 
 
@@ -209,7 +221,8 @@ def finished(cfg: config_mod.Config, out: Path) -> xr.Dataset:
     """The finished run in ``out`` (``resume`` of a run that ended), if it is a run of ``cfg``."""
     ds = explore.read(out / "results.nc", lazy=True)
     old = yaml.safe_load(ds.attrs.get("config", "")) or {}
-    old.get("sim", {}).pop("compile_cache", None)
+    old.get("sim", {}).pop("compile_cache", None)  # as store.recorded_config leaves them out
+    old.pop("cluster", None)
     diff = store.differences(old, store.recorded_config(cfg))
     if diff:
         more = f" and {len(diff) - 5} more" if len(diff) > 5 else ""
