@@ -53,7 +53,7 @@ def _distributed():
         import distributed
     except ImportError:
         raise ConfigError(
-            "cluster: the distributed package is not installed (pip install distributed)"
+            "cluster: the distributed package is not installed (pip install 'wr_jax[cluster]')"
         ) from None
     return distributed
 
@@ -131,7 +131,7 @@ def _start(cfg: Config):
         except ImportError:
             raise ConfigError(
                 f"cluster.kind {c.kind!r}: the dask-jobqueue package is not installed "
-                "(pip install dask-jobqueue)"
+                "(pip install 'wr_jax[cluster]')"
             ) from None
         kwargs = {
             "cores": c.cores,
