@@ -184,6 +184,10 @@ def test_a_chunk_that_always_fails_is_one_line_exit_1_and_resume_finishes(
     assert kept == {f"000-{c:06d}.npz" for c in range(CHUNKS) if c != 4}
     client.run(_unpatch)
     assert cli.main([*args, "--quiet", "--no-explorer", "--resume"]) == 0
+    # The summary names who served the run: the one chunk left, on one of the two workers.
+    served = [line for line in capsys.readouterr().out.splitlines() if "served by" in line]
+    assert len(served) == 1 and served[0].startswith("served by 1 worker: tcp://127.0.0.1:")
+    assert "(1 chunk, cpu x2)" in served[0]
     _same(reference, xr.load_dataset(out / "results.nc", engine="h5netcdf"))
 
 
