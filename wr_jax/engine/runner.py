@@ -39,7 +39,7 @@ class RunInfo:
     compile_s: float = 0.0
     run_s: float = 0.0
     chunks: int = 0  # computed by this process in this call
-    chunks_loaded: int = 0  # read back: finished earlier (--resume) or by other processes
+    chunks_loaded: int = 0  # read back: finished earlier (--resume) or by a cluster's workers
     chunk_size: int = 0
     bytes_per_sim: float = 0.0  # XLA's memory analysis of the compiled batch, per simulation
     devices: int = 1  # local devices each chunk is split over (wr_jax.engine.devices on a CPU)
