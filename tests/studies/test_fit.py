@@ -68,8 +68,6 @@ def test_jacobian_is_the_statistics_central_difference():
     d = design(cfg)
     rows = fit.Data(
         "(rows)",
-        list(SWEEP),
-        [a.key for a in d.axes],
         d,
         ["lift"],
         np.zeros((d.n_points, 1)),

@@ -165,8 +165,10 @@ def _checked(args):
     """(config, design, output folder, whether a cluster runs it) of the arguments; ConfigError if
     they cannot run."""
     cfg = config_mod.load_with(args.config, args.set, args.sweep)
+    from wr_jax.engine.cluster import requested  # the config layer only: no JAX yet
+
     cfg = config_mod.with_overrides(cfg, _cluster_overrides(args))
-    dist = cfg.cluster.kind != "none" or cfg.cluster.scheduler is not None
+    dist = requested(cfg)
     n = grid.planned_points(cfg)
     if n > MAX_POINTS and not (args.yes or args.print_config):  # before a design is drawn
         raise config_mod.ConfigError(

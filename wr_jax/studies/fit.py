@@ -34,6 +34,7 @@ from wr_jax import config as config_mod
 from wr_jax import experiments
 from wr_jax.config import DESIGN_PARAMETERS, Config, ConfigError
 from wr_jax.config.grid import Design
+from wr_jax.output.derivatives import value_of
 
 # A parameter whose share |v_ik|^2 of an undetermined direction reaches this is flagged with it.
 IDENTIFIED_SHARE = 0.1
@@ -67,9 +68,7 @@ class Data:
     """The measurements: rows as a sampled design, the measured statistics and their sd."""
 
     path: str
-    columns: list[str]  # the row columns as written
-    keys: list[str]  # their dotted keys
-    design: Design  # one point per row
+    design: Design  # one point per row: an axis per row column
     stats: list[str]  # the measured statistics
     y: np.ndarray  # (rows, stats)
     sd: np.ndarray | None  # (rows, stats), or None: the scale is estimated
@@ -78,6 +77,16 @@ class Data:
     @property
     def n_rows(self) -> int:
         return len(self.y)
+
+    @property
+    def columns(self) -> list[str]:
+        """The row columns as written."""
+        return [a.name for a in self.design.axes]
+
+    @property
+    def keys(self) -> list[str]:
+        """Their dotted keys."""
+        return [a.key for a in self.design.axes]
 
 
 @dataclass
@@ -295,7 +304,7 @@ def read_data(cfg: Config, path: str | Path) -> Data:
     footpads = _footpads(cfg, design)
     y = table[stats].to_numpy(float)
     sd = table[[f"{s}_sd" for s in stats]].to_numpy(float) if sds else None
-    return Data(str(path), columns, keys, design, stats, y, sd, footpads)
+    return Data(str(path), design, stats, y, sd, footpads)
 
 
 def check(cfg: Config, data: Data) -> list[Parameter]:
@@ -383,7 +392,7 @@ def _starts(cfg: Config, params: list[Parameter]) -> np.ndarray:
 def _value(cfg: Config, p: Parameter) -> float:
     if p.pad is not None:
         return float(cfg.water.footpads[p.pad])
-    return float(config_mod.get(cfg, p.key))
+    return value_of(cfg, p.key)
 
 
 def run(cfg: Config, data: Data, progress=None) -> Result:
@@ -728,8 +737,6 @@ def synthesize(
     }
     rows = Data(
         "(synthetic)",
-        list(cols),
-        [a.key for a in design.axes],
         design,
         stats,
         np.zeros((design.n_points, len(stats))),
