@@ -36,7 +36,16 @@ YNN_DOTS_ONLY = {"xla_cpu_experimental_ynn_fusion_type": "LIBRARY_FUSION_TYPE_DO
 # XLA options for our programs on a CPU: XLA's newer fusion emitters compile the batch program in
 # about twice the time of the classic ones for the same run time and results equal to rounding
 # (`python -m benchmarks.ab`; the measurement is in benchmarks/README.md).
-CPU_COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False, **YNN_DOTS_ONLY}
+# ``xla_cpu_enable_fast_min_max``: min and max (the strips' clips and the water line's cuts) as one
+# compare and select, without the extra test that carries a NaN operand through: the same numbers
+# for every finite operand, and a run whose state goes non-finite is stopped by its own test of the
+# state (``rollout._advance``), so no result reads a NaN that max would have dropped.  1.11x a
+# batch-256 step (issue 46, benchmarks/README.md).
+CPU_COMPILER_OPTIONS = {
+    "xla_cpu_use_fusion_emitters": False,
+    "xla_cpu_enable_fast_min_max": True,
+    **YNN_DOTS_ONLY,
+}
 # ``optimize="compile"``: XLA's backend optimisation level 0.  On this CPU the quick report's
 # batch programs then compiled in 64% of the time and simulated 2.4x slower (benchmarks/README.md,
 # "time to a first result"): the better choice where the simulation is short
