@@ -94,8 +94,10 @@ def _difference(a, b) -> str | None:
         return None
     if not np.array_equal(np.isnan(x), np.isnan(y)):
         return "NaN pattern differs"
-    scale = np.nanmax(np.abs(x)) or 1.0
-    return f"max |diff| / max |value| = {np.nanmax(np.abs(x - y)) / scale:.3g}"
+    largest = np.nanmax(np.abs(x))
+    diff = np.nanmax(np.abs(x - y))
+    # Both figures: a statistic that cancels to ~0 (a pace's roll moment) is judged absolutely.
+    return f"max |diff| / max |value| = {diff / (largest or 1.0):.3g} ({diff:.3g} of {largest:.3g})"
 
 
 def _nc_difference(a: Path, b: Path) -> str | None:

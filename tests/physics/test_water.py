@@ -294,3 +294,52 @@ def test_the_piece_integrals_equal_their_references(x64):
     slopes, ref_slopes = jax.vmap(jax.jacfwd(both))(args)
     assert np.isfinite(np.asarray(slopes)).all()
     np.testing.assert_allclose(slopes, ref_slopes, rtol=1e-9, atol=1e-15)
+
+
+def test_the_float32_arctangent_is_atan2_to_rounding():
+    # water.atan2_f32 (a polynomial XLA:CPU vectorises, issue 46) against float64 atan2 over the
+    # plane, the axes and the origin included: within 4 ulp of the angle (it measures 3.1; XLA's
+    # own float32 atan2 1.4), and its derivative is atan2's own (x dy - y dx) / (x^2 + y^2).
+    from wr_jax.physics import water
+
+    rng = np.random.default_rng(1)
+    y, x = rng.standard_normal((2, 200_000)).astype(np.float32)
+    y[:50], x[50:100] = 0.0, 0.0
+    y[100:150] *= 1e-6  # thin pieces: tiny angles near 0 and near pi
+    got = np.asarray(jax.jit(water.atan2_f32)(y, x), np.float64)
+    ref = np.arctan2(y.astype(np.float64), x.astype(np.float64))
+    ulp = np.spacing(np.abs(ref).astype(np.float32)).astype(np.float64)
+    nonzero = ref != 0.0
+    assert np.all(got[~nonzero] == 0.0)
+    assert np.max(np.abs(got - ref)[nonzero] / ulp[nonzero]) <= 4.0
+    for edge in [(1.0, 0.0), (-1.0, 0.0), (0.0, -1.0), (1.0, 1.0), (-1.0, -1.0)]:
+        e = np.float32(edge)
+        assert float(water.atan2_f32(*e)) == pytest.approx(math.atan2(*edge), rel=3e-7)
+    def slope(f):
+        return np.asarray(jax.vmap(lambda a, b: jax.jvp(f, (a, b), (1.0, -0.5))[1])(y, x))
+
+    y64, x64_ = y.astype(np.float64), x.astype(np.float64)
+    d = x64_**2 + y64**2
+    exact = (x64_ * 1.0 - y64 * -0.5) / d
+    scale = (np.abs(x64_) + 0.5 * np.abs(y64)) / d  # the terms', where they cancel
+    ok = d > 0
+    ours, xla = slope(water.atan2_f32), slope(jnp.arctan2)
+    assert np.max(np.abs(ours - exact)[ok] / scale[ok]) <= 4e-7
+    assert np.max(np.abs(ours - xla)[ok] / scale[ok]) <= 4e-7  # XLA's own atan2's, to rounding
+
+
+def test_float32_pieces_are_their_float64_references_to_rounding():
+    # The strip pieces in float32 take the vectorised arctangent; their area and moment stay within
+    # float32 rounding of the float64 closed forms (relative to the whole disc's).
+    from wr_jax.physics import water
+
+    rng = np.random.default_rng(2)
+    ends = np.sort(rng.uniform(-0.03, 0.03, (4000, 2)), axis=1)
+    r = 0.02
+    area, moment = water._piece_integrals(
+        jnp.asarray(ends[:, 0], jnp.float32), jnp.asarray(ends[:, 1], jnp.float32), jnp.float32(r)
+    )
+    ref_area = water._half_area(ends[:, 1], r, np) - water._half_area(ends[:, 0], r, np)
+    ref_moment = water._half_moment(ends[:, 1], r, np) - water._half_moment(ends[:, 0], r, np)
+    np.testing.assert_allclose(area, ref_area, rtol=0, atol=4e-7 * math.pi * r * r / 2)
+    np.testing.assert_allclose(moment, ref_moment, rtol=0, atol=4e-7 * (2 / 3) * r**3)

@@ -66,6 +66,45 @@ def _half_moment(y, r, xp=jnp):
     return -(xp.maximum((r - y) * (r + y), 0.0) ** 1.5) / 3.0
 
 
+# Cephes' single-precision arctangent (Moshier): |t| <= tan(pi/8) after one reduction by pi/4,
+# then this odd polynomial; within 3.1 ulp of atan2 over 2e6 random pairs (jnp.arctan2: 1.4 ulp).
+_ATAN_COEFFICIENTS = (8.05374449538e-2, -1.38776856032e-1, 1.99777106478e-1, -3.33329491539e-1)
+
+
+@jax.custom_jvp
+def atan2_f32(y, x):
+    """``jnp.arctan2(y, x)`` for float32 as selects and a polynomial, which XLA:CPU vectorises over
+    a loop's elements (its own atan2 is a call per element: 13% of a CPU step, issue 46).  Its
+    derivative is atan2's own, (x dy - y dx) / (x^2 + y^2), not the polynomial's."""
+    ax, ay = jnp.abs(x), jnp.abs(y)
+    big, small = jnp.maximum(ax, ay), jnp.minimum(ax, ay)
+    u = small / jnp.where(big > 0.0, big, 1.0)  # [0, 1]
+    reduce = u > 0.41421356  # tan(pi/8)
+    t = jnp.where(reduce, (u - 1.0) / (u + 1.0), u)
+    z = t * t
+    poly = jnp.zeros_like(z)
+    for c in _ATAN_COEFFICIENTS:
+        poly = poly * z + c
+    angle = poly * z * t + t + jnp.where(reduce, np.float32(np.pi / 4), 0.0)
+    angle = jnp.where(ay > ax, np.float32(np.pi / 2) - angle, angle)
+    angle = jnp.where(x < 0.0, np.float32(np.pi) - angle, angle)
+    return jnp.where(y < 0.0, -angle, angle)
+
+
+@atan2_f32.defjvp
+def _atan2_f32_jvp(primals, tangents):
+    (y, x), (dy, dx) = primals, tangents
+    d = y * y + x * x  # in the order of JAX's own rule for atan2
+    return atan2_f32(y, x), dy * (x / d) + (dx * -y) / d
+
+
+def _arctan2(y, x, xp):
+    """atan2 in ``xp``: the vectorised float32 form under JAX, numpy's (or XLA's float64) else."""
+    if xp is jnp and jnp.result_type(y, x) == jnp.float32:
+        return atan2_f32(y, x)
+    return xp.arctan2(y, x)
+
+
 def _piece_integrals(a, b, r, xp=jnp):
     """(area, first moment) of the disc's chord over the piece [a, b] (ends clipped to [-r, r]):
     ``_half_area(b) - _half_area(a)`` and ``_half_moment(b) - _half_moment(a)``, their plain
@@ -90,7 +129,7 @@ def _piece_integrals(a, b, r, xp=jnp):
 
     ya, sa, ca = end(a)
     yb, sb, cb = end(b)
-    angle = xp.arctan2(ca * yb - ya * cb, ca * cb + ya * yb)
+    angle = _arctan2(ca * yb - ya * cb, ca * cb + ya * yb, xp)
     return 0.5 * (yb * cb - ya * ca + r * r * angle), -(sb * cb - sa * ca) / 3.0
 
 
