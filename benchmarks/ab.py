@@ -41,7 +41,9 @@ print(json.dumps({{k: r[k] for k in ("device", "env_steps_per_s", "compile_s", "
 
 def measure(tree: Path, batch: int, steps: int) -> dict:
     code = CHILD.format(tree=str(tree), batch=batch, steps=steps)
-    env = {"WR_JAX_CACHE_DIR": "off", "PYTHONPATH": str(ROOT)}
+    # ROOT first (benchmarks/), then what the caller's path held (a device's installed packages)
+    path = os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH", "")) if p)
+    env = {"WR_JAX_CACHE_DIR": "off", "PYTHONPATH": path}
     out = subprocess.run(
         [sys.executable, "-c", code],
         capture_output=True,

@@ -12,6 +12,9 @@
 #   3. no carry        command: bash benchmarks/gpu_engines.sh maps   (installed in /tmp/site by call 2)
 # A carried folder does not survive the next call's carry (hence the copy in /tmp).  If /tmp/wA is
 # missing in call 2, the machine was given back in between: start again.
+#   bash benchmarks/gpu_carry.sh jax   packs only .wC/: the same wheels without warp-lang (33 MB), for
+#               the one-call `bash benchmarks/gpu_engines.sh exact-jax` (carry [".wC"]), which a
+#               device taken back between two calls cannot break (MJX runs without warp-lang).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 py=.venv/bin/python
@@ -19,12 +22,19 @@ ver() { "$py" -m pip show "$1" 2>/dev/null | sed -n 's/^Version: //p'; }
 pkgs=(mujoco mujoco-core mujoco-studio mujoco-mjx glfw pyopengl trimesh etils absl-py pydantic pydantic-core
       annotated-types typing-inspection h5netcdf)
 mkdir -p .git/info && touch .git/info/exclude
-bash ../shared/tools/warp-carry.sh "$(ver warp-lang)"
+if [ "${1:-}" = jax ]; then
+  grep -qx '/.wC/' .git/info/exclude || echo '/.wC/' >> .git/info/exclude
+  mkdir -p .wC
+else
+  bash ../shared/tools/warp-carry.sh "$(ver warp-lang)"
+fi
+dest=.wB; [ "${1:-}" = jax ] && dest=.wC
 for p in "${pkgs[@]}"; do
   v=$(ver "$p"); [ -n "$v" ] || { echo "$p is not installed in .venv" >&2; exit 1; }
   "$py" -m pip download -q --no-deps --only-binary=:all: --python-version 3.12 --implementation cp \
     --platform manylinux_2_28_x86_64 --platform manylinux_2_27_x86_64 --platform manylinux_2_17_x86_64 \
-    --platform manylinux2014_x86_64 --platform manylinux1_x86_64 -d .wB "$p==$v"
+    --platform manylinux2014_x86_64 --platform manylinux1_x86_64 -d "$dest" "$p==$v"
 done
+if [ "$dest" = .wC ]; then du -sh .wC; exit 0; fi
 mv .wB/mujoco_core-*.whl .wB/mujoco_studio-*.whl .wA/
 du -sh .wA .wB

@@ -6,6 +6,9 @@
 #                                           mjx-soft; raw MJWarp physics (testspeed, no water); the water
 #                                           wrench alone (XLA against the Pallas kernel: benchmarks.water_kernel)
 #   bash benchmarks/gpu_engines.sh exact    the default engine's roofline and MJWarp's own loop only (issue 46)
+#   bash benchmarks/gpu_engines.sh exact-jax  the default engine's roofline alone, in ONE call: carry [".wC"] (the
+#                                           wheels without warp-lang, by `bash benchmarks/gpu_carry.sh jax`), for a
+#                                           device that is taken back between the two calls of the warp carry
 # (The device returns at most 8 files a call: logs go to stdout, the JSON to $OUT.)
 #   bash benchmarks/gpu_engines.sh maps     configs/lift.yaml with each engine (results.nc back, to compare
 #                                           with this CPU's: python -m benchmarks.maps --file ...), and the default
@@ -15,19 +18,26 @@ set -uo pipefail
 part=${1:-speed}
 BATCHES=${BATCHES:-16384 65536 131072}
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
-if [ ! -d /tmp/site/warp ] && { [ ! -f .wA/warp.partaa ] || ! ls .wB/warp.part* >/dev/null 2>&1; }; then
+if [ "$part" = exact-jax ]; then
+  [ -d /tmp/site/mujoco ] || python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --upgrade \
+    --target /tmp/site .wC/*.whl || { echo "carry .wC (bash benchmarks/gpu_carry.sh jax)"; exit 3; }
+elif [ ! -d /tmp/site/warp ] && { [ ! -f .wA/warp.partaa ] || ! ls .wB/warp.part* >/dev/null 2>&1; }; then
   echo "warp-lang's pieces are not all here (.wA: $(ls .wA 2>/dev/null | wc -l), .wB: $(ls .wB 2>/dev/null | wc -l)):"\
        "carry them again (benchmarks/gpu_carry.sh)"; exit 3
 fi
-if [ ! -d /tmp/site/warp ]; then
+if [ "$part" != exact-jax ] && [ ! -d /tmp/site/warp ]; then
   mkdir -p /tmp/site && cat .wA/warp.part* .wB/warp.part* | xz -d | tar -x -C /tmp/site || exit 1
   python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --upgrade --target /tmp/site \
     .wA/*.whl .wB/*.whl || exit 1
 fi
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$OUT/gpu.txt"
-python3 -c "import jax, mujoco, warp; warp.init(); print('jax', jax.__version__, jax.devices(), 'mujoco', mujoco.__version__,
+if [ "$part" = exact-jax ]; then
+  python3 -c "import jax, mujoco; print('jax', jax.__version__, jax.devices(), 'mujoco', mujoco.__version__)" 2>&1 | tee -a "$OUT/gpu.txt"
+else
+  python3 -c "import jax, mujoco, warp; warp.init(); print('jax', jax.__version__, jax.devices(), 'mujoco', mujoco.__version__,
   'warp', warp.__version__, warp.get_cuda_devices())" 2>&1 | tail -2 | tee -a "$OUT/gpu.txt"
+fi
 
 roofline() {  # backend, extra --set ...
   local b=$1; shift
@@ -47,7 +57,9 @@ open('/tmp/fixed.xml', 'w').write(build_mjcf(config.with_overrides(config.load('
   done 2>&1 | tee "$OUT/testspeed.log"
 }
 
-if [ "$part" = exact ]; then  # issue 46's goal 2 alone: the default engine against MJWarp's own loop, one call
+if [ "$part" = exact-jax ]; then
+  TAG= roofline exact
+elif [ "$part" = exact ]; then  # issue 46's goal 2 alone: the default engine against MJWarp's own loop, one call
   TAG= roofline exact
   testspeed warp
 elif [ "$part" = speed ]; then  # the most wanted first: a call stopped at its limit keeps what it wrote
@@ -65,5 +77,5 @@ elif [ "$part" = maps ]; then
   for u in 2 4; do TAG=-unroll$u roofline exact --set sim.unroll=$u; done
   TAG=-pallas roofline exact --set sim.water_kernel=pallas
 else
-  echo "usage: bash benchmarks/gpu_engines.sh exact|speed|maps"; exit 2
+  echo "usage: bash benchmarks/gpu_engines.sh exact|exact-jax|speed|maps"; exit 2
 fi
