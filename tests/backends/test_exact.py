@@ -143,6 +143,31 @@ def test_pad_kinematics_equal_mujoco(x64, case):
     np.testing.assert_array_equal(kin.qvel, state.qvel)
 
 
+_DYNAMICS_MJX = jax.jit(exact.dynamics_mjx, static_argnums=2)
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_dynamics_equal_the_mjx_tree_reference(x64, case):
+    # exact.dynamics (the bodies' motion differentiated in r, issue 46) against the projection of
+    # MJX's tree it replaced (exact.dynamics_mjx), every field the step reads: the equations, the
+    # springs and dampers, and the pads', tail plate's and torso's frames and Jacobians.
+    _, _, lay, links, m, state, _, _ = _at_random_state(case, seed=2)
+    got, ref = _DYNAMICS(m, state, lay, links), _DYNAMICS_MJX(m, state, lay, links)
+    for name, a, b in [
+        *(("dynamics." + f, getattr(got, f), getattr(ref, f)) for f in got._fields[:4]),
+        ("q", got.q, ref.q),
+        ("qvel", got.qvel, ref.qvel),
+        *(
+            ("kinematics." + f, getattr(got.kinematics, f), getattr(ref.kinematics, f))
+            for f in got.kinematics._fields
+        ),
+    ]:
+        assert (a is None) == (b is None), name
+        if a is not None:
+            scale = max(float(np.abs(np.asarray(b)).max()), 1e-300)
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * scale, err_msg=name)
+
+
 def test_step_equals_mujoco_projection(x64):
     # One step of the engine against the same semi-implicit step assembled from C MuJoCo's M, bias
     # and passive forces at this state (pads out of the water: no water force), the controller's

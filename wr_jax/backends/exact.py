@@ -1,30 +1,35 @@
-"""The exact engine (``backend: exact``, the default): MJX's tree dynamics projected onto the
-closed-form loops.
+"""The exact engine (``backend: exact``, the default): the robot's tree reduced to the
+closed-form loops' coordinates.
 
-MJX's tree carries every joint of the robot (10 to 14 dofs); the four leg loops close it into a
-mechanism with only as many degrees of freedom as it has motors and free torso joints.  The
+The joint tree carries every joint of the robot (10 to 14 dofs); the four leg loops close it into
+a mechanism with only as many degrees of freedom as it has motors and free torso joints.  The
 coordinates r are those free ones: the two shaft angles, then the torso's free joints and a
 sprung tail's hinge in dof order (fixed base 2, vertical 3, roll and pitch 4, free 5).  Every
 other joint angle is the closed-form four-bar q(r) (``control.joint_coordinates``), so the loops
 are closed exactly at every step: no constraint rows, no drift, no solver, no solref.
 
-At each step, with G = dq/dr and q̈₀ = Ġ ṙ (the closed form's velocity-product acceleration,
-``jax.jacfwd`` and a nested ``jax.jvp`` of that small function only):
+At each step the bodies' frames are MuJoCo's forward kinematics at q(r) (``bodies.frames``, from
+the model's arrays), and their Jacobians in r and accelerations at r̈ = 0 are forward-mode
+derivatives of that map (``jax.jacfwd`` and a nested ``jax.jvp``); the principle of virtual work
+(the loops' constraint forces do no work along G = dq/dr; E places the motor torques on the
+shaft coordinates) gives (:func:`dynamics`)
 
-    MJX's smooth stages at (q(r), G ṙ)  ->  M (CRB, armature on its diagonal), bias (RNE), passive
-    M_r = Gᵀ M G                          c_r = Gᵀ (M q̈₀ + bias)
+    M_r = Σ_b m_b J_bᵀ J_b + J_ω,bᵀ I_b J_ω,b + Gᵀ A G
+    c_r = Σ_b J_bᵀ m_b (a_b − g) + J_ω,bᵀ (I_b α_b + ω_b × I_b ω_b) + Gᵀ A q̈₀
     (M_r + dt Gᵀ D G) r̈ = Gᵀ (Q_water + passive) + E τ − c_r
 
-the principle of virtual work (the loops' constraint forces do no work along G; E places the
-motor torques on the shaft coordinates).  The water wrench, the controller (its feedforward is
-this M_r and c_r, the exact inverse dynamics) and the per-step signals are every backend's
-(``signals.signals``).  Integration is MuJoCo's semi-implicit Euler with the joints' damping
-D implicit (both ``sim.integrator`` values: the motor torques are set from outside, so damping is
-the only velocity derivative either integrator would take).
+which is MJX's tree projected, Gᵀ M G and Gᵀ (M q̈₀ + bias) (:func:`dynamics_mjx`, the engine's
+form until issue 46 and now its reference), without the tree's nv x nv matrix and its gathers.
+The water wrench, the controller (its feedforward is this M_r and c_r, the exact inverse
+dynamics) and the per-step signals are every backend's (``signals.signals``).  Integration is
+MuJoCo's semi-implicit Euler with the joints' damping D implicit (both ``sim.integrator``
+values: the motor torques are set from outside, so damping is the only velocity derivative
+either integrator would take).
 
-Checked against C MuJoCo's mass matrix, bias and Jacobians projected the same way
-(tests/backends/test_exact.py, float64, random states of every experiment); MJX's soft-loop engine
-converges to it as its time step and loop softness shrink (docs/exact.md).
+Checked against C MuJoCo's mass matrix, bias and Jacobians projected the same way, and against
+``dynamics_mjx`` field by field (tests/backends/test_exact.py, float64, random states of every
+experiment); MJX's soft-loop engine converges to it as its time step and loop softness shrink
+(docs/exact.md).
 """
 
 from __future__ import annotations
@@ -35,7 +40,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from wr_jax.backends import tree
+from wr_jax.backends import bodies, tree
 from wr_jax.backends._mjx import mjx
 from wr_jax.physics import control
 from wr_jax.physics.model import Layout
@@ -129,7 +134,109 @@ def project(kin: Kinematics, g, state: State) -> Kinematics:
 
 
 def dynamics(m: mjx.Model, state: State, layout: Layout, links) -> Dynamics:
-    """MJX's tree at the closed-form joint angles, projected onto the coordinates r."""
+    """The equations of motion in the coordinates r, by forward-mode derivatives of the bodies'
+    motion (``bodies.frames`` at the closed-form joint angles q(r)).
+
+    With each body's COM x_b and frame R_b as functions of r, its Jacobians J_b = dx_b/dr and
+    Jw_b (the angular velocity per unit rate, vee(dR_b/dr R_b^T)), and its accelerations at
+    r'' = 0 (a nested jvp along r'), the principle of virtual work gives
+
+        M_r = sum_b m_b J_b^T J_b + Jw_b^T I_b Jw_b + G^T A G
+        c_r = sum_b J_b^T m_b (a_b - g) + Jw_b^T (I_b alpha_b + w_b x I_b w_b) + G^T A q''_0
+
+    (I_b the inertia in the world's axes, A the joints' armature): ``dynamics_mjx``'s
+    G^T M G and G^T (M q''_0 + bias), without MJX's tree and its nv x nv matrix (issue 46: that
+    part of a CPU step 1.2x faster, the whole step 1.04x; equal to it at 1e-12 of each field,
+    tests/backends/test_exact.py).
+    """
+    site_body = np.asarray(layout.site_body)
+    dtype = state.qpos.dtype
+
+    def motion(r):  # what moves with r: joint angles, COMs, frames, sites, the torso's origin
+        q = joint_q(r, layout, links)
+        xpos, xmat = bodies.frames(m, q, layout)
+        com = xpos[1:] + bodies.mv(xmat[1:], m.body_ipos[1:].astype(dtype))
+        sites = xpos[site_body] + bodies.mv(xmat[site_body], m.site_pos.astype(dtype))
+        return q, com, xmat[1:], sites, xpos[1]
+
+    r, rd = state.qpos, state.qvel
+    # The motion, its rate along r' and its acceleration at r'' = 0, in one nested forward pass.
+    (now, rate), (_, accel) = jax.jvp(lambda x: jax.jvp(motion, (x,), (rd,)), (r,), (rd,))
+    q, com, rot, sites, origin = now
+    qd, rot_d = rate[0], rate[2]
+    qdd0, com_dd, rot_dd = accel[0], accel[1], accel[2]
+    g, j_com, j_rot, j_site, j_origin = jax.jacfwd(motion)(r)  # (..., nr)
+    rot_t = jnp.swapaxes(rot, -1, -2)
+    w = bodies.vee(bodies.mm(rot_d, rot_t))
+    alpha = bodies.vee(bodies.mm(rot_dd, rot_t) + bodies.mm(rot_d, jnp.swapaxes(rot_d, -1, -2)))
+    j_w = bodies.vee(bodies.mm(jnp.moveaxis(j_rot, -1, 1), rot_t[:, None]))  # (b, nr, 3)
+    j_com = jnp.moveaxis(j_com, -1, 1)  # (b, nr, 3)
+    j_site = jnp.moveaxis(j_site, -1, 1)
+    inertial = bodies.mm(rot, bodies.quat_mat(m.body_iquat[1:].astype(dtype)))
+    inertia = bodies.mm(
+        inertial * m.body_inertia[1:, None, :].astype(dtype), jnp.swapaxes(inertial, -1, -2)
+    )
+    mass_b = m.body_mass[1:].astype(dtype)
+    armature = m.dof_armature.astype(dtype)
+    a_lin = mass_b[:, None] * (com_dd - m.opt.gravity.astype(dtype))
+    iw = bodies.mv(inertia, w)
+    a_ang = bodies.mv(inertia, alpha) + jnp.cross(w, iw)
+    mass = (
+        _mm(j_com * mass_b[:, None, None], jnp.swapaxes(j_com, -1, -2)).sum(0)
+        + _mm(j_w, _mm(inertia, jnp.swapaxes(j_w, -1, -2))).sum(0)
+        + _mm(g.T * armature, g)
+    )
+    bias = (
+        bodies.mv(j_com, a_lin).sum(0)
+        + bodies.mv(j_w, a_ang).sum(0)
+        + bodies.mv(g.T, armature * qdd0)
+    )
+    # MuJoCo's passive forces of hinges and slides: springs about qpos_spring and dampers.
+    joint_of_dof = np.zeros(layout.nv, np.int32)
+    for joints in layout.body_joints:
+        for j, _, dof in joints:
+            joint_of_dof[dof] = j
+    stiffness = m.jnt_stiffness[joint_of_dof].astype(dtype)
+    qfrc_passive = -stiffness * (q - m.qpos_spring.astype(dtype)) - m.dof_damping.astype(dtype) * qd
+    passive = bodies.mv(g.T, qfrc_passive)
+    damping = _mm(g.T, m.dof_damping[:, None].astype(dtype) * g)
+
+    site_rot = bodies.mm(rot[site_body - 1], bodies.quat_mat(m.site_quat.astype(dtype)))
+    zero = jnp.zeros((), dtype)
+    extra = {}
+    if layout.tail_site >= 0 and layout.tail_dof_mask is not None:
+        t = layout.tail_site
+        extra = dict(
+            tail_pos=sites[t],
+            tail_rot=site_rot[t],
+            tail_jacp=j_site[t],
+            tail_jacr=j_w[site_body[t] - 1],
+        )
+    if layout.torso_dof_mask is not None:  # a free torso: the hull reads its frame
+        extra.update(torso_rot=rot[0], torso_jacp=j_origin.T, torso_jacr=j_w[0])
+    pads = np.asarray(layout.pad_site)
+    kin = Kinematics(
+        sites[pads],
+        site_rot[pads],
+        j_site[pads],
+        j_w[np.asarray(layout.pad_body) - 1],
+        rd,
+        sites[layout.com_site] if layout.com_site >= 0 else origin,
+        origin,
+        r[:2],
+        rd[:2],
+        q[layout.torso_roll_dof] if layout.torso_roll_dof >= 0 else zero,
+        -q[layout.torso_pitch_dof] if layout.torso_pitch_dof >= 0 else zero,
+        qd[layout.torso_x_dof] if layout.torso_x_dof >= 0 else zero,
+        jnp.zeros(4, dtype),
+        **extra,
+    )
+    return Dynamics(mass, bias, passive, damping, kin, q, qd)
+
+
+def dynamics_mjx(m: mjx.Model, state: State, layout: Layout, links) -> Dynamics:
+    """:func:`dynamics` by MJX's tree at the closed-form joint angles, projected onto the
+    coordinates r: its reference (tests/backends/test_exact.py), the engine's until issue 46."""
     q, g, qd, qdd0 = loop_map(state, layout, links)
     d = tree.smooth(m, q, qd)
     full = mjx.full_m(m, d)

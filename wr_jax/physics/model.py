@@ -290,6 +290,10 @@ class Layout:
         None  # (nv,) the torso's own dofs (None when it is held: no hull acts)
     )
     com_site: int = -1  # the site at the assembled COM a tail moves; -1: the COM is the origin
+    # The joint tree, for the exact engine's own forward kinematics (``backends.bodies``):
+    body_parent: np.ndarray | None = None  # (nbody,) parent of each body (the world's: 0)
+    body_joints: tuple = ()  # per body, its joints in order: ((joint, type, dof), ...)
+    site_body: np.ndarray | None = None  # (nsite,) body of each site
 
     def _key(self):
         return tuple(
@@ -360,6 +364,15 @@ def layout(mj: mujoco.MjModel, cfg: Config) -> Layout:
         else np.isin(mj.dof_bodyid, _ancestors(mj, mj.site_bodyid[plate])),
         torso_dof_mask=None if jid("torso_z") < 0 else mj.dof_bodyid == bid("torso"),
         com_site=mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_SITE, "com"),
+        body_parent=mj.body_parentid.copy(),
+        body_joints=tuple(
+            tuple(
+                (j, int(mj.jnt_type[j]), int(mj.jnt_dofadr[j]))
+                for j in range(mj.body_jntadr[b], mj.body_jntadr[b] + mj.body_jntnum[b])
+            )
+            for b in range(mj.nbody)
+        ),
+        site_body=mj.site_bodyid.copy(),
     )
 
 
