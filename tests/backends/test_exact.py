@@ -289,3 +289,22 @@ def test_soft_loops_converge_to_exact():
     ]
     assert errors[0] > errors[1] > errors[2]
     assert 1.6 < errors[1] / errors[2] < 2.4
+
+
+def test_the_y_hinged_bodies_are_the_legs_and_the_tail():
+    # bodies.frames turns these bodies about y by two columns (Layout.y_hinged): the builder's
+    # shafts, couplers, rockers and tail, in every experiment; a body that is not so is refused.
+    from wr_jax.physics import model
+
+    for case in ("fixed", "sprung_tail", "free"):
+        mj, lay = compile_model(config.from_dict(CASES[case]))
+        names = [mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, b) for b in range(mj.nbody)]
+        flagged = {n for n, f in zip(names, lay.y_hinged, strict=True) if f}
+        assert flagged == {n for n in names if n.endswith(("_shaft", "_coupler", "_rocker"))} | (
+            {"tail"} if "tail" in names else set()
+        )
+        assert len(flagged) >= 10
+    mj, _ = compile_model(config.from_dict({}))
+    mj.body_quat[names.index("front_left_coupler")] = [0.0, 1.0, 0.0, 0.0]
+    with pytest.raises(AssertionError, match="front_left_coupler"):
+        model._y_hinged(mj)

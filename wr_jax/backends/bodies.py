@@ -8,8 +8,10 @@ the numbers (positions, axes, quaternions) are the model's arrays, which may be 
 derivative's tangent rides on them).
 
 Written out per body, with 3 x 3 products as multiplies and sums: no gathers, scatters or scans,
-which is what MJX's generic tree costs on a CPU and a GPU (issue 46).  The exact engine
-differentiates these frames in its coordinates to get its equations of motion
+which is what MJX's generic tree costs on a CPU and a GPU (issue 46).  The legs' links and the tail
+(``Layout.y_hinged``: unrotated bodies hinged about their own y axis through their origin, by the
+builder's construction) turn their parent's frame by two columns' sines and cosines instead.
+The exact engine differentiates these frames in its coordinates to get its equations of motion
 (``exact.dynamics``); MJX's tree (``tree.smooth``) stays their reference
 (``exact.dynamics_mjx``, tests/backends/test_exact.py).
 """
@@ -66,6 +68,17 @@ def frames(m, q, layout: Layout) -> tuple[jax.Array, jax.Array]:
     for b in range(1, len(layout.body_joints)):
         p = int(layout.body_parent[b])
         pos = xpos[p] + mv(xmat[p], m.body_pos[b].astype(dtype))
+        if layout.y_hinged and layout.y_hinged[b]:  # a leg's link or the tail: turns about y only
+            mat = xmat[p]
+            for _, _, dof in layout.body_joints[b]:
+                c, s = _cos_sin(q[dof] - m.qpos0[dof].astype(dtype))
+                mat = jnp.stack(
+                    [c * mat[:, 0] - s * mat[:, 2], mat[:, 1], s * mat[:, 0] + c * mat[:, 2]],
+                    axis=1,
+                )
+            xpos.append(pos)
+            xmat.append(mat)
+            continue
         mat = mm(xmat[p], quat_mat(m.body_quat[b].astype(dtype)))
         for j, kind, dof in layout.body_joints[b]:
             axis, at = m.jnt_axis[j].astype(dtype), m.jnt_pos[j].astype(dtype)
@@ -81,6 +94,10 @@ def frames(m, q, layout: Layout) -> tuple[jax.Array, jax.Array]:
         xpos.append(pos)
         xmat.append(mat)
     return jnp.stack(xpos), jnp.stack(xmat)
+
+
+def _cos_sin(angle):
+    return jnp.cos(angle), jnp.sin(angle)
 
 
 def vee(s):

@@ -294,6 +294,9 @@ class Layout:
     body_parent: np.ndarray | None = None  # (nbody,) parent of each body (the world's: 0)
     body_joints: tuple = ()  # per body, its joints in order: ((joint, type, dof), ...)
     site_body: np.ndarray | None = None  # (nsite,) body of each site
+    # Per body: True where the builder writes it unrotated with only hinges about its own y axis
+    # through its origin (the legs' links and the tail: ``_y_hinged``), in every model of a config.
+    y_hinged: tuple = ()
 
     def _key(self):
         return tuple(
@@ -373,7 +376,32 @@ def layout(mj: mujoco.MjModel, cfg: Config) -> Layout:
             for b in range(mj.nbody)
         ),
         site_body=mj.site_bodyid.copy(),
+        y_hinged=_y_hinged(mj),
     )
+
+
+# The bodies ``_mechanism`` and ``_tail`` write with a position only and hinges ``axis="0 1 0"``
+# without a position, whatever the config: their frames turn about y alone (``bodies.frames``).
+_Y_HINGED = ("_shaft", "_coupler", "_rocker")
+
+
+def _y_hinged(mj: mujoco.MjModel) -> tuple[bool, ...]:
+    flags = []
+    for b in range(mj.nbody):
+        name = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, b) or ""
+        flag = name.endswith(_Y_HINGED) or name == "tail"
+        if flag:  # the builder's invariant, checked on the model it wrote
+            joints = range(mj.body_jntadr[b], mj.body_jntadr[b] + mj.body_jntnum[b])
+            plain = np.array_equal(mj.body_quat[b], [1.0, 0.0, 0.0, 0.0]) and all(
+                mj.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE
+                and np.array_equal(mj.jnt_axis[j], [0.0, 1.0, 0.0])
+                and not np.any(mj.jnt_pos[j])
+                for j in joints
+            )
+            if not plain:
+                raise AssertionError(f"body {name!r} is not an unrotated body hinged about y")
+        flags.append(flag)
+    return tuple(flags)
 
 
 def _ancestors(mj: mujoco.MjModel, body: int) -> list[int]:
