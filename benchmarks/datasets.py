@@ -9,6 +9,13 @@ variable by variable and coordinate by coordinate, and the optimiser's ``*.csv``
 places, same dtype) or the largest difference relative to the variable's largest magnitude.
 Attributes are not compared (they hold timings, dates and the code's fingerprint).
 
+``python -m benchmarks.datasets check A B [--float64 F]`` judges B against A by the stated
+tolerances (``RULES``, first match wins; the table in benchmarks/README.md, "Every number
+stays"): every variable of every dataset, the optimiser's numbers column by column, PASS or
+FAIL per rule with the largest figure seen, exit 1 on any FAIL.  A's runs of the free bodies
+that may capsize or sink (``CHAOTIC``) are judged point by point against their own float32
+error: F holds A's datasets of those configs run with ``--set sim.precision=float64``.
+
 Three configs are cut so that one tree runs in well under an hour on a 2-core CPU (the cut is
 the same for both trees, so the comparison still covers every code path they reach):
 million to a 3 x 8 x 2 grid, design and design_frequency to one start of two iterations at
@@ -139,6 +146,122 @@ def compare(a: Path, b: Path) -> int:
     return 1 if bad or not total else 0
 
 
+# (rule, config/file:variable pattern, kind, tolerance), first match wins.  "rel": |B - A| <=
+# tol x max |A| over the variable; "abs": |B - A| <= tol; "rel|abs": the larger of the two bounds.
+RULES = [
+    ("outcomes, flags and counts (integers)", r".", "exact", 0.0),
+    ("float64 derivatives", r"^height_derivatives/.*:d_", "rel", 1e-12),
+    ("float32 derivatives", r":d_", "rel|abs", (1e-5, 1e-6)),
+    # Differences of O(1) numbers (speed / its command - 1; the legs' opposite moments): float32
+    # rounds each step's to ~1e-7, and a run's mean or maximum to a few times that.
+    (
+        "means that cancel to ~0 (a pace's roll moment, crank tracking)",
+        r":(roll_moment|tracking_error_max|tracking_error_rms)$",
+        "rel|abs",
+        (1e-5, 1e-6),
+    ),
+    (
+        "times (settling, failure, capsize, the hull's wet time)",
+        r":(settle_time|failure_time|capsize_time|air_time|hull_last_wet|hull_wet_time|sim_time)$",
+        "abs",
+        5e-4,
+    ),
+    (
+        "maxima and minima of small differences over a run",
+        r":(oscillation|hull_volume_max|hull_force_max|hull_clearance_min)$",
+        "rel",
+        1e-4,
+    ),
+    ("the optimiser's path and designs (csv, yaml)", r"\.(csv|yaml):", "rel", 1e-4),
+    ("every other number (cycle means, heights, indices)", r".", "rel", 1e-5),
+]
+# Free bodies near capsize or sinking: float32 rounding grows with the run's own instability, so a
+# point's statistic is judged against that point's float32 error (A against A's float64 run).
+CHAOTIC = ("roll", "pitch", "pitch_legs", "pitch_spring", "free")
+CHAOTIC_RULE = "free bodies: |B - A| <= max(2 |A - A in float64|, 1e-5 max |A|), point by point"
+
+
+def _numbers(path: Path) -> dict[str, np.ndarray]:
+    """Every float array of a dataset by variable, or of a csv by column, or a yaml's numbers."""
+    if path.suffix == ".nc":
+        import xarray as xr
+
+        with xr.open_dataset(path) as ds:
+            return {str(k): np.asarray(ds[k].values) for k in ds.variables}
+    if path.suffix == ".csv":
+        import csv
+
+        rows = list(csv.reader(path.open()))
+        cols = {h: [r[i] for r in rows[1:]] for i, h in enumerate(rows[0])}
+        out = {}
+        for h, vals in cols.items():
+            try:
+                out[h] = np.array([float(v) for v in vals])
+            except ValueError:
+                out[h] = np.array(vals)
+        return out
+    import re as re_
+
+    nums = re_.findall(r"-?\d+\.\d+(?:e-?\d+)?", path.read_text())
+    return {"numbers": np.array([float(v) for v in nums])}
+
+
+def check(a: Path, b: Path, float64: Path | None) -> int:
+    """B against A by ``RULES``: the largest figure and a verdict per rule."""
+    import re
+
+    worst: dict[str, tuple[float, float, str]] = {}  # rule -> (figure, bound, where)
+    failed: list[str] = []
+    files = sorted(
+        p.relative_to(a)
+        for p in a.rglob("*")
+        if p.suffix in DATA and (b / p.relative_to(a)).exists()
+    )
+    for rel in files:
+        x_all, y_all = _numbers(a / rel), _numbers(b / rel)
+        chaotic = rel.parts[0] in CHAOTIC and rel.suffix == ".nc"
+        f64 = _numbers(float64 / rel) if chaotic and float64 and (float64 / rel).exists() else None
+        for name in sorted(set(x_all) & set(y_all)):
+            x, y, key = x_all[name], y_all[name], f"{rel}:{name}"
+            if x.shape != y.shape:
+                failed.append(f"{key}: shape {x.shape} vs {y.shape}")
+                continue
+            if x.dtype.kind not in "fc":
+                rule, ok, fig, bound = RULES[0][0], np.array_equal(x, y), 0.0, 0.0
+            elif not np.array_equal(np.isnan(x), np.isnan(y)):
+                failed.append(f"{key}: NaN pattern differs")
+                continue
+            else:
+                diff = np.nan_to_num(np.abs(x - y))
+                largest = float(np.nanmax(np.abs(x))) if x.size and np.isfinite(x).any() else 0.0
+                rule, kind, tol = next(r[0:1] + r[2:] for r in RULES[1:] if re.search(r[1], key))
+                if chaotic and f64 is not None and name in f64 and rule.startswith("every other"):
+                    own = np.nan_to_num(np.abs(x - f64[name].astype(np.float64)))
+                    bound_pt = np.maximum(2.0 * own, 1e-5 * largest)
+                    rule, fig = CHAOTIC_RULE, float(np.max(diff / np.maximum(bound_pt, 1e-300)))
+                    ok, bound = fig <= 1.0, 1.0
+                else:
+                    rel_tol, abs_tol = (
+                        (tol, 0.0) if kind == "rel" else (0.0, tol) if kind == "abs" else tol
+                    )
+                    bound = max(rel_tol * largest, abs_tol)
+                    fig = float(diff.max()) if diff.size else 0.0
+                    ok = fig <= bound
+                    if kind != "abs":  # report relative figures for relative rules
+                        fig, bound = fig / (largest or 1.0), bound / (largest or 1.0)
+            if not ok:
+                failed.append(f"{key}: {fig:.3g} > {bound:.3g} ({rule})")
+            if rule not in worst or fig > worst[rule][0]:
+                worst[rule] = (fig, bound, key)
+    for rule, (fig, bound, where) in worst.items():
+        verdict = "FAIL" if any(f.endswith(f"({rule})") for f in failed) else "PASS"
+        print(f"{verdict}  {rule}: largest {fig:.3g} (bound {bound:.3g}) at {where}")
+    for f in failed:
+        print(f"  FAIL {f}")
+    print(f"{len(files)} files; {'FAIL' if failed else 'PASS'}")
+    return 1 if failed or not files else 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(
         prog="benchmarks.datasets",
@@ -152,7 +275,13 @@ def main(argv=None) -> int:
     c = sub.add_parser("compare", help="compare the datasets under A with those under B")
     c.add_argument("a", type=Path)
     c.add_argument("b", type=Path)
+    k = sub.add_parser("check", help="judge B against A by the stated tolerances (RULES)")
+    k.add_argument("a", type=Path)
+    k.add_argument("b", type=Path)
+    k.add_argument("--float64", type=Path, help="A's float64 datasets of the CHAOTIC configs")
     args = ap.parse_args(argv)
+    if args.what == "check":
+        return check(args.a, args.b, args.float64)
     return run(args.out, args.only) if args.what == "run" else compare(args.a, args.b)
 
 

@@ -155,3 +155,36 @@ def test_guards_benchmark_measures_a_refusal_in_a_child(tmp_path):
     r = guards.run(guards.BILLION, guards.ROOT, tmp_path / "out")
     assert r["exit"] == 2 and "2,000,000,000 points" in r["said"] and "pass --yes" in r["said"]
     assert r["wall_s"] > 0 and r["peak_rss_mb"] > 0 and not (tmp_path / "out").exists()
+
+
+def test_datasets_check_judges_by_the_stated_tolerances(tmp_path, capsys):
+    # benchmarks.datasets check: a cycle mean within 1e-5 of its largest passes and one beyond
+    # fails; a free body's statistic is judged against that point's own float32 error (its
+    # float64 run), and a changed outcome fails whatever its size.
+    import xarray as xr
+
+    from benchmarks import datasets
+
+    def write(root, name, **vars_):
+        (root / name).mkdir(parents=True, exist_ok=True)
+        xr.Dataset({k: ("point", np.asarray(v)) for k, v in vars_.items()}).to_netcdf(
+            root / name / "results.nc"
+        )
+
+    a, b, f64 = tmp_path / "a", tmp_path / "b", tmp_path / "f64"
+    lift = np.array([1.0, 2.0, 4.0], np.float32)
+    write(a, "lift", lift=lift, outcome=np.array([0, 1, 0]))
+    write(a, "roll", roll_max=np.array([0.1, 0.8], np.float32))
+    write(f64, "roll", roll_max=np.array([0.1, 0.83]))  # float32 off by 0.03 at the second point
+    write(b, "lift", lift=lift + np.float32(3e-5), outcome=np.array([0, 1, 0]))  # 7.5e-6 of 4
+    write(b, "roll", roll_max=np.array([0.1, 0.85], np.float32))  # 0.05 <= 2 x 0.03
+    assert datasets.check(a, b, f64) == 0
+    assert "PASS" in capsys.readouterr().out
+    write(b, "lift", lift=lift + np.float32(1e-4), outcome=np.array([0, 1, 0]))  # 2.5e-5 of 4
+    assert datasets.check(a, b, f64) == 1
+    assert "lift/results.nc:lift" in capsys.readouterr().out
+    write(b, "lift", lift=lift, outcome=np.array([0, 1, 1]))
+    write(b, "roll", roll_max=np.array([0.1, 0.9], np.float32))  # 0.1 > 2 x 0.03
+    assert datasets.check(a, b, f64) == 1
+    out = capsys.readouterr().out
+    assert "outcome" in out and "roll/results.nc:roll_max" in out
