@@ -9,12 +9,12 @@ variable by variable and coordinate by coordinate, and the optimiser's ``*.csv``
 places, same dtype) or the largest difference relative to the variable's largest magnitude.
 Attributes are not compared (they hold timings, dates and the code's fingerprint).
 
-``python -m benchmarks.datasets check A B [--float64 F]`` judges B against A by the stated
-tolerances (``RULES``, first match wins; the table in benchmarks/README.md, "Every number
-stays"): every variable of every dataset, the optimiser's numbers column by column, PASS or
-FAIL per rule with the largest figure seen, exit 1 on any FAIL.  A's runs of the free bodies
-that may capsize or sink (``CHAOTIC``) are judged point by point against their own float32
-error: F holds A's datasets of those configs run with ``--set sim.precision=float64``.
+``python -m benchmarks.datasets check A B --float64 A64 B64`` judges B against A by the stated
+tolerances (``RULES``, first match wins; the table in benchmarks/README.md): every variable of
+every dataset, the optimiser's numbers column by column, PASS or FAIL per rule with the largest
+figure seen, exit 1 on any FAIL.  The free bodies that may capsize or sink (``CHAOTIC``), whose
+float32 statistics carry rounding grown by the runs' own instability, are judged by their
+outcomes and by both trees' float64 runs of them (A64, B64: ``--set sim.precision=float64``).
 
 Three configs are cut so that one tree runs in well under an hour on a 2-core CPU (the cut is
 the same for both trees, so the comparison still covers every code path they reach):
@@ -173,16 +173,22 @@ RULES = [
         1e-4,
     ),
     ("the optimiser's path and designs (csv, yaml)", r"\.(csv|yaml):", "rel", 1e-4),
+    # One step's lift, height or angle of a trajectory (a film's frames): the water's impacts are
+    # stiff, so a step's rounding shows more in one sample than in a cycle's mean.
+    ("per-step signals of trajectories", r"trajectories\.nc:", "rel", 1e-4),
     ("every other number (cycle means, heights, indices)", r".", "rel", 1e-5),
 ]
-# Free bodies near capsize or sinking: float32 rounding grows with the run's own instability, so a
-# point's statistic is judged against that point's float32 error (A against A's float64 run).
+# Free bodies near capsize or sinking: float32 rounding grows with a run's own instability, so
+# their float32 statistics are measured, not judged; the same configs run in float64 by both trees
+# must agree (the model is the same), and their float32 outcomes must be identical.
 CHAOTIC = ("roll", "pitch", "pitch_legs", "pitch_spring", "free")
-CHAOTIC_RULE = "free bodies: |B - A| <= max(2 |A - A in float64|, 1e-5 max |A|), point by point"
+CHAOTIC_RULE = "free bodies in float64 (A's and B's float64 runs)"
+CHAOTIC_TOL = 1e-6
+CHAOTIC_INFO = "free bodies in float32 (measured, not judged)"
 
 
 def _numbers(path: Path) -> dict[str, np.ndarray]:
-    """Every float array of a dataset by variable, or of a csv by column, or a yaml's numbers."""
+    """Every array of a dataset by variable, or of a csv by column, or a yaml's numbers."""
     if path.suffix == ".nc":
         import xarray as xr
 
@@ -200,60 +206,82 @@ def _numbers(path: Path) -> dict[str, np.ndarray]:
             except ValueError:
                 out[h] = np.array(vals)
         return out
-    import re as re_
+    import yaml
 
-    nums = re_.findall(r"-?\d+\.\d+(?:e-?\d+)?", path.read_text())
-    return {"numbers": np.array([float(v) for v in nums])}
+    def leaves(x, key=""):
+        if isinstance(x, dict):
+            for k, v in x.items():
+                yield from leaves(v, f"{key}.{k}" if key else str(k))
+        elif isinstance(x, list):
+            for i, v in enumerate(x):
+                yield from leaves(v, f"{key}[{i}]")
+        elif isinstance(x, int | float) and not isinstance(x, bool):
+            yield key, float(x)
+
+    return {k: np.array([v]) for k, v in leaves(yaml.safe_load(path.read_text()))}
 
 
-def check(a: Path, b: Path, float64: Path | None) -> int:
-    """B against A by ``RULES``: the largest figure and a verdict per rule."""
+def _judge(key: str, x: np.ndarray, y: np.ndarray, rules) -> tuple[str, bool, float, float]:
+    """(rule, ok, figure, bound) of one variable: the first rule whose pattern matches ``key``."""
     import re
 
+    if x.shape != y.shape:
+        return "shapes", False, float("inf"), 0.0
+    if x.dtype.kind not in "fc":
+        return RULES[0][0], bool(np.array_equal(x, y)), 0.0, 0.0
+    if not np.array_equal(np.isnan(x), np.isnan(y)):
+        return "NaN pattern", False, float("inf"), 0.0
+    diff = np.nan_to_num(np.abs(x - y))
+    largest = float(np.nanmax(np.abs(x))) if x.size and np.isfinite(x).any() else 0.0
+    rule, _, kind, tol = next(r for r in rules if re.search(r[1], key))
+    rel_tol, abs_tol = (tol, 0.0) if kind == "rel" else (0.0, tol) if kind == "abs" else tol
+    bound = max(rel_tol * largest, abs_tol)
+    fig = float(diff.max()) if diff.size else 0.0
+    ok = fig <= bound
+    if kind != "abs":  # relative rules report relative figures
+        fig, bound = fig / (largest or 1.0), bound / (largest or 1.0)
+    return rule, ok, fig, bound
+
+
+def check(a: Path, b: Path, float64: tuple[Path, Path] | None = None) -> int:
+    """B against A by ``RULES``: the largest figure and a verdict per rule (``CHAOTIC`` configs:
+    their float32 outcomes, and every number of ``float64`` = (A's, B's) float64 datasets)."""
     worst: dict[str, tuple[float, float, str]] = {}  # rule -> (figure, bound, where)
     failed: list[str] = []
+
+    def note(rule, ok, fig, bound, key):
+        if not ok:
+            failed.append(f"{key}: {fig:.3g} > {bound:.3g} ({rule})")
+        if rule not in worst or fig > worst[rule][0]:
+            worst[rule] = (fig, bound, key)
+
     files = sorted(
         p.relative_to(a)
         for p in a.rglob("*")
         if p.suffix in DATA and (b / p.relative_to(a)).exists()
     )
+    chaotic_rules = [(CHAOTIC_INFO, r".", "rel", float("inf"))]
     for rel in files:
         x_all, y_all = _numbers(a / rel), _numbers(b / rel)
         chaotic = rel.parts[0] in CHAOTIC and rel.suffix == ".nc"
-        f64 = _numbers(float64 / rel) if chaotic and float64 and (float64 / rel).exists() else None
         for name in sorted(set(x_all) & set(y_all)):
-            x, y, key = x_all[name], y_all[name], f"{rel}:{name}"
-            if x.shape != y.shape:
-                failed.append(f"{key}: shape {x.shape} vs {y.shape}")
+            x, y = x_all[name], y_all[name]
+            rules = chaotic_rules if chaotic and x.dtype.kind in "fc" else RULES[1:]
+            note(*_judge(f"{rel}:{name}", x, y, rules), f"{rel}:{name}")
+        if chaotic:
+            pair = [root / rel for root in float64] if float64 else []
+            if not pair or not all(p.exists() for p in pair):
+                failed.append(f"{rel}: no float64 datasets of both trees (--float64 A64 B64)")
                 continue
-            if x.dtype.kind not in "fc":
-                rule, ok, fig, bound = RULES[0][0], np.array_equal(x, y), 0.0, 0.0
-            elif not np.array_equal(np.isnan(x), np.isnan(y)):
-                failed.append(f"{key}: NaN pattern differs")
-                continue
-            else:
-                diff = np.nan_to_num(np.abs(x - y))
-                largest = float(np.nanmax(np.abs(x))) if x.size and np.isfinite(x).any() else 0.0
-                rule, kind, tol = next(r[0:1] + r[2:] for r in RULES[1:] if re.search(r[1], key))
-                if chaotic and f64 is not None and name in f64 and rule.startswith("every other"):
-                    own = np.nan_to_num(np.abs(x - f64[name].astype(np.float64)))
-                    bound_pt = np.maximum(2.0 * own, 1e-5 * largest)
-                    rule, fig = CHAOTIC_RULE, float(np.max(diff / np.maximum(bound_pt, 1e-300)))
-                    ok, bound = fig <= 1.0, 1.0
-                else:
-                    rel_tol, abs_tol = (
-                        (tol, 0.0) if kind == "rel" else (0.0, tol) if kind == "abs" else tol
-                    )
-                    bound = max(rel_tol * largest, abs_tol)
-                    fig = float(diff.max()) if diff.size else 0.0
-                    ok = fig <= bound
-                    if kind != "abs":  # report relative figures for relative rules
-                        fig, bound = fig / (largest or 1.0), bound / (largest or 1.0)
-            if not ok:
-                failed.append(f"{key}: {fig:.3g} > {bound:.3g} ({rule})")
-            if rule not in worst or fig > worst[rule][0]:
-                worst[rule] = (fig, bound, key)
+            fa, fb = (_numbers(p) for p in pair)
+            for name in sorted(set(fa) & set(fb)):
+                key = f"{rel}:{name} (float64)"
+                rules = [(CHAOTIC_RULE, r".", "rel", CHAOTIC_TOL)]
+                note(*_judge(key, fa[name], fb[name], rules), key)
     for rule, (fig, bound, where) in worst.items():
+        if rule == CHAOTIC_INFO:
+            print(f"INFO  {rule}: largest {fig:.3g} of the variable's largest, at {where}")
+            continue
         verdict = "FAIL" if any(f.endswith(f"({rule})") for f in failed) else "PASS"
         print(f"{verdict}  {rule}: largest {fig:.3g} (bound {bound:.3g}) at {where}")
     for f in failed:
@@ -278,7 +306,13 @@ def main(argv=None) -> int:
     k = sub.add_parser("check", help="judge B against A by the stated tolerances (RULES)")
     k.add_argument("a", type=Path)
     k.add_argument("b", type=Path)
-    k.add_argument("--float64", type=Path, help="A's float64 datasets of the CHAOTIC configs")
+    k.add_argument(
+        "--float64",
+        type=Path,
+        nargs=2,
+        metavar=("A64", "B64"),
+        help="A's and B's datasets of the CHAOTIC configs run with --set sim.precision=float64",
+    )
     args = ap.parse_args(argv)
     if args.what == "check":
         return check(args.a, args.b, args.float64)
