@@ -71,7 +71,8 @@ def frames(m, q, layout: Layout) -> tuple[jax.Array, jax.Array]:
         if layout.y_hinged and layout.y_hinged[b]:  # a leg's link or the tail: turns about y only
             mat = xmat[p]
             for _, _, dof in layout.body_joints[b]:
-                c, s = _cos_sin(q[dof] - m.qpos0[dof].astype(dtype))
+                angle = q[dof] - m.qpos0[dof].astype(dtype)
+                c, s = jnp.cos(angle), jnp.sin(angle)
                 mat = jnp.stack(
                     [c * mat[:, 0] - s * mat[:, 2], mat[:, 1], s * mat[:, 0] + c * mat[:, 2]],
                     axis=1,
@@ -94,10 +95,6 @@ def frames(m, q, layout: Layout) -> tuple[jax.Array, jax.Array]:
         xpos.append(pos)
         xmat.append(mat)
     return jnp.stack(xpos), jnp.stack(xmat)
-
-
-def _cos_sin(angle):
-    return jnp.cos(angle), jnp.sin(angle)
 
 
 def vee(s):

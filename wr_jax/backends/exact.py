@@ -109,10 +109,7 @@ class Dynamics(NamedTuple):
     qvel: jax.Array  # (nv,)
 
 
-def _mm(a, b):
-    """``a @ b`` for the small matrices of one simulation as a multiply and a sum, which XLA fuses
-    with its neighbours; under the batch's vmap a dot is a library call a product (issue 46)."""
-    return (a[..., :, :, None] * b[..., None, :, :]).sum(-2)
+_mm = bodies.mm  # small matrix products as multiplies and sums (issue 46)
 
 
 def project(kin: Kinematics, g, state: State) -> Kinematics:
