@@ -159,8 +159,9 @@ def test_guards_benchmark_measures_a_refusal_in_a_child(tmp_path):
 
 def test_datasets_check_judges_by_the_stated_tolerances(tmp_path, capsys):
     # benchmarks.datasets check: a cycle mean within 1e-5 of its largest passes and one beyond
-    # fails; a free body is judged by its outcomes and by both trees' float64 runs (1e-6), its
-    # float32 statistics only reported; a changed outcome fails whatever its size.
+    # fails, unless within A's own float32 error (A against its float64 run); a free body is judged
+    # by its outcomes (float32 and both trees' float64 runs), its statistics only reported; a
+    # changed outcome fails whatever its size.
     import xarray as xr
 
     from benchmarks import datasets
@@ -177,17 +178,21 @@ def test_datasets_check_judges_by_the_stated_tolerances(tmp_path, capsys):
     write(b, "lift", lift=lift + np.float32(3e-5), outcome=np.array([0, 1, 0]))  # 7.5e-6 of 4
     write(a, "roll", roll_max=np.array([0.1, 0.8], np.float32), outcome=np.array([0, 2]))
     write(b, "roll", roll_max=np.array([0.1, 0.85], np.float32), outcome=np.array([0, 2]))
-    write(a64, "roll", roll_max=np.array([0.1, 0.83]))
-    write(b64, "roll", roll_max=np.array([0.1, 0.83 + 5e-7]))  # 6e-7 of 0.83
+    write(a64, "roll", roll_max=np.array([0.1, 0.83]), outcome=np.array([0, 2]))
+    write(b64, "roll", roll_max=np.array([0.1, 0.9]), outcome=np.array([0, 2]))
     assert datasets.check(a, b, (a64, b64)) == 0
     out = capsys.readouterr().out
     assert "INFO" in out and "PASS" in out and "FAIL" not in out
     assert datasets.check(a, b) == 1  # the free bodies need their float64 runs
     capsys.readouterr()
     write(b, "lift", lift=lift + np.float32(1e-4), outcome=np.array([0, 1, 0]))  # 2.5e-5 of 4
-    write(b64, "roll", roll_max=np.array([0.1, 0.83 + 2e-6]))  # 2.4e-6 of 0.83
-    write(b, "roll", roll_max=np.array([0.1, 0.85], np.float32), outcome=np.array([0, 1]))
+    assert datasets.check(a, b, (a64, b64)) == 1
+    assert "lift/results.nc:lift" in capsys.readouterr().out
+    write(a64, "lift", lift=lift.astype(np.float64) + 2e-4, outcome=np.array([0, 1, 0]))
+    assert datasets.check(a, b, (a64, b64)) == 0  # A's own float32 error is 2e-4
+    assert "own float32 error" in capsys.readouterr().out
+    write(b, "lift", lift=lift, outcome=np.array([0, 1, 1]))
+    write(b64, "roll", roll_max=np.array([0.1, 0.9]), outcome=np.array([0, 1]))
     assert datasets.check(a, b, (a64, b64)) == 1
     out = capsys.readouterr().out
-    for where in ("lift/results.nc:lift", "roll/results.nc:outcome", "roll_max (float64)"):
-        assert where in out
+    assert "lift/results.nc:outcome" in out and "roll/results.nc:outcome (float64)" in out

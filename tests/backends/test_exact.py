@@ -168,6 +168,61 @@ def test_dynamics_equal_the_mjx_tree_reference(x64, case):
             np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * scale, err_msg=name)
 
 
+# The model arrays a design derivative's tangent can reach (central differences of the builder,
+# sensitivity._tangent); not the joints' axes, which the builder writes as constants.
+_TANGENT_FIELDS = (
+    "body_pos", "body_quat", "body_ipos", "body_iquat", "body_mass", "body_inertia",
+    "site_pos", "site_quat", "jnt_pos", "dof_armature", "dof_damping", "jnt_stiffness",
+    "qpos_spring",
+)  # fmt: skip
+
+
+@pytest.mark.parametrize("case", ["fixed", "sprung_tail"])
+def test_dynamics_derivatives_equal_the_mjx_tree_reference(x64, case):
+    # A design derivative differentiates the step along the model's arrays: along random tangents
+    # of all of them (a quaternion's not tangent to the unit sphere: a finite difference's need
+    # not be), exact.dynamics' derivative is dynamics_mjx's (MJX's homogeneous quat_to_mat; the
+    # form 1 - 2 (y^2 + z^2) gave d_steady_height_d_l2 3.4e-8 off, found by
+    # benchmarks.datasets check).
+    _, _, lay, links, m, state, _, _ = _at_random_state(case, seed=4)
+    rng = np.random.default_rng(5)
+    tangent = {f: rng.normal(size=np.shape(getattr(m, f))) for f in _TANGENT_FIELDS}
+    # Constants of the builder that bodies.frames does not read: the world's frame, and the
+    # y-hinged bodies' unit quaternion and joint anchor at their origin (Layout.y_hinged).
+    hinged = np.asarray(lay.y_hinged)
+    tangent["body_pos"][0] = 0.0
+    tangent["body_quat"][0] = 0.0
+    tangent["body_quat"][hinged] = 0.0
+    for b in np.nonzero(hinged)[0]:
+        for j, _, _ in lay.body_joints[b]:
+            tangent["jnt_pos"][j] = 0.0
+    assert np.abs(tangent["body_quat"]).max() > 0  # the torso's frame is still moved
+    # A unit quaternion's tangent with a radial part too (a difference quotient's, to O(h^2)), but
+    # the torso's is kept tangent to the sphere: MJX turns its axes by the quaternion itself, so
+    # there its derivative along a radial part is no rotation's.
+    q0 = np.asarray(m.body_quat)
+    radial = (tangent["body_quat"] * q0).sum(-1, keepdims=True) * q0
+    tangent["body_quat"] = tangent["body_quat"] - radial
+    tangent = {k: jnp.asarray(v) for k, v in tangent.items()}
+
+    def slope(dynamics):
+        def f(values):
+            return dynamics(m.replace(**values), state, lay, links)
+
+        values = {k: getattr(m, k) for k in _TANGENT_FIELDS}
+        return jax.jit(lambda v, t: jax.jvp(f, (v,), (t,))[1])(values, tangent)
+
+    got, ref = slope(exact.dynamics), slope(exact.dynamics_mjx)
+    for name in ("mass", "bias", "passive", "damping"):
+        b = np.asarray(getattr(ref, name))
+        np.testing.assert_allclose(getattr(got, name), b, rtol=0, atol=1e-10 * np.abs(b).max())
+    for name in ("pad_pos", "pad_rot", "pad_jacp", "pad_jacr"):
+        b = np.asarray(getattr(ref.kinematics, name))
+        np.testing.assert_allclose(
+            getattr(got.kinematics, name), b, rtol=0, atol=1e-10 * np.abs(b).max()
+        )
+
+
 def test_step_equals_mujoco_projection(x64):
     # One step of the engine against the same semi-implicit step assembled from C MuJoCo's M, bias
     # and passive forces at this state (pads out of the water: no water force), the controller's

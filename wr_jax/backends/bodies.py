@@ -38,12 +38,17 @@ def mv(a, v):
 
 
 def quat_mat(q):
-    """Rotation matrix (..., 3, 3) of the unit quaternions ``q`` (..., 4) (w, x, y, z)."""
+    """Rotation matrix (..., 3, 3) of the unit quaternions ``q`` (..., 4) (w, x, y, z).
+
+    In the homogeneous form (w^2 + x^2 - y^2 - z^2 on the diagonal, not 1 - 2 (y^2 + z^2)), as
+    MJX's ``quat_to_mat``: equal for a unit quaternion, and so is its derivative along a model
+    tangent that is not tangent to the unit sphere (a design derivative's)."""
     w, x, y, z = (q[..., i] for i in range(4))
+    ww, xx, yy, zz = w * w, x * x, y * y, z * z
     rows = (
-        (1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
-        (2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
-        (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)),
+        (ww + xx - yy - zz, 2 * (x * y - w * z), 2 * (x * z + w * y)),
+        (2 * (x * y + w * z), ww - xx + yy - zz, 2 * (y * z - w * x)),
+        (2 * (x * z - w * y), 2 * (y * z + w * x), ww - xx - yy + zz),
     )
     return jnp.stack([jnp.stack(r, axis=-1) for r in rows], axis=-2)
 
