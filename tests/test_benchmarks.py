@@ -196,3 +196,14 @@ def test_datasets_check_judges_by_the_stated_tolerances(tmp_path, capsys):
     assert datasets.check(a, b, (a64, b64)) == 1
     out = capsys.readouterr().out
     assert "lift/results.nc:outcome" in out and "roll/results.nc:outcome (float64)" in out
+
+
+def test_breakdown_benchmark_replaces_each_part(monkeypatch):
+    # benchmarks.breakdown: each stand-in builds and runs (tiny batch); the shares are fractions.
+    from benchmarks import breakdown
+
+    monkeypatch.setattr(breakdown, "PARTS", ("none", "water", "dynamics+signals"))
+    res = breakdown.run(2, 200, log=lambda m: None)
+    rates = {r["part"]: r["env_steps_per_s"] for r in res["rows"]}
+    assert set(rates) == {"none", "water", "dynamics+signals"} and min(rates.values()) > 0
+    assert all(r["share"] < 1.0 for r in res["rows"] if r["part"] != "none")
