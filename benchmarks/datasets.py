@@ -173,7 +173,6 @@ RULES = [
         "rel",
         1e-4,
     ),
-    ("the optimiser's path and designs (csv, yaml)", r"\.(csv|yaml):", "rel", 1e-4),
     # One step's lift, height or angle of a trajectory (a film's frames): the water's impacts are
     # stiff, so a step's rounding shows more in one sample than in a cycle's mean.
     ("per-step signals of trajectories", r"trajectories\.nc:", "rel", 1e-4),
@@ -185,6 +184,12 @@ RULES = [
 # their outcomes, in float32 and in both trees' float64 runs; their statistics are reported.
 CHAOTIC = ("roll", "pitch", "pitch_legs", "pitch_spring", "free")
 CHAOTIC_INFO = "free bodies' statistics (measured, not judged)"
+# The optimiser's path (history.csv, design.yaml): each step follows the last's derivatives, so a
+# float32 rounding of the first grows (~1e-5 to ~1e-3 over two steps, as far from A's own float64
+# path).  Judged in both trees' float64 runs; the float32 path is reported.
+PATHS = ("design", "design_frequency")
+PATHS_RULE, PATHS_TOL = "the optimiser's path and designs in float64 (A's and B's runs)", 1e-9
+PATHS_INFO = "the optimiser's float32 path (measured, not judged)"
 OWN = "within A's own float32 error (max |A - A in float64|), where the rule's bound is not"
 
 
@@ -271,25 +276,27 @@ def check(a: Path, b: Path, float64: tuple[Path, Path] | None = None) -> int:
         for p in a.rglob("*")
         if p.suffix in DATA and (b / p.relative_to(a)).exists()
     )
-    info = [(CHAOTIC_INFO, r".", "info", None)]
     for rel in files:
         x_all, y_all = _numbers(a / rel), _numbers(b / rel)
         pair = [root / rel for root in float64] if float64 else []
         f64 = [_numbers(p) if p.exists() else {} for p in pair] or [{}, {}]
         chaotic = rel.parts[0] in CHAOTIC and rel.suffix == ".nc"
+        path = rel.parts[0] in PATHS and rel.suffix in (".csv", ".yaml")
+        info = [(CHAOTIC_INFO if chaotic else PATHS_INFO, r".", "info", None)]
+        in64 = info if chaotic else [(PATHS_RULE, r".", "rel", PATHS_TOL)]
         for name in sorted(set(x_all) & set(y_all)):
             x, y, key = x_all[name], y_all[name], f"{rel}:{name}"
-            rules = info if chaotic else RULES[1:]
+            rules = info if chaotic or path else RULES[1:]
             note(*_judge(key, x, y, rules, None if chaotic else f64[0].get(name)), key)
-        if chaotic:
+        if chaotic or path:
             if not (f64[0] and f64[1]):
                 failed.append(f"{rel}: no float64 datasets of both trees (--float64 A64 B64)")
                 continue
             for name in sorted(set(f64[0]) & set(f64[1])):
                 key = f"{rel}:{name} (float64)"
-                note(*_judge(key, f64[0][name], f64[1][name], info), key)
+                note(*_judge(key, f64[0][name], f64[1][name], in64), key)
     for rule, (fig, bound, where) in worst.items():
-        if rule == CHAOTIC_INFO:
+        if rule in (CHAOTIC_INFO, PATHS_INFO):
             print(f"INFO  {rule}: largest {fig:.3g} of the variable's largest, at {where}")
             continue
         verdict = "FAIL" if any(f.endswith(f"({rule})") for f in failed) else "PASS"
