@@ -2,8 +2,8 @@
 of either engine.
 
 Written for one robot; the batch program vmaps the step inside the loop.  The loop runs the exact
-engine's step (``wr_jax.backends.exact``: MJX's tree projected onto the closed-form loops, the
-default) or MJX's whole step with the loops held by soft equality constraints
+engine's step (``wr_jax.backends.exact``: the joint tree in the closed-form loops' coordinates,
+the default) or MJX's whole step with the loops held by soft equality constraints
 (``backend: mjx-soft``, below), as ``Static.backend`` says.  The step uses fresh kinematics: the
 water wrench and the motor torques of step k are computed from the state at t_k and applied in
 the same step (``mjx.step`` would apply forces computed from the previous state).

@@ -1,9 +1,10 @@
 """MJX's dynamics of the joint tree at given joint coordinates, and what the water reads of it.
 
-Both JAX engines compute the tree with MJX: the exact one (``wr_jax.backends.exact``) runs only the
-smooth stages here at the closed-form loops' joint angles and projects their mass matrix and bias
-onto its free coordinates; the soft-loop one (``wr_jax.backends.rollout``) runs MJX's whole step.
-Both read the pads (positions, frames, Jacobians) the same way: :func:`kinematics`.
+The soft-loop engine (``wr_jax.backends.rollout``) runs MJX's whole step and reads the pads
+(positions, frames, Jacobians) here (:func:`kinematics`).  The exact engine's reference,
+``exact.dynamics_mjx``, runs only the smooth stages here at the closed-form loops' joint angles and
+projects their mass matrix and bias onto its free coordinates; the engine itself differentiates
+the bodies' motion in those coordinates (``wr_jax.backends.bodies``, ``exact.dynamics``).
 """
 
 from __future__ import annotations
