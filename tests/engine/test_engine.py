@@ -44,11 +44,14 @@ def test_vmapped_equals_looped(tiny_sweep):
             )
 
 
-@pytest.mark.parametrize("backend, stage", [("exact", "kinematics"), ("mjx-soft", "fwd_position")])
-def test_programs_over_one_model_structure_trace_mjx_once(monkeypatch, backend, stage):
-    # Each engine's MJX stages are jitted at module level (tree.smooth, rollout._kinematics): a
-    # second program over the same model (here with another strip count, so another program)
-    # takes their trace from JAX's cache.
+@pytest.mark.parametrize(
+    "backend, stage, traces", [("exact", "kinematics", 0), ("mjx-soft", "fwd_position", 1)]
+)
+def test_programs_over_one_model_structure_trace_mjx_once(monkeypatch, backend, stage, traces):
+    # The soft engine's MJX stages are jitted at module level (rollout._kinematics): a second
+    # program over the same model (here with another strip count, so another program) takes
+    # their trace from JAX's cache.  The exact engine runs no MJX stage (its own forward
+    # kinematics, backends.bodies; MJX's tree is only its tests' reference, issue 46).
     jax.clear_caches()
     traced = []
     original = getattr(mjx, stage)
@@ -60,7 +63,7 @@ def test_programs_over_one_model_structure_trace_mjx_once(monkeypatch, backend, 
         jax.eval_shape(
             functools.partial(simulate, static=static_of(cfg, lay)), mjx.put_model(mj), p
         )
-    assert len(traced) == 1
+    assert len(traced) == traces
 
 
 def test_loop_anchors_of_a_host_model_inside_a_trace():

@@ -315,6 +315,7 @@ def test_the_float32_arctangent_is_atan2_to_rounding():
     for edge in [(1.0, 0.0), (-1.0, 0.0), (0.0, -1.0), (1.0, 1.0), (-1.0, -1.0)]:
         e = np.float32(edge)
         assert float(water.atan2_f32(*e)) == pytest.approx(math.atan2(*edge), rel=3e-7)
+
     def slope(f):
         return np.asarray(jax.vmap(lambda a, b: jax.jvp(f, (a, b), (1.0, -0.5))[1])(y, x))
 

@@ -69,6 +69,7 @@ def axis_mat(axis, angle):
 def frames(m, q, layout: Layout) -> tuple[jax.Array, jax.Array]:
     """(xpos (nbody, 3), xmat (nbody, 3, 3)): every body frame at joint coordinates ``q`` (nv,)."""
     dtype = q.dtype
+    assert layout.body_parent is not None, "a layout without its joint tree (model.layout)"
     xpos, xmat = [jnp.zeros(3, dtype)], [jnp.eye(3, dtype=dtype)]
     for b in range(1, len(layout.body_joints)):
         p = int(layout.body_parent[b])
