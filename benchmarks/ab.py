@@ -17,14 +17,11 @@ state read and written once (~55 kB on the CPU), which is not per-step traffic.
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
-from .files import extract, write_result
+from .files import child_json, extract, write_result
 
 ROOT = Path(__file__).resolve().parents[1]
 CHILD = """
@@ -40,20 +37,7 @@ print(json.dumps({{k: r[k] for k in ("device", "env_steps_per_s", "compile_s", "
 
 
 def measure(tree: Path, batch: int, steps: int) -> dict:
-    code = CHILD.format(tree=str(tree), batch=batch, steps=steps)
-    # ROOT first (benchmarks/), then what the caller's path held (a device's installed packages)
-    path = os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH", "")) if p)
-    env = {"WR_JAX_CACHE_DIR": "off", "PYTHONPATH": path}
-    out = subprocess.run(
-        [sys.executable, "-c", code],
-        capture_output=True,
-        text=True,
-        cwd=tree,
-        env={**os.environ, **env},
-    )
-    if out.returncode:
-        raise RuntimeError(out.stderr[-3000:])
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    return child_json(CHILD.format(tree=str(tree), batch=batch, steps=steps), tree)
 
 
 def run(baseline_tree: Path, batches: list[int], steps: int, log=print) -> dict:

@@ -22,13 +22,9 @@ stop.)
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
-from .files import write_result
+from .files import child_json, write_result
 
 ROOT = Path(__file__).resolve().parents[1]
 PARTS = ("none", "water", "dynamics", "signals", "dynamics+signals")
@@ -68,14 +64,7 @@ print(json.dumps({{"part": part, "env_steps_per_s": r["env_steps_per_s"]}}))
 
 
 def measure(part: str, batch: int, steps: int) -> float:
-    code = CHILD.format(part=part, batch=batch, steps=steps)
-    env = {**os.environ, "WR_JAX_CACHE_DIR": "off", "PYTHONPATH": str(ROOT)}
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env
-    )
-    if out.returncode:
-        raise RuntimeError(out.stderr[-3000:])
-    return json.loads(out.stdout.strip().splitlines()[-1])["env_steps_per_s"]
+    return child_json(CHILD.format(part=part, batch=batch, steps=steps), ROOT)["env_steps_per_s"]
 
 
 def run(batch: int, steps: int, log=print) -> dict:

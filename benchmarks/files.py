@@ -28,6 +28,22 @@ def extract(rev: str, dest: Path) -> Path:
     return dest
 
 
+def child_json(code: str, cwd: Path) -> dict:
+    """Run ``code`` in a fresh Python with the compile cache off and benchmarks/ importable (the
+    caller's PYTHONPATH after it: a device's installed packages); its last stdout line as JSON."""
+    import os
+    import sys
+
+    path = os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH", "")) if p)
+    env = {**os.environ, "WR_JAX_CACHE_DIR": "off", "PYTHONPATH": path}
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=cwd, env=env
+    )
+    if out.returncode:
+        raise RuntimeError(out.stderr[-3000:])
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def write_result(res: dict, out: str | None, stem: str) -> Path:
     """Write a result as JSON to ``out``, or to benchmarks/results/<stem>-<time>.json."""
     path = (

@@ -39,8 +39,8 @@ YNN_DOTS_ONLY = {"xla_cpu_experimental_ynn_fusion_type": "LIBRARY_FUSION_TYPE_DO
 # ``xla_cpu_enable_fast_min_max``: min and max (the strips' clips and the water line's cuts) as one
 # compare and select, without the extra test that carries a NaN operand through: the same numbers
 # for every finite operand, and a run whose state goes non-finite is stopped by its own test of the
-# state (``rollout._advance``), so no result reads a NaN that max would have dropped.  1.11x a
-# batch-256 step (issue 46, benchmarks/README.md).
+# state (``rollout._advance``), so no result reads a NaN that max would have dropped.  1.06x a
+# batch-256 step (``benchmarks.ab``, issue 46, benchmarks/README.md).
 CPU_COMPILER_OPTIONS = {
     "xla_cpu_use_fusion_emitters": False,
     "xla_cpu_enable_fast_min_max": True,
